@@ -1,0 +1,59 @@
+# stackstl — build, test, demo. See README.md.
+#   make deps     system packages (cmake, libclang-dev, cvc5) + the pinned Z3 5.4.1 in .deps/z3
+#   make demo     deps + release build + the paper's first case study
+#   make test     fmt check, clippy -D warnings, cargo test --release
+#   make deps Z3=system   use the system's libz3 (Debian: libz3-dev) instead of the pinned build
+SHELL := /bin/bash
+Z3 ?= pinned
+Z3_VERSION := 5.4.1
+DEPS := .deps
+CARGO ?= cargo
+# One profile for clippy and tests (release), so the C/C++ solvers are built once.
+PROFILE := --release
+
+.PHONY: deps demo test build fmt clippy soak clean-deps
+
+deps: $(DEPS)/z3/.stamp-$(Z3)
+	@missing=""; \
+	for p in cmake libclang-dev cvc5; do \
+	  dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
+	fi
+
+$(DEPS)/z3/.stamp-pinned:
+	@rm -rf $(DEPS)/z3 $(DEPS)/z3-wheel && mkdir -p $(DEPS)/z3-wheel
+	python3 -m pip download --no-deps --only-binary=:all: --platform manylinux_2_27_x86_64 \
+	  z3-solver==$(Z3_VERSION) -d $(DEPS)/z3-wheel -q
+	cd $(DEPS)/z3-wheel && python3 -m zipfile -e z3_solver-*.whl unpacked
+	mkdir -p $(DEPS)/z3 && cp -r $(DEPS)/z3-wheel/unpacked/z3/lib $(DEPS)/z3-wheel/unpacked/z3/include $(DEPS)/z3/
+	rm -rf $(DEPS)/z3-wheel
+	touch $@
+
+$(DEPS)/z3/.stamp-system:
+	@rm -rf $(DEPS)/z3 && mkdir -p $(DEPS)/z3/lib
+	@lib=$$(ls /usr/lib/*/libz3.so 2>/dev/null | head -1); \
+	  if [ -z "$$lib" ]; then echo "no system libz3.so: apt-get install libz3-dev" >&2; exit 2; fi; \
+	  ln -s $$lib $(DEPS)/z3/lib/libz3.so; ln -s /usr/include $(DEPS)/z3/include
+	touch $@
+
+build: deps
+	$(CARGO) build $(PROFILE)
+
+demo: build
+	./target/release/stackstl synth problems/paper/double_integrator.toml
+
+fmt:
+	$(CARGO) fmt --all -- --check
+
+clippy: deps
+	$(CARGO) clippy $(PROFILE) --all-targets -- -D warnings
+
+test: deps fmt clippy
+	$(CARGO) test $(PROFILE)
+
+clean-deps:
+	rm -rf $(DEPS)

@@ -1,0 +1,276 @@
+//! Exact numbers: every constant of a problem, a plan, a trace or a certificate is a
+//! [`BigRational`], parsed straight from its text and printed canonically.
+//!
+//! Accepted text forms (DESIGN §4): integers (`-3`, `+7`), decimals with an optional
+//! exponent (`0.125`, `1.6e-7`, `.5`, `2.`), and fractions of such numbers (`1/8`,
+//! `-3/0.5`). Underscores between digits are allowed as in TOML (`1_000`).
+//! Printing is canonical: `"n"` for integers, `"p/q"` (lowest terms, `q > 0`) otherwise.
+
+use num_bigint::BigInt;
+use num_integer::Integer;
+use num_traits::{One, Signed, ToPrimitive, Zero};
+use thiserror::Error;
+
+/// The exact number type used everywhere.
+pub type Rat = num_rational::BigRational;
+
+/// Why a text is not an exact number.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum RationalError {
+    /// The text is empty (after trimming white space).
+    #[error("expected a number, found an empty string")]
+    Empty,
+    /// The text is not of one of the accepted forms.
+    #[error("expected a number (integer, decimal such as 0.125 or 1.6e-7, or fraction such as 1/8), found `{0}`")]
+    Malformed(String),
+    /// A fraction with a zero denominator.
+    #[error("division by zero in `{0}`")]
+    ZeroDenominator(String),
+    /// An exponent too large to be meant (|e| > 10000).
+    #[error("exponent out of range in `{0}` (at most 10000 in absolute value)")]
+    ExponentRange(String),
+    /// `inf` and `nan` are not numbers here.
+    #[error("`{0}` is not a finite number")]
+    NotFinite(String),
+}
+
+/// Largest exponent accepted in a decimal's `e` part; guards against `1e999999999`.
+const MAX_EXPONENT: i64 = 10_000;
+
+/// Parses an exact rational from text (see the module docs for the forms).
+pub fn parse_rational(text: &str) -> Result<Rat, RationalError> {
+    let t = text.trim();
+    if t.is_empty() {
+        return Err(RationalError::Empty);
+    }
+    let lower = t.to_ascii_lowercase();
+    let bare = lower.trim_start_matches(['+', '-']);
+    if bare == "inf" || bare == "nan" || bare == "infinity" {
+        return Err(RationalError::NotFinite(t.to_string()));
+    }
+    match t.split_once('/') {
+        Some((num, den)) => {
+            let n = parse_decimal(num.trim(), t)?;
+            let d = parse_decimal(den.trim(), t)?;
+            if d.is_zero() {
+                return Err(RationalError::ZeroDenominator(t.to_string()));
+            }
+            Ok(n / d)
+        }
+        None => parse_decimal(t, t),
+    }
+}
+
+/// Parses `[+-]digits[.digits][e[+-]digits]` exactly.
+fn parse_decimal(s: &str, whole: &str) -> Result<Rat, RationalError> {
+    let bad = || RationalError::Malformed(whole.to_string());
+    let (neg, rest) = match s.as_bytes().first() {
+        Some(b'-') => (true, &s[1..]),
+        Some(b'+') => (false, &s[1..]),
+        _ => (false, s),
+    };
+    let (mantissa, exponent) = match rest.find(['e', 'E']) {
+        Some(i) => (&rest[..i], Some(&rest[i + 1..])),
+        None => (rest, None),
+    };
+    let (int_part, frac_part) = match mantissa.split_once('.') {
+        Some((a, b)) => (a, b),
+        None => (mantissa, ""),
+    };
+    let int_digits = digits(int_part).ok_or_else(bad)?;
+    let frac_digits = digits(frac_part).ok_or_else(bad)?;
+    if int_digits.is_empty() && frac_digits.is_empty() {
+        return Err(bad());
+    }
+    let mut exp: i64 = 0;
+    if let Some(e) = exponent {
+        let (eneg, edigits) = match e.as_bytes().first() {
+            Some(b'-') => (true, &e[1..]),
+            Some(b'+') => (false, &e[1..]),
+            _ => (false, e),
+        };
+        let ed = digits(edigits).ok_or_else(bad)?;
+        if ed.is_empty() {
+            return Err(bad());
+        }
+        let v: i64 = ed
+            .parse::<i64>()
+            .ok()
+            .filter(|v| *v <= MAX_EXPONENT)
+            .ok_or_else(|| RationalError::ExponentRange(whole.to_string()))?;
+        exp = if eneg { -v } else { v };
+    }
+    let all = format!("{int_digits}{frac_digits}");
+    let mut n: BigInt = if all.is_empty() {
+        BigInt::zero()
+    } else {
+        all.parse().map_err(|_| bad())?
+    };
+    if neg {
+        n = -n;
+    }
+    let scale = exp - frac_digits.len() as i64;
+    let ten = BigInt::from(10u32);
+    let value = if scale >= 0 {
+        Rat::from_integer(n * num_traits::pow(ten, scale as usize))
+    } else {
+        Rat::new(n, num_traits::pow(ten, (-scale) as usize))
+    };
+    Ok(value)
+}
+
+/// The digits of `s` with TOML-style underscores removed, or `None` when `s` holds
+/// anything but ASCII digits and single underscores between digits.
+fn digits(s: &str) -> Option<String> {
+    let bytes = s.as_bytes();
+    let mut out = String::with_capacity(s.len());
+    for (i, &b) in bytes.iter().enumerate() {
+        match b {
+            b'0'..=b'9' => out.push(b as char),
+            b'_' if i > 0
+                && i + 1 < bytes.len()
+                && bytes[i - 1].is_ascii_digit()
+                && bytes[i + 1].is_ascii_digit() => {}
+            _ => return None,
+        }
+    }
+    Some(out)
+}
+
+/// Canonical text of a rational: `"n"` or `"p/q"` in lowest terms with `q > 0`.
+pub fn format_rational(r: &Rat) -> String {
+    if r.denom().is_one() {
+        r.numer().to_string()
+    } else {
+        format!("{}/{}", r.numer(), r.denom())
+    }
+}
+
+/// A short decimal rendering for humans (never used for decisions): `digits` places.
+pub fn approx_decimal(r: &Rat, digits: usize) -> String {
+    let neg = r.is_negative();
+    let a = r.abs();
+    let scale = num_traits::pow(BigInt::from(10u32), digits);
+    let scaled = (a * Rat::from_integer(scale.clone())).round().to_integer();
+    let (q, rem) = scaled.div_rem(&scale);
+    let sign = if neg && !(q.is_zero() && rem.is_zero()) {
+        "-"
+    } else {
+        ""
+    };
+    if digits == 0 {
+        format!("{sign}{q}")
+    } else {
+        format!("{sign}{q}.{:0>width$}", rem.to_string(), width = digits)
+    }
+}
+
+/// The exact rational value of a finite `f64` (every finite double is a dyadic rational).
+/// Returns `None` for NaN and infinities. Used to read floating-point solver output
+/// *as a candidate*: the value is then judged exactly.
+pub fn rational_from_f64(x: f64) -> Option<Rat> {
+    Rat::from_float(x)
+}
+
+/// An `f64` near `r`, for display and plotting only.
+pub fn to_f64(r: &Rat) -> f64 {
+    r.to_f64().unwrap_or(f64::NAN)
+}
+
+/// Builds `n/d` from machine integers (test and table convenience).
+pub fn rat(n: i64, d: i64) -> Rat {
+    Rat::new(BigInt::from(n), BigInt::from(d))
+}
+
+/// Builds the integer `n` as a rational.
+pub fn int(n: i64) -> Rat {
+    Rat::from_integer(BigInt::from(n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(s: &str) -> Rat {
+        parse_rational(s).unwrap()
+    }
+
+    #[test]
+    fn integers_decimals_fractions() {
+        assert_eq!(p("3"), int(3));
+        assert_eq!(p("-3"), int(-3));
+        assert_eq!(p("+7"), int(7));
+        assert_eq!(p("0.125"), rat(1, 8));
+        assert_eq!(p("1.6e-7"), rat(16, 100_000_000));
+        assert_eq!(p("1.6E+2"), int(160));
+        assert_eq!(p(".5"), rat(1, 2));
+        assert_eq!(p("2."), int(2));
+        assert_eq!(p("1/8"), rat(1, 8));
+        assert_eq!(p("-6/4"), rat(-3, 2));
+        assert_eq!(p("1/0.5"), int(2));
+        assert_eq!(p("1_000"), int(1000));
+        assert_eq!(p(" 0.01 "), rat(1, 100));
+        assert_eq!(p("-0.0"), int(0));
+    }
+
+    #[test]
+    fn huge_values_are_exact() {
+        let r = p("123456789012345678901234567890.5");
+        assert_eq!(format_rational(&r), "246913578024691357802469135781/2");
+        assert_eq!(
+            format_rational(&p("1e-30")),
+            format!("1/1{}", "0".repeat(30))
+        );
+    }
+
+    #[test]
+    fn rejects_malformed() {
+        for s in [
+            "", "abc", "1..2", "1e", "e5", "1/", "/2", "--1", "1_", "_1", "1__0", "0x10", "1 2",
+        ] {
+            assert!(parse_rational(s).is_err(), "{s:?} should be rejected");
+        }
+        assert!(matches!(
+            parse_rational("1/0"),
+            Err(RationalError::ZeroDenominator(_))
+        ));
+        assert!(matches!(
+            parse_rational("nan"),
+            Err(RationalError::NotFinite(_))
+        ));
+        assert!(matches!(
+            parse_rational("-inf"),
+            Err(RationalError::NotFinite(_))
+        ));
+        assert!(matches!(
+            parse_rational("1e99999"),
+            Err(RationalError::ExponentRange(_))
+        ));
+    }
+
+    #[test]
+    fn canonical_printing() {
+        assert_eq!(format_rational(&rat(2, 4)), "1/2");
+        assert_eq!(format_rational(&rat(3, -6)), "-1/2");
+        assert_eq!(format_rational(&int(-5)), "-5");
+        assert_eq!(format_rational(&int(0)), "0");
+        for s in ["1/3", "-7/2", "0", "42", "1/400"] {
+            assert_eq!(format_rational(&p(s)), s);
+        }
+    }
+
+    #[test]
+    fn f64_is_read_exactly() {
+        assert_eq!(rational_from_f64(0.5), Some(rat(1, 2)));
+        let tenth = rational_from_f64(0.1).unwrap();
+        assert_ne!(tenth, rat(1, 10), "0.1 as a double is not 1/10");
+        assert_eq!(rational_from_f64(f64::NAN), None);
+    }
+
+    #[test]
+    fn approx_rendering() {
+        assert_eq!(approx_decimal(&rat(607, 1600), 4), "0.3794");
+        assert_eq!(approx_decimal(&rat(-1, 3), 3), "-0.333");
+        assert_eq!(approx_decimal(&rat(-1, 100000), 2), "0.00");
+    }
+}

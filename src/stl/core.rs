@@ -1,0 +1,434 @@
+//! Resolution and desugaring: a surface [`Formula`] becomes a [`Core`] formula over
+//! indexed state variables (regions inlined; `->`, `<->`, `in` rewritten), and
+//! [`nnf`] pushes negations into the atoms.
+//!
+//! Desugaring choices (they fix the robustness of the sugar):
+//! `a -> b ≡ ¬a ∨ b`, `a <-> b ≡ (¬a ∨ b) ∧ (¬b ∨ a)`,
+//! `x in [lo, hi] ≡ x − lo ≥ 0 ∧ hi − x ≥ 0` (strict at a round bracket).
+//! Negation in NNF: `¬(μ ≥ 0) ≡ −μ > 0`, `¬(μ > 0) ≡ −μ ≥ 0`, De Morgan for ∧/∨,
+//! `¬F ≡ G¬`, `¬(a U b) ≡ ¬a R ¬b` — each preserves Boolean truth and robustness exactly.
+
+use std::collections::BTreeMap;
+
+use num_traits::{One, Zero};
+use thiserror::Error;
+
+use super::ast::{Formula, Interval, Kind, LinExpr};
+use crate::diag::Span;
+use crate::rational::Rat;
+
+/// An affine function of the state, `μ(x) = c·x + k`, dense over the state variables.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Affine {
+    /// One coefficient per state variable, in the problem's order.
+    pub coefs: Vec<Rat>,
+    /// The constant `k`.
+    pub constant: Rat,
+}
+
+impl Affine {
+    /// `μ(x)`, exactly.
+    pub fn eval(&self, x: &[Rat]) -> Rat {
+        let mut v = self.constant.clone();
+        for (c, xi) in self.coefs.iter().zip(x) {
+            if !c.is_zero() {
+                v += c * xi;
+            }
+        }
+        v
+    }
+    /// `−μ`.
+    pub fn neg(&self) -> Affine {
+        Affine {
+            coefs: self.coefs.iter().map(|c| -c).collect(),
+            constant: -&self.constant,
+        }
+    }
+    /// `μ − r` (the margin shift of DESIGN §3).
+    pub fn shifted(&self, r: &Rat) -> Affine {
+        Affine {
+            coefs: self.coefs.clone(),
+            constant: &self.constant - r,
+        }
+    }
+    /// Whether every coefficient is zero.
+    pub fn is_constant(&self) -> bool {
+        self.coefs.iter().all(Zero::is_zero)
+    }
+}
+
+/// A formula over indexed state variables, with the core operators only.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum Core {
+    /// Always true (robustness +∞).
+    True,
+    /// Always false (robustness −∞).
+    False,
+    /// `μ ≥ 0`, or `μ > 0` when `strict`.
+    Atom {
+        /// The affine function compared with zero.
+        mu: Affine,
+        /// Strict comparison.
+        strict: bool,
+    },
+    /// Negation.
+    Not(Box<Core>),
+    /// Conjunction (empty = true).
+    And(Vec<Core>),
+    /// Disjunction (empty = false).
+    Or(Vec<Core>),
+    /// `F[a,b]`
+    Eventually(Interval, Box<Core>),
+    /// `G[a,b]`
+    Always(Interval, Box<Core>),
+    /// `φ U[a,b] ψ` (the paper's inclusive until).
+    Until(Interval, Box<Core>, Box<Core>),
+    /// `φ R[a,b] ψ`, the dual of until.
+    Release(Interval, Box<Core>, Box<Core>),
+}
+
+impl Core {
+    /// The formula's horizon: how many steps past `t` its truth at `t` depends on.
+    pub fn horizon(&self) -> usize {
+        match self {
+            Core::True | Core::False | Core::Atom { .. } => 0,
+            Core::Not(f) => f.horizon(),
+            Core::And(fs) | Core::Or(fs) => fs.iter().map(Core::horizon).max().unwrap_or(0),
+            Core::Eventually(iv, f) | Core::Always(iv, f) => iv.b + f.horizon(),
+            Core::Until(iv, f, g) | Core::Release(iv, f, g) => iv.b + f.horizon().max(g.horizon()),
+        }
+    }
+
+    /// Number of nodes (a size measure for reports and limits).
+    pub fn size(&self) -> usize {
+        1 + match self {
+            Core::True | Core::False | Core::Atom { .. } => 0,
+            Core::Not(f) | Core::Eventually(_, f) | Core::Always(_, f) => f.size(),
+            Core::And(fs) | Core::Or(fs) => fs.iter().map(Core::size).sum(),
+            Core::Until(_, f, g) | Core::Release(_, f, g) => f.size() + g.size(),
+        }
+    }
+}
+
+/// A [`Core`] formula in negation normal form: no `Not` anywhere. Only [`nnf`] builds one.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Nnf(Core);
+
+impl Nnf {
+    /// The formula.
+    pub fn core(&self) -> &Core {
+        &self.0
+    }
+    /// `ρ(φ) ≥ r` as a Boolean formula: every atom `μ ⋈ 0` becomes `μ − r ≥ 0` —
+    /// exact for NNF (DESIGN §3), whatever the atom's own strictness.
+    pub fn with_margin(&self, r: &Rat) -> Nnf {
+        Nnf(shift(&self.0, r, false))
+    }
+    /// `ρ(φ) > r` as a Boolean formula: every atom becomes `μ − r > 0`.
+    pub fn with_strict_margin(&self, r: &Rat) -> Nnf {
+        Nnf(shift(&self.0, r, true))
+    }
+}
+
+fn shift(f: &Core, r: &Rat, strict: bool) -> Core {
+    let go = |g: &Core| shift(g, r, strict);
+    match f {
+        Core::True | Core::False | Core::Not(_) => f.clone(),
+        Core::Atom { mu, .. } => Core::Atom {
+            mu: mu.shifted(r),
+            strict,
+        },
+        Core::And(fs) => Core::And(fs.iter().map(go).collect()),
+        Core::Or(fs) => Core::Or(fs.iter().map(go).collect()),
+        Core::Eventually(iv, g) => Core::Eventually(*iv, Box::new(go(g))),
+        Core::Always(iv, g) => Core::Always(*iv, Box::new(go(g))),
+        Core::Until(iv, a, b) => Core::Until(*iv, Box::new(go(a)), Box::new(go(b))),
+        Core::Release(iv, a, b) => Core::Release(*iv, Box::new(go(a)), Box::new(go(b))),
+    }
+}
+
+impl std::ops::Deref for Nnf {
+    type Target = Core;
+    fn deref(&self) -> &Core {
+        &self.0
+    }
+}
+
+/// Negation normal form of a core formula.
+pub fn nnf(f: &Core) -> Nnf {
+    Nnf(push(f, false))
+}
+
+fn push(f: &Core, neg: bool) -> Core {
+    match (f, neg) {
+        (Core::True, false) | (Core::False, true) => Core::True,
+        (Core::True, true) | (Core::False, false) => Core::False,
+        (Core::Atom { mu, strict }, false) => Core::Atom {
+            mu: mu.clone(),
+            strict: *strict,
+        },
+        (Core::Atom { mu, strict }, true) => Core::Atom {
+            mu: mu.neg(),
+            strict: !*strict,
+        },
+        (Core::Not(g), _) => push(g, !neg),
+        (Core::And(fs), false) => Core::And(fs.iter().map(|g| push(g, false)).collect()),
+        (Core::And(fs), true) => Core::Or(fs.iter().map(|g| push(g, true)).collect()),
+        (Core::Or(fs), false) => Core::Or(fs.iter().map(|g| push(g, false)).collect()),
+        (Core::Or(fs), true) => Core::And(fs.iter().map(|g| push(g, true)).collect()),
+        (Core::Eventually(iv, g), false) => Core::Eventually(*iv, Box::new(push(g, false))),
+        (Core::Eventually(iv, g), true) => Core::Always(*iv, Box::new(push(g, true))),
+        (Core::Always(iv, g), false) => Core::Always(*iv, Box::new(push(g, false))),
+        (Core::Always(iv, g), true) => Core::Eventually(*iv, Box::new(push(g, true))),
+        (Core::Until(iv, a, b), false) => {
+            Core::Until(*iv, Box::new(push(a, false)), Box::new(push(b, false)))
+        }
+        (Core::Until(iv, a, b), true) => {
+            Core::Release(*iv, Box::new(push(a, true)), Box::new(push(b, true)))
+        }
+        (Core::Release(iv, a, b), false) => {
+            Core::Release(*iv, Box::new(push(a, false)), Box::new(push(b, false)))
+        }
+        (Core::Release(iv, a, b), true) => {
+            Core::Until(*iv, Box::new(push(a, true)), Box::new(push(b, true)))
+        }
+    }
+}
+
+/// What names mean while resolving: the state variables and the named regions.
+#[derive(Debug, Clone, Default)]
+pub struct Scope {
+    /// State variable names, in the problem's order.
+    pub vars: Vec<String>,
+    /// Named regions (already parsed).
+    pub regions: BTreeMap<String, Formula>,
+}
+
+/// Why a formula does not resolve.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum ResolveErrorKind {
+    /// A variable that is not a state variable.
+    #[error("unknown variable `{name}`; expected one of the state variables: {known}")]
+    UnknownVariable {
+        /// The name written.
+        name: String,
+        /// The state variables, comma separated.
+        known: String,
+    },
+    /// A region name that the problem does not define.
+    #[error("unknown region `{name}`; defined regions: {known}")]
+    UnknownRegion {
+        /// The name written.
+        name: String,
+        /// The defined regions, comma separated.
+        known: String,
+    },
+    /// Regions that refer to each other in a cycle.
+    #[error("regions refer to each other in a cycle: {0}")]
+    Cycle(String),
+    /// `x in [lo, hi]` with `lo > hi` (or an empty open range).
+    #[error("empty range: {0}")]
+    EmptyRange(String),
+}
+
+/// A resolution error: what, where (span in the text it was written in), and in which
+/// region's text (`None`: the formula itself).
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("{kind}")]
+pub struct ResolveError {
+    /// What went wrong.
+    pub kind: ResolveErrorKind,
+    /// Where, in the text named by `region`.
+    pub span: Span,
+    /// The region whose text holds the span, or `None` for the formula being resolved.
+    pub region: Option<String>,
+}
+
+/// Resolves a surface formula against a scope: inlines regions, indexes variables,
+/// rewrites `->`, `<->` and `in` into the core operators.
+pub fn resolve(f: &Formula, scope: &Scope) -> Result<Core, ResolveError> {
+    let mut stack = Vec::new();
+    go(f, scope, &mut stack)
+}
+
+fn go(f: &Formula, scope: &Scope, stack: &mut Vec<String>) -> Result<Core, ResolveError> {
+    let here = |kind| ResolveError {
+        kind,
+        span: f.span,
+        region: stack.last().cloned(),
+    };
+    let sub = |g: &Formula, stack: &mut Vec<String>| go(g, scope, stack).map(Box::new);
+    Ok(match &f.kind {
+        Kind::True => Core::True,
+        Kind::False => Core::False,
+        Kind::Atom { expr, strict } => Core::Atom {
+            mu: affine(expr, scope).map_err(here)?,
+            strict: *strict,
+        },
+        Kind::In {
+            var,
+            lo,
+            hi,
+            lo_open,
+            hi_open,
+        } => {
+            if lo > hi || (lo == hi && (*lo_open || *hi_open)) {
+                return Err(here(ResolveErrorKind::EmptyRange(format!(
+                    "`{var}` cannot lie in {}{}, {}{}",
+                    if *lo_open { '(' } else { '[' },
+                    crate::rational::format_rational(lo),
+                    crate::rational::format_rational(hi),
+                    if *hi_open { ')' } else { ']' }
+                ))));
+            }
+            let x = affine(&LinExpr::var(var), scope).map_err(here)?;
+            let lower = Core::Atom {
+                mu: x.shifted(lo),
+                strict: *lo_open,
+            };
+            let upper = Core::Atom {
+                mu: x.neg().shifted(&-hi.clone()),
+                strict: *hi_open,
+            };
+            Core::And(vec![lower, upper])
+        }
+        Kind::Region(name) => {
+            let Some(body) = scope.regions.get(name) else {
+                return Err(here(ResolveErrorKind::UnknownRegion {
+                    name: name.clone(),
+                    known: list(scope.regions.keys()),
+                }));
+            };
+            if let Some(i) = stack.iter().position(|r| r == name) {
+                let mut path = stack[i..].to_vec();
+                path.push(name.clone());
+                return Err(here(ResolveErrorKind::Cycle(path.join(" -> "))));
+            }
+            stack.push(name.clone());
+            let r = go(body, scope, stack);
+            stack.pop();
+            r?
+        }
+        Kind::Not(g) => Core::Not(sub(g, stack)?),
+        Kind::And(a, b) => Core::And(vec![*sub(a, stack)?, *sub(b, stack)?]),
+        Kind::Or(a, b) => Core::Or(vec![*sub(a, stack)?, *sub(b, stack)?]),
+        Kind::Implies(a, b) => Core::Or(vec![Core::Not(sub(a, stack)?), *sub(b, stack)?]),
+        Kind::Iff(a, b) => {
+            let (a, b) = (sub(a, stack)?, sub(b, stack)?);
+            Core::And(vec![
+                Core::Or(vec![Core::Not(a.clone()), (*b).clone()]),
+                Core::Or(vec![Core::Not(b), *a]),
+            ])
+        }
+        Kind::Eventually(iv, g) => Core::Eventually(*iv, sub(g, stack)?),
+        Kind::Always(iv, g) => Core::Always(*iv, sub(g, stack)?),
+        Kind::Until(iv, a, b) => Core::Until(*iv, sub(a, stack)?, sub(b, stack)?),
+        Kind::Release(iv, a, b) => Core::Release(*iv, sub(a, stack)?, sub(b, stack)?),
+    })
+}
+
+fn affine(e: &LinExpr, scope: &Scope) -> Result<Affine, ResolveErrorKind> {
+    let mut coefs = vec![Rat::zero(); scope.vars.len()];
+    for (v, c) in &e.terms {
+        let Some(i) = scope.vars.iter().position(|s| s == v) else {
+            return Err(ResolveErrorKind::UnknownVariable {
+                name: v.clone(),
+                known: list(scope.vars.iter()),
+            });
+        };
+        coefs[i] = c.clone();
+    }
+    Ok(Affine {
+        coefs,
+        constant: e.constant.clone(),
+    })
+}
+
+fn list<'a>(names: impl Iterator<Item = &'a String>) -> String {
+    let v: Vec<&str> = names.map(String::as_str).collect();
+    if v.is_empty() {
+        "(none)".to_string()
+    } else {
+        v.join(", ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::parse;
+    use super::*;
+
+    fn scope() -> Scope {
+        let mut s = Scope {
+            vars: vec!["x".into(), "y".into()],
+            ..Scope::default()
+        };
+        for (n, t) in [
+            ("A", "x in [0, 1] & B"),
+            ("B", "y >= 2"),
+            ("C", "D"),
+            ("D", "C"),
+        ] {
+            s.regions.insert(n.into(), parse(t).unwrap());
+        }
+        s
+    }
+
+    #[test]
+    fn regions_inline_and_cycles_are_found() {
+        let s = scope();
+        let c = resolve(&parse("F[0,2] A").unwrap(), &s).unwrap();
+        assert_eq!(c.horizon(), 2);
+        let e = resolve(&parse("C").unwrap(), &s).unwrap_err();
+        assert!(
+            matches!(e.kind, ResolveErrorKind::Cycle(ref p) if p == "C -> D -> C"),
+            "{e}"
+        );
+        let e = resolve(&parse("Z & A").unwrap(), &s).unwrap_err();
+        assert!(matches!(e.kind, ResolveErrorKind::UnknownRegion { .. }));
+        let e = resolve(&parse("z >= 1").unwrap(), &s).unwrap_err();
+        assert!(matches!(e.kind, ResolveErrorKind::UnknownVariable { .. }));
+        assert_eq!(e.span, Span::new(0, 6));
+        let e = resolve(&parse("x in [2, 1]").unwrap(), &s).unwrap_err();
+        assert!(matches!(e.kind, ResolveErrorKind::EmptyRange(_)));
+    }
+
+    #[test]
+    fn error_inside_region_names_the_region() {
+        let mut s = scope();
+        s.regions.insert("E".into(), parse("q >= 1").unwrap());
+        let e = resolve(&parse("F[0,1] E").unwrap(), &s).unwrap_err();
+        assert_eq!(e.region.as_deref(), Some("E"));
+    }
+
+    #[test]
+    fn horizons() {
+        let s = scope();
+        let h = |t: &str| resolve(&parse(t).unwrap(), &s).unwrap().horizon();
+        assert_eq!(h("x >= 1"), 0);
+        assert_eq!(h("F[1,10] A & G[14,16] A & F[20,25] A"), 25);
+        assert_eq!(h("G[0,3] F[1,2] x >= 0"), 5);
+        assert_eq!(h("(F[0,4] B) U[1,3] B"), 7);
+    }
+
+    #[test]
+    fn nnf_has_no_negation() {
+        fn has_not(c: &Core) -> bool {
+            match c {
+                Core::Not(_) => true,
+                Core::True | Core::False | Core::Atom { .. } => false,
+                Core::And(fs) | Core::Or(fs) => fs.iter().any(has_not),
+                Core::Eventually(_, f) | Core::Always(_, f) => has_not(f),
+                Core::Until(_, a, b) | Core::Release(_, a, b) => has_not(a) || has_not(b),
+            }
+        }
+        let s = scope();
+        let c = resolve(
+            &parse("!(A U[0,2] !B) <-> !G[0,1] (x > 0 -> !(y >= 1))").unwrap(),
+            &s,
+        )
+        .unwrap();
+        assert!(has_not(&c));
+        assert!(!has_not(nnf(&c).core()));
+    }
+}

@@ -1,0 +1,20 @@
+//! Signal Temporal Logic: the located surface syntax ([`Formula`]), its parser and
+//! printer, the resolution/desugaring pass to the core form ([`Core`]), negation normal
+//! form ([`Nnf`]), and the exact Boolean and robustness semantics.
+//!
+//! Pipeline: text → [`parse`] → [`Formula`] (spans, region names, `in`, `→`, `↔`) →
+//! [`resolve`] (regions inlined, variables indexed, sugar removed) → [`Core`] →
+//! [`nnf`] → [`Nnf`] (negations only inside atoms, which is where they vanish:
+//! `¬(μ ≥ 0) ≡ −μ > 0`).
+
+mod ast;
+mod core;
+mod parser;
+mod printer;
+mod semantics;
+
+pub use self::ast::{Cmp, Formula, Interval, Kind, LinExpr};
+pub use self::core::{nnf, resolve, Affine, Core, Nnf, ResolveError, ResolveErrorKind, Scope};
+pub use self::parser::{parse, ParseError, ParseErrorKind};
+pub use self::printer::print;
+pub use self::semantics::{robustness, satisfied, Ext, TraceTooShort};
