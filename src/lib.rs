@@ -9,7 +9,14 @@
 //! [`rational`] → [`problem`] → [`stl`] → [`dynamics`] → (encoders, engines) → reports.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
+// Errors carry a located, rendered diagnostic; they are built once on a cold path, so their
+// size does not matter and boxing them would only add noise.
+#![allow(clippy::result_large_err)]
 
 pub mod diag;
+pub mod dynamics;
+pub mod io;
+pub mod problem;
 pub mod rational;
+pub mod report;
 pub mod stl;

@@ -10,7 +10,7 @@
 
 use std::collections::BTreeMap;
 
-use num_traits::{One, Zero};
+use num_traits::Zero;
 use thiserror::Error;
 
 use super::ast::{Formula, Interval, Kind, LinExpr};

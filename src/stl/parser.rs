@@ -147,9 +147,7 @@ fn tokenize(text: &str) -> Result<Vec<(Tok, Span)>, ParseError> {
             (Tok::BoxOp, 3)
         } else if two("[]") {
             (Tok::BoxOp, 2)
-        } else if two("->") {
-            (Tok::Implies, 2)
-        } else if two("=>") {
+        } else if two("->") || two("=>") {
             (Tok::Implies, 2)
         } else if two(">=") {
             (Tok::Ge, 2)
@@ -528,12 +526,10 @@ impl Parser {
                     Ok((f, close))
                 });
                 match as_formula {
-                    Ok((f, close)) if !self.continues_term() => {
-                        return Ok(Formula {
-                            kind: f.kind,
-                            span: start.join(close),
-                        })
-                    }
+                    Ok((f, close)) if !self.continues_term() => Ok(Formula {
+                        kind: f.kind,
+                        span: start.join(close),
+                    }),
                     Ok(_) => {
                         self.pos = save;
                         self.depth = depth;

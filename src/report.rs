@@ -1,0 +1,211 @@
+//! Human and machine (JSON) reports of the exact evaluations: `robustness` and
+//! `simulate`. Serialization types are kept apart from the internal ones; rationals
+//! are canonical strings.
+
+use serde::Serialize;
+
+use crate::dynamics::{self, Sequence, Trajectory};
+use crate::problem::Problem;
+use crate::rational::{approx_decimal, format_rational};
+use crate::stl::{self, Core, Ext, TraceTooShort};
+
+/// Which formula to evaluate.
+#[derive(Debug, Clone)]
+pub enum Target {
+    /// The leader's spec.
+    Leader,
+    /// The follower's spec.
+    Follower,
+    /// A formula given on the command line (text, resolved formula).
+    Formula(String, Core),
+}
+
+/// The result of `stackstl robustness`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RobustnessReport {
+    /// `leader`, `follower` or `formula`.
+    pub spec: String,
+    /// The formula's text.
+    pub formula: String,
+    /// The time it was evaluated at.
+    pub at: usize,
+    /// The formula's horizon (steps it looks ahead).
+    pub horizon: usize,
+    /// States in the trace.
+    pub trace_length: usize,
+    /// Boolean satisfaction.
+    pub satisfied: bool,
+    /// Exact robustness (`"p/q"`, or `"inf"` / `"-inf"`).
+    pub robustness: String,
+}
+
+fn ext_text(e: &Ext) -> String {
+    e.to_string()
+}
+
+fn ext_approx(e: &Ext) -> String {
+    match e {
+        Ext::Fin(r) => approx_decimal(r, 6),
+        other => other.to_string(),
+    }
+}
+
+/// Evaluates a target on a trace at time `at`.
+pub fn robustness(
+    p: &Problem,
+    trace: &Trajectory,
+    target: &Target,
+    at: usize,
+) -> Result<RobustnessReport, TraceTooShort> {
+    let (spec, text, core) = match target {
+        Target::Leader => ("leader", p.leader.text.clone(), &p.leader.core),
+        Target::Follower => ("follower", p.follower.text.clone(), &p.follower.core),
+        Target::Formula(t, c) => ("formula", t.clone(), c),
+    };
+    let satisfied = stl::satisfied(core, trace, at)?;
+    let rho = stl::robustness(core, trace, at)?;
+    Ok(RobustnessReport {
+        spec: spec.to_string(),
+        formula: text,
+        at,
+        horizon: core.horizon(),
+        trace_length: trace.len(),
+        satisfied,
+        robustness: ext_text(&rho),
+    })
+}
+
+impl RobustnessReport {
+    /// The human summary.
+    pub fn human(&self) -> String {
+        let approx = match crate::rational::parse_rational(&self.robustness) {
+            Ok(r) => format!(" (≈ {})", approx_decimal(&r, 6)),
+            Err(_) => String::new(),
+        };
+        format!(
+            "{} spec: {}\n  at t = {}: {}\n  robustness: {}{}\n",
+            self.spec,
+            self.formula,
+            self.at,
+            if self.satisfied {
+                "satisfied"
+            } else {
+                "violated"
+            },
+            self.robustness,
+            approx
+        )
+    }
+}
+
+/// Spec evaluation inside a simulation report.
+#[derive(Debug, Clone, Serialize)]
+pub struct SpecResult {
+    /// Boolean satisfaction at t = 0.
+    pub satisfied: bool,
+    /// Exact robustness at t = 0.
+    pub robustness: String,
+}
+
+/// The result of `stackstl simulate`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimulationReport {
+    /// State names.
+    pub state_names: Vec<String>,
+    /// `x[0..=N]`, exact.
+    pub states: Vec<Vec<String>>,
+    /// `uL[0..N]`.
+    pub leader: Vec<Vec<String>>,
+    /// `uF[0..N]`.
+    pub follower: Vec<Vec<String>>,
+    /// Where the follower sequence came from: `plan`, `file` or `fallback`.
+    pub follower_source: String,
+    /// Whether states `1..=N` stay in X and the inputs in their sets.
+    pub admissible: bool,
+    /// The first violation, if any.
+    pub violation: Option<String>,
+    /// The leader's spec on this trajectory.
+    pub leader_spec: SpecResult,
+    /// The follower's spec on this trajectory.
+    pub follower_spec: SpecResult,
+}
+
+fn strings(seq: &[Vec<crate::rational::Rat>]) -> Vec<Vec<String>> {
+    seq.iter()
+        .map(|v| v.iter().map(format_rational).collect())
+        .collect()
+}
+
+fn spec_result(core: &Core, traj: &Trajectory) -> SpecResult {
+    // Problems are validated so that every spec's horizon fits: these cannot fail.
+    let satisfied = stl::satisfied(core, traj, 0).unwrap_or(false);
+    let robustness =
+        stl::robustness(core, traj, 0).map_or_else(|e| e.to_string(), |r| ext_text(&r));
+    SpecResult {
+        satisfied,
+        robustness,
+    }
+}
+
+/// Simulates a play exactly and evaluates both specs.
+pub fn simulate(
+    p: &Problem,
+    leader: &Sequence,
+    follower: &Sequence,
+    follower_source: &str,
+) -> Result<SimulationReport, dynamics::ShapeError> {
+    let traj = dynamics::simulate(p, leader, follower)?;
+    let violation = dynamics::input_violation(&p.leader_set, leader)
+        .map(|v| format!("leader input {v}"))
+        .or_else(|| {
+            dynamics::input_violation(&p.follower_set, follower)
+                .map(|v| format!("follower input {v}"))
+        })
+        .or_else(|| dynamics::state_violation(p, &traj).map(|v| format!("state {v}")));
+    Ok(SimulationReport {
+        state_names: p.state.clone(),
+        states: strings(&traj),
+        leader: strings(leader),
+        follower: strings(follower),
+        follower_source: follower_source.to_string(),
+        admissible: violation.is_none(),
+        violation,
+        leader_spec: spec_result(&p.leader.core, &traj),
+        follower_spec: spec_result(&p.follower.core, &traj),
+    })
+}
+
+impl SimulationReport {
+    /// The human summary: a table of the trajectory and the verdicts.
+    pub fn human(&self) -> String {
+        let mut out = String::new();
+        out.push_str(&format!("{:>4}  {}\n", "t", self.state_names.join("  ")));
+        for (t, x) in self.states.iter().enumerate() {
+            out.push_str(&format!("{t:>4}  {}\n", x.join("  ")));
+        }
+        out.push_str(&format!("follower inputs: {}\n", self.follower_source));
+        match &self.violation {
+            None => out.push_str("admissible: yes\n"),
+            Some(v) => out.push_str(&format!("admissible: no ({v})\n")),
+        }
+        for (who, r) in [
+            ("leader", &self.leader_spec),
+            ("follower", &self.follower_spec),
+        ] {
+            let approx = crate::rational::parse_rational(&r.robustness)
+                .map(|v| format!(" (≈ {})", approx_decimal(&v, 6)))
+                .unwrap_or_default();
+            out.push_str(&format!(
+                "{who} spec: {}, robustness {}{approx}\n",
+                if r.satisfied { "satisfied" } else { "violated" },
+                r.robustness
+            ));
+        }
+        out
+    }
+}
+
+/// Approximate decimal of a robustness value, for tables.
+pub fn approx(e: &Ext) -> String {
+    ext_approx(e)
+}
