@@ -13,8 +13,11 @@
 // size does not matter and boxing them would only add noise.
 #![allow(clippy::result_large_err)]
 
+pub mod certificate;
 pub mod diag;
 pub mod dynamics;
+pub mod encode;
+pub mod game;
 pub mod io;
 pub mod problem;
 pub mod rational;

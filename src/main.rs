@@ -8,6 +8,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+use stackstl::certificate;
+use stackstl::game::{CheckOptions, Checker, FollowerModel, Verdict};
 use stackstl::io;
 use stackstl::problem::Problem;
 use stackstl::report::{self, Target};
@@ -29,8 +31,38 @@ enum Which {
     Follower,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum Follower {
+    /// Rational followers: best responses (the Stackelberg semantics).
+    Rational,
+    /// Every admissible follower sequence (classic robust synthesis).
+    Adversarial,
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Exact verdict for a given leader plan: cooperative / antagonistic / refuted.
+    Check {
+        /// The problem file (TOML).
+        problem: PathBuf,
+        /// The plan: JSON {"leader": [[...], ...]}.
+        plan: PathBuf,
+        /// Judge against rational (default) or adversarial followers.
+        #[arg(long, value_enum, default_value = "rational")]
+        follower: Follower,
+        /// Write the certificate here.
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+        /// Wall-clock limit in seconds (the verdict is then `unknown`, exit 3).
+        #[arg(long)]
+        timeout: Option<f64>,
+        /// Write every solver query as an SMT-LIB2 file into this folder.
+        #[arg(long)]
+        emit_smt2: Option<PathBuf>,
+        /// Print the certificate (JSON) instead of the summary.
+        #[arg(long)]
+        json: bool,
+    },
     /// Exact satisfaction and robustness of a state trace.
     Robustness {
         /// The problem file (TOML).
@@ -80,8 +112,61 @@ fn print_json<T: serde::Serialize>(v: &T) -> Result<(), BadInput> {
     Ok(())
 }
 
+fn timeout(t: Option<f64>) -> Result<Option<std::time::Duration>, BadInput> {
+    match t {
+        None => Ok(None),
+        Some(s) if s.is_finite() && s > 0.0 && s < 1e9 => {
+            Ok(Some(std::time::Duration::from_secs_f64(s)))
+        }
+        Some(s) => Err(BadInput(format!(
+            "error: --timeout must be a positive number of seconds, found {s}"
+        ))),
+    }
+}
+
+fn exit_code(v: Verdict) -> u8 {
+    match v {
+        Verdict::Cooperative | Verdict::Antagonistic | Verdict::Adversarial => 0,
+        Verdict::Refuted => 1,
+        Verdict::Unknown => 3,
+    }
+}
+
 fn run(cli: Cli) -> Result<u8, BadInput> {
     match cli.command {
+        Command::Check {
+            problem,
+            plan,
+            follower,
+            output,
+            timeout: t,
+            emit_smt2,
+            json,
+        } => {
+            let p = Problem::load(&problem)?;
+            let plan = io::load_plan(&plan)?;
+            let model = match follower {
+                Follower::Rational => FollowerModel::Rational,
+                Follower::Adversarial => FollowerModel::Adversarial,
+            };
+            let opts = CheckOptions {
+                follower: model,
+                timeout: timeout(t)?,
+                emit_smt2,
+            };
+            let r = Checker::new(&p).check(&plan.leader, &opts)?;
+            let cert = certificate::from_check(&p, &r, model, "check", 0);
+            if let Some(out) = output {
+                std::fs::write(&out, cert.to_json())
+                    .map_err(|e| format!("error: cannot write {}: {e}", out.display()))?;
+            }
+            if json {
+                print!("{}", cert.to_json());
+            } else {
+                print!("{}", report::check_summary(&p, &cert));
+            }
+            Ok(exit_code(r.verdict))
+        }
         Command::Robustness {
             problem,
             trace,

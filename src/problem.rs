@@ -841,6 +841,16 @@ impl Problem {
                 ));
             }
             let nnf = stl::nnf(&core);
+            if who == "leader" && nnf.is_constant() {
+                return Err(cx.err(
+                    ProblemErrorKind::Invalid(format!(
+                        "the leader spec is equivalent to `{}`: it constrains nothing a plan could change",
+                        if matches!(nnf.core(), Core::True) { "true" } else { "false" }
+                    )),
+                    s.span(),
+                    Some("write a leader spec that mentions the state, e.g. \"F[0,5] x >= 1\"".into()),
+                ));
+            }
             Ok(Spec {
                 text: s.get_ref().clone(),
                 formula,

@@ -209,3 +209,48 @@ impl SimulationReport {
 pub fn approx(e: &Ext) -> String {
     ext_approx(e)
 }
+
+/// The human summary of a certificate.
+pub fn check_summary(p: &Problem, c: &crate::certificate::Certificate) -> String {
+    let mut out = format!(
+        "problem: {} ({})\nverdict: {}\n  {}\n",
+        p.name, p.source.path, c.verdict, c.reason
+    );
+    if let Some(w) = &c.worst_case {
+        let approx = |s: &str| {
+            crate::rational::parse_rational(s)
+                .map(|v| format!(" (≈ {})", approx_decimal(&v, 6)))
+                .unwrap_or_default()
+        };
+        out.push_str(&format!(
+            "worst case over best responses:\n  leader robustness {}{}{}\n  effort {}{}\n  cost {}{}\n",
+            if w.attained { "" } else { "inf " },
+            w.leader_robustness,
+            approx(&w.leader_robustness),
+            w.effort,
+            approx(&w.effort),
+            w.cost,
+            approx(&w.cost)
+        ));
+    }
+    if c.follower_witness.is_some() {
+        out.push_str("follower witness: a successful response (in the certificate)\n");
+    }
+    if let Some(cx) = &c.counterexample {
+        out.push_str(&format!(
+            "counterexample follower sequence: {} steps (in the certificate)\n",
+            cx.len()
+        ));
+    }
+    out.push_str("claims:\n");
+    for cl in &c.claims {
+        out.push_str(&format!(
+            "  [{}] {} — {}\n",
+            if cl.holds { "ok" } else { "fails" },
+            cl.statement,
+            cl.method
+        ));
+    }
+    out.push_str(&format!("solver: {} {}\n", c.solver.name, c.solver.version));
+    out
+}

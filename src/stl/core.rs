@@ -119,6 +119,10 @@ impl Nnf {
     pub fn core(&self) -> &Core {
         &self.0
     }
+    /// Whether the formula is `true` or `false` (it then constrains nothing).
+    pub fn is_constant(&self) -> bool {
+        matches!(self.0, Core::True | Core::False)
+    }
     /// `ρ(φ) ≥ r` as a Boolean formula: every atom `μ ⋈ 0` becomes `μ − r ≥ 0` —
     /// exact for NNF (DESIGN §3), whatever the atom's own strictness.
     pub fn with_margin(&self, r: &Rat) -> Nnf {
@@ -154,9 +158,76 @@ impl std::ops::Deref for Nnf {
     }
 }
 
-/// Negation normal form of a core formula.
+/// Negation normal form of a core formula, with constants propagated away: the result
+/// is `True`, `False`, or a formula with no `True`/`False` inside (so its robustness is
+/// always finite). Both steps preserve Boolean truth and robustness exactly.
 pub fn nnf(f: &Core) -> Nnf {
-    Nnf(push(f, false))
+    Nnf(simplify(push(f, false)))
+}
+
+/// Constant propagation on an NNF formula. Besides the ∧/∨ and F/G identities it uses
+/// the inclusive until's: `a U[i,j] true ≡ G[0,i] a`, `a U false ≡ false`,
+/// `true U[i,j] b ≡ F[i,j] b`, `false U b ≡ false`, and their release duals
+/// `a R true ≡ true`, `a R[i,j] false ≡ F[0,i] a`, `true R b ≡ true`,
+/// `false R[i,j] b ≡ G[i,j] b`.
+fn simplify(f: Core) -> Core {
+    match f {
+        Core::And(fs) => {
+            let mut out = Vec::new();
+            for g in fs.into_iter().map(simplify) {
+                match g {
+                    Core::True => {}
+                    Core::False => return Core::False,
+                    Core::And(inner) => out.extend(inner),
+                    g => out.push(g),
+                }
+            }
+            match out.len() {
+                0 => Core::True,
+                1 => out.pop().unwrap_or(Core::True),
+                _ => Core::And(out),
+            }
+        }
+        Core::Or(fs) => {
+            let mut out = Vec::new();
+            for g in fs.into_iter().map(simplify) {
+                match g {
+                    Core::False => {}
+                    Core::True => return Core::True,
+                    Core::Or(inner) => out.extend(inner),
+                    g => out.push(g),
+                }
+            }
+            match out.len() {
+                0 => Core::False,
+                1 => out.pop().unwrap_or(Core::False),
+                _ => Core::Or(out),
+            }
+        }
+        Core::Eventually(iv, g) => match simplify(*g) {
+            c @ (Core::True | Core::False) => c,
+            g => Core::Eventually(iv, Box::new(g)),
+        },
+        Core::Always(iv, g) => match simplify(*g) {
+            c @ (Core::True | Core::False) => c,
+            g => Core::Always(iv, Box::new(g)),
+        },
+        Core::Until(iv, a, b) => match (simplify(*a), simplify(*b)) {
+            (_, Core::False) | (Core::False, _) => Core::False,
+            (Core::True, Core::True) => Core::True,
+            (a, Core::True) => Core::Always(Interval { a: 0, b: iv.a }, Box::new(a)),
+            (Core::True, b) => Core::Eventually(iv, Box::new(b)),
+            (a, b) => Core::Until(iv, Box::new(a), Box::new(b)),
+        },
+        Core::Release(iv, a, b) => match (simplify(*a), simplify(*b)) {
+            (_, Core::True) | (Core::True, _) => Core::True,
+            (Core::False, Core::False) => Core::False,
+            (a, Core::False) => Core::Eventually(Interval { a: 0, b: iv.a }, Box::new(a)),
+            (Core::False, b) => Core::Always(iv, Box::new(b)),
+            (a, b) => Core::Release(iv, Box::new(a), Box::new(b)),
+        },
+        other => other,
+    }
 }
 
 fn push(f: &Core, neg: bool) -> Core {

@@ -1,0 +1,521 @@
+//! STL + affine dynamics → Z3 terms over exact rational constants.
+//!
+//! States are *affine functions of the inputs* (the maps of [`crate::dynamics`]): for a
+//! fixed leader plan the leader's contribution folds into exact constants on our side,
+//! and each atom `μ(x[t]) ⋈ 0` becomes one linear (in)equality over the free input
+//! variables. (The alternative, state variables tied by equalities, is what the
+//! independent verifier in [`crate::verify`] uses; `stackstl bench` measures both.)
+//! Sub-formula-at-time terms are shared through a memo table.
+//!
+//! Every number reaches Z3 as a `BigRational` numeral; model values come back through
+//! [`numeral`], our own exact reader of Z3's numeral text (the crate's `as_rational`
+//! stops at `i64`).
+
+use std::collections::{BTreeMap, HashMap};
+
+use num_bigint::BigInt;
+use num_traits::{One, Zero};
+use z3::ast::{Bool, Real};
+use z3::Model;
+
+use crate::dynamics::{AffineMaps, Sequence};
+use crate::problem::{LinearSet, Problem};
+use crate::rational::Rat;
+use crate::stl::{Affine, Core, Nnf};
+
+/// An affine expression over encoder variables: `Σ cᵢ·vᵢ + k`.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Lin {
+    /// Coefficient per variable index (never zero).
+    pub terms: BTreeMap<usize, Rat>,
+    /// The constant.
+    pub constant: Rat,
+}
+
+impl Lin {
+    /// The constant `k`.
+    pub fn constant(k: Rat) -> Lin {
+        Lin {
+            terms: BTreeMap::new(),
+            constant: k,
+        }
+    }
+    /// The variable `v`.
+    pub fn var(v: usize) -> Lin {
+        let mut terms = BTreeMap::new();
+        terms.insert(v, Rat::one());
+        Lin {
+            terms,
+            constant: Rat::zero(),
+        }
+    }
+    /// `self += k·other`.
+    pub fn add_scaled(&mut self, other: &Lin, k: &Rat) {
+        if k.is_zero() {
+            return;
+        }
+        for (v, c) in &other.terms {
+            let e = self.terms.entry(*v).or_insert_with(Rat::zero);
+            *e += c * k;
+            if e.is_zero() {
+                self.terms.remove(v);
+            }
+        }
+        self.constant += &other.constant * k;
+    }
+}
+
+/// One input value: a known rational or an encoder variable.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Input {
+    /// Fixed.
+    Known(Rat),
+    /// Free: the index of an encoder variable.
+    Var(usize),
+}
+
+/// A grid of inputs, one row per time step.
+pub type Inputs = Vec<Vec<Input>>;
+
+/// A play whose states are affine in the encoder's variables.
+#[derive(Debug, Clone)]
+pub struct Play {
+    /// Leader inputs.
+    pub leader: Inputs,
+    /// Follower inputs.
+    pub follower: Inputs,
+    /// `x[t]` per time `0..=N`, per state coordinate.
+    pub states: Vec<Vec<Lin>>,
+}
+
+/// How atoms are shifted: none (Boolean semantics), or `μ − r ⋈ 0` for a margin `r`.
+#[derive(Debug, Clone)]
+pub enum Margin {
+    /// Each atom keeps its own strictness.
+    None,
+    /// `μ − r ≥ 0` (`strict = false`) or `μ − r > 0`.
+    Shift(Lin, bool),
+}
+
+/// The Z3 encoder of one problem.
+pub struct Encoder<'p> {
+    p: &'p Problem,
+    maps: AffineMaps,
+    vars: Vec<Real>,
+    names: Vec<String>,
+}
+
+impl std::fmt::Debug for Encoder<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Encoder({} vars)", self.vars.len())
+    }
+}
+
+impl<'p> Encoder<'p> {
+    /// An encoder for `p` (computes the affine maps once).
+    pub fn new(p: &'p Problem) -> Encoder<'p> {
+        Encoder {
+            p,
+            maps: AffineMaps::new(p),
+            vars: Vec::new(),
+            names: Vec::new(),
+        }
+    }
+
+    /// The problem.
+    pub fn problem(&self) -> &Problem {
+        self.p
+    }
+
+    /// A fresh real variable named `name` (names must be unique per encoder).
+    pub fn fresh(&mut self, name: String) -> usize {
+        self.vars.push(Real::new_const(name.as_str()));
+        self.names.push(name);
+        self.vars.len() - 1
+    }
+
+    /// The Z3 term of variable `v`.
+    pub fn var_term(&self, v: usize) -> &Real {
+        &self.vars[v]
+    }
+
+    /// A fresh follower sequence `prefix_t_j`.
+    pub fn fresh_follower(&mut self, prefix: &str) -> Inputs {
+        let names = self.p.follower_inputs.clone();
+        self.fresh_grid(prefix, &names)
+    }
+
+    /// A fresh leader sequence `prefix_t_j`.
+    pub fn fresh_leader(&mut self, prefix: &str) -> Inputs {
+        let names = self.p.leader_inputs.clone();
+        self.fresh_grid(prefix, &names)
+    }
+
+    fn fresh_grid(&mut self, prefix: &str, names: &[String]) -> Inputs {
+        (0..self.p.horizon)
+            .map(|t| {
+                names
+                    .iter()
+                    .map(|n| Input::Var(self.fresh(format!("{prefix}_{n}_{t}"))))
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// A known sequence as inputs.
+    pub fn known(seq: &Sequence) -> Inputs {
+        seq.iter()
+            .map(|u| u.iter().cloned().map(Input::Known).collect())
+            .collect()
+    }
+
+    /// The play of two input grids, its states affine in the variables.
+    pub fn play(&self, leader: Inputs, follower: Inputs) -> Play {
+        let n = self.p.n();
+        let lin = |i: &Input| match i {
+            Input::Known(r) => Lin::constant(r.clone()),
+            Input::Var(v) => Lin::var(*v),
+        };
+        let mut states = Vec::with_capacity(self.p.horizon + 1);
+        for t in 0..=self.p.horizon {
+            let mut x: Vec<Lin> = (0..n)
+                .map(|i| Lin::constant(self.maps.free[t][i].clone()))
+                .collect();
+            for s in 0..t {
+                let gl = self.maps.gamma_leader(t, s);
+                let gf = self.maps.gamma_follower(t, s);
+                for (i, xi) in x.iter_mut().enumerate() {
+                    for (j, u) in leader[s].iter().enumerate() {
+                        xi.add_scaled(&lin(u), &gl[(i, j)]);
+                    }
+                    for (j, u) in follower[s].iter().enumerate() {
+                        xi.add_scaled(&lin(u), &gf[(i, j)]);
+                    }
+                }
+            }
+            states.push(x);
+        }
+        Play {
+            leader,
+            follower,
+            states,
+        }
+    }
+
+    /// `μ(x[t])` as a linear expression.
+    pub fn atom_lin(&self, play: &Play, mu: &Affine, t: usize) -> Lin {
+        let mut out = Lin::constant(mu.constant.clone());
+        for (i, c) in mu.coefs.iter().enumerate() {
+            out.add_scaled(&play.states[t][i], c);
+        }
+        out
+    }
+
+    /// The Z3 term of a linear expression.
+    pub fn term(&self, e: &Lin) -> Real {
+        let mut parts: Vec<Real> = e
+            .terms
+            .iter()
+            .map(|(v, c)| {
+                if c.is_one() {
+                    self.vars[*v].clone()
+                } else {
+                    Real::mul(&[Real::from_big_rational(c), self.vars[*v].clone()])
+                }
+            })
+            .collect();
+        if !e.constant.is_zero() || parts.is_empty() {
+            parts.push(Real::from_big_rational(&e.constant));
+        }
+        if parts.len() == 1 {
+            parts
+                .pop()
+                .unwrap_or_else(|| Real::from_big_rational(&Rat::zero()))
+        } else {
+            Real::add(&parts)
+        }
+    }
+
+    /// `e ≥ 0` (or `e > 0`), decided on our side when `e` is constant.
+    pub fn compare(&self, e: &Lin, strict: bool) -> Bool {
+        if e.terms.is_empty() {
+            let holds = if strict {
+                e.constant > Rat::zero()
+            } else {
+                e.constant >= Rat::zero()
+            };
+            return Bool::from_bool(holds);
+        }
+        let mut lhs = e.clone();
+        let k = std::mem::take(&mut lhs.constant);
+        let rhs = Real::from_big_rational(&-k);
+        let l = self.term(&lhs);
+        if strict {
+            l.gt(&rhs)
+        } else {
+            l.ge(&rhs)
+        }
+    }
+
+    /// `(x, t) ⊨ f` (with atoms shifted by `margin`) as a Z3 formula.
+    pub fn formula(&self, play: &Play, f: &Nnf, t: usize, margin: &Margin) -> Bool {
+        let mut memo = HashMap::new();
+        self.go(play, f.core(), t, margin, &mut memo)
+    }
+
+    fn go(
+        &self,
+        play: &Play,
+        f: &Core,
+        t: usize,
+        margin: &Margin,
+        memo: &mut HashMap<(usize, usize), Bool>,
+    ) -> Bool {
+        let key = (f as *const Core as usize, t);
+        if let Some(b) = memo.get(&key) {
+            return b.clone();
+        }
+        let all = conjunction;
+        let any = disjunction;
+        let b = match f {
+            Core::True => Bool::from_bool(true),
+            Core::False => Bool::from_bool(false),
+            Core::Atom { mu, strict } => {
+                let mut e = self.atom_lin(play, mu, t);
+                match margin {
+                    Margin::None => self.compare(&e, *strict),
+                    Margin::Shift(r, s) => {
+                        e.add_scaled(r, &-Rat::one());
+                        self.compare(&e, *s)
+                    }
+                }
+            }
+            Core::Not(g) => self.go(play, g, t, margin, memo).not(),
+            Core::And(gs) => all(gs
+                .iter()
+                .map(|g| self.go(play, g, t, margin, memo))
+                .collect()),
+            Core::Or(gs) => any(gs
+                .iter()
+                .map(|g| self.go(play, g, t, margin, memo))
+                .collect()),
+            Core::Eventually(iv, g) => any((t + iv.a..=t + iv.b)
+                .map(|u| self.go(play, g, u, margin, memo))
+                .collect()),
+            Core::Always(iv, g) => all((t + iv.a..=t + iv.b)
+                .map(|u| self.go(play, g, u, margin, memo))
+                .collect()),
+            Core::Until(iv, a, g) => {
+                let mut opts = Vec::new();
+                for u in t + iv.a..=t + iv.b {
+                    let mut conj = vec![self.go(play, g, u, margin, memo)];
+                    conj.extend((t..=u).map(|v| self.go(play, a, v, margin, memo)));
+                    opts.push(all(conj));
+                }
+                any(opts)
+            }
+            Core::Release(iv, a, g) => {
+                let mut conds = Vec::new();
+                for u in t + iv.a..=t + iv.b {
+                    let mut disj = vec![self.go(play, g, u, margin, memo)];
+                    disj.extend((t..=u).map(|v| self.go(play, a, v, margin, memo)));
+                    conds.push(any(disj));
+                }
+                all(conds)
+            }
+        };
+        memo.insert(key, b.clone());
+        b
+    }
+
+    /// `v ∈ set` for one vector of linear expressions.
+    fn in_set(&self, set: &LinearSet, v: &[Lin]) -> Vec<Bool> {
+        let mut out = Vec::new();
+        for (i, x) in v.iter().enumerate() {
+            if let Some(lo) = &set.lower[i] {
+                let mut e = x.clone();
+                e.constant -= lo;
+                out.push(self.compare(&e, false));
+            }
+            if let Some(hi) = &set.upper[i] {
+                let mut e = Lin::constant(hi.clone());
+                e.add_scaled(x, &-Rat::one());
+                out.push(self.compare(&e, false));
+            }
+        }
+        for c in &set.constraints {
+            let mut e = Lin::constant(c.constant.clone());
+            for (a, x) in c.coefs.iter().zip(v) {
+                e.add_scaled(x, a);
+            }
+            out.push(self.compare(&e, c.strict));
+        }
+        out
+    }
+
+    /// Every input of a grid lies in its set.
+    pub fn inputs_in(&self, set: &LinearSet, grid: &Inputs) -> Bool {
+        let lin = |i: &Input| match i {
+            Input::Known(r) => Lin::constant(r.clone()),
+            Input::Var(v) => Lin::var(*v),
+        };
+        conjunction(
+            grid.iter()
+                .flat_map(|row| self.in_set(set, &row.iter().map(lin).collect::<Vec<_>>()))
+                .collect(),
+        )
+    }
+
+    /// The play is admissible: states `1..=N` in X (inputs are constrained separately).
+    pub fn admissible(&self, play: &Play) -> Bool {
+        conjunction(
+            (1..=self.p.horizon)
+                .flat_map(|t| self.in_set(&self.p.state_set, &play.states[t]))
+                .collect(),
+        )
+    }
+
+    /// The exact values of a grid in a model (variables the model leaves free read as 0).
+    pub fn values(&self, model: &Model, grid: &Inputs) -> Result<Sequence, String> {
+        grid.iter()
+            .map(|row| {
+                row.iter()
+                    .map(|i| match i {
+                        Input::Known(r) => Ok(r.clone()),
+                        Input::Var(v) => self.value(model, *v),
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// The exact value of one variable in a model.
+    pub fn value(&self, model: &Model, v: usize) -> Result<Rat, String> {
+        let t = model
+            .eval(&self.vars[v], true)
+            .ok_or_else(|| format!("the model has no value for {}", self.names[v]))?;
+        numeral(&t.to_string()).ok_or_else(|| {
+            format!(
+                "cannot read Z3's value `{t}` for {} as a rational",
+                self.names[v]
+            )
+        })
+    }
+}
+
+/// `⋀ bs` (true when empty).
+pub fn conjunction(mut bs: Vec<Bool>) -> Bool {
+    match bs.len() {
+        0 => Bool::from_bool(true),
+        1 => bs.pop().unwrap_or_else(|| Bool::from_bool(true)),
+        _ => Bool::and(&bs),
+    }
+}
+
+/// `⋁ bs` (false when empty).
+pub fn disjunction(mut bs: Vec<Bool>) -> Bool {
+    match bs.len() {
+        0 => Bool::from_bool(false),
+        1 => bs.pop().unwrap_or_else(|| Bool::from_bool(false)),
+        _ => Bool::or(&bs),
+    }
+}
+
+/// Reads a Z3 real numeral as printed (`3.0`, `(- 3.0)`, `(/ 1.0 3.0)`,
+/// `(- (/ 1.0 3.0))`, `(/ (- 1.0) 3.0)`), exactly and without size limits.
+/// `None` for anything else (e.g. an algebraic number `(root-obj …)`).
+pub fn numeral(text: &str) -> Option<Rat> {
+    let toks: Vec<String> = text
+        .replace('(', " ( ")
+        .replace(')', " ) ")
+        .split_whitespace()
+        .map(str::to_string)
+        .collect();
+    let mut pos = 0;
+    let v = sexpr(&toks, &mut pos, 0)?;
+    (pos == toks.len()).then_some(v)
+}
+
+fn sexpr(toks: &[String], pos: &mut usize, depth: usize) -> Option<Rat> {
+    if depth > 64 {
+        return None;
+    }
+    let tok = toks.get(*pos)?;
+    *pos += 1;
+    if tok != "(" {
+        return decimal(tok);
+    }
+    let op = toks.get(*pos)?.clone();
+    *pos += 1;
+    let mut args = Vec::new();
+    while toks.get(*pos)? != ")" {
+        args.push(sexpr(toks, pos, depth + 1)?);
+    }
+    *pos += 1;
+    match (op.as_str(), args.as_slice()) {
+        ("-", [a]) => Some(-a.clone()),
+        ("-", [a, rest @ ..]) => Some(rest.iter().fold(a.clone(), |acc, b| acc - b)),
+        ("+", _) => Some(args.iter().fold(Rat::zero(), |acc, b| acc + b)),
+        ("*", _) => Some(args.iter().fold(Rat::one(), |acc, b| acc * b)),
+        ("/", [a, b]) if !b.is_zero() => Some(a / b),
+        _ => None,
+    }
+}
+
+fn decimal(tok: &str) -> Option<Rat> {
+    if !tok.bytes().all(|b| b.is_ascii_digit() || b == b'.') || tok.is_empty() {
+        return None;
+    }
+    let (int, frac) = tok.split_once('.').unwrap_or((tok, ""));
+    let digits = format!("{int}{frac}");
+    let n: BigInt = digits.parse().ok()?;
+    let d = num_traits::pow(BigInt::from(10u32), frac.len());
+    Some(Rat::new(n, d))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rational::{int, parse_rational, rat};
+    use z3::{SatResult, Solver};
+
+    #[test]
+    fn numerals_by_hand() {
+        assert_eq!(numeral("3.0"), Some(int(3)));
+        assert_eq!(numeral("(- 3.0)"), Some(int(-3)));
+        assert_eq!(numeral("(/ 1.0 3.0)"), Some(rat(1, 3)));
+        assert_eq!(numeral("(- (/ 1.0 3.0))"), Some(rat(-1, 3)));
+        assert_eq!(numeral("(/ (- 1.0) 3.0)"), Some(rat(-1, 3)));
+        assert_eq!(numeral("0.25"), Some(rat(1, 4)));
+        assert_eq!(numeral("(root-obj (+ (^ x 2) (- 2)) 2)"), None);
+        assert_eq!(numeral("x"), None);
+        assert_eq!(numeral("(/ 1.0 0.0)"), None);
+    }
+
+    #[test]
+    fn model_values_beyond_i64_are_exact() {
+        let big =
+            parse_rational("123456789012345678901234567890123/98765432109876543210987").unwrap();
+        let tiny = parse_rational("-1/340282366920938463463374607431768211457").unwrap();
+        for value in [big, tiny, rat(7, 3), int(0)] {
+            let x = Real::new_const("x");
+            let s = Solver::new();
+            s.assert(x.eq(Real::from_big_rational(&value)));
+            assert_eq!(s.check(), SatResult::Sat);
+            let m = s.get_model().unwrap();
+            let got = numeral(&m.eval(&x, true).unwrap().to_string()).unwrap();
+            assert_eq!(got, value);
+        }
+        // and values Z3 computes itself: x = 1/3 * 10^30 / 7
+        let x = Real::new_const("y");
+        let s = Solver::new();
+        let k = Rat::from_integer(num_traits::pow(BigInt::from(10), 30));
+        s.assert(
+            Real::mul(&[Real::from_big_rational(&int(21)), x.clone()])
+                .eq(Real::from_big_rational(&k)),
+        );
+        assert_eq!(s.check(), SatResult::Sat);
+        let got = numeral(&s.get_model().unwrap().eval(&x, true).unwrap().to_string()).unwrap();
+        assert_eq!(got, k / int(21));
+    }
+}
