@@ -23,3 +23,4 @@ pub mod problem;
 pub mod rational;
 pub mod report;
 pub mod stl;
+pub mod verify;

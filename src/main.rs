@@ -13,6 +13,7 @@ use stackstl::game::{CheckOptions, Checker, FollowerModel, Verdict};
 use stackstl::io;
 use stackstl::problem::Problem;
 use stackstl::report::{self, Target};
+use stackstl::verify::{self, VerifyOptions};
 
 #[derive(Parser)]
 #[command(
@@ -60,6 +61,29 @@ enum Command {
         #[arg(long)]
         emit_smt2: Option<PathBuf>,
         /// Print the certificate (JSON) instead of the summary.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Independent re-check of a certificate against its problem.
+    Verify {
+        /// The certificate (JSON).
+        cert: PathBuf,
+        /// The problem file (default: the path recorded in the certificate).
+        #[arg(long)]
+        problem: Option<PathBuf>,
+        /// Also run cvc5 on every UNSAT claim (SMT-LIB2 files in --smt2-dir).
+        #[arg(long)]
+        second_opinion: bool,
+        /// Where to write the SMT-LIB2 files of the UNSAT claims.
+        #[arg(long)]
+        smt2_dir: Option<PathBuf>,
+        /// Write the certificate with the second opinions recorded (`confirmed_by`).
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+        /// Per-query time limit in seconds.
+        #[arg(long)]
+        timeout: Option<f64>,
+        /// Print JSON.
         #[arg(long)]
         json: bool,
     },
@@ -166,6 +190,54 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 print!("{}", report::check_summary(&p, &cert));
             }
             Ok(exit_code(r.verdict))
+        }
+        Command::Verify {
+            cert,
+            problem,
+            second_opinion,
+            smt2_dir,
+            output,
+            timeout: t,
+            json,
+        } => {
+            let mut c = verify::load_certificate(&cert)?;
+            let path = match problem {
+                Some(p) => p,
+                None => {
+                    let recorded = PathBuf::from(&c.problem.path);
+                    let beside = cert.parent().map(|d| d.join(&recorded));
+                    match beside {
+                        Some(b) if !recorded.exists() && b.exists() => b,
+                        _ => recorded,
+                    }
+                }
+            };
+            let p = Problem::load(&path)?;
+            let opts = VerifyOptions {
+                second_opinion,
+                smt2_dir,
+                timeout: timeout(t)?,
+            };
+            let v = verify::verify(&p, &c, &opts);
+            if let Some(out) = output {
+                for (claim, check) in c.claims.iter_mut().zip(&v.claims) {
+                    claim.confirmed_by.clone_from(&check.confirmed_by);
+                }
+                std::fs::write(&out, c.to_json())
+                    .map_err(|e| format!("error: cannot write {}: {e}", out.display()))?;
+            }
+            if json {
+                print_json(&report::verification_json(&v))?;
+            } else {
+                print!("{}", report::verification_summary(&v));
+            }
+            Ok(if !v.accepted() {
+                1
+            } else if v.verdict == "unknown" {
+                3
+            } else {
+                0
+            })
         }
         Command::Robustness {
             problem,

@@ -254,3 +254,75 @@ pub fn check_summary(p: &Problem, c: &crate::certificate::Certificate) -> String
     out.push_str(&format!("solver: {} {}\n", c.solver.name, c.solver.version));
     out
 }
+
+/// The machine form of a verification.
+#[derive(Debug, Clone, Serialize)]
+pub struct VerificationOut {
+    /// Whether the certificate is accepted.
+    pub accepted: bool,
+    /// Its verdict.
+    pub verdict: String,
+    /// Per claim: id, agrees, note, confirmations.
+    pub claims: Vec<VerifiedClaim>,
+    /// Problems with the certificate as a whole.
+    pub problems: Vec<String>,
+}
+
+/// One re-checked claim.
+#[derive(Debug, Clone, Serialize)]
+pub struct VerifiedClaim {
+    /// The claim id.
+    pub claim: String,
+    /// Whether the re-check agrees with the certificate.
+    pub ok: bool,
+    /// What the re-check found.
+    pub note: String,
+    /// Second solvers that confirmed it.
+    pub confirmed_by: Vec<String>,
+}
+
+/// The machine form of a verification.
+pub fn verification_json(v: &crate::verify::Verification) -> VerificationOut {
+    VerificationOut {
+        accepted: v.accepted(),
+        verdict: v.verdict.clone(),
+        claims: v
+            .claims
+            .iter()
+            .map(|c| VerifiedClaim {
+                claim: c.claim.clone(),
+                ok: c.ok,
+                note: c.note.clone(),
+                confirmed_by: c.confirmed_by.clone(),
+            })
+            .collect(),
+        problems: v.problems.clone(),
+    }
+}
+
+/// The human summary of a verification.
+pub fn verification_summary(v: &crate::verify::Verification) -> String {
+    let mut out = format!(
+        "certificate {} (verdict: {})\n",
+        if v.accepted() { "ACCEPTED" } else { "REJECTED" },
+        v.verdict
+    );
+    for c in &v.claims {
+        let conf = if c.confirmed_by.is_empty() {
+            String::new()
+        } else {
+            format!(" [confirmed by {}]", c.confirmed_by.join(", "))
+        };
+        out.push_str(&format!(
+            "  [{}] {}: {}{}\n",
+            if c.ok { "ok" } else { "REJECTED" },
+            c.claim,
+            c.note,
+            conf
+        ));
+    }
+    for p in &v.problems {
+        out.push_str(&format!("  [REJECTED] {p}\n"));
+    }
+    out
+}

@@ -1,0 +1,814 @@
+//! The independent re-check of a certificate (`stackstl verify`).
+//!
+//! It shares nothing with the checker but the problem loader and the exact semantics:
+//! every witness, counterexample and fallback is replayed in rationals, and every UNSAT
+//! claim is re-derived with a fresh Z3 solver and a *different encoding* — states as
+//! variables tied by the dynamics' equalities (not affine substitution), formulas
+//! encoded straight from the core syntax with negation (not from NNF), and robustness
+//! bounds from the recursive definition `ρ(φ) ≥ v` / `ρ(φ) > v` (not from the margin
+//! shift of atoms). Optionally each UNSAT query is also written as SMT-LIB2 and handed to
+//! `cvc5` for a second opinion.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+use num_traits::Zero;
+use z3::ast::{Bool, Real};
+use z3::{SatResult, Solver};
+
+use crate::certificate::{rat_in, seq_in, Certificate, ClaimOut, FORMAT};
+use crate::dynamics::{self, Sequence};
+use crate::game::{cost, effort};
+use crate::problem::{LinearSet, Problem};
+use crate::rational::{format_rational, Rat};
+use crate::stl::{self, Affine, Core, Ext};
+
+/// The outcome of one claim's re-check.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ClaimCheck {
+    /// The claim's identifier.
+    pub claim: String,
+    /// Whether the re-check agrees with the certificate.
+    pub ok: bool,
+    /// What was found.
+    pub note: String,
+    /// Second solvers that confirmed it (with `--second-opinion`).
+    pub confirmed_by: Vec<String>,
+}
+
+/// The outcome of verifying a certificate.
+#[derive(Debug, Clone)]
+pub struct Verification {
+    /// Every claim re-checked, in certificate order.
+    pub claims: Vec<ClaimCheck>,
+    /// Problems with the certificate as a whole (verdict not supported, values inconsistent).
+    pub problems: Vec<String>,
+    /// The certificate's verdict.
+    pub verdict: String,
+}
+
+impl Verification {
+    /// Whether the certificate is accepted.
+    pub fn accepted(&self) -> bool {
+        self.problems.is_empty() && self.claims.iter().all(|c| c.ok)
+    }
+}
+
+/// Options of a verification.
+#[derive(Debug, Clone, Default)]
+pub struct VerifyOptions {
+    /// Run `cvc5` on every UNSAT claim.
+    pub second_opinion: bool,
+    /// Where to write the SMT-LIB2 files (default: a temporary folder).
+    pub smt2_dir: Option<PathBuf>,
+    /// Per-query time limit.
+    pub timeout: Option<Duration>,
+}
+
+/// The verifier's own encoding of a play: states are variables.
+struct Play {
+    facts: Vec<Bool>,
+    states: Vec<Vec<Real>>,
+}
+
+fn num(r: &Rat) -> Real {
+    Real::from_big_rational(r)
+}
+
+fn lin(coefs: &[Rat], xs: &[Real], constant: &Rat) -> Real {
+    let mut parts: Vec<Real> = coefs
+        .iter()
+        .zip(xs)
+        .filter(|(c, _)| !c.is_zero())
+        .map(|(c, x)| Real::mul(&[num(c), x.clone()]))
+        .collect();
+    parts.push(num(constant));
+    Real::add(&parts)
+}
+
+fn and(v: Vec<Bool>) -> Bool {
+    if v.is_empty() {
+        Bool::from_bool(true)
+    } else {
+        Bool::and(&v)
+    }
+}
+
+fn or(v: Vec<Bool>) -> Bool {
+    if v.is_empty() {
+        Bool::from_bool(false)
+    } else {
+        Bool::or(&v)
+    }
+}
+
+fn set_facts(set: &LinearSet, xs: &[Real], out: &mut Vec<Bool>) {
+    for (i, x) in xs.iter().enumerate() {
+        if let Some(lo) = &set.lower[i] {
+            out.push(x.ge(num(lo)));
+        }
+        if let Some(hi) = &set.upper[i] {
+            out.push(x.le(num(hi)));
+        }
+    }
+    for c in &set.constraints {
+        let e = lin(&c.coefs, xs, &c.constant);
+        out.push(if c.strict {
+            e.gt(num(&Rat::zero()))
+        } else {
+            e.ge(num(&Rat::zero()))
+        });
+    }
+}
+
+fn encode_play(p: &Problem, plan: &Sequence, tag: &str) -> Play {
+    let n = p.n();
+    let mut facts = Vec::new();
+    let uf: Vec<Vec<Real>> = (0..p.horizon)
+        .map(|t| {
+            (0..p.follower_inputs.len())
+                .map(|j| Real::new_const(format!("v{tag}_w{t}_{j}")))
+                .collect()
+        })
+        .collect();
+    let states: Vec<Vec<Real>> = (0..=p.horizon)
+        .map(|t| {
+            (0..n)
+                .map(|i| Real::new_const(format!("v{tag}_x{t}_{i}")))
+                .collect()
+        })
+        .collect();
+    for i in 0..n {
+        facts.push(states[0][i].eq(num(&p.initial[i])));
+    }
+    for t in 0..p.horizon {
+        set_facts(&p.follower_set, &uf[t], &mut facts);
+        for i in 0..n {
+            let mut parts: Vec<Real> = Vec::new();
+            for j in 0..n {
+                if !p.a[(i, j)].is_zero() {
+                    parts.push(Real::mul(&[num(&p.a[(i, j)]), states[t][j].clone()]));
+                }
+            }
+            let mut k = p.c[i].clone();
+            for (j, u) in plan[t].iter().enumerate() {
+                k += &p.b_leader[(i, j)] * u;
+            }
+            parts.push(num(&k));
+            for (j, w) in uf[t].iter().enumerate() {
+                if !p.b_follower[(i, j)].is_zero() {
+                    parts.push(Real::mul(&[num(&p.b_follower[(i, j)]), w.clone()]));
+                }
+            }
+            facts.push(states[t + 1][i].eq(Real::add(&parts)));
+        }
+        set_facts(&p.state_set, &states[t + 1], &mut facts);
+    }
+    Play { facts, states }
+}
+
+/// Encodes truth and robustness bounds straight from the definitions.
+struct Enc<'a> {
+    states: &'a [Vec<Real>],
+    memo: HashMap<(usize, usize, u8, Rat), Bool>,
+}
+
+impl Enc<'_> {
+    fn mu(&self, mu: &Affine, t: usize) -> Real {
+        lin(&mu.coefs, &self.states[t], &mu.constant)
+    }
+
+    /// `(x, t) ⊨ f`.
+    fn sat(&mut self, f: &Core, t: usize) -> Bool {
+        self.go(f, t, 0, &Rat::zero())
+    }
+
+    /// mode 0: truth; 1: `ρ(f, t) ≥ v`; 2: `ρ(f, t) > v`.
+    fn go(&mut self, f: &Core, t: usize, mode: u8, v: &Rat) -> Bool {
+        let key = (f as *const Core as usize, t, mode, v.clone());
+        if let Some(b) = self.memo.get(&key) {
+            return b.clone();
+        }
+        let b = match f {
+            Core::True => Bool::from_bool(true),
+            Core::False => Bool::from_bool(false),
+            Core::Atom { mu, strict } => {
+                let m = self.mu(mu, t);
+                match mode {
+                    0 if *strict => m.gt(num(&Rat::zero())),
+                    0 => m.ge(num(&Rat::zero())),
+                    1 => m.ge(num(v)),
+                    _ => m.gt(num(v)),
+                }
+            }
+            Core::Not(g) => match mode {
+                0 => self.go(g, t, 0, v).not(),
+                // ρ(¬g) ≥ v ⟺ ρ(g) ≤ −v ⟺ ¬(ρ(g) > −v)
+                1 => self.go(g, t, 2, &-v.clone()).not(),
+                // ρ(¬g) > v ⟺ ρ(g) < −v ⟺ ¬(ρ(g) ≥ −v)
+                _ => self.go(g, t, 1, &-v.clone()).not(),
+            },
+            Core::And(gs) => {
+                let bs = gs.iter().map(|g| self.go(g, t, mode, v)).collect();
+                and(bs)
+            }
+            Core::Or(gs) => {
+                let bs = gs.iter().map(|g| self.go(g, t, mode, v)).collect();
+                or(bs)
+            }
+            Core::Eventually(iv, g) => {
+                let bs = (t + iv.a..=t + iv.b)
+                    .map(|u| self.go(g, u, mode, v))
+                    .collect();
+                or(bs)
+            }
+            Core::Always(iv, g) => {
+                let bs = (t + iv.a..=t + iv.b)
+                    .map(|u| self.go(g, u, mode, v))
+                    .collect();
+                and(bs)
+            }
+            Core::Until(iv, a, g) => {
+                let mut opts = Vec::new();
+                for u in t + iv.a..=t + iv.b {
+                    let mut c = vec![self.go(g, u, mode, v)];
+                    for w in t..=u {
+                        c.push(self.go(a, w, mode, v));
+                    }
+                    opts.push(and(c));
+                }
+                or(opts)
+            }
+            Core::Release(iv, a, g) => {
+                let mut conds = Vec::new();
+                for u in t + iv.a..=t + iv.b {
+                    let mut d = vec![self.go(g, u, mode, v)];
+                    for w in t..=u {
+                        d.push(self.go(a, w, mode, v));
+                    }
+                    conds.push(or(d));
+                }
+                and(conds)
+            }
+        };
+        self.memo.insert(key, b.clone());
+        b
+    }
+}
+
+/// What one UNSAT claim asserts is impossible.
+enum Query {
+    /// successful ∧ ¬φL
+    SuccessfulBreaks,
+    /// successful ∧ ρ(φL) < v
+    SuccessfulBelow(Rat),
+    /// successful ∧ ρ(φL) ≤ v
+    SuccessfulAtMost(Rat),
+    /// successful
+    Successful,
+    /// admissible ∧ ¬φL
+    AdmissibleBreaks,
+    /// admissible ∧ ρ(φL) < v
+    AdmissibleBelow(Rat),
+    /// admissible ∧ ρ(φL) ≤ v
+    AdmissibleAtMost(Rat),
+}
+
+struct Verifier<'a> {
+    p: &'a Problem,
+    plan: Sequence,
+    opts: &'a VerifyOptions,
+    smt2_dir: PathBuf,
+    count: usize,
+}
+
+impl Verifier<'_> {
+    /// Re-derives an UNSAT claim; returns (holds, note, confirmations).
+    fn unsat(&mut self, q: Query) -> (bool, String, Vec<String>) {
+        self.count += 1;
+        let tag = self.count.to_string();
+        let play = encode_play(self.p, &self.plan, &tag);
+        let mut enc = Enc {
+            states: &play.states,
+            memo: HashMap::new(),
+        };
+        let mut facts = play.facts.clone();
+        let successful = matches!(
+            q,
+            Query::SuccessfulBreaks
+                | Query::SuccessfulBelow(_)
+                | Query::SuccessfulAtMost(_)
+                | Query::Successful
+        );
+        if successful {
+            facts.push(enc.sat(&self.p.follower.core, 0));
+        }
+        let leader = &self.p.leader.core;
+        match &q {
+            Query::SuccessfulBreaks | Query::AdmissibleBreaks => {
+                facts.push(enc.sat(leader, 0).not())
+            }
+            Query::SuccessfulBelow(v) | Query::AdmissibleBelow(v) => {
+                facts.push(enc.go(leader, 0, 1, v).not())
+            }
+            Query::SuccessfulAtMost(v) | Query::AdmissibleAtMost(v) => {
+                facts.push(enc.go(leader, 0, 2, v).not())
+            }
+            Query::Successful => {}
+        }
+        let s = Solver::new();
+        if let Some(t) = self.opts.timeout {
+            let mut prm = z3::Params::new();
+            prm.set_u32("timeout", t.as_millis().clamp(1, u32::MAX as u128) as u32);
+            s.set_params(&prm);
+        }
+        for f in &facts {
+            s.assert(f);
+        }
+        let mut confirmed = Vec::new();
+        let (holds, note) = match s.check() {
+            SatResult::Unsat => (
+                true,
+                "re-derived: fresh Z3 solver, state-variable encoding, UNSAT".to_string(),
+            ),
+            SatResult::Sat => (
+                false,
+                "a fresh solver finds the query SATISFIABLE: the claim is false".to_string(),
+            ),
+            SatResult::Unknown => (
+                false,
+                format!(
+                    "a fresh solver could not decide the query ({})",
+                    s.get_reason_unknown().unwrap_or_default()
+                ),
+            ),
+        };
+        if holds && self.opts.second_opinion {
+            match self.cvc5(&s, &tag) {
+                Ok(Some(v)) => confirmed.push(v),
+                Ok(None) => return (false, "cvc5 does not confirm UNSAT".into(), confirmed),
+                Err(e) => return (false, format!("cvc5 could not be run: {e}"), confirmed),
+            }
+        }
+        (holds, note, confirmed)
+    }
+
+    fn cvc5(&self, s: &Solver, tag: &str) -> Result<Option<String>, String> {
+        std::fs::create_dir_all(&self.smt2_dir).map_err(|e| e.to_string())?;
+        let path = self.smt2_dir.join(format!("claim-{tag}.smt2"));
+        std::fs::write(&path, format!("(set-logic QF_LRA)\n{}", s.to_smt2()))
+            .map_err(|e| e.to_string())?;
+        let out = Command::new("cvc5")
+            .arg("--lang=smt2")
+            .arg("--tlimit=600000")
+            .arg(&path)
+            .output()
+            .map_err(|e| format!("{e} (install it with `make deps`)"))?;
+        let text = String::from_utf8_lossy(&out.stdout);
+        if text.lines().any(|l| l.trim() == "unsat") {
+            Ok(Some(format!("cvc5 {}", cvc5_version())))
+        } else {
+            Ok(None)
+        }
+    }
+}
+
+/// The installed cvc5's version (`1.0.3`), or `unknown`.
+pub fn cvc5_version() -> String {
+    Command::new("cvc5")
+        .arg("--version")
+        .output()
+        .ok()
+        .and_then(|o| {
+            String::from_utf8_lossy(&o.stdout)
+                .split_whitespace()
+                .skip_while(|w| *w != "version")
+                .nth(1)
+                .map(str::to_string)
+        })
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// Replays a follower sequence: in U_F and admissible; the trajectory.
+fn admissible(p: &Problem, plan: &Sequence, uf: &Sequence) -> Result<dynamics::Trajectory, String> {
+    dynamics::check_shape(p, uf, "follower", &p.follower_inputs).map_err(|e| e.to_string())?;
+    if let Some(v) = dynamics::input_violation(&p.follower_set, uf) {
+        return Err(format!("follower input leaves U_F {v}"));
+    }
+    let traj = dynamics::simulate(p, plan, uf).map_err(|e| e.to_string())?;
+    if let Some(v) = dynamics::state_violation(p, &traj) {
+        return Err(format!("the play leaves X {v}"));
+    }
+    Ok(traj)
+}
+
+fn sat(f: &Core, traj: &dynamics::Trajectory) -> bool {
+    stl::satisfied(f, traj, 0).unwrap_or(false)
+}
+
+fn rho(f: &Core, traj: &dynamics::Trajectory) -> Option<Rat> {
+    match stl::robustness(f, traj, 0) {
+        Ok(Ext::Fin(r)) => Some(r),
+        _ => None,
+    }
+}
+
+/// Verifies a certificate against a problem.
+pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verification {
+    let mut problems = Vec::new();
+    let mut claims = Vec::new();
+    if cert.format != FORMAT {
+        problems.push(format!(
+            "unknown format `{}` (expected `{FORMAT}`)",
+            cert.format
+        ));
+    }
+    if cert.problem.sha256 != p.source.sha256 {
+        problems.push(format!(
+            "the problem file's SHA-256 is {}, the certificate was made for {}",
+            p.source.sha256, cert.problem.sha256
+        ));
+    }
+    let plan = match cert.leader_plan.as_deref().map(seq_in) {
+        Some(Some(s)) if dynamics::check_shape(p, &s, "leader", &p.leader_inputs).is_ok() => {
+            Some(s)
+        }
+        Some(_) => {
+            problems.push("the leader plan is malformed (shape or numbers)".into());
+            None
+        }
+        None => None,
+    };
+    let fallback_ok = seq_in(&cert.fallback).is_some_and(|f| f == p.fallback);
+    if !fallback_ok {
+        problems.push("the certificate's fallback is not the problem's".into());
+    }
+    let Some(plan) = plan else {
+        if !matches!(cert.verdict.as_str(), "no-plan" | "unknown") {
+            problems.push(format!(
+                "a `{}` certificate needs a leader plan",
+                cert.verdict
+            ));
+        }
+        return Verification {
+            claims,
+            problems,
+            verdict: cert.verdict.clone(),
+        };
+    };
+    let dir = opts.smt2_dir.clone().unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("stackstl-verify-{}", std::process::id()))
+    });
+    let mut v = Verifier {
+        p,
+        plan: plan.clone(),
+        opts,
+        smt2_dir: dir,
+        count: 0,
+    };
+    let seq = |s: &Option<Vec<Vec<String>>>| s.as_deref().and_then(seq_in);
+    let witness = seq(&cert.follower_witness);
+    let cx = seq(&cert.counterexample);
+    let worst_resp = cert.worst_case.as_ref().and_then(|w| seq(&w.response));
+    let fallback_traj = dynamics::simulate(p, &plan, &p.fallback).ok();
+
+    for c in &cert.claims {
+        let value = c.value.as_deref().and_then(rat_in);
+        let (ok, note, confirmed) = check_claim(
+            &mut v,
+            c,
+            value,
+            &plan,
+            &witness,
+            &cx,
+            &worst_resp,
+            &fallback_traj,
+        );
+        let agrees = ok == c.holds;
+        claims.push(ClaimCheck {
+            claim: c.claim.clone(),
+            ok: agrees,
+            note,
+            confirmed_by: confirmed,
+        });
+    }
+    let has = |id: &str| cert.claims.iter().any(|c| c.claim == id && c.holds);
+    let fails = |id: &str| cert.claims.iter().any(|c| c.claim == id && !c.holds);
+    let supported = match cert.verdict.as_str() {
+        "cooperative" => {
+            cert.follower_model == "rational"
+                && has("plan-in-bounds")
+                && has("fallback-admissible")
+                && has("witness-successful")
+                && witness.is_some()
+                && has("no-successful-response-breaks-leader")
+        }
+        "antagonistic" => {
+            cert.follower_model == "rational"
+                && has("plan-in-bounds")
+                && has("fallback-admissible")
+                && has("no-successful-response")
+                && has("fallback-satisfies-leader")
+        }
+        "adversarial" => {
+            cert.follower_model == "adversarial"
+                && has("plan-in-bounds")
+                && has("fallback-admissible")
+                && has("no-admissible-response-breaks-leader")
+        }
+        "refuted" => {
+            fails("plan-in-bounds")
+                || fails("fallback-admissible")
+                || (has("counterexample-breaks-leader") && cx.is_some())
+                || (has("counterexample-admissible-breaks-leader") && cx.is_some())
+                || (has("no-successful-response") && has("fallback-breaks-leader"))
+        }
+        "unknown" => true,
+        other => {
+            problems.push(format!("unknown verdict `{other}`"));
+            true
+        }
+    };
+    if !supported {
+        problems.push(format!(
+            "the claims do not support the verdict `{}`",
+            cert.verdict
+        ));
+    }
+    if matches!(
+        cert.verdict.as_str(),
+        "cooperative" | "antagonistic" | "adversarial"
+    ) {
+        check_worst_case(p, cert, &plan, &mut problems);
+    } else if cert.verdict == "refuted" && cert.worst_case.is_some() {
+        problems.push("a refuted plan has no worst case".into());
+    }
+    if cert.verdict != "cooperative" && cert.follower_witness.is_some() && cert.verdict != "refuted"
+    {
+        problems.push("only cooperative (or refuted) certificates carry a follower witness".into());
+    }
+    Verification {
+        claims,
+        problems,
+        verdict: cert.verdict.clone(),
+    }
+}
+
+fn check_worst_case(p: &Problem, cert: &Certificate, plan: &Sequence, problems: &mut Vec<String>) {
+    let Some(w) = &cert.worst_case else {
+        problems.push("a certified plan needs its worst case".into());
+        return;
+    };
+    let (Some(r), Some(c), Some(e)) = (
+        rat_in(&w.leader_robustness),
+        rat_in(&w.cost),
+        rat_in(&w.effort),
+    ) else {
+        problems.push("the worst case has a malformed number".into());
+        return;
+    };
+    if e != effort(p.cost.norm, plan) {
+        problems.push(format!(
+            "the effort is {}, not {}",
+            format_rational(&effort(p.cost.norm, plan)),
+            w.effort
+        ));
+    }
+    if c != cost(p, plan, &r) {
+        problems.push(format!(
+            "the cost of robustness {} is {}, not {}",
+            w.leader_robustness,
+            format_rational(&cost(p, plan, &r)),
+            w.cost
+        ));
+    }
+    let value_claim = |ids: &[&str]| {
+        cert.claims.iter().any(|cl| {
+            ids.contains(&cl.claim.as_str())
+                && cl.holds
+                && cl.value.as_deref().and_then(rat_in) == Some(r.clone())
+        })
+    };
+    let backed = match cert.verdict.as_str() {
+        "antagonistic" => value_claim(&["fallback-satisfies-leader"]),
+        "cooperative" => {
+            value_claim(&["successful-robustness-at-least"])
+                && if w.attained {
+                    value_claim(&["worst-response-robustness"])
+                } else {
+                    value_claim(&["successful-robustness-above"])
+                }
+        }
+        _ => {
+            value_claim(&["admissible-robustness-at-least"])
+                && if w.attained {
+                    value_claim(&["worst-admissible-response-robustness"])
+                } else {
+                    value_claim(&["admissible-robustness-above"])
+                }
+        }
+    };
+    if !backed {
+        problems.push(format!(
+            "the worst-case robustness {} is not backed by matching claims",
+            w.leader_robustness
+        ));
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn check_claim(
+    v: &mut Verifier,
+    c: &ClaimOut,
+    value: Option<Rat>,
+    plan: &Sequence,
+    witness: &Option<Sequence>,
+    cx: &Option<Sequence>,
+    worst: &Option<Sequence>,
+    fallback_traj: &Option<dynamics::Trajectory>,
+) -> (bool, String, Vec<String>) {
+    let p = v.p;
+    let needs_value = || {
+        (
+            false,
+            "the claim has no (valid) value".to_string(),
+            Vec::new(),
+        )
+    };
+    let replay = |ok: bool, note: String| (ok, note, Vec::new());
+    let expect_method = |m: &str| c.method == m;
+    let id = c.claim.as_str();
+    let unsat_ids = [
+        "no-successful-response-breaks-leader",
+        "successful-robustness-at-least",
+        "successful-robustness-above",
+        "no-successful-response",
+        "no-admissible-response-breaks-leader",
+        "admissible-robustness-at-least",
+        "admissible-robustness-above",
+    ];
+    let method_ok = if unsat_ids.contains(&id) {
+        expect_method("z3-unsat")
+    } else {
+        expect_method("exact-replay")
+    };
+    if !method_ok {
+        return (
+            !c.holds,
+            format!("claim `{id}` cannot be backed by `{}`", c.method),
+            Vec::new(),
+        );
+    }
+    match id {
+        "plan-in-bounds" => {
+            let bad = dynamics::input_violation(&p.leader_set, plan);
+            replay(
+                bad.is_none(),
+                bad.map_or("replayed: the plan lies in U_L".into(), |b| {
+                    format!("the plan leaves U_L {b}")
+                }),
+            )
+        }
+        "fallback-admissible" => match fallback_traj {
+            Some(t) => {
+                let bad = dynamics::state_violation(p, t);
+                replay(
+                    bad.is_none(),
+                    bad.map_or("replayed: the fallback play stays in X".into(), |b| {
+                        format!("the fallback play leaves X {b}")
+                    }),
+                )
+            }
+            None => replay(false, "the fallback play cannot be simulated".into()),
+        },
+        "witness-successful" => match witness {
+            Some(w) => match admissible(p, plan, w) {
+                Ok(t) if sat(&p.follower.core, &t) => {
+                    replay(true, "replayed: admissible, follower spec holds".into())
+                }
+                Ok(_) => replay(
+                    false,
+                    "the witness does not satisfy the follower spec".into(),
+                ),
+                Err(e) => replay(false, format!("the witness is not admissible: {e}")),
+            },
+            None => replay(false, "no witness in the certificate".into()),
+        },
+        "counterexample-breaks-leader" | "counterexample-admissible-breaks-leader" => match cx {
+            Some(s) => match admissible(p, plan, s) {
+                Ok(t) => {
+                    let succ = id == "counterexample-admissible-breaks-leader"
+                        || sat(&p.follower.core, &t);
+                    let breaks = !sat(&p.leader.core, &t);
+                    replay(
+                        succ && breaks,
+                        format!(
+                            "replayed: follower spec {}, leader spec {}",
+                            if succ { "holds" } else { "fails" },
+                            if breaks { "fails" } else { "holds" }
+                        ),
+                    )
+                }
+                Err(e) => replay(false, format!("the counterexample is not admissible: {e}")),
+            },
+            None => replay(false, "no counterexample in the certificate".into()),
+        },
+        "worst-response-robustness" | "worst-admissible-response-robustness" => {
+            let Some(val) = value else {
+                return needs_value();
+            };
+            match worst {
+                Some(s) => match admissible(p, plan, s) {
+                    Ok(t) => {
+                        let member = id == "worst-admissible-response-robustness"
+                            || sat(&p.follower.core, &t);
+                        let r = rho(&p.leader.core, &t);
+                        replay(
+                            member && r.as_ref() == Some(&val),
+                            format!(
+                                "replayed: {} response, leader robustness {}",
+                                if member {
+                                    "a successful"
+                                } else {
+                                    "NOT a successful"
+                                },
+                                r.map_or("undefined".into(), |r| format_rational(&r))
+                            ),
+                        )
+                    }
+                    Err(e) => replay(
+                        false,
+                        format!("the worst-case response is not admissible: {e}"),
+                    ),
+                },
+                None => replay(false, "no worst-case response in the certificate".into()),
+            }
+        }
+        "fallback-satisfies-leader" | "fallback-breaks-leader" => match fallback_traj {
+            Some(t) => {
+                let s = sat(&p.leader.core, t);
+                if id == "fallback-breaks-leader" {
+                    replay(
+                        !s,
+                        format!(
+                            "replayed: the leader spec {}",
+                            if s { "holds" } else { "fails" }
+                        ),
+                    )
+                } else {
+                    let Some(val) = value else {
+                        return needs_value();
+                    };
+                    let r = rho(&p.leader.core, t);
+                    replay(
+                        s && r.as_ref() == Some(&val),
+                        format!(
+                            "replayed: leader spec {}, robustness {}",
+                            if s { "holds" } else { "fails" },
+                            r.map_or("undefined".into(), |r| format_rational(&r))
+                        ),
+                    )
+                }
+            }
+            None => replay(false, "the fallback play cannot be simulated".into()),
+        },
+        "no-successful-response-breaks-leader" => v.unsat(Query::SuccessfulBreaks),
+        "no-successful-response" => v.unsat(Query::Successful),
+        "no-admissible-response-breaks-leader" => v.unsat(Query::AdmissibleBreaks),
+        "successful-robustness-at-least" => match value {
+            Some(val) => v.unsat(Query::SuccessfulBelow(val)),
+            None => needs_value(),
+        },
+        "successful-robustness-above" => match value {
+            Some(val) => v.unsat(Query::SuccessfulAtMost(val)),
+            None => needs_value(),
+        },
+        "admissible-robustness-at-least" => match value {
+            Some(val) => v.unsat(Query::AdmissibleBelow(val)),
+            None => needs_value(),
+        },
+        "admissible-robustness-above" => match value {
+            Some(val) => v.unsat(Query::AdmissibleAtMost(val)),
+            None => needs_value(),
+        },
+        other => (!c.holds, format!("unknown claim `{other}`"), Vec::new()),
+    }
+}
+
+/// Reads a certificate file.
+pub fn load_certificate(path: &Path) -> Result<Certificate, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("error: cannot read {}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| {
+        format!(
+            "error: {} is not a stackstl certificate: {}\n  --> {}:{}:{}",
+            path.display(),
+            e,
+            path.display(),
+            e.line(),
+            e.column()
+        )
+    })
+}
