@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::cegis::{Kind, Outcome, Stop};
 use crate::dynamics::Sequence;
 use crate::game::{CheckResult, FollowerModel};
 use crate::problem::Problem;
@@ -46,6 +47,68 @@ pub struct Certificate {
     pub solver: SolverOut,
     /// Statistics (timings are redacted in snapshots).
     pub stats: StatsOut,
+    /// Synthesis only: whether the plan is certified (false: the best plan so far of an
+    /// interrupted run, *uncertified*).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certified: Option<bool>,
+    /// Synthesis only: whether the plan is proven optimal for its kind.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimal: Option<bool>,
+    /// Synthesis only: the proven lower bound on the cost of every plan of this kind.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cost_bound: Option<String>,
+    /// Synthesis only: the CEGIS history.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub history: Vec<IterationOut>,
+    /// `--solution auto`: each kind's own result.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alternatives: Option<Alternatives>,
+}
+
+/// One CEGIS iteration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IterationOut {
+    /// The kind being synthesized.
+    pub kind: String,
+    /// 1-based.
+    pub iteration: usize,
+    /// Candidate follower sequences in the synthesis step.
+    pub candidates: usize,
+    /// The synthesis margin.
+    pub margin: Option<String>,
+    /// The synthesis objective: a lower bound on the cost of this kind's plans.
+    pub bound: Option<String>,
+    /// The certified worst-case cost of the iteration's plan, if certified.
+    pub certified: Option<String>,
+    /// What the counterexample broke, if one was found.
+    pub broke: Option<String>,
+}
+
+/// Both kinds' results under `--solution auto`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Alternatives {
+    /// The cooperative run.
+    pub cooperative: Alternative,
+    /// The antagonistic run.
+    pub antagonistic: Alternative,
+}
+
+/// One kind's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Alternative {
+    /// `cooperative | antagonistic | no-plan | unknown`.
+    pub verdict: String,
+    /// Its certified worst case (cost, robustness), if any.
+    pub worst_case: Option<WorstCaseOut>,
+    /// Whether proven optimal.
+    pub optimal: bool,
+    /// Iterations run.
+    pub iterations: usize,
+    /// Why it stopped.
+    pub stop: String,
 }
 
 /// The problem a certificate is about.
@@ -192,14 +255,7 @@ pub fn from_check(
         follower_witness: r.witness.as_ref().map(seq_out),
         fallback: seq_out(&p.fallback),
         counterexample: r.counterexample.as_ref().map(seq_out),
-        worst_case: r.worst_case.as_ref().map(|w| WorstCaseOut {
-            cost: format_rational(&w.cost),
-            leader_robustness: format_rational(&w.leader_robustness),
-            effort: format_rational(&w.effort),
-            attained: w.attained,
-            response: w.response.as_ref().map(seq_out),
-            upper: w.upper.as_ref().map(format_rational),
-        }),
+        worst_case: r.worst_case.as_ref().map(worst_out),
         counterexamples: Vec::new(),
         claims: r
             .claims
@@ -222,7 +278,221 @@ pub fn from_check(
             queries: r.queries,
             elapsed_ms: r.elapsed.as_millis() as u64,
         },
+        certified: None,
+        optimal: None,
+        cost_bound: None,
+        history: Vec::new(),
+        alternatives: None,
     }
+}
+
+fn worst_out(w: &crate::game::WorstCase) -> WorstCaseOut {
+    WorstCaseOut {
+        cost: format_rational(&w.cost),
+        leader_robustness: format_rational(&w.leader_robustness),
+        effort: format_rational(&w.effort),
+        attained: w.attained,
+        response: w.response.as_ref().map(seq_out),
+        upper: w.upper.as_ref().map(format_rational),
+    }
+}
+
+fn stop_text(s: &Stop) -> String {
+    match s {
+        Stop::Optimal => "optimal".into(),
+        Stop::NoPlan => "no-plan".into(),
+        Stop::Gap => "gap".into(),
+        Stop::IterationLimit => "iteration-limit".into(),
+        Stop::Timeout => "timeout".into(),
+        Stop::SolverUnknown(w) => format!("solver-unknown: {w}"),
+    }
+}
+
+fn alternative(o: &Outcome) -> Alternative {
+    Alternative {
+        verdict: match (&o.best, &o.stop) {
+            (Some(_), _) => o.kind.as_str().to_string(),
+            (None, Stop::NoPlan) => "no-plan".into(),
+            (None, _) => "unknown".into(),
+        },
+        worst_case: o
+            .best
+            .as_ref()
+            .and_then(|b| b.worst_case.as_ref())
+            .map(worst_out),
+        optimal: o.optimal(),
+        iterations: o.history.len(),
+        stop: stop_text(&o.stop),
+    }
+}
+
+fn history(outcomes: &[&Outcome]) -> Vec<IterationOut> {
+    outcomes
+        .iter()
+        .flat_map(|o| {
+            o.history.iter().map(|it| IterationOut {
+                kind: o.kind.as_str().to_string(),
+                iteration: it.index,
+                candidates: it.candidates,
+                margin: it.margin.as_ref().map(format_rational),
+                bound: it.bound.as_ref().map(format_rational),
+                certified: it.certified.as_ref().map(format_rational),
+                broke: it
+                    .counterexample
+                    .as_ref()
+                    .map(|(_, b)| b.as_str().to_string()),
+            })
+        })
+        .collect()
+}
+
+/// The certificate of a synthesis run: `chosen` is the outcome whose plan is returned
+/// (the cheaper certified one under `auto`); `all` are every kind's outcomes (in order).
+pub fn from_synthesis(
+    p: &Problem,
+    all: &[&Outcome],
+    samples: &[Sequence],
+    auto: bool,
+    elapsed_ms: u64,
+) -> Certificate {
+    let certified: Vec<&&Outcome> = all.iter().filter(|o| o.best.is_some()).collect();
+    let chosen = certified
+        .iter()
+        .min_by(|a, b| {
+            let cost = |o: &Outcome| {
+                o.best
+                    .as_ref()
+                    .and_then(|r| r.worst_case.as_ref())
+                    .map(|w| w.cost.clone())
+            };
+            cost(a).cmp(&cost(b))
+        })
+        .copied()
+        .copied();
+    let follower = if all.iter().any(|o| o.kind == Kind::Adversarial) {
+        FollowerModel::Adversarial
+    } else {
+        FollowerModel::Rational
+    };
+    let iterations: usize = all.iter().map(|o| o.history.len()).sum();
+    let mut counterexamples: Vec<CounterexampleOut> = samples
+        .iter()
+        .map(|s| CounterexampleOut {
+            iteration: 0,
+            follower: seq_out(s),
+            broke: "initial-sample".into(),
+        })
+        .collect();
+    for o in all {
+        for (i, c, b) in &o.counterexamples {
+            counterexamples.push(CounterexampleOut {
+                iteration: *i,
+                follower: seq_out(c),
+                broke: format!("{}:{}", o.kind.as_str(), b.as_str()),
+            });
+        }
+    }
+    let mut cert = match chosen {
+        Some(o) => {
+            let r = o
+                .best
+                .as_ref()
+                .expect("chosen outcomes have a certified plan");
+            let mut c = from_check(p, r, follower, "cegis", iterations);
+            c.certified = Some(true);
+            c.optimal = Some(o.optimal());
+            c.cost_bound = o.proven_bound.as_ref().map(format_rational);
+            c
+        }
+        None => {
+            let proven_none = all.iter().all(|o| o.stop == Stop::NoPlan);
+            let last = all.iter().rev().find_map(|o| o.last_plan.clone());
+            let kinds: Vec<&str> = all.iter().map(|o| o.kind.as_str()).collect();
+            Certificate {
+                format: FORMAT.to_string(),
+                verdict: if proven_none { "no-plan" } else { "unknown" }.to_string(),
+                reason: if proven_none {
+                    format!(
+                        "no {} plan exists: each synthesis relaxation is infeasible",
+                        kinds.join(" or ")
+                    )
+                } else {
+                    format!(
+                        "no plan was certified ({}); the last plan synthesized is uncertified",
+                        all.iter()
+                            .map(|o| format!("{}: {}", o.kind.as_str(), stop_text(&o.stop)))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                },
+                problem: ProblemRef {
+                    name: p.name.clone(),
+                    path: p.source.path.clone(),
+                    sha256: p.source.sha256.clone(),
+                },
+                engine: "cegis".into(),
+                follower_model: if follower == FollowerModel::Adversarial {
+                    "adversarial"
+                } else {
+                    "rational"
+                }
+                .into(),
+                leader_plan: if proven_none {
+                    None
+                } else {
+                    last.as_ref().map(seq_out)
+                },
+                follower_witness: None,
+                fallback: seq_out(&p.fallback),
+                counterexample: None,
+                worst_case: None,
+                counterexamples: Vec::new(),
+                claims: if proven_none {
+                    all.iter()
+                        .map(|o| ClaimOut {
+                            claim: format!("no-{}-plan", o.kind.as_str()),
+                            statement: format!(
+                                "no {} plan exists: the synthesis relaxation over the recorded candidate follower sequences is infeasible",
+                                o.kind.as_str()
+                            ),
+                            value: None,
+                            method: "z3-unsat".into(),
+                            holds: true,
+                            confirmed_by: Vec::new(),
+                        })
+                        .collect()
+                } else {
+                    Vec::new()
+                },
+                solver: SolverOut {
+                    name: "z3".into(),
+                    version: z3_version(),
+                },
+                stats: StatsOut {
+                    iterations,
+                    queries: 0,
+                    elapsed_ms,
+                },
+                certified: Some(false),
+                optimal: None,
+                cost_bound: None,
+                history: Vec::new(),
+                alternatives: None,
+            }
+        }
+    };
+    cert.engine = "cegis".into();
+    cert.counterexamples = counterexamples;
+    cert.history = history(all);
+    cert.stats.iterations = iterations;
+    cert.stats.elapsed_ms = elapsed_ms;
+    if auto && all.len() == 2 {
+        cert.alternatives = Some(Alternatives {
+            cooperative: alternative(all[0]),
+            antagonistic: alternative(all[1]),
+        });
+    }
+    cert
 }
 
 impl Certificate {

@@ -103,6 +103,8 @@ pub struct Encoder<'p> {
     maps: AffineMaps,
     vars: Vec<Real>,
     names: Vec<String>,
+    /// Every (in)equality built so far, for [`Encoder::atoms`].
+    atoms: std::cell::RefCell<Vec<Bool>>,
 }
 
 impl std::fmt::Debug for Encoder<'_> {
@@ -119,6 +121,7 @@ impl<'p> Encoder<'p> {
             maps: AffineMaps::new(p),
             vars: Vec::new(),
             names: Vec::new(),
+            atoms: std::cell::RefCell::new(Vec::new()),
         }
     }
 
@@ -250,11 +253,16 @@ impl<'p> Encoder<'p> {
         let k = std::mem::take(&mut lhs.constant);
         let rhs = Real::from_big_rational(&-k);
         let l = self.term(&lhs);
-        if strict {
-            l.gt(&rhs)
-        } else {
-            l.ge(&rhs)
-        }
+        let b = if strict { l.gt(&rhs) } else { l.ge(&rhs) };
+        self.atoms.borrow_mut().push(b.clone());
+        b
+    }
+
+    /// Every linear (in)equality the encoder has built. Fixing each to its truth value
+    /// in a model confines the variables to that model's polyhedral cell, inside which
+    /// every formula built from these atoms keeps its truth value.
+    pub fn atoms(&self) -> Vec<Bool> {
+        self.atoms.borrow().clone()
     }
 
     /// `(x, t) ⊨ f` (with atoms shifted by `margin`) as a Z3 formula.

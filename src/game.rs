@@ -192,6 +192,9 @@ pub struct Claim {
     pub holds: bool,
 }
 
+/// Builds a claim about a value.
+type ClaimFn = fn(Rat) -> ClaimKind;
+
 /// The certified worst case over the best responses.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct WorstCase {
@@ -493,9 +496,7 @@ impl<'p> Checker<'p> {
 
         // 2. Does a successful response exist?
         match cx.session.solve("successful-response", &cx.base)? {
-            Answer::Unknown(why) => {
-                return Ok(unknown(r, why, "does a successful response exist?"))
-            }
+            Answer::Unknown(why) => return unknown(r, why, "does a successful response exist?"),
             Answer::Sat(m) => {
                 let w = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
                 self.replay_successful(plan, &w)?;
@@ -535,11 +536,7 @@ impl<'p> Checker<'p> {
         q.push(breaks);
         match cx.session.solve("successful-breaks-leader", &q)? {
             Answer::Unknown(why) => {
-                return Ok(unknown(
-                    r,
-                    why,
-                    "does a successful response break the leader spec?",
-                ))
+                return unknown(r, why, "does a successful response break the leader spec?")
             }
             Answer::Sat(m) => {
                 let c = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
@@ -574,11 +571,11 @@ impl<'p> Checker<'p> {
         let mut q = cx.base.clone();
         q.push(breaks);
         match cx.session.solve("admissible-breaks-leader", &q)? {
-            Answer::Unknown(why) => Ok(unknown(
+            Answer::Unknown(why) => unknown(
                 r,
                 why,
                 "does an admissible follower sequence break the leader spec?",
-            )),
+            ),
             Answer::Sat(m) => {
                 let c = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
                 let traj = self.replay_admissible(plan, &c)?;
@@ -621,11 +618,7 @@ impl<'p> Checker<'p> {
         rational: bool,
     ) -> Result<(), CheckError> {
         let p = self.p;
-        let (at_least, above, attained_kind): (
-            fn(Rat) -> ClaimKind,
-            fn(Rat) -> ClaimKind,
-            fn(Rat) -> ClaimKind,
-        ) = if rational {
+        let (at_least, above, attained_kind): (ClaimFn, ClaimFn, ClaimFn) = if rational {
             (
                 ClaimKind::SuccessfulRobustnessAtLeast,
                 ClaimKind::SuccessfulRobustnessAbove,
@@ -660,7 +653,7 @@ impl<'p> Checker<'p> {
         };
         let r_term = cx.enc.var_term(rv).clone();
         let candidate = match cx.session.minimize(&closure, &r_term)? {
-            Answer::Unknown(why) => return Ok(worst_unknown(r, why)),
+            Answer::Unknown(why) => return worst_unknown(r, why),
             Answer::Unsat => return Err(CheckError::ModelReplay(
                 "the worst-case query over the closure is unsatisfiable although a response exists"
                     .into(),
@@ -694,7 +687,7 @@ impl<'p> Checker<'p> {
                 let mut q = cx.base.clone();
                 q.push(below(cx, &value, true));
                 match cx.session.solve("worst-case-lower-bound", &q)? {
-                    Answer::Unknown(why) => return Ok(worst_unknown(r, why)),
+                    Answer::Unknown(why) => return worst_unknown(r, why),
                     Answer::Unsat => {
                         r.claims.push(Claim {
                             kind: at_least(value.clone()),
@@ -735,22 +728,16 @@ impl<'p> Checker<'p> {
                     }
                 }
             }
-            return Ok(worst_unknown(
-                r,
-                "the optimizer's candidates did not converge".into(),
-            ));
+            return worst_unknown(r, "the optimizer's candidates did not converge".into());
         }
         // The closure's optimum is not attained by a member: an infimum candidate.
         let l = value;
         let mut q = cx.base.clone();
         q.push(below(cx, &l, true));
         match cx.session.solve("infimum-lower-bound", &q)? {
-            Answer::Unknown(why) => return Ok(worst_unknown(r, why)),
+            Answer::Unknown(why) => return worst_unknown(r, why),
             Answer::Sat(_) => {
-                return Ok(worst_unknown(
-                    r,
-                    "the closure bound is not a lower bound".into(),
-                ))
+                return worst_unknown(r, "the closure bound is not a lower bound".into())
             }
             Answer::Unsat => r.claims.push(Claim {
                 kind: at_least(l.clone()),
@@ -761,7 +748,7 @@ impl<'p> Checker<'p> {
         let mut q = cx.base.clone();
         q.push(below(cx, &l, false));
         match cx.session.solve("infimum-attained", &q)? {
-            Answer::Unknown(why) => return Ok(worst_unknown(r, why)),
+            Answer::Unknown(why) => return worst_unknown(r, why),
             Answer::Sat(m) => {
                 let s = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
                 if !member(&s) {
@@ -839,6 +826,51 @@ impl<'p> Checker<'p> {
         out
     }
 
+    /// The successful response with the largest follower robustness, if any (`None` also
+    /// when the solver gives up). CEGIS uses it as the antagonistic counterexample: the
+    /// most robust success stays successful for the most plans, so excluding it cuts the
+    /// most. Replayed exactly before it is returned.
+    pub fn strongest_success(
+        &self,
+        plan: &Sequence,
+        timeout: Option<Duration>,
+    ) -> Result<Option<Sequence>, CheckError> {
+        let p = self.p;
+        let mut session = Session {
+            deadline: timeout.map(|d| Instant::now() + d),
+            queries: 0,
+            emit: None,
+        };
+        let mut enc = Encoder::new(p);
+        let uf = enc.fresh_follower("uF");
+        let play = enc.play(Encoder::known(plan), uf.clone());
+        let r = enc.fresh("rhoF".into());
+        let mut facts = vec![enc.inputs_in(&p.follower_set, &uf), enc.admissible(&play)];
+        facts.push(enc.formula(&play, &p.follower.nnf, 0, &Margin::None));
+        facts.push(enc.formula(
+            &play,
+            &p.follower.nnf,
+            0,
+            &Margin::Shift(Lin::var(r), false),
+        ));
+        if let Some(cap) = follower_cap(p) {
+            let mut e = Lin::constant(cap);
+            e.add_scaled(&Lin::var(r), &-Rat::from_integer(1.into()));
+            facts.push(enc.compare(&e, false));
+        }
+        let mut neg = Lin::default();
+        neg.add_scaled(&Lin::var(r), &-Rat::from_integer(1.into()));
+        let objective = enc.term(&neg);
+        match session.minimize(&facts, &objective)? {
+            Answer::Sat(m) => {
+                let s = enc.values(&m, &uf).map_err(CheckError::ModelReplay)?;
+                self.replay_successful(plan, &s)?;
+                Ok(Some(s))
+            }
+            _ => Ok(None),
+        }
+    }
+
     /// Replays a follower sequence exactly: in `U_F`, admissible; returns the trajectory.
     fn replay_admissible(
         &self,
@@ -874,6 +906,42 @@ impl<'p> Checker<'p> {
     }
 }
 
+/// An upper bound on the follower's robustness from the state bounds (keeps the
+/// optimizer bounded), when every state its atoms mention is bounded.
+fn follower_cap(p: &Problem) -> Option<Rat> {
+    fn atoms<'a>(c: &'a Core, out: &mut Vec<&'a crate::stl::Affine>) {
+        match c {
+            Core::Atom { mu, .. } => out.push(mu),
+            Core::True | Core::False => {}
+            Core::Not(f) | Core::Eventually(_, f) | Core::Always(_, f) => atoms(f, out),
+            Core::And(fs) | Core::Or(fs) => fs.iter().for_each(|f| atoms(f, out)),
+            Core::Until(_, a, b) | Core::Release(_, a, b) => {
+                atoms(a, out);
+                atoms(b, out)
+            }
+        }
+    }
+    let mut list = Vec::new();
+    atoms(p.follower.nnf.core(), &mut list);
+    let mut cap = Rat::zero();
+    for mu in list {
+        let mut m = mu.constant.clone();
+        for (i, c) in mu.coefs.iter().enumerate() {
+            if c.is_zero() {
+                continue;
+            }
+            let end = if c.is_positive() {
+                &p.state_set.upper[i]
+            } else {
+                &p.state_set.lower[i]
+            };
+            m += c * end.as_ref()?;
+        }
+        cap = cap.max(m);
+    }
+    Some(cap)
+}
+
 /// The closure of an NNF formula: every strict atom made non-strict.
 fn close(f: &Nnf) -> Nnf {
     // with_margin(0) turns every atom into `μ ≥ 0`.
@@ -893,15 +961,16 @@ fn leader_rho(p: &Problem, traj: &dynamics::Trajectory) -> Result<Rat, CheckErro
     }
 }
 
-fn unknown(r: &mut CheckResult, why: String, during: &str) {
+fn unknown(r: &mut CheckResult, why: String, during: &str) -> Result<(), CheckError> {
     r.verdict = Verdict::Unknown;
     r.reason = format!("the solver gave up ({why}) on: {during}");
     r.stop = Some(StopReason {
         reason: why,
         during: during.to_string(),
     });
+    Ok(())
 }
 
-fn worst_unknown(r: &mut CheckResult, why: String) {
-    unknown(r, why, "the worst-case leader robustness");
+fn worst_unknown(r: &mut CheckResult, why: String) -> Result<(), CheckError> {
+    unknown(r, why, "the worst-case leader robustness")
 }

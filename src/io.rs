@@ -176,6 +176,7 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
 
 /// Reads plan text; `name` names it in errors.
 pub fn plan_from_str(name: &str, text: &str) -> Result<Plan, InputError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let v = parse_json(name, text)?;
     let Value::Object(map) = &v else {
         return Err(shape(
@@ -235,6 +236,7 @@ pub fn load_trace(path: &Path, p: &Problem) -> Result<Trajectory, InputError> {
 
 /// Reads trace text; `name` names it in errors.
 pub fn trace_from_str(name: &str, text: &str, p: &Problem) -> Result<Trajectory, InputError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let trace = if text.trim_start().starts_with('{') {
         let v = parse_json(name, text)?;
         let states = match &v {

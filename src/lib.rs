@@ -13,6 +13,7 @@
 // size does not matter and boxing them would only add noise.
 #![allow(clippy::result_large_err)]
 
+pub mod cegis;
 pub mod certificate;
 pub mod diag;
 pub mod dynamics;

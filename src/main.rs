@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+use stackstl::cegis::{Cegis, Kind};
 use stackstl::certificate;
 use stackstl::game::{CheckOptions, Checker, FollowerModel, Verdict};
 use stackstl::io;
@@ -40,8 +41,59 @@ enum Follower {
     Adversarial,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum Solution {
+    /// Both kinds; the cheaper certified one is returned, both are reported.
+    Auto,
+    /// The follower succeeds, and every success keeps the leader's spec.
+    Cooperative,
+    /// The follower cannot succeed, and the fallback play keeps the leader's spec.
+    Antagonistic,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Engine {
+    /// Exact counterexample-guided synthesis with Z3.
+    Cegis,
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Synthesize a certified leader plan.
+    Synth {
+        /// The problem file (TOML).
+        problem: PathBuf,
+        /// Which kind of solution.
+        #[arg(long, value_enum, default_value = "auto")]
+        solution: Solution,
+        /// The engine.
+        #[arg(long, value_enum, default_value = "cegis")]
+        engine: Engine,
+        /// Rational followers (Stackelberg, default) or adversarial (robust baseline).
+        #[arg(long, value_enum, default_value = "rational")]
+        follower: Follower,
+        /// Seed of the random initial follower candidates.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Number of random initial follower candidates.
+        #[arg(long, default_value_t = 0)]
+        samples: usize,
+        /// Iteration limit per kind.
+        #[arg(long, default_value_t = 100)]
+        max_iters: usize,
+        /// Wall-clock limit in seconds (then `unknown`, exit 3, best plan uncertified).
+        #[arg(long)]
+        timeout: Option<f64>,
+        /// Write the certificate here.
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+        /// Print the certificate (JSON) instead of the summary.
+        #[arg(long)]
+        json: bool,
+        /// No per-iteration progress on stderr.
+        #[arg(long, short = 'q')]
+        quiet: bool,
+    },
     /// Exact verdict for a given leader plan: cooperative / antagonistic / refuted.
     Check {
         /// The problem file (TOML).
@@ -131,6 +183,11 @@ impl<E: std::fmt::Display> From<E> for BadInput {
     }
 }
 
+/// An error about a whole input file (no line known): `error: …` and the file.
+fn located(path: &std::path::Path, e: impl std::fmt::Display) -> BadInput {
+    BadInput(format!("error: {e}\n  --> {}", path.display()))
+}
+
 fn print_json<T: serde::Serialize>(v: &T) -> Result<(), BadInput> {
     println!("{}", serde_json::to_string_pretty(v)?);
     Ok(())
@@ -158,6 +215,68 @@ fn exit_code(v: Verdict) -> u8 {
 
 fn run(cli: Cli) -> Result<u8, BadInput> {
     match cli.command {
+        Command::Synth {
+            problem,
+            solution,
+            engine: Engine::Cegis,
+            follower,
+            seed,
+            samples,
+            max_iters,
+            timeout: t,
+            output,
+            json,
+            quiet,
+        } => {
+            let p = Problem::load(&problem)?;
+            let start = std::time::Instant::now();
+            let kinds: Vec<Kind> = match (follower, solution) {
+                (Follower::Adversarial, _) => vec![Kind::Adversarial],
+                (Follower::Rational, Solution::Auto) => vec![Kind::Cooperative, Kind::Antagonistic],
+                (Follower::Rational, Solution::Cooperative) => vec![Kind::Cooperative],
+                (Follower::Rational, Solution::Antagonistic) => vec![Kind::Antagonistic],
+            };
+            let limit = timeout(t)?;
+            let mut engine = Cegis::new(&p)
+                .with_seed(seed)
+                .with_samples(samples)
+                .with_iter_limit(max_iters)
+                .with_progress(move |kind, it| {
+                    if !quiet {
+                        eprintln!("{}", report::progress_line(kind, it));
+                    }
+                });
+            let sample_set = engine.samples();
+            let mut outcomes = Vec::new();
+            for k in kinds {
+                let left = limit.map(|l| l.saturating_sub(start.elapsed()));
+                engine = engine.with_timeout(left);
+                outcomes.push(engine.run(k));
+            }
+            let refs: Vec<_> = outcomes.iter().collect();
+            let auto = matches!(solution, Solution::Auto) && matches!(follower, Follower::Rational);
+            let cert = certificate::from_synthesis(
+                &p,
+                &refs,
+                &sample_set,
+                auto,
+                start.elapsed().as_millis() as u64,
+            );
+            if let Some(out) = output {
+                std::fs::write(&out, cert.to_json())
+                    .map_err(|e| format!("error: cannot write {}: {e}", out.display()))?;
+            }
+            if json {
+                print!("{}", cert.to_json());
+            } else {
+                print!("{}", report::synth_summary(&p, &cert, &refs));
+            }
+            Ok(match cert.verdict.as_str() {
+                "no-plan" => 1,
+                "unknown" => 3,
+                _ => 0,
+            })
+        }
         Command::Check {
             problem,
             plan,
@@ -168,7 +287,8 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             json,
         } => {
             let p = Problem::load(&problem)?;
-            let plan = io::load_plan(&plan)?;
+            let plan_path = plan;
+            let plan = io::load_plan(&plan_path)?;
             let model = match follower {
                 Follower::Rational => FollowerModel::Rational,
                 Follower::Adversarial => FollowerModel::Adversarial,
@@ -178,7 +298,12 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 timeout: timeout(t)?,
                 emit_smt2,
             };
-            let r = Checker::new(&p).check(&plan.leader, &opts)?;
+            let r = Checker::new(&p)
+                .check(&plan.leader, &opts)
+                .map_err(|e| match e {
+                    stackstl::game::CheckError::Shape(s) => located(&plan_path, s),
+                    other => BadInput(format!("error: {other}")),
+                })?;
             let cert = certificate::from_check(&p, &r, model, "check", 0);
             if let Some(out) = output {
                 std::fs::write(&out, cert.to_json())
@@ -248,7 +373,8 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             json,
         } => {
             let p = Problem::load(&problem)?;
-            let trace = io::load_trace(&trace, &p)?;
+            let trace_path = trace;
+            let trace = io::load_trace(&trace_path, &p)?;
             let target = match (formula, spec) {
                 (Some(text), _) => {
                     let core = p.formula(&text)?;
@@ -257,7 +383,8 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 (None, Some(Which::Follower)) => Target::Follower,
                 (None, _) => Target::Leader,
             };
-            let r = report::robustness(&p, &trace, &target, at)?;
+            let r =
+                report::robustness(&p, &trace, &target, at).map_err(|e| located(&trace_path, e))?;
             if json {
                 print_json(&r)?;
             } else {
@@ -272,13 +399,15 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             json,
         } => {
             let p = Problem::load(&problem)?;
-            let plan = io::load_plan(&plan)?;
+            let plan_path = plan;
+            let plan = io::load_plan(&plan_path)?;
             let (uf, source) = match (follower, plan.follower) {
                 (Some(f), _) => (io::load_follower(&f)?, "file"),
                 (None, Some(f)) => (f, "plan"),
                 (None, None) => (p.fallback.clone(), "fallback"),
             };
-            let r = report::simulate(&p, &plan.leader, &uf, source)?;
+            let r = report::simulate(&p, &plan.leader, &uf, source)
+                .map_err(|e| located(&plan_path, e))?;
             if json {
                 print_json(&r)?;
             } else {

@@ -343,14 +343,9 @@ struct RawSpec {
 #[serde(deny_unknown_fields)]
 struct RawFollower {
     spec: Spanned<String>,
-    fallback: Option<Spanned<RawFallback>>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
-enum RawFallback {
-    Word(String),
-    Sequence(Vec<SVec>),
+    /// `"zero"` or a list of steps; read from a plain TOML value (spans cannot be
+    /// kept inside an untagged enum), see [`Ctx::fallback_num`].
+    fallback: Option<Spanned<toml::Value>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -415,6 +410,19 @@ impl Ctx<'_> {
                 Some("write exact numbers as integers, decimals (\"0.125\", \"1.6e-7\") or fractions (\"1/8\")".into()),
             )
         })
+    }
+
+    /// A number of the fallback table (a plain TOML value). A float is read as the
+    /// shortest decimal that denotes it — the decimal it was written as, unless it was
+    /// written with more than 17 significant digits (write a string to be exact then).
+    fn fallback_num(&self, v: &toml::Value, span: Range<usize>) -> PResult<Rat> {
+        let parsed = match v {
+            toml::Value::Integer(i) => Ok(Rat::from_integer((*i).into())),
+            toml::Value::Float(f) => parse_rational(&format!("{f}")),
+            toml::Value::String(s) => parse_rational(s),
+            other => Err(crate::rational::RationalError::Malformed(other.to_string())),
+        };
+        parsed.map_err(|e| self.err(ProblemErrorKind::Number(e.to_string()), span, None))
     }
 
     fn vector(&self, v: &SVec, len: usize, what: &str) -> PResult<Vec<Rat>> {
@@ -866,15 +874,8 @@ impl Problem {
         let fallback = match &raw.follower.fallback {
             None => zero(),
             Some(fb) => match fb.get_ref() {
-                RawFallback::Word(w) if w == "zero" => zero(),
-                RawFallback::Word(w) => {
-                    return Err(cx.err(
-                        ProblemErrorKind::Fallback(format!("unknown fallback `{w}`")),
-                        fb.span(),
-                        Some(format!("expected \"zero\" or a list of {horizon} follower inputs, each of {mf} numbers")),
-                    ))
-                }
-                RawFallback::Sequence(rows) => {
+                toml::Value::String(w) if w == "zero" => zero(),
+                toml::Value::Array(rows) => {
                     if rows.len() != horizon {
                         return Err(cx.err(
                             ProblemErrorKind::Fallback(format!(
@@ -888,10 +889,37 @@ impl Problem {
                     }
                     let mut seq = Vec::new();
                     for (t, row) in rows.iter().enumerate() {
-                        let v = cx.vector(row, mf, &format!("fallback step {t}"))?;
+                        let cells = match row {
+                            toml::Value::Array(c) if c.len() == mf => c,
+                            _ => {
+                                return Err(cx.err(
+                                    ProblemErrorKind::Fallback(format!(
+                                        "fallback step {t} must be a list of {mf} numbers ({})",
+                                        follower_inputs.join(", ")
+                                    )),
+                                    fb.span(),
+                                    None,
+                                ))
+                            }
+                        };
+                        let mut v = Vec::new();
+                        for c in cells {
+                            v.push(cx.fallback_num(c, fb.span())?);
+                        }
                         seq.push(v);
                     }
                     seq
+                }
+                other => {
+                    let shown = match other {
+                        toml::Value::String(w) => w.clone(),
+                        v => v.to_string(),
+                    };
+                    return Err(cx.err(
+                        ProblemErrorKind::Fallback(format!("unknown fallback `{shown}`")),
+                        fb.span(),
+                        Some(format!("expected \"zero\" or a list of {horizon} follower inputs, each of {mf} numbers")),
+                    ));
                 }
             },
         };

@@ -326,3 +326,63 @@ pub fn verification_summary(v: &crate::verify::Verification) -> String {
     }
     out
 }
+
+/// One progress line per CEGIS iteration (stderr).
+pub fn progress_line(kind: crate::cegis::Kind, it: &crate::cegis::Iteration) -> String {
+    let f = |v: &Option<crate::rational::Rat>| {
+        v.as_ref().map_or("-".to_string(), |r| approx_decimal(r, 6))
+    };
+    format!(
+        "[{}] iteration {:>3}: {:>3} candidates, margin {}, bound {}, certified {}{}  (synth {:.2}s, verify {:.2}s)",
+        kind.as_str(),
+        it.index,
+        it.candidates,
+        f(&it.margin),
+        f(&it.bound),
+        f(&it.certified),
+        it.counterexample
+            .as_ref()
+            .map_or(String::new(), |(_, b)| format!(", counterexample ({})", b.as_str())),
+        it.synth_time.as_secs_f64(),
+        it.verify_time.as_secs_f64()
+    )
+}
+
+/// The human summary of a synthesis run.
+pub fn synth_summary(
+    p: &Problem,
+    c: &crate::certificate::Certificate,
+    outcomes: &[&crate::cegis::Outcome],
+) -> String {
+    let mut out = check_summary(p, c);
+    if let Some(o) = c.optimal {
+        out.push_str(&format!(
+            "optimal: {}{}\n",
+            if o { "yes (proven)" } else { "not proven" },
+            c.cost_bound
+                .as_ref()
+                .map_or(String::new(), |b| format!(", cost bound {b}"))
+        ));
+    }
+    out.push_str(&format!(
+        "{:<13} {:>7} {:>6} {:>14} {:>14} {:>9} {:>9}  {}\n",
+        "kind", "verdict", "iters", "robustness", "cost", "synth s", "verify s", "stop"
+    ));
+    for o in outcomes {
+        let w = o.best.as_ref().and_then(|b| b.worst_case.as_ref());
+        let synth: f64 = o.history.iter().map(|i| i.synth_time.as_secs_f64()).sum();
+        let verify: f64 = o.history.iter().map(|i| i.verify_time.as_secs_f64()).sum();
+        out.push_str(&format!(
+            "{:<13} {:>7} {:>6} {:>14} {:>14} {:>9.2} {:>9.2}  {:?}\n",
+            o.kind.as_str(),
+            if o.best.is_some() { "found" } else { "none" },
+            o.history.len(),
+            w.map_or("-".into(), |w| approx_decimal(&w.leader_robustness, 6)),
+            w.map_or("-".into(), |w| approx_decimal(&w.cost, 8)),
+            synth,
+            verify,
+            o.stop
+        ));
+    }
+    out
+}

@@ -69,7 +69,10 @@ pub struct VerifyOptions {
 
 /// The verifier's own encoding of a play: states are variables.
 struct Play {
+    /// Dynamics equalities and the follower's input bounds (hard facts).
     facts: Vec<Bool>,
+    /// States `1..=N` in X.
+    admissible: Bool,
     states: Vec<Vec<Real>>,
 }
 
@@ -123,16 +126,44 @@ fn set_facts(set: &LinearSet, xs: &[Real], out: &mut Vec<Bool>) {
     }
 }
 
-fn encode_play(p: &Problem, plan: &Sequence, tag: &str) -> Play {
+/// Leader inputs as terms: constants of a plan, or fresh variables constrained to `U_L`.
+fn leader_terms(
+    p: &Problem,
+    plan: Option<&Sequence>,
+    tag: &str,
+    facts: &mut Vec<Bool>,
+) -> Vec<Vec<Real>> {
+    match plan {
+        Some(plan) => plan.iter().map(|u| u.iter().map(num).collect()).collect(),
+        None => (0..p.horizon)
+            .map(|t| {
+                let row: Vec<Real> = (0..p.leader_inputs.len())
+                    .map(|j| Real::new_const(format!("v{tag}_l{t}_{j}")))
+                    .collect();
+                set_facts(&p.leader_set, &row, facts);
+                row
+            })
+            .collect(),
+    }
+}
+
+/// A play with state variables tied by the dynamics; the follower's inputs are fresh
+/// variables in `U_F` (or the given sequence). Admissibility is returned apart.
+fn encode_play(p: &Problem, leader: &[Vec<Real>], follower: Option<&Sequence>, tag: &str) -> Play {
     let n = p.n();
     let mut facts = Vec::new();
-    let uf: Vec<Vec<Real>> = (0..p.horizon)
-        .map(|t| {
-            (0..p.follower_inputs.len())
-                .map(|j| Real::new_const(format!("v{tag}_w{t}_{j}")))
-                .collect()
-        })
-        .collect();
+    let uf: Vec<Vec<Real>> = match follower {
+        Some(seq) => seq.iter().map(|u| u.iter().map(num).collect()).collect(),
+        None => (0..p.horizon)
+            .map(|t| {
+                let row: Vec<Real> = (0..p.follower_inputs.len())
+                    .map(|j| Real::new_const(format!("v{tag}_w{t}_{j}")))
+                    .collect();
+                set_facts(&p.follower_set, &row, &mut facts);
+                row
+            })
+            .collect(),
+    };
     let states: Vec<Vec<Real>> = (0..=p.horizon)
         .map(|t| {
             (0..n)
@@ -140,33 +171,39 @@ fn encode_play(p: &Problem, plan: &Sequence, tag: &str) -> Play {
                 .collect()
         })
         .collect();
-    for i in 0..n {
-        facts.push(states[0][i].eq(num(&p.initial[i])));
+    for (x, x0) in states[0].iter().zip(p.initial.iter()) {
+        facts.push(x.eq(num(x0)));
     }
     for t in 0..p.horizon {
-        set_facts(&p.follower_set, &uf[t], &mut facts);
-        for i in 0..n {
-            let mut parts: Vec<Real> = Vec::new();
-            for j in 0..n {
+        for (i, next) in states[t + 1].iter().enumerate() {
+            let mut parts: Vec<Real> = vec![num(&p.c[i])];
+            for (j, x) in states[t].iter().enumerate() {
                 if !p.a[(i, j)].is_zero() {
-                    parts.push(Real::mul(&[num(&p.a[(i, j)]), states[t][j].clone()]));
+                    parts.push(Real::mul(&[num(&p.a[(i, j)]), x.clone()]));
                 }
             }
-            let mut k = p.c[i].clone();
-            for (j, u) in plan[t].iter().enumerate() {
-                k += &p.b_leader[(i, j)] * u;
+            for (j, u) in leader[t].iter().enumerate() {
+                if !p.b_leader[(i, j)].is_zero() {
+                    parts.push(Real::mul(&[num(&p.b_leader[(i, j)]), u.clone()]));
+                }
             }
-            parts.push(num(&k));
             for (j, w) in uf[t].iter().enumerate() {
                 if !p.b_follower[(i, j)].is_zero() {
                     parts.push(Real::mul(&[num(&p.b_follower[(i, j)]), w.clone()]));
                 }
             }
-            facts.push(states[t + 1][i].eq(Real::add(&parts)));
+            facts.push(next.eq(Real::add(&parts)));
         }
-        set_facts(&p.state_set, &states[t + 1], &mut facts);
     }
-    Play { facts, states }
+    let mut adm = Vec::new();
+    for x in &states[1..] {
+        set_facts(&p.state_set, x, &mut adm);
+    }
+    Play {
+        facts,
+        admissible: and(adm),
+        states,
+    }
 }
 
 /// Encodes truth and robustness bounds straight from the definitions.
@@ -289,12 +326,15 @@ impl Verifier<'_> {
     fn unsat(&mut self, q: Query) -> (bool, String, Vec<String>) {
         self.count += 1;
         let tag = self.count.to_string();
-        let play = encode_play(self.p, &self.plan, &tag);
+        let mut facts = Vec::new();
+        let leader = leader_terms(self.p, Some(&self.plan), &tag, &mut facts);
+        let play = encode_play(self.p, &leader, None, &tag);
         let mut enc = Enc {
             states: &play.states,
             memo: HashMap::new(),
         };
-        let mut facts = play.facts.clone();
+        facts.extend(play.facts.iter().cloned());
+        facts.push(play.admissible.clone());
         let successful = matches!(
             q,
             Query::SuccessfulBreaks
@@ -318,16 +358,89 @@ impl Verifier<'_> {
             }
             Query::Successful => {}
         }
+        self.decide(&facts, &tag)
+    }
+
+    /// Re-derives "no plan of this kind exists": the Boolean synthesis relaxation over
+    /// the recorded candidates is infeasible (every candidate must lie in `U_F`).
+    fn no_plan(&mut self, kind: &str, candidates: &[Sequence]) -> (bool, String, Vec<String>) {
+        let p = self.p;
+        for c in candidates {
+            if dynamics::check_shape(p, c, "follower", &p.follower_inputs).is_err()
+                || dynamics::input_violation(&p.follower_set, c).is_some()
+            {
+                return (
+                    false,
+                    "a recorded candidate is not a follower sequence in U_F".into(),
+                    Vec::new(),
+                );
+            }
+        }
+        self.count += 1;
+        let tag = self.count.to_string();
+        let mut facts = Vec::new();
+        let leader = leader_terms(p, None, &tag, &mut facts);
+        let fb = encode_play(p, &leader, Some(&p.fallback), &format!("{tag}f"));
+        facts.extend(fb.facts.iter().cloned());
+        facts.push(fb.admissible.clone());
+        let lead = &p.leader.core;
+        let fol = &p.follower.core;
+        match kind {
+            "cooperative" => {
+                let w = encode_play(p, &leader, None, &format!("{tag}w"));
+                let mut e = Enc {
+                    states: &w.states,
+                    memo: HashMap::new(),
+                };
+                facts.extend(w.facts.iter().cloned());
+                facts.push(w.admissible.clone());
+                facts.push(e.sat(fol, 0));
+                facts.push(e.sat(lead, 0));
+            }
+            "antagonistic" => {
+                let mut e = Enc {
+                    states: &fb.states,
+                    memo: HashMap::new(),
+                };
+                facts.push(e.sat(lead, 0));
+            }
+            "adversarial" => {
+                let mut e = Enc {
+                    states: &fb.states,
+                    memo: HashMap::new(),
+                };
+                facts.push(e.sat(lead, 0));
+            }
+            other => return (false, format!("unknown plan kind `{other}`"), Vec::new()),
+        }
+        for (k, c) in candidates.iter().enumerate() {
+            let play = encode_play(p, &leader, Some(c), &format!("{tag}c{k}"));
+            let mut e = Enc {
+                states: &play.states,
+                memo: HashMap::new(),
+            };
+            facts.extend(play.facts.iter().cloned());
+            let succeeds = Bool::and(&[play.admissible.clone(), e.sat(fol, 0)]);
+            facts.push(match kind {
+                "cooperative" => succeeds.implies(e.sat(lead, 0)),
+                "antagonistic" => succeeds.not(),
+                _ => play.admissible.implies(e.sat(lead, 0)),
+            });
+        }
+        self.decide(&facts, &tag)
+    }
+
+    /// Checks that `facts` are UNSAT with a fresh solver (and cvc5 when asked).
+    fn decide(&self, facts: &[Bool], tag: &str) -> (bool, String, Vec<String>) {
         let s = Solver::new();
         if let Some(t) = self.opts.timeout {
             let mut prm = z3::Params::new();
             prm.set_u32("timeout", t.as_millis().clamp(1, u32::MAX as u128) as u32);
             s.set_params(&prm);
         }
-        for f in &facts {
+        for f in facts {
             s.assert(f);
         }
-        let mut confirmed = Vec::new();
         let (holds, note) = match s.check() {
             SatResult::Unsat => (
                 true,
@@ -345,8 +458,9 @@ impl Verifier<'_> {
                 ),
             ),
         };
+        let mut confirmed = Vec::new();
         if holds && self.opts.second_opinion {
-            match self.cvc5(&s, &tag) {
+            match self.cvc5(&s, tag) {
                 Ok(Some(v)) => confirmed.push(v),
                 Ok(None) => return (false, "cvc5 does not confirm UNSAT".into(), confirmed),
                 Err(e) => return (false, format!("cvc5 could not be run: {e}"), confirmed),
@@ -445,12 +559,24 @@ pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verifica
     if !fallback_ok {
         problems.push("the certificate's fallback is not the problem's".into());
     }
+    let candidates: Vec<Sequence> = cert
+        .counterexamples
+        .iter()
+        .filter_map(|c| seq_in(&c.follower))
+        .collect();
+    if candidates.len() != cert.counterexamples.len() {
+        problems.push("a recorded counterexample has a malformed number".into());
+    }
+    let dir = opts.smt2_dir.clone().unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("stackstl-verify-{}", std::process::id()))
+    });
     let Some(plan) = plan else {
-        if !matches!(cert.verdict.as_str(), "no-plan" | "unknown") {
-            problems.push(format!(
-                "a `{}` certificate needs a leader plan",
-                cert.verdict
-            ));
+        match cert.verdict.as_str() {
+            "no-plan" => {
+                verify_no_plan(p, cert, opts, dir, &candidates, &mut claims, &mut problems)
+            }
+            "unknown" => {}
+            other => problems.push(format!("a `{other}` certificate needs a leader plan")),
         }
         return Verification {
             claims,
@@ -458,9 +584,6 @@ pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verifica
             verdict: cert.verdict.clone(),
         };
     };
-    let dir = opts.smt2_dir.clone().unwrap_or_else(|| {
-        std::env::temp_dir().join(format!("stackstl-verify-{}", std::process::id()))
-    });
     let mut v = Verifier {
         p,
         plan: plan.clone(),
@@ -485,6 +608,7 @@ pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verifica
             &cx,
             &worst_resp,
             &fallback_traj,
+            &candidates,
         );
         let agrees = ok == c.holds;
         claims.push(ClaimCheck {
@@ -553,6 +677,71 @@ pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verifica
         claims,
         problems,
         verdict: cert.verdict.clone(),
+    }
+}
+
+fn verify_no_plan(
+    p: &Problem,
+    cert: &Certificate,
+    opts: &VerifyOptions,
+    dir: PathBuf,
+    candidates: &[Sequence],
+    claims: &mut Vec<ClaimCheck>,
+    problems: &mut Vec<String>,
+) {
+    let mut v = Verifier {
+        p,
+        plan: vec![vec![Rat::zero(); p.leader_inputs.len()]; p.horizon],
+        opts,
+        smt2_dir: dir,
+        count: 0,
+    };
+    for c in &cert.claims {
+        let is_no_plan =
+            c.method == "z3-unsat" && c.claim.starts_with("no-") && c.claim.ends_with("-plan");
+        let (ok, note, confirmed) = if is_no_plan {
+            let kind = c
+                .claim
+                .trim_start_matches("no-")
+                .trim_end_matches("-plan")
+                .to_string();
+            v.no_plan(&kind, candidates)
+        } else {
+            (
+                !c.holds,
+                format!(
+                    "claim `{}` does not belong in a no-plan certificate",
+                    c.claim
+                ),
+                Vec::new(),
+            )
+        };
+        claims.push(ClaimCheck {
+            claim: c.claim.clone(),
+            ok: ok == c.holds,
+            note,
+            confirmed_by: confirmed,
+        });
+    }
+    let kinds: Vec<&str> = cert
+        .claims
+        .iter()
+        .filter(|c| c.holds)
+        .map(|c| c.claim.as_str())
+        .collect();
+    let need: &[&str] = if cert.follower_model == "adversarial" {
+        &["no-adversarial-plan"]
+    } else {
+        &["no-cooperative-plan", "no-antagonistic-plan"]
+    };
+    if !need.iter().all(|k| kinds.contains(k)) {
+        problems.push(format!(
+            "a no-plan certificate needs the claims {}",
+            need.join(" and ")
+        ));
+    }
+    if cert.worst_case.is_some() {
+        problems.push("a no-plan certificate has no worst case".into());
     }
 }
 
@@ -628,6 +817,7 @@ fn check_claim(
     cx: &Option<Sequence>,
     worst: &Option<Sequence>,
     fallback_traj: &Option<dynamics::Trajectory>,
+    candidates: &[Sequence],
 ) -> (bool, String, Vec<String>) {
     let p = v.p;
     let needs_value = || {
@@ -642,6 +832,9 @@ fn check_claim(
     let id = c.claim.as_str();
     let unsat_ids = [
         "no-successful-response-breaks-leader",
+        "no-cooperative-plan",
+        "no-antagonistic-plan",
+        "no-adversarial-plan",
         "successful-robustness-at-least",
         "successful-robustness-above",
         "no-successful-response",
@@ -793,6 +986,13 @@ fn check_claim(
             Some(val) => v.unsat(Query::AdmissibleAtMost(val)),
             None => needs_value(),
         },
+        "no-cooperative-plan" | "no-antagonistic-plan" | "no-adversarial-plan" => {
+            let kind = id
+                .trim_start_matches("no-")
+                .trim_end_matches("-plan")
+                .to_string();
+            v.no_plan(&kind, candidates)
+        }
         other => (!c.holds, format!("unknown claim `{other}`"), Vec::new()),
     }
 }

@@ -266,6 +266,9 @@ fn push(f: &Core, neg: bool) -> Core {
     }
 }
 
+/// How deeply regions may refer to other regions.
+pub const MAX_REGION_DEPTH: usize = 64;
+
 /// What names mean while resolving: the state variables and the named regions.
 #[derive(Debug, Clone, Default)]
 pub struct Scope {
@@ -297,6 +300,9 @@ pub enum ResolveErrorKind {
     /// Regions that refer to each other in a cycle.
     #[error("regions refer to each other in a cycle: {0}")]
     Cycle(String),
+    /// Regions nested deeper than [`MAX_REGION_DEPTH`].
+    #[error("regions refer to regions more than {0} levels deep")]
+    TooDeep(usize),
     /// `x in [lo, hi]` with `lo > hi` (or an empty open range).
     #[error("empty range: {0}")]
     EmptyRange(String),
@@ -370,6 +376,9 @@ fn go(f: &Formula, scope: &Scope, stack: &mut Vec<String>) -> Result<Core, Resol
                     known: list(scope.regions.keys()),
                 }));
             };
+            if stack.len() >= MAX_REGION_DEPTH {
+                return Err(here(ResolveErrorKind::TooDeep(MAX_REGION_DEPTH)));
+            }
             if let Some(i) = stack.iter().position(|r| r == name) {
                 let mut path = stack[i..].to_vec();
                 path.push(name.clone());

@@ -65,7 +65,7 @@ pub struct TraceTooShort {
 }
 
 fn check_len(f: &Core, trace: &[Vec<Rat>], t: usize) -> Result<usize, TraceTooShort> {
-    let needed = t + f.horizon();
+    let needed = t.saturating_add(f.horizon());
     if needed >= trace.len() {
         return Err(TraceTooShort {
             len: trace.len(),

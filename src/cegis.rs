@@ -1,0 +1,961 @@
+//! The exact CEGIS engine (DESIGN §3; the paper's Procedure 1 and its antagonistic
+//! variant), as a small state machine over one Z3 `Optimize` instance kept across
+//! iterations (new candidates are asserted incrementally).
+//!
+//! Synthesis step: the leader plan `uL`, a margin `r` and — for the cooperative kind —
+//! a *free* witness follower sequence `w` are variables; the objective is
+//! `w_e·effort − w_r·r`. Each candidate follower sequence `c` adds
+//! * cooperative: `(c admissible ∧ φF(uL, c)) → φL holds with ρ ≥ r`,
+//! * antagonistic: `¬(c admissible ∧ φF(uL, c))` ("the follower must fail"),
+//! * adversarial: `c admissible → φL holds with ρ ≥ r`.
+//!
+//! With the witness free, every synthesis step is a *relaxation* of the true problem,
+//! so its optimum bounds the best achievable cost from below; a plan whose certified
+//! worst-case cost meets that bound is proven optimal (the bound itself is proven by
+//! the UNSAT of "the relaxation does strictly better", never taken from the optimizer).
+//! Verification step: the exact [`Checker`]; its counterexample (or its worst-case
+//! response, when that is below the synthesis margin) joins the candidates.
+//!
+//! Effort: `l1`/`linf` exactly (auxiliary variables); `l2sq` by an outer approximation
+//! with tangent cuts, refined at the current plan until the gap is below the tolerance.
+
+use std::time::{Duration, Instant};
+
+use num_traits::{One, Signed, Zero};
+use z3::ast::Bool;
+use z3::{Optimize, Params, SatResult, Solver};
+
+use crate::dynamics::{self, Sequence};
+use crate::encode::{conjunction, Encoder, Input, Inputs, Lin, Margin};
+use crate::game::{CheckOptions, CheckResult, Checker, FollowerModel, Verdict};
+use crate::problem::{Norm, Problem};
+use crate::rational::Rat;
+use crate::stl;
+
+/// Which kind of solution to synthesize.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// `SR(uL) ≠ ∅` and every successful response keeps `φL`.
+    Cooperative,
+    /// `SR(uL) = ∅` and the fallback play keeps `φL`.
+    Antagonistic,
+    /// Every admissible follower sequence keeps `φL` (the robust baseline).
+    Adversarial,
+}
+
+impl Kind {
+    /// The certificate's spelling.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Kind::Cooperative => "cooperative",
+            Kind::Antagonistic => "antagonistic",
+            Kind::Adversarial => "adversarial",
+        }
+    }
+}
+
+/// What a counterexample broke.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Broke {
+    /// A best response under which `φL` fails.
+    LeaderSpec,
+    /// A best response whose leader robustness is below the synthesis margin.
+    CostBound,
+    /// A successful response where the antagonistic plan needs none.
+    FollowerMustFail,
+}
+
+impl Broke {
+    /// The certificate's spelling.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Broke::LeaderSpec => "leader-spec",
+            Broke::CostBound => "cost-bound",
+            Broke::FollowerMustFail => "follower-must-fail",
+        }
+    }
+}
+
+/// One CEGIS iteration.
+#[derive(Debug, Clone)]
+pub struct Iteration {
+    /// 1-based.
+    pub index: usize,
+    /// Candidate follower sequences in the synthesis step.
+    pub candidates: usize,
+    /// The synthesis step's objective value (`w_e·effort − w_r·r`): a lower bound on
+    /// the cost of every valid plan of this kind.
+    pub bound: Option<Rat>,
+    /// The synthesis margin `r`.
+    pub margin: Option<Rat>,
+    /// The certified worst-case cost of this iteration's plan, if it was certified.
+    pub certified: Option<Rat>,
+    /// The counterexample found (and what it broke), if any.
+    pub counterexample: Option<(Sequence, Broke)>,
+    /// Time in the synthesis step.
+    pub synth_time: Duration,
+    /// Time in the verification step.
+    pub verify_time: Duration,
+}
+
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Stop {
+    /// A certified plan whose cost meets the proven bound (within the tolerance).
+    Optimal,
+    /// A certified plan; the proven bound leaves a gap the engine cannot close (the
+    /// lexicographic fallback, or the effort approximation at its limit).
+    Gap,
+    /// The relaxation is infeasible: no plan of this kind exists (proven).
+    NoPlan,
+    /// The iteration limit was reached.
+    IterationLimit,
+    /// The wall-clock limit was reached.
+    Timeout,
+    /// A solver answered `unknown`.
+    SolverUnknown(String),
+}
+
+/// The result of one kind's run.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The kind synthesized.
+    pub kind: Kind,
+    /// Why it stopped.
+    pub stop: Stop,
+    /// The best certified plan's check (if any plan was certified).
+    pub best: Option<CheckResult>,
+    /// The last plan synthesized, when none was certified (uncertified).
+    pub last_plan: Option<Sequence>,
+    /// The proven lower bound on the cost (from the last synthesis step), if proven.
+    pub proven_bound: Option<Rat>,
+    /// Iteration records.
+    pub history: Vec<Iteration>,
+    /// Every counterexample, with the iteration that found it.
+    pub counterexamples: Vec<(usize, Sequence, Broke)>,
+    /// The candidate set at the end (initial samples + counterexamples).
+    pub candidates: Vec<Sequence>,
+    /// Wall time.
+    pub elapsed: Duration,
+}
+
+impl Outcome {
+    /// Whether the best plan is proven optimal.
+    pub fn optimal(&self) -> bool {
+        self.stop == Stop::Optimal
+    }
+}
+
+/// A per-iteration callback.
+type Progress<'p> = Box<dyn FnMut(Kind, &Iteration) + 'p>;
+
+/// The CEGIS engine (builder style; defaults in each method's docs).
+pub struct Cegis<'p> {
+    p: &'p Problem,
+    iter_limit: usize,
+    timeout: Option<Duration>,
+    seed: u64,
+    samples: usize,
+    tolerance: Rat,
+    incremental: bool,
+    rlimit: u32,
+    progress: Option<Progress<'p>>,
+}
+
+impl std::fmt::Debug for Cegis<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Cegis({}, {} iterations)", self.p.name, self.iter_limit)
+    }
+}
+
+/// SplitMix64: a tiny, stable, seeded generator (the same samples on every platform).
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+}
+
+impl<'p> Cegis<'p> {
+    /// An engine for `p`.
+    pub fn new(p: &'p Problem) -> Cegis<'p> {
+        Cegis {
+            p,
+            iter_limit: 100,
+            timeout: None,
+            seed: 0,
+            samples: 0,
+            tolerance: Rat::new(1.into(), 1_000_000_000.into()),
+            incremental: true,
+            rlimit: 5_000_000,
+            progress: None,
+        }
+    }
+    /// At most `n` iterations per kind (default 100).
+    pub fn with_iter_limit(mut self, n: usize) -> Self {
+        self.iter_limit = n.max(1);
+        self
+    }
+    /// Wall-clock limit for the whole run (default: none).
+    pub fn with_timeout(mut self, t: Option<Duration>) -> Self {
+        self.timeout = t;
+        self
+    }
+    /// Seed of the random initial candidates (default 0).
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+    /// Number of random initial candidates (default 0: the first synthesis step has
+    /// none but the fallback; the witness is free, so none are needed).
+    pub fn with_samples(mut self, k: usize) -> Self {
+        self.samples = k;
+        self
+    }
+    /// Optimality tolerance on the cost (default 10⁻⁹); 0 demands exact equality.
+    pub fn with_tolerance(mut self, tol: Rat) -> Self {
+        self.tolerance = tol;
+        self
+    }
+    /// Keep one solver across iterations (default true) or rebuild it each time.
+    pub fn with_incremental(mut self, on: bool) -> Self {
+        self.incremental = on;
+        self
+    }
+    /// Z3 resource budget (`rlimit`) for the combined-objective synthesis step and the
+    /// effort polish (default 5,000,000, about a second here). Past it the engine switches,
+    /// for the rest of the run, to margin first and effort second. Deterministic.
+    pub fn with_rlimit(mut self, r: u32) -> Self {
+        self.rlimit = r;
+        self
+    }
+    /// A callback after each iteration (progress reporting).
+    pub fn with_progress(mut self, f: impl FnMut(Kind, &Iteration) + 'p) -> Self {
+        self.progress = Some(Box::new(f));
+        self
+    }
+
+    /// Seeded random follower sequences from a rational grid of `U_F` (9 points per axis).
+    pub fn samples(&self) -> Vec<Sequence> {
+        let p = self.p;
+        let mut rng = SplitMix(self.seed);
+        let mut out = Vec::new();
+        let mut tries = 0;
+        while out.len() < self.samples && tries < 100 * (self.samples + 1) {
+            tries += 1;
+            let seq: Sequence = (0..p.horizon)
+                .map(|_| {
+                    (0..p.follower_inputs.len())
+                        .map(|j| {
+                            let lo = p.follower_set.lower[j].clone().unwrap_or_else(Rat::zero);
+                            let hi = p.follower_set.upper[j].clone().unwrap_or_else(Rat::zero);
+                            let k = Rat::from_integer(((rng.next() % 9) as i64).into());
+                            &lo + (&hi - &lo) * k / Rat::from_integer(8.into())
+                        })
+                        .collect()
+                })
+                .collect();
+            if dynamics::input_violation(&p.follower_set, &seq).is_none() {
+                out.push(seq);
+            }
+        }
+        out
+    }
+
+    /// Runs one kind.
+    pub fn run(&mut self, kind: Kind) -> Outcome {
+        let start = Instant::now();
+        let deadline = self.timeout.map(|t| start + t);
+        let p = self.p;
+        let checker = Checker::new(p);
+        let mut candidates = self.samples();
+        if kind == Kind::Adversarial {
+            candidates.insert(0, p.fallback.clone());
+        }
+        let mut out = Outcome {
+            kind,
+            stop: Stop::IterationLimit,
+            best: None,
+            last_plan: None,
+            proven_bound: None,
+            history: Vec::new(),
+            counterexamples: Vec::new(),
+            candidates: Vec::new(),
+            elapsed: Duration::ZERO,
+        };
+        let mut cuts: Vec<Sequence> = Vec::new();
+        let mut synth = Synth::new(p, kind, self.rlimit);
+        for c in &candidates {
+            synth.add_candidate(c);
+        }
+        for index in 1..=self.iter_limit {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                out.stop = Stop::Timeout;
+                break;
+            }
+            if !self.incremental && index > 1 {
+                synth = Synth::new(p, kind, self.rlimit);
+                for c in &candidates {
+                    synth.add_candidate(c);
+                }
+                for plan in &cuts {
+                    synth.refine_effort(plan);
+                }
+            }
+            let t0 = Instant::now();
+            let step = synth.solve(deadline);
+            let synth_time = t0.elapsed();
+            let mut it = Iteration {
+                index,
+                candidates: candidates.len(),
+                bound: None,
+                margin: None,
+                certified: None,
+                counterexample: None,
+                synth_time,
+                verify_time: Duration::ZERO,
+            };
+            let (plan, margin, bound) = match step {
+                Step::Infeasible => {
+                    out.stop = Stop::NoPlan;
+                    self.report(kind, &it);
+                    out.history.push(it);
+                    break;
+                }
+                Step::Unknown(why) => {
+                    out.stop = if deadline.is_some_and(|d| Instant::now() >= d) {
+                        Stop::Timeout
+                    } else {
+                        Stop::SolverUnknown(why)
+                    };
+                    out.history.push(it);
+                    break;
+                }
+                Step::Plan {
+                    plan,
+                    margin,
+                    bound,
+                } => (plan, margin, bound),
+            };
+            it.bound = Some(bound.clone());
+            it.margin = Some(margin.clone());
+            out.last_plan = Some(plan.clone());
+
+            let t1 = Instant::now();
+            let opts = CheckOptions {
+                follower: if kind == Kind::Adversarial {
+                    FollowerModel::Adversarial
+                } else {
+                    FollowerModel::Rational
+                },
+                timeout: deadline.map(|d| d.saturating_duration_since(Instant::now())),
+                emit_smt2: None,
+            };
+            let r = match checker.check(&plan, &opts) {
+                Ok(r) => r,
+                Err(e) => {
+                    out.stop = Stop::SolverUnknown(e.to_string());
+                    out.history.push(it);
+                    break;
+                }
+            };
+            it.verify_time = t1.elapsed();
+            let wanted = match kind {
+                Kind::Cooperative => Verdict::Cooperative,
+                Kind::Antagonistic => Verdict::Antagonistic,
+                Kind::Adversarial => Verdict::Adversarial,
+            };
+            if r.verdict == Verdict::Unknown {
+                out.stop = if deadline.is_some_and(|d| Instant::now() >= d) {
+                    Stop::Timeout
+                } else {
+                    Stop::SolverUnknown(r.reason.clone())
+                };
+                out.history.push(it);
+                break;
+            }
+            let mut next: Option<(Sequence, Broke)> = None;
+            if r.verdict == wanted {
+                let w = r.worst_case.clone();
+                let certified = w.as_ref().map(|w| w.cost.clone());
+                it.certified.clone_from(&certified);
+                let better = match (&out.best, &certified) {
+                    (None, Some(_)) => true,
+                    (Some(b), Some(c)) => b.worst_case.as_ref().is_some_and(|bw| c < &bw.cost),
+                    _ => false,
+                };
+                if better {
+                    out.best = Some(r.clone());
+                }
+                if let Some(w) = &w {
+                    // A best response below the synthesis margin is a counterexample.
+                    if w.leader_robustness < margin || !w.attained && w.leader_robustness <= margin
+                    {
+                        if let Some(resp) = &w.response {
+                            if kind != Kind::Antagonistic {
+                                next = Some((resp.clone(), Broke::CostBound));
+                            }
+                        }
+                    }
+                }
+                if next.is_none() {
+                    let best_cost = out
+                        .best
+                        .as_ref()
+                        .and_then(|b| b.worst_case.as_ref())
+                        .map(|w| w.cost.clone());
+                    if let Some(bc) = best_cost {
+                        if &bc - &bound <= self.tolerance {
+                            // Prove the bound: the relaxation cannot do strictly better.
+                            match synth.prove_bound(&bound, deadline) {
+                                Some(true) => {
+                                    out.proven_bound = Some(bound.clone());
+                                    out.stop = Stop::Optimal;
+                                    self.report(kind, &it);
+                                    out.history.push(it);
+                                    break;
+                                }
+                                Some(false) => {}
+                                None => {
+                                    out.stop = Stop::Timeout;
+                                    out.history.push(it);
+                                    break;
+                                }
+                            }
+                        }
+                    }
+                    if synth.combined && !synth.squares.is_empty() {
+                        // Only the effort approximation separates bound and value: refine it.
+                        synth.refine_effort(&plan);
+                        cuts.push(plan.clone());
+                    } else {
+                        // Nothing left to tighten. Try the least-effort plan of the
+                        // same cell (kept only if its certified cost is lower), then
+                        // prove the bound and report the gap.
+                        if !synth.combined {
+                            if let Some(polished) = synth.polish(&margin, deadline) {
+                                if let Ok(r2) = checker.check(&polished, &opts) {
+                                    let c2 = (r2.verdict == wanted)
+                                        .then(|| r2.worst_case.as_ref().map(|w| w.cost.clone()))
+                                        .flatten();
+                                    let cur = out
+                                        .best
+                                        .as_ref()
+                                        .and_then(|b| b.worst_case.as_ref())
+                                        .map(|w| w.cost.clone());
+                                    if let (Some(c2), Some(cur)) = (c2, cur) {
+                                        if c2 < cur {
+                                            it.certified = Some(c2);
+                                            out.best = Some(r2);
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                        let proven = if synth.combined {
+                            synth.prove_bound(&bound, deadline)
+                        } else {
+                            // bound = −w_r·r_max and effort ≥ 0: proving r ≤ r_max suffices.
+                            synth.prove_margin(&margin, deadline)
+                        };
+                        if proven == Some(true) {
+                            out.proven_bound = Some(bound.clone());
+                        }
+                        out.stop = Stop::Gap;
+                        self.report(kind, &it);
+                        out.history.push(it);
+                        break;
+                    }
+                }
+            } else {
+                next = match kind {
+                    Kind::Antagonistic => {
+                        let left = deadline.map(|d| d.saturating_duration_since(Instant::now()));
+                        let strongest = checker.strongest_success(&plan, left).ok().flatten();
+                        strongest
+                            .or_else(|| r.witness.clone())
+                            .map(|w| (w, Broke::FollowerMustFail))
+                    }
+                    _ => r.counterexample.clone().map(|c| (c, Broke::LeaderSpec)),
+                };
+                if next.is_none() {
+                    out.stop = Stop::SolverUnknown(format!(
+                        "the plan was refuted without a counterexample: {}",
+                        r.reason
+                    ));
+                    out.history.push(it);
+                    break;
+                }
+            }
+            if let Some((c, broke)) = next {
+                if candidates.contains(&c) {
+                    // Cannot happen for an exact synthesis step; never loop on it.
+                    out.stop = Stop::SolverUnknown("a counterexample repeated".into());
+                    out.history.push(it);
+                    break;
+                }
+                synth.add_candidate(&c);
+                candidates.push(c.clone());
+                out.counterexamples.push((index, c.clone(), broke));
+                it.counterexample = Some((c, broke));
+            }
+            self.report(kind, &it);
+            out.history.push(it);
+        }
+        out.candidates = candidates;
+        out.elapsed = start.elapsed();
+        out
+    }
+
+    fn report(&mut self, kind: Kind, it: &Iteration) {
+        if let Some(f) = &mut self.progress {
+            f(kind, it);
+        }
+    }
+}
+
+enum Step {
+    Plan {
+        plan: Sequence,
+        margin: Rat,
+        bound: Rat,
+    },
+    Infeasible,
+    Unknown(String),
+}
+
+/// The synthesis step's encoding, kept across iterations.
+struct Synth<'p> {
+    p: &'p Problem,
+    kind: Kind,
+    enc: Encoder<'p>,
+    ul: Inputs,
+    r: usize,
+    /// `(u_{t,j}, s_{t,j})` for the l2sq outer approximation.
+    squares: Vec<(usize, usize)>,
+    facts: Vec<Bool>,
+    /// The combined objective `w_e·effort − w_r·r`.
+    opt: Optimize,
+    /// The margin alone (`max r`, effort facts left out), for the lexicographic fallback.
+    margin_opt: Optimize,
+    objective: Lin,
+    effort: Lin,
+    /// Whether the combined objective is still tried (it is given up for good once it
+    /// exhausts its resource budget, so runs stay deterministic).
+    combined: bool,
+    rlimit: u32,
+    candidates: usize,
+    /// The last lexicographic step's model (for [`Synth::polish`]).
+    last_margin_model: Option<z3::Model>,
+}
+
+impl<'p> Synth<'p> {
+    fn new(p: &'p Problem, kind: Kind, rlimit: u32) -> Synth<'p> {
+        let mut enc = Encoder::new(p);
+        let ul = enc.fresh_leader("uL");
+        let r = enc.fresh("r".into());
+        let mut facts = vec![enc.inputs_in(&p.leader_set, &ul)];
+        let fb = enc.play(ul.clone(), Encoder::known(&p.fallback));
+        facts.push(enc.admissible(&fb));
+        let rlin = Lin::var(r);
+        let leader_ok = |enc: &Encoder, play: &crate::encode::Play| {
+            conjunction(vec![
+                enc.formula(play, &p.leader.nnf, 0, &Margin::None),
+                enc.formula(play, &p.leader.nnf, 0, &Margin::Shift(rlin.clone(), false)),
+            ])
+        };
+        match kind {
+            Kind::Cooperative => {
+                let w = enc.fresh_follower("w");
+                let play = enc.play(ul.clone(), w.clone());
+                facts.push(enc.inputs_in(&p.follower_set, &w));
+                facts.push(enc.admissible(&play));
+                facts.push(enc.formula(&play, &p.follower.nnf, 0, &Margin::None));
+                facts.push(leader_ok(&enc, &play));
+            }
+            Kind::Antagonistic => facts.push(leader_ok(&enc, &fb)),
+            Kind::Adversarial => {}
+        }
+        if let Some(bound) = robustness_cap(p) {
+            facts.push(enc.compare(
+                &{
+                    let mut e = Lin::constant(bound);
+                    e.add_scaled(&rlin, &-Rat::one());
+                    e
+                },
+                false,
+            ));
+        }
+        // Effort (its facts are kept out of the margin-only optimizer).
+        let core_facts = facts.len();
+        let mut effort = Lin::default();
+        let mut squares = Vec::new();
+        let step_vars: Vec<Vec<usize>> = ul
+            .iter()
+            .map(|row| {
+                row.iter()
+                    .map(|i| {
+                        if let Input::Var(v) = i {
+                            *v
+                        } else {
+                            usize::MAX
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        for (t, row) in step_vars.iter().enumerate() {
+            match p.cost.norm {
+                Norm::L1 => {
+                    for (j, &u) in row.iter().enumerate() {
+                        let a = enc.fresh(format!("abs_{t}_{j}"));
+                        facts.push(ge(&enc, a, u, true));
+                        facts.push(ge(&enc, a, u, false));
+                        effort.add_scaled(&Lin::var(a), &Rat::one());
+                    }
+                }
+                Norm::Linf => {
+                    let m = enc.fresh(format!("max_{t}"));
+                    for &u in row {
+                        facts.push(ge(&enc, m, u, true));
+                        facts.push(ge(&enc, m, u, false));
+                    }
+                    facts.push(enc.compare(&Lin::var(m), false));
+                    effort.add_scaled(&Lin::var(m), &Rat::one());
+                }
+                Norm::L2sq => {
+                    for (j, &u) in row.iter().enumerate() {
+                        let s = enc.fresh(format!("sq_{t}_{j}"));
+                        facts.push(enc.compare(&Lin::var(s), false));
+                        squares.push((u, s));
+                        effort.add_scaled(&Lin::var(s), &Rat::one());
+                        let (lo, hi) = (
+                            p.leader_set.lower[j].clone().unwrap_or_else(Rat::zero),
+                            p.leader_set.upper[j].clone().unwrap_or_else(Rat::zero),
+                        );
+                        for k in 0..=8 {
+                            let at = &lo
+                                + (&hi - &lo) * Rat::from_integer(k.into())
+                                    / Rat::from_integer(8.into());
+                            facts.push(tangent(&enc, u, s, &at));
+                        }
+                    }
+                }
+            }
+        }
+        let mut objective = Lin::default();
+        objective.add_scaled(&effort, &p.cost.effort_weight);
+        objective.add_scaled(&rlin, &-p.cost.robustness_weight.clone());
+        let opt = Optimize::new();
+        let margin_opt = Optimize::new();
+        for (k, f) in facts.iter().enumerate() {
+            opt.assert(f);
+            if k < core_facts {
+                margin_opt.assert(f);
+            }
+        }
+        opt.minimize(&enc.term(&objective));
+        margin_opt.maximize(&enc.term(&rlin));
+        Synth {
+            p,
+            kind,
+            enc,
+            ul,
+            r,
+            squares,
+            facts,
+            opt,
+            margin_opt,
+            objective,
+            effort,
+            combined: true,
+            rlimit,
+            candidates: 0,
+            last_margin_model: None,
+        }
+    }
+
+    /// Adds a candidate follower sequence to the relaxation.
+    fn add_candidate(&mut self, c: &Sequence) {
+        let p = self.p;
+        self.candidates += 1;
+        let play = self.enc.play(self.ul.clone(), Encoder::known(c));
+        let succeeds = conjunction(vec![
+            self.enc.admissible(&play),
+            self.enc.formula(&play, &p.follower.nnf, 0, &Margin::None),
+        ]);
+
+        let rlin = Lin::var(self.r);
+        let leader_ok = conjunction(vec![
+            self.enc.formula(&play, &p.leader.nnf, 0, &Margin::None),
+            self.enc
+                .formula(&play, &p.leader.nnf, 0, &Margin::Shift(rlin, false)),
+        ]);
+        let fact = match self.kind {
+            Kind::Cooperative => succeeds.implies(&leader_ok),
+            Kind::Antagonistic => succeeds.not(),
+            Kind::Adversarial => self.enc.admissible(&play).implies(&leader_ok),
+        };
+        self.opt.assert(&fact);
+        self.margin_opt.assert(&fact);
+        self.facts.push(fact);
+    }
+
+    fn refine_effort(&mut self, plan: &Sequence) {
+        let cuts: Vec<Bool> = self
+            .squares
+            .iter()
+            .enumerate()
+            .map(|(k, &(u, s))| {
+                let m = self.p.leader_inputs.len();
+                tangent(&self.enc, u, s, &plan[k / m][k % m])
+            })
+            .collect();
+        for c in cuts {
+            self.opt.assert(&c);
+            self.facts.push(c);
+        }
+    }
+
+    fn params(deadline: Option<Instant>, rlimit: Option<u32>) -> Params {
+        let mut prm = Params::new();
+        if let Some(d) = deadline {
+            let left = d
+                .saturating_duration_since(Instant::now())
+                .as_millis()
+                .clamp(1, u32::MAX as u128);
+            prm.set_u32("timeout", left as u32);
+        }
+        if let Some(r) = rlimit {
+            prm.set_u32("rlimit", r);
+        }
+        prm
+    }
+
+    /// `max r` over the relaxation: the model and `r`; `None` when infeasible.
+    fn margin_step(&self, deadline: Option<Instant>) -> Result<Option<(z3::Model, Rat)>, Step> {
+        let o = &self.margin_opt;
+        o.set_params(&Self::params(deadline, None));
+        let res = o.check(&[]);
+        match res {
+            SatResult::Unsat => Ok(None),
+            SatResult::Unknown => Err(Step::Unknown(
+                o.get_reason_unknown().unwrap_or_else(|| "unknown".into()),
+            )),
+            SatResult::Sat => {
+                let m = o
+                    .get_model()
+                    .ok_or_else(|| Step::Unknown("no model".into()))?;
+                let r = self.enc.value(&m, self.r).map_err(Step::Unknown)?;
+                Ok(Some((m, r)))
+            }
+        }
+    }
+
+    fn infeasible(&self) -> Step {
+        // Confirm with a plain solver: infeasibility is a proof claim.
+        let s = Solver::new();
+        for f in &self.facts {
+            s.assert(f);
+        }
+        match s.check() {
+            SatResult::Unsat => Step::Infeasible,
+            _ => Step::Unknown("the optimizer and the solver disagree on feasibility".into()),
+        }
+    }
+
+    fn read(&self, m: &z3::Model, e: &Lin) -> Result<Rat, String> {
+        let mut v = e.constant.clone();
+        for (x, c) in &e.terms {
+            v += c * self.enc.value(m, *x)?;
+        }
+        Ok(v)
+    }
+
+    /// One synthesis step. First the combined objective (exact optimum of the
+    /// relaxation) within a deterministic resource budget; once that budget is exceeded,
+    /// lexicographically: maximize the margin, then minimize the effort at that margin
+    /// (the bound is then `−w_r·r_max`, valid since effort ≥ 0).
+    fn solve(&mut self, deadline: Option<Instant>) -> Step {
+        if self.combined {
+            self.opt
+                .set_params(&Self::params(deadline, Some(self.rlimit)));
+            let res = self.opt.check(&[]);
+            match res {
+                SatResult::Unsat => return self.infeasible(),
+                SatResult::Sat => {
+                    let Some(m) = self.opt.get_model() else {
+                        return Step::Unknown("no model".into());
+                    };
+                    return match (
+                        self.enc.values(&m, &self.ul),
+                        self.enc.value(&m, self.r),
+                        self.read(&m, &self.objective),
+                    ) {
+                        (Ok(plan), Ok(margin), Ok(bound)) => Step::Plan {
+                            plan,
+                            margin,
+                            bound,
+                        },
+                        (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => Step::Unknown(e),
+                    };
+                }
+                SatResult::Unknown => {
+                    if deadline.is_some_and(|d| Instant::now() >= d) {
+                        return Step::Unknown("timeout".into());
+                    }
+                    self.combined = false;
+                }
+            }
+        }
+        let (m, margin) = match self.margin_step(deadline) {
+            Ok(Some(x)) => x,
+            Ok(None) => return self.infeasible(),
+            Err(step) => return step,
+        };
+        let plan = match self.enc.values(&m, &self.ul) {
+            Ok(p) => p,
+            Err(e) => return Step::Unknown(e),
+        };
+        self.last_margin_model = Some(m);
+        let bound = -(&self.p.cost.robustness_weight * &margin);
+        Step::Plan {
+            plan,
+            margin,
+            bound,
+        }
+    }
+
+    /// The least effort inside the last margin model's polyhedral cell (every atom keeps
+    /// its truth value, so every constraint stays satisfied) at margin ≥ `margin`: a
+    /// linear program. `None` when there is no margin model or the budget runs out.
+    fn polish(&self, margin: &Rat, deadline: Option<Instant>) -> Option<Sequence> {
+        let m = self.last_margin_model.as_ref()?;
+        let polish = Optimize::new();
+        polish.set_params(&Self::params(deadline, Some(self.rlimit)));
+        for f in &self.facts {
+            polish.assert(f);
+        }
+        for a in self.enc.atoms() {
+            match m.eval(&a, true).and_then(|v| v.as_bool()) {
+                Some(true) => polish.assert(&a),
+                Some(false) => polish.assert(a.not()),
+                None => {}
+            }
+        }
+        let mut at_margin = Lin::var(self.r);
+        at_margin.constant -= margin;
+        polish.assert(self.enc.compare(&at_margin, false));
+        polish.minimize(&self.enc.term(&self.effort));
+        match polish.check(&[]) {
+            SatResult::Sat => polish
+                .get_model()
+                .and_then(|pm| self.enc.values(&pm, &self.ul).ok()),
+            _ => None,
+        }
+    }
+
+    /// `Some(true)` when UNSAT(relaxation ∧ r > margin) — no plan of the relaxation has
+    /// a larger margin.
+    fn prove_margin(&self, margin: &Rat, deadline: Option<Instant>) -> Option<bool> {
+        let s = Solver::new();
+        s.set_params(&Self::params(deadline, None));
+        for f in &self.facts {
+            s.assert(f);
+        }
+        let mut e = Lin::var(self.r);
+        e.constant -= margin;
+        s.assert(self.enc.compare(&e, true));
+        match s.check() {
+            SatResult::Unsat => Some(true),
+            SatResult::Sat => Some(false),
+            SatResult::Unknown => None,
+        }
+    }
+
+    /// `Some(true)` when UNSAT(relaxation ∧ objective < bound) — the bound is proven.
+    fn prove_bound(&self, bound: &Rat, deadline: Option<Instant>) -> Option<bool> {
+        let s = Solver::new();
+        if let Some(d) = deadline {
+            let mut prm = Params::new();
+            let left = d
+                .saturating_duration_since(Instant::now())
+                .as_millis()
+                .clamp(1, u32::MAX as u128);
+            prm.set_u32("timeout", left as u32);
+            s.set_params(&prm);
+        }
+        for f in &self.facts {
+            s.assert(f);
+        }
+        let mut e = Lin::constant(bound.clone());
+        e.add_scaled(&self.objective, &-Rat::one());
+        s.assert(self.enc.compare(&e, true));
+        match s.check() {
+            SatResult::Unsat => Some(true),
+            SatResult::Sat => Some(false),
+            SatResult::Unknown => None,
+        }
+    }
+}
+
+/// `a ≥ u` (`pos`) or `a ≥ −u`.
+fn ge(enc: &Encoder, a: usize, u: usize, pos: bool) -> Bool {
+    let mut e = Lin::var(a);
+    e.add_scaled(&Lin::var(u), &if pos { -Rat::one() } else { Rat::one() });
+    enc.compare(&e, false)
+}
+
+/// The tangent cut `s ≥ 2·p·u − p²` of `s ≥ u²` at `p`.
+fn tangent(enc: &Encoder, u: usize, s: usize, at: &Rat) -> Bool {
+    let mut e = Lin::var(s);
+    e.add_scaled(&Lin::var(u), &(-Rat::from_integer(2.into()) * at));
+    e.constant += at * at;
+    enc.compare(&e, false)
+}
+
+/// An upper bound on the leader's robustness over the state box, when every state
+/// variable the leader spec mentions is bounded: the largest value any atom can take.
+fn robustness_cap(p: &Problem) -> Option<Rat> {
+    fn atoms<'a>(c: &'a stl::Core, out: &mut Vec<&'a stl::Affine>) {
+        match c {
+            stl::Core::Atom { mu, .. } => out.push(mu),
+            stl::Core::True | stl::Core::False => {}
+            stl::Core::Not(f) | stl::Core::Eventually(_, f) | stl::Core::Always(_, f) => {
+                atoms(f, out)
+            }
+            stl::Core::And(fs) | stl::Core::Or(fs) => fs.iter().for_each(|f| atoms(f, out)),
+            stl::Core::Until(_, a, b) | stl::Core::Release(_, a, b) => {
+                atoms(a, out);
+                atoms(b, out)
+            }
+        }
+    }
+    let mut list = Vec::new();
+    atoms(p.leader.nnf.core(), &mut list);
+    let mut cap: Option<Rat> = None;
+    for mu in list {
+        let mut m = mu.constant.clone();
+        for (i, c) in mu.coefs.iter().enumerate() {
+            if c.is_zero() {
+                continue;
+            }
+            let end = if c.is_positive() {
+                &p.state_set.upper[i]
+            } else {
+                &p.state_set.lower[i]
+            };
+            m += c * end.as_ref()?;
+        }
+        cap = Some(match cap {
+            Some(c) if c >= m => c,
+            _ => m,
+        });
+    }
+    cap.map(|c| c.max(Rat::zero()))
+}
