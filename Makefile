@@ -10,6 +10,7 @@ DEPS := .deps
 CARGO ?= cargo
 # One profile for clippy and tests (release), so the C/C++ solvers are built once.
 PROFILE := --release
+BIN = $${CARGO_TARGET_DIR:-target}/release/stackstl
 
 .PHONY: deps demo test build fmt clippy soak clean-deps
 
@@ -43,8 +44,11 @@ $(DEPS)/z3/.stamp-system:
 build: deps
 	$(CARGO) build $(PROFILE)
 
+# The paper's first case study: both kinds, the cheaper certified plan returned and
+# re-checked by the independent verifier.
 demo: build
-	./target/release/stackstl synth problems/paper/double_integrator.toml
+	$(BIN) synth problems/paper/double_integrator.toml --max-iters 10 -o $${CARGO_TARGET_DIR:-target}/demo-certificate.json
+	$(BIN) verify $${CARGO_TARGET_DIR:-target}/demo-certificate.json
 
 fmt:
 	$(CARGO) fmt --all -- --check
@@ -54,6 +58,10 @@ clippy: deps
 
 test: deps fmt clippy
 	$(CARGO) test $(PROFILE)
+
+# Long runs of the property tests (make test runs the default 256 cases).
+soak: deps
+	PROPTEST_CASES=20000 $(CARGO) test $(PROFILE) --test stl_properties
 
 clean-deps:
 	rm -rf $(DEPS)

@@ -47,6 +47,10 @@ pub struct Certificate {
     pub solver: SolverOut,
     /// Statistics (timings are redacted in snapshots).
     pub stats: StatsOut,
+    /// Synthesis only: the kinds of plan asked for (`auto`, `cooperative`,
+    /// `antagonistic`, `adversarial`); a `no-plan` verdict is about these.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solution: Option<String>,
     /// Synthesis only: whether the plan is certified (false: the best plan so far of an
     /// interrupted run, *uncertified*).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -278,6 +282,7 @@ pub fn from_check(
             queries: r.queries,
             elapsed_ms: r.elapsed.as_millis() as u64,
         },
+        solution: None,
         certified: None,
         optimal: None,
         cost_bound: None,
@@ -473,6 +478,7 @@ pub fn from_synthesis(
                     queries: 0,
                     elapsed_ms,
                 },
+                solution: None,
                 certified: Some(false),
                 optimal: None,
                 cost_bound: None,
@@ -482,6 +488,14 @@ pub fn from_synthesis(
         }
     };
     cert.engine = "cegis".into();
+    cert.solution = Some(if auto {
+        "auto".to_string()
+    } else {
+        all.iter()
+            .map(|o| o.kind.as_str())
+            .collect::<Vec<_>>()
+            .join(",")
+    });
     cert.counterexamples = counterexamples;
     cert.history = history(all);
     cert.stats.iterations = iterations;

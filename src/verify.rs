@@ -729,10 +729,11 @@ fn verify_no_plan(
         .filter(|c| c.holds)
         .map(|c| c.claim.as_str())
         .collect();
-    let need: &[&str] = if cert.follower_model == "adversarial" {
-        &["no-adversarial-plan"]
-    } else {
-        &["no-cooperative-plan", "no-antagonistic-plan"]
+    let need: &[&str] = match (cert.follower_model.as_str(), cert.solution.as_deref()) {
+        ("adversarial", _) => &["no-adversarial-plan"],
+        (_, Some("cooperative")) => &["no-cooperative-plan"],
+        (_, Some("antagonistic")) => &["no-antagonistic-plan"],
+        _ => &["no-cooperative-plan", "no-antagonistic-plan"],
     };
     if !need.iter().all(|k| kinds.contains(k)) {
         problems.push(format!(

@@ -1,0 +1,94 @@
+//! Helpers shared by the integration tests: run the built binary, read certificates.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// Runs `stackstl ARGS` from the crate root.
+pub fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_stackstl"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the stackstl binary runs")
+}
+
+/// Exit code, stdout, stderr.
+pub fn code(o: &Output) -> i32 {
+    o.status.code().unwrap_or(-1)
+}
+
+/// Stdout as text.
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Stderr as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A fresh temporary directory (kept for the test's life).
+pub fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().expect("a temporary directory")
+}
+
+/// Writes `text` to `dir/name` and returns the path as a string.
+pub fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p: PathBuf = dir.join(name);
+    std::fs::write(&p, text).expect("write a test file");
+    p.display().to_string()
+}
+
+/// Reads a certificate as JSON.
+pub fn json(path: &str) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("certificate exists"))
+        .expect("certificate is JSON")
+}
+
+/// Certificate (or report) text with its timings redacted: what determinism tests and
+/// snapshots compare. Field order is the certificate's own.
+pub fn without_timings(text: &str) -> String {
+    let mut out = String::new();
+    for line in text.lines() {
+        match line.find("\"elapsed_ms\": ") {
+            Some(i) => {
+                let rest = &line[i + 14..];
+                let tail = rest.trim_start_matches(|c: char| c.is_ascii_digit());
+                out.push_str(&format!(
+                    "{}\"elapsed_ms\": \"[redacted]\"{tail}",
+                    &line[..i]
+                ));
+            }
+            None => out.push_str(line),
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// `verify CERT` must accept (exit 0) — every certificate the tests produce is re-checked.
+pub fn assert_verifies(cert: &str) {
+    let o = run(&["verify", cert]);
+    assert_eq!(
+        code(&o),
+        0,
+        "verify rejected {cert}:\n{}{}",
+        stdout(&o),
+        stderr(&o)
+    );
+    assert!(stdout(&o).contains("ACCEPTED"));
+}
+
+/// `verify CERT` must reject (exit 1).
+pub fn assert_rejected(cert: &str, why: &str) {
+    let o = run(&["verify", cert]);
+    assert_eq!(
+        code(&o),
+        1,
+        "verify accepted a forged certificate ({why}):\n{}{}",
+        stdout(&o),
+        stderr(&o)
+    );
+    assert!(stdout(&o).contains("REJECTED"), "{why}");
+}

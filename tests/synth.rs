@@ -1,0 +1,179 @@
+//! `stackstl synth` with the CEGIS engine: hand-checked small problems, the adversarial
+//! baseline's conservatism, proven infeasibility, determinism, the paper's antagonistic
+//! case, and certificate snapshots. Every certificate is re-checked by `verify`.
+
+mod common;
+use common::*;
+
+use serde_json::Value;
+
+/// Runs synth; returns (exit, certificate, certificate text, stdout).
+fn synth(problem: &str, extra: &[&str]) -> (i32, Value, String, String) {
+    let dir = tmp();
+    let cert = dir.path().join("cert.json").display().to_string();
+    let mut args = vec!["synth", problem, "-q", "-o", &cert];
+    args.extend_from_slice(extra);
+    let o = run(&args);
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&cert).expect("synth writes its certificate");
+    assert_verifies(&cert);
+    (code(&o), json(&cert), text, stdout(&o))
+}
+
+fn s(v: &Value) -> String {
+    v.as_str()
+        .map(str::to_string)
+        .unwrap_or_else(|| v.to_string())
+}
+
+#[test]
+fn small_problems_reach_their_hand_derived_answers() {
+    // (problem, verdict, worst-case robustness, cost, optimal proven)
+    for (problem, verdict, rho, cost, optimal) in [
+        ("antagonistic_1d", "antagonistic", "1", "-1", true),
+        ("chase_2d", "cooperative", "1", "-1", true),
+    ] {
+        let (code, cert, text, out) = synth(&format!("problems/small/{problem}.toml"), &[]);
+        assert_eq!(code, 0, "{problem}: {out}");
+        assert_eq!(s(&cert["verdict"]), verdict, "{problem}");
+        assert_eq!(
+            s(&cert["worst_case"]["leader_robustness"]),
+            rho,
+            "{problem}"
+        );
+        assert_eq!(s(&cert["worst_case"]["cost"]), cost, "{problem}");
+        assert_eq!(cert["optimal"], Value::Bool(optimal), "{problem}");
+        assert_eq!(
+            s(&cert["cost_bound"]),
+            cost,
+            "{problem}: the proven bound meets the value"
+        );
+        insta::with_settings!({snapshot_path => "../snapshots", prepend_module_to_snapshot => false}, {
+            insta::assert_snapshot!(format!("synth-{problem}"), without_timings(&text));
+        });
+    }
+}
+
+#[test]
+fn cooperative_1d_is_certified_within_its_iteration_limit() {
+    // Every cooperative plan has worst-case robustness exactly 1 (DESIGN: the follower can
+    // stop at x = 2); CEGIS certifies plans but, refuted one follower sequence at a time,
+    // cannot prove the optimum -1: the certificate says so.
+    let (code, cert, _, _) = synth(
+        "problems/small/cooperative_1d.toml",
+        &["--solution", "cooperative", "--max-iters", "8"],
+    );
+    assert_eq!(code, 0);
+    assert_eq!(s(&cert["verdict"]), "cooperative");
+    assert_eq!(s(&cert["worst_case"]["leader_robustness"]), "1");
+    assert_eq!(cert["optimal"], Value::Bool(false));
+    let history = cert["history"].as_array().unwrap();
+    assert_eq!(history.len(), 8);
+    assert!(
+        history.iter().all(|h| h["broke"] == "cost-bound"),
+        "each iteration finds a worse success"
+    );
+}
+
+#[test]
+fn antagonistic_infeasibility_is_proven() {
+    // cooperative_1d: no successful response needs uL sum < 0, and then the fallback fails
+    let (code, cert, _, _) = synth(
+        "problems/small/cooperative_1d.toml",
+        &["--solution", "antagonistic"],
+    );
+    assert_eq!(code, 1);
+    assert_eq!(s(&cert["verdict"]), "no-plan");
+    assert_eq!(cert["claims"][0]["claim"], "no-antagonistic-plan");
+}
+
+#[test]
+fn no_plan_at_all_exits_1_with_the_reason() {
+    let (code, cert, text, out) = synth("problems/small/no_plan_1d.toml", &[]);
+    assert_eq!(code, 1, "{out}");
+    assert_eq!(s(&cert["verdict"]), "no-plan");
+    assert!(s(&cert["reason"]).contains("no cooperative or antagonistic plan exists"));
+    assert!(cert["leader_plan"].is_null() && cert["worst_case"].is_null());
+    insta::with_settings!({snapshot_path => "../snapshots", prepend_module_to_snapshot => false}, {
+        insta::assert_snapshot!("synth-no_plan_1d", without_timings(&text));
+    });
+}
+
+#[test]
+fn adversarial_baseline_is_more_conservative() {
+    // chase_2d: the Stackelberg plan is certified (above); robust synthesis finds none.
+    let (code, cert, _, _) = synth(
+        "problems/small/chase_2d.toml",
+        &["--follower", "adversarial"],
+    );
+    assert_eq!(code, 1);
+    assert_eq!(s(&cert["verdict"]), "no-plan");
+    // antagonistic_1d: both exist; the Stackelberg margin 1 beats the adversarial 1/2.
+    let (code, cert, _, _) = synth(
+        "problems/small/antagonistic_1d.toml",
+        &["--follower", "adversarial"],
+    );
+    assert_eq!(code, 0);
+    assert_eq!(s(&cert["verdict"]), "adversarial");
+    assert_eq!(s(&cert["worst_case"]["leader_robustness"]), "1/2");
+}
+
+#[test]
+fn auto_reports_both_kinds_and_picks_the_cheaper() {
+    let (_, cert, _, _) = synth("problems/small/antagonistic_1d.toml", &[]);
+    let alt = &cert["alternatives"];
+    assert_eq!(alt["cooperative"]["verdict"], "no-plan");
+    assert_eq!(alt["antagonistic"]["verdict"], "antagonistic");
+    assert_eq!(cert["verdict"], "antagonistic");
+}
+
+#[test]
+fn same_seed_same_certificate() {
+    let args = ["--samples", "3", "--seed", "7", "--max-iters", "5"];
+    let (_, _, a, _) = synth("problems/small/cooperative_1d.toml", &args);
+    let (_, _, b, _) = synth("problems/small/cooperative_1d.toml", &args);
+    assert_eq!(without_timings(&a), without_timings(&b));
+    let (_, c, _, _) = synth(
+        "problems/small/cooperative_1d.toml",
+        &["--samples", "3", "--seed", "8", "--max-iters", "5"],
+    );
+    let samples = |v: &Value| {
+        v["counterexamples"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| c["broke"] == "initial-sample")
+            .count()
+    };
+    assert_eq!(samples(&c), 3);
+}
+
+#[test]
+fn paper_antagonistic_case_is_certified_below_the_papers_cost() {
+    let (code, cert, _, _) = synth(
+        "problems/paper/double_integrator.toml",
+        &["--solution", "antagonistic"],
+    );
+    assert_eq!(code, 0);
+    assert_eq!(s(&cert["verdict"]), "antagonistic");
+    assert_eq!(s(&cert["worst_case"]["leader_robustness"]), "1");
+    let cost = stackstl::rational::parse_rational(&s(&cert["worst_case"]["cost"])).unwrap();
+    assert!(cost <= stackstl::rational::rat(-9999, 10000), "cost {cost}");
+    // the proven bound: no antagonistic plan has margin above 1
+    assert_eq!(s(&cert["cost_bound"]), "-1");
+}
+
+#[test]
+fn timeout_gives_unknown_with_the_plan_uncertified() {
+    let o = run(&[
+        "synth",
+        "problems/paper/double_integrator.toml",
+        "--solution",
+        "cooperative",
+        "--timeout",
+        "0.001",
+        "-q",
+    ]);
+    assert_eq!(code(&o), 3, "{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).contains("verdict: unknown"));
+}
