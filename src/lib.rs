@@ -6,7 +6,43 @@
 //! task must hold under every such best response. All numbers are exact rationals.
 //!
 //! Pipeline, one module per stage, data flowing one way:
-//! [`rational`] → [`problem`] → [`stl`] → [`dynamics`] → (encoders, engines) → reports.
+//! [`rational`] → [`problem`] → [`stl`] → [`dynamics`] → [`encode`] → [`game`] (the exact
+//! checker) → [`cegis`] → [`certificate`] → [`verify`] (independent) / [`report`].
+//!
+//! ```
+//! use stackstl::game::{CheckOptions, Checker, Verdict};
+//! use stackstl::problem::Problem;
+//! use stackstl::rational::{format_rational, int};
+//!
+//! // x[t+1] = x[t] + uL[t] + uF[t]: the follower wants x[2] >= 2, the leader x[2] >= 1.
+//! let toml = r#"
+//! name = "doc"
+//! horizon = 2
+//! [system]
+//! state = ["x"]
+//! leader_inputs = ["uL"]
+//! follower_inputs = ["uF"]
+//! A = [[1]]
+//! B_leader = [[1]]
+//! B_follower = [[1]]
+//! initial = [0]
+//! [bounds]
+//! state = { x = [-10, 10] }
+//! leader = { uL = [-1, 1] }
+//! follower = { uF = [-1, 1] }
+//! [leader]
+//! spec = "F[2,2] x >= 1"
+//! [follower]
+//! spec = "F[2,2] x >= 2"
+//! "#;
+//! let p = Problem::from_toml("doc.toml", toml).unwrap();
+//! let plan = vec![vec![int(0)], vec![int(0)]];
+//! let r = Checker::new(&p).check(&plan, &CheckOptions::default()).unwrap();
+//! assert_eq!(r.verdict, Verdict::Cooperative);
+//! // every successful response ends at x[2] >= 2; the worst one at exactly 2
+//! let w = r.worst_case.unwrap();
+//! assert_eq!(format_rational(&w.leader_robustness), "1");
+//! ```
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 // Errors carry a located, rendered diagnostic; they are built once on a cold path, so their
