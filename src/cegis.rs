@@ -355,6 +355,7 @@ impl<'p> Cegis<'p> {
                 },
                 timeout: deadline.map(|d| d.saturating_duration_since(Instant::now())),
                 emit_smt2: None,
+                states: crate::encode::StateEncoding::Variables,
             };
             let r = match checker.check(&plan, &opts) {
                 Ok(r) => r,
@@ -561,6 +562,7 @@ impl<'p> Synth<'p> {
         let r = enc.fresh("r".into());
         let mut facts = vec![enc.inputs_in(&p.leader_set, &ul)];
         let fb = enc.play(ul.clone(), Encoder::known(&p.fallback));
+        facts.extend(fb.facts.iter().cloned());
         facts.push(enc.admissible(&fb));
         let rlin = Lin::var(r);
         let leader_ok = |enc: &Encoder, play: &crate::encode::Play| {
@@ -573,6 +575,7 @@ impl<'p> Synth<'p> {
             Kind::Cooperative => {
                 let w = enc.fresh_follower("w");
                 let play = enc.play(ul.clone(), w.clone());
+                facts.extend(play.facts.iter().cloned());
                 facts.push(enc.inputs_in(&p.follower_set, &w));
                 facts.push(enc.admissible(&play));
                 facts.push(enc.formula(&play, &p.follower.nnf, 0, &Margin::None));
@@ -701,9 +704,11 @@ impl<'p> Synth<'p> {
             Kind::Antagonistic => succeeds.not(),
             Kind::Adversarial => self.enc.admissible(&play).implies(&leader_ok),
         };
-        self.opt.assert(&fact);
-        self.margin_opt.assert(&fact);
-        self.facts.push(fact);
+        for f in play.facts.iter().chain(std::iter::once(&fact)) {
+            self.opt.assert(f);
+            self.margin_opt.assert(f);
+            self.facts.push(f.clone());
+        }
     }
 
     fn refine_effort(&mut self, plan: &Sequence) {

@@ -86,6 +86,20 @@ pub struct Play {
     pub follower: Inputs,
     /// `x[t]` per time `0..=N`, per state coordinate.
     pub states: Vec<Vec<Lin>>,
+    /// Facts the play needs (the dynamics' equalities, with [`StateEncoding::Variables`]).
+    pub facts: Vec<Bool>,
+}
+
+/// How states reach the solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StateEncoding {
+    /// States are affine functions of the inputs, substituted into every atom. The
+    /// synthesis step's default: measured faster there (README "Encodings").
+    #[default]
+    Affine,
+    /// States are variables tied by `x[t+1] = A x[t] + B_L uL[t] + B_F uF[t] + c`. The
+    /// checker's default: measured faster there (README "Encodings").
+    Variables,
 }
 
 /// How atoms are shifted: none (Boolean semantics), or `μ − r ⋈ 0` for a margin `r`.
@@ -103,6 +117,8 @@ pub struct Encoder<'p> {
     maps: AffineMaps,
     vars: Vec<Real>,
     names: Vec<String>,
+    states: StateEncoding,
+    plays: usize,
     /// Every (in)equality built so far, for [`Encoder::atoms`].
     atoms: std::cell::RefCell<Vec<Bool>>,
 }
@@ -121,8 +137,16 @@ impl<'p> Encoder<'p> {
             maps: AffineMaps::new(p),
             vars: Vec::new(),
             names: Vec::new(),
+            states: StateEncoding::Affine,
+            plays: 0,
             atoms: std::cell::RefCell::new(Vec::new()),
         }
+    }
+
+    /// Chooses how states are encoded (default [`StateEncoding::Affine`]).
+    pub fn with_states(mut self, s: StateEncoding) -> Self {
+        self.states = s;
+        self
     }
 
     /// The problem.
@@ -172,13 +196,49 @@ impl<'p> Encoder<'p> {
             .collect()
     }
 
-    /// The play of two input grids, its states affine in the variables.
-    pub fn play(&self, leader: Inputs, follower: Inputs) -> Play {
+    /// The play of two input grids, its states affine in the variables (or, with
+    /// [`StateEncoding::Variables`], fresh state variables and the dynamics as facts).
+    pub fn play(&mut self, leader: Inputs, follower: Inputs) -> Play {
         let n = self.p.n();
         let lin = |i: &Input| match i {
             Input::Known(r) => Lin::constant(r.clone()),
             Input::Var(v) => Lin::var(*v),
         };
+        self.plays += 1;
+        if self.states == StateEncoding::Variables {
+            let tag = self.plays;
+            let mut states: Vec<Vec<Lin>> = vec![(0..n)
+                .map(|i| Lin::constant(self.p.initial[i].clone()))
+                .collect()];
+            let mut facts = Vec::new();
+            for t in 0..self.p.horizon {
+                let mut next = Vec::with_capacity(n);
+                for i in 0..n {
+                    let mut rhs = Lin::constant(self.p.c[i].clone());
+                    for (j, x) in states[t].iter().enumerate() {
+                        rhs.add_scaled(x, &self.p.a[(i, j)]);
+                    }
+                    for (j, u) in leader[t].iter().enumerate() {
+                        rhs.add_scaled(&lin(u), &self.p.b_leader[(i, j)]);
+                    }
+                    for (j, u) in follower[t].iter().enumerate() {
+                        rhs.add_scaled(&lin(u), &self.p.b_follower[(i, j)]);
+                    }
+                    let v = self.fresh(format!("x{tag}_{}_{}", self.p.state[i], t + 1));
+                    let mut eq = Lin::var(v);
+                    eq.add_scaled(&rhs, &-Rat::one());
+                    facts.push(self.term(&eq).eq(Real::from_big_rational(&Rat::zero())));
+                    next.push(Lin::var(v));
+                }
+                states.push(next);
+            }
+            return Play {
+                leader,
+                follower,
+                states,
+                facts,
+            };
+        }
         let mut states = Vec::with_capacity(self.p.horizon + 1);
         for t in 0..=self.p.horizon {
             let mut x: Vec<Lin> = (0..n)
@@ -202,6 +262,7 @@ impl<'p> Encoder<'p> {
             leader,
             follower,
             states,
+            facts: Vec::new(),
         }
     }
 

@@ -255,6 +255,8 @@ pub struct CheckOptions {
     pub timeout: Option<Duration>,
     /// Write every Z3 query as an SMT-LIB2 file into this folder.
     pub emit_smt2: Option<PathBuf>,
+    /// How states are encoded (default: state variables, measured faster for checking).
+    pub states: crate::encode::StateEncoding,
 }
 
 impl Default for CheckOptions {
@@ -263,6 +265,7 @@ impl Default for CheckOptions {
             follower: FollowerModel::Rational,
             timeout: None,
             emit_smt2: None,
+            states: crate::encode::StateEncoding::Variables,
         }
     }
 }
@@ -435,7 +438,7 @@ impl<'p> Checker<'p> {
             queries: 0,
             elapsed: Duration::ZERO,
         };
-        self.decide(plan, opts.follower, &mut session, &mut r)?;
+        self.decide(plan, opts.follower, opts.states, &mut session, &mut r)?;
         r.queries = session.queries;
         r.elapsed = start.elapsed();
         Ok(r)
@@ -445,6 +448,7 @@ impl<'p> Checker<'p> {
         &self,
         plan: &Sequence,
         mode: FollowerModel,
+        states: crate::encode::StateEncoding,
         session: &mut Session,
         r: &mut CheckResult,
     ) -> Result<(), CheckError> {
@@ -475,10 +479,11 @@ impl<'p> Checker<'p> {
         r.claims.push(exact(ClaimKind::FallbackAdmissible, true));
 
         // The follower's choices as Z3 variables; the plan folds into constants.
-        let mut enc = Encoder::new(p);
+        let mut enc = Encoder::new(p).with_states(states);
         let uf = enc.fresh_follower("uF");
         let play = enc.play(Encoder::known(plan), uf.clone());
-        let mut base = vec![enc.inputs_in(&p.follower_set, &uf), enc.admissible(&play)];
+        let mut base = play.facts.clone();
+        base.extend([enc.inputs_in(&p.follower_set, &uf), enc.admissible(&play)]);
         if mode == FollowerModel::Rational {
             base.push(enc.formula(&play, &p.follower.nnf, 0, &Margin::None));
         }
@@ -646,7 +651,7 @@ impl<'p> Checker<'p> {
         };
         let closure: Vec<Bool> = {
             // Optimize over the closure: the same base, with every strict atom made non-strict.
-            let closed = self.closure_base(cx);
+            let closed = self.closure_base(cx, rational);
             let mut c = closed;
             c.push(below_var(cx, false, neg_r));
             c
@@ -810,14 +815,16 @@ impl<'p> Checker<'p> {
         Ok(())
     }
 
-    fn closure_base(&self, cx: &Ctx) -> Vec<Bool> {
+    /// `cx.base` with the follower spec's strict atoms made non-strict (rational mode).
+    fn closure_base(&self, cx: &Ctx, rational: bool) -> Vec<Bool> {
         let p = self.p;
         let closed = |f: &Nnf| close(f);
-        let mut out = vec![
+        let mut out = cx.play.facts.clone();
+        out.extend([
             cx.enc.inputs_in(&p.follower_set, &cx.uf),
             cx.enc.admissible(&cx.play),
-        ];
-        if cx.base.len() > 2 {
+        ]);
+        if rational {
             out.push(
                 cx.enc
                     .formula(&cx.play, &closed(&p.follower.nnf), 0, &Margin::None),
@@ -845,7 +852,8 @@ impl<'p> Checker<'p> {
         let uf = enc.fresh_follower("uF");
         let play = enc.play(Encoder::known(plan), uf.clone());
         let r = enc.fresh("rhoF".into());
-        let mut facts = vec![enc.inputs_in(&p.follower_set, &uf), enc.admissible(&play)];
+        let mut facts = play.facts.clone();
+        facts.extend([enc.inputs_in(&p.follower_set, &uf), enc.admissible(&play)]);
         facts.push(enc.formula(&play, &p.follower.nnf, 0, &Margin::None));
         facts.push(enc.formula(
             &play,

@@ -42,6 +42,14 @@ enum Follower {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+enum Encoding {
+    /// States as affine functions of the inputs.
+    Affine,
+    /// States as variables tied by the dynamics.
+    StateVars,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 enum Solution {
     /// Both kinds; the cheaper certified one is returned, both are reported.
     Auto,
@@ -112,6 +120,10 @@ enum Command {
         /// Write every solver query as an SMT-LIB2 file into this folder.
         #[arg(long)]
         emit_smt2: Option<PathBuf>,
+        /// How states reach the solver: variables tied by the dynamics (default, measured
+        /// faster here) or affine functions of the inputs (README "Encodings").
+        #[arg(long, value_enum, default_value = "state-vars")]
+        encoding: Encoding,
         /// Print the certificate (JSON) instead of the summary.
         #[arg(long)]
         json: bool,
@@ -284,6 +296,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             output,
             timeout: t,
             emit_smt2,
+            encoding,
             json,
         } => {
             let p = Problem::load(&problem)?;
@@ -297,6 +310,10 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 follower: model,
                 timeout: timeout(t)?,
                 emit_smt2,
+                states: match encoding {
+                    Encoding::Affine => stackstl::encode::StateEncoding::Affine,
+                    Encoding::StateVars => stackstl::encode::StateEncoding::Variables,
+                },
             };
             let r = Checker::new(&p)
                 .check(&plan.leader, &opts)
