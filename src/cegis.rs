@@ -21,7 +21,7 @@
 
 use std::time::{Duration, Instant};
 
-use num_traits::{One, Signed, Zero};
+use num_traits::{One, Zero};
 use z3::ast::Bool;
 use z3::{Optimize, Params, SatResult, Solver};
 
@@ -30,7 +30,6 @@ use crate::encode::{conjunction, Encoder, Input, Inputs, Lin, Margin};
 use crate::game::{CheckOptions, CheckResult, Checker, FollowerModel, Verdict};
 use crate::problem::{Norm, Problem};
 use crate::rational::Rat;
-use crate::stl;
 
 /// Which kind of solution to synthesize.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -584,7 +583,7 @@ impl<'p> Synth<'p> {
             Kind::Antagonistic => facts.push(leader_ok(&enc, &fb)),
             Kind::Adversarial => {}
         }
-        if let Some(bound) = robustness_cap(p) {
+        if let Some(bound) = p.robustness_cap(p.leader.nnf.core()) {
             facts.push(enc.compare(
                 &{
                     let mut e = Lin::constant(bound);
@@ -922,45 +921,4 @@ fn tangent(enc: &Encoder, u: usize, s: usize, at: &Rat) -> Bool {
     e.add_scaled(&Lin::var(u), &(-Rat::from_integer(2.into()) * at));
     e.constant += at * at;
     enc.compare(&e, false)
-}
-
-/// An upper bound on the leader's robustness over the state box, when every state
-/// variable the leader spec mentions is bounded: the largest value any atom can take.
-fn robustness_cap(p: &Problem) -> Option<Rat> {
-    fn atoms<'a>(c: &'a stl::Core, out: &mut Vec<&'a stl::Affine>) {
-        match c {
-            stl::Core::Atom { mu, .. } => out.push(mu),
-            stl::Core::True | stl::Core::False => {}
-            stl::Core::Not(f) | stl::Core::Eventually(_, f) | stl::Core::Always(_, f) => {
-                atoms(f, out)
-            }
-            stl::Core::And(fs) | stl::Core::Or(fs) => fs.iter().for_each(|f| atoms(f, out)),
-            stl::Core::Until(_, a, b) | stl::Core::Release(_, a, b) => {
-                atoms(a, out);
-                atoms(b, out)
-            }
-        }
-    }
-    let mut list = Vec::new();
-    atoms(p.leader.nnf.core(), &mut list);
-    let mut cap: Option<Rat> = None;
-    for mu in list {
-        let mut m = mu.constant.clone();
-        for (i, c) in mu.coefs.iter().enumerate() {
-            if c.is_zero() {
-                continue;
-            }
-            let end = if c.is_positive() {
-                &p.state_set.upper[i]
-            } else {
-                &p.state_set.lower[i]
-            };
-            m += c * end.as_ref()?;
-        }
-        cap = Some(match cap {
-            Some(c) if c >= m => c,
-            _ => m,
-        });
-    }
-    cap.map(|c| c.max(Rat::zero()))
 }

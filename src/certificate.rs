@@ -2,12 +2,15 @@
 //! apart from the internal ones. Rationals are canonical `"p/q"` strings; the field
 //! order is fixed by the struct order, so a snapshot changes only when meaning changes.
 
+use num_traits::Zero;
 use serde::{Deserialize, Serialize};
 
 use crate::cegis::{Kind, Outcome, Stop};
 use crate::dynamics::Sequence;
+use crate::game::Verdict;
 use crate::game::{CheckResult, FollowerModel};
 use crate::problem::Problem;
+use crate::qe::{QeOutcome, QeStop};
 use crate::rational::{format_rational, parse_rational, Rat};
 
 /// The format tag every certificate carries.
@@ -64,6 +67,13 @@ pub struct Certificate {
     /// Synthesis only: the CEGIS history.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub history: Vec<IterationOut>,
+    /// `qe` engine: the worst-case margin bracket `[lo, hi)`: `lo` is achieved by the
+    /// certified plan, no plan reaches `hi` (proven; absent when not proven).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin_bracket: Option<Bracket>,
+    /// `qe` engine: every quantified query (kind, margin, answer, certified value).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub bisection: Vec<BisectionOut>,
     /// `--solution auto`: each kind's own result.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub alternatives: Option<Alternatives>,
@@ -87,6 +97,30 @@ pub struct IterationOut {
     pub certified: Option<String>,
     /// What the counterexample broke, if one was found.
     pub broke: Option<String>,
+}
+
+/// A margin bracket.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bracket {
+    /// Achieved by the certified plan.
+    pub lo: String,
+    /// Proven unreachable (absent when not proven).
+    pub hi: Option<String>,
+}
+
+/// One quantified query of the `qe` engine.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BisectionOut {
+    /// The kind.
+    pub kind: String,
+    /// The margin asked for, `>=r` or `>r` (null: Boolean satisfaction).
+    pub margin: Option<String>,
+    /// `sat | unsat | unknown`.
+    pub answer: String,
+    /// For `sat`: the certified worst-case robustness of the plan.
+    pub certified: Option<String>,
 }
 
 /// Both kinds' results under `--solution auto`.
@@ -287,8 +321,129 @@ pub fn from_check(
         optimal: None,
         cost_bound: None,
         history: Vec::new(),
+        margin_bracket: None,
+        bisection: Vec::new(),
         alternatives: None,
     }
+}
+
+/// The certificate of a `qe` run over one or two kinds (`auto`: the cheaper certified).
+pub fn from_qe(p: &Problem, all: &[&QeOutcome], auto: bool, elapsed_ms: u64) -> Certificate {
+    let follower = if all.iter().any(|o| o.kind == Kind::Adversarial) {
+        FollowerModel::Adversarial
+    } else {
+        FollowerModel::Rational
+    };
+    let cost = |o: &QeOutcome| {
+        o.best
+            .as_ref()
+            .and_then(|r| r.worst_case.as_ref())
+            .map(|w| w.cost.clone())
+    };
+    let chosen = all
+        .iter()
+        .filter(|o| o.best.is_some())
+        .min_by(|a, b| cost(a).cmp(&cost(b)))
+        .copied();
+    let queries: usize = all.iter().map(|o| o.queries.len()).sum();
+    let mut cert = match chosen {
+        Some(o) => {
+            let r = o.best.as_ref().expect("chosen outcomes have a plan");
+            let mut c = from_check(p, r, follower, "qe", queries);
+            c.certified = Some(true);
+            // The engine optimizes the margin; the plan is cost-optimal only when effort
+            // does not count.
+            c.optimal = Some(
+                matches!(o.stop, QeStop::Converged)
+                    && o.lo == o.hi
+                    && p.cost.effort_weight.is_zero(),
+            );
+            c.margin_bracket = o.lo.as_ref().map(|lo| Bracket {
+                lo: format_rational(lo),
+                hi: o.hi.as_ref().map(format_rational),
+            });
+            c
+        }
+        None => {
+            let proven = all.iter().all(|o| o.stop == QeStop::NoPlan);
+            let kinds: Vec<&str> = all.iter().map(|o| o.kind.as_str()).collect();
+            let mut c = from_check(
+                p,
+                &CheckResult {
+                    verdict: Verdict::Unknown,
+                    reason: String::new(),
+                    leader: Vec::new(),
+                    witness: None,
+                    counterexample: None,
+                    worst_case: None,
+                    claims: Vec::new(),
+                    stop: None,
+                    queries,
+                    elapsed: std::time::Duration::ZERO,
+                },
+                follower,
+                "qe",
+                queries,
+            );
+            c.leader_plan = None;
+            c.certified = Some(false);
+            if proven {
+                c.verdict = "no-plan".into();
+                c.reason = format!(
+                    "no {} plan exists: the exists-forall formula is unsatisfiable",
+                    kinds.join(" or ")
+                );
+                c.claims = all
+                    .iter()
+                    .map(|o| ClaimOut {
+                        claim: format!("no-{}-plan-quantified", o.kind.as_str()),
+                        statement: format!("no {} plan exists: the exists-forall formula (without margin) is unsatisfiable", o.kind.as_str()),
+                        value: None,
+                        method: "z3-unsat".into(),
+                        holds: true,
+                        confirmed_by: Vec::new(),
+                    })
+                    .collect();
+            } else {
+                c.verdict = "unknown".into();
+                c.reason = format!(
+                    "no plan was certified ({})",
+                    all.iter()
+                        .map(|o| format!("{}: {:?}", o.kind.as_str(), o.stop))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            }
+            c
+        }
+    };
+    cert.solution = Some(if auto {
+        "auto".into()
+    } else {
+        all.iter()
+            .map(|o| o.kind.as_str())
+            .collect::<Vec<_>>()
+            .join(",")
+    });
+    cert.bisection = all
+        .iter()
+        .flat_map(|o| {
+            o.queries.iter().map(|q| BisectionOut {
+                kind: o.kind.as_str().into(),
+                margin: q.margin.as_ref().map(|m| {
+                    format!(
+                        "{}{}",
+                        if q.strict { ">" } else { ">=" },
+                        format_rational(m)
+                    )
+                }),
+                answer: q.answer.clone(),
+                certified: q.certified.as_ref().map(format_rational),
+            })
+        })
+        .collect();
+    cert.stats.elapsed_ms = elapsed_ms;
+    cert
 }
 
 fn worst_out(w: &crate::game::WorstCase) -> WorstCaseOut {
@@ -483,6 +638,8 @@ pub fn from_synthesis(
                 optimal: None,
                 cost_bound: None,
                 history: Vec::new(),
+                margin_bracket: None,
+                bisection: Vec::new(),
                 alternatives: None,
             }
         }

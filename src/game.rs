@@ -861,7 +861,7 @@ impl<'p> Checker<'p> {
             0,
             &Margin::Shift(Lin::var(r), false),
         ));
-        if let Some(cap) = follower_cap(p) {
+        if let Some(cap) = p.robustness_cap(p.follower.nnf.core()) {
             let mut e = Lin::constant(cap);
             e.add_scaled(&Lin::var(r), &-Rat::from_integer(1.into()));
             facts.push(enc.compare(&e, false));
@@ -912,42 +912,6 @@ impl<'p> Checker<'p> {
         }
         Ok(traj)
     }
-}
-
-/// An upper bound on the follower's robustness from the state bounds (keeps the
-/// optimizer bounded), when every state its atoms mention is bounded.
-fn follower_cap(p: &Problem) -> Option<Rat> {
-    fn atoms<'a>(c: &'a Core, out: &mut Vec<&'a crate::stl::Affine>) {
-        match c {
-            Core::Atom { mu, .. } => out.push(mu),
-            Core::True | Core::False => {}
-            Core::Not(f) | Core::Eventually(_, f) | Core::Always(_, f) => atoms(f, out),
-            Core::And(fs) | Core::Or(fs) => fs.iter().for_each(|f| atoms(f, out)),
-            Core::Until(_, a, b) | Core::Release(_, a, b) => {
-                atoms(a, out);
-                atoms(b, out)
-            }
-        }
-    }
-    let mut list = Vec::new();
-    atoms(p.follower.nnf.core(), &mut list);
-    let mut cap = Rat::zero();
-    for mu in list {
-        let mut m = mu.constant.clone();
-        for (i, c) in mu.coefs.iter().enumerate() {
-            if c.is_zero() {
-                continue;
-            }
-            let end = if c.is_positive() {
-                &p.state_set.upper[i]
-            } else {
-                &p.state_set.lower[i]
-            };
-            m += c * end.as_ref()?;
-        }
-        cap = cap.max(m);
-    }
-    Some(cap)
 }
 
 /// The closure of an NNF formula: every strict atom made non-strict.

@@ -57,6 +57,7 @@ pub mod encode;
 pub mod game;
 pub mod io;
 pub mod problem;
+pub mod qe;
 pub mod rational;
 pub mod report;
 pub mod stl;

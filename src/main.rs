@@ -63,6 +63,18 @@ enum Solution {
 enum Engine {
     /// Exact counterexample-guided synthesis with Z3.
     Cegis,
+    /// The exists-forall formula decided by Z3's quantifier procedures (small instances).
+    Qe,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum QeStrategy {
+    /// Z3's `qsat` tactic.
+    Qsat,
+    /// Z3's `qe` tactic, then `smt`.
+    Qe,
+    /// The default solver (MBQI).
+    Mbqi,
 }
 
 #[derive(Subcommand)]
@@ -101,6 +113,16 @@ enum Command {
         /// No per-iteration progress on stderr.
         #[arg(long, short = 'q')]
         quiet: bool,
+        /// The quantifier procedure of `--engine qe`.
+        #[arg(long, value_enum, default_value = "qsat")]
+        qe_strategy: QeStrategy,
+        /// `--engine qe`: bisect the margin until the bracket is this narrow.
+        #[arg(long, default_value = "1/1000")]
+        precision: String,
+        /// Rebuild the synthesis solver every iteration instead of keeping it (for
+        /// measurement: README "Incremental solving").
+        #[arg(long)]
+        no_incremental: bool,
     },
     /// Exact verdict for a given leader plan: cooperative / antagonistic / refuted.
     Check {
@@ -217,6 +239,15 @@ fn timeout(t: Option<f64>) -> Result<Option<std::time::Duration>, BadInput> {
     }
 }
 
+fn kinds_of(follower: Follower, solution: Solution) -> Vec<Kind> {
+    match (follower, solution) {
+        (Follower::Adversarial, _) => vec![Kind::Adversarial],
+        (Follower::Rational, Solution::Auto) => vec![Kind::Cooperative, Kind::Antagonistic],
+        (Follower::Rational, Solution::Cooperative) => vec![Kind::Cooperative],
+        (Follower::Rational, Solution::Antagonistic) => vec![Kind::Antagonistic],
+    }
+}
+
 fn exit_code(v: Verdict) -> u8 {
     match v {
         Verdict::Cooperative | Verdict::Antagonistic | Verdict::Adversarial => 0,
@@ -230,6 +261,61 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
         Command::Synth {
             problem,
             solution,
+            engine: Engine::Qe,
+            follower,
+            timeout: t,
+            output,
+            json,
+            qe_strategy,
+            precision,
+            ..
+        } => {
+            let p = Problem::load(&problem)?;
+            let start = std::time::Instant::now();
+            let prec = stackstl::rational::parse_rational(&precision)
+                .ok()
+                .filter(|r| r > &stackstl::rational::int(0))
+                .ok_or_else(|| {
+                    BadInput(format!(
+                        "error: --precision must be a positive number, found `{precision}`"
+                    ))
+                })?;
+            let limit = timeout(t)?;
+            let kinds = kinds_of(follower, solution);
+            let mut outcomes = Vec::new();
+            for k in kinds {
+                let left = limit.map(|l| l.saturating_sub(start.elapsed()));
+                let engine = stackstl::qe::Qe::new(&p)
+                    .with_precision(prec.clone())
+                    .with_timeout(left)
+                    .with_strategy(match qe_strategy {
+                        QeStrategy::Qsat => stackstl::qe::Strategy::Qsat,
+                        QeStrategy::Qe => stackstl::qe::Strategy::QeSmt,
+                        QeStrategy::Mbqi => stackstl::qe::Strategy::Mbqi,
+                    });
+                outcomes.push(engine.run(k));
+            }
+            let refs: Vec<_> = outcomes.iter().collect();
+            let auto = matches!(solution, Solution::Auto) && matches!(follower, Follower::Rational);
+            let cert = certificate::from_qe(&p, &refs, auto, start.elapsed().as_millis() as u64);
+            if let Some(out) = output {
+                std::fs::write(&out, cert.to_json())
+                    .map_err(|e| format!("error: cannot write {}: {e}", out.display()))?;
+            }
+            if json {
+                print!("{}", cert.to_json());
+            } else {
+                print!("{}", report::qe_summary(&p, &cert, &refs));
+            }
+            Ok(match cert.verdict.as_str() {
+                "no-plan" => 1,
+                "unknown" => 3,
+                _ => 0,
+            })
+        }
+        Command::Synth {
+            problem,
+            solution,
             engine: Engine::Cegis,
             follower,
             seed,
@@ -239,20 +325,18 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             output,
             json,
             quiet,
+            no_incremental,
+            ..
         } => {
             let p = Problem::load(&problem)?;
             let start = std::time::Instant::now();
-            let kinds: Vec<Kind> = match (follower, solution) {
-                (Follower::Adversarial, _) => vec![Kind::Adversarial],
-                (Follower::Rational, Solution::Auto) => vec![Kind::Cooperative, Kind::Antagonistic],
-                (Follower::Rational, Solution::Cooperative) => vec![Kind::Cooperative],
-                (Follower::Rational, Solution::Antagonistic) => vec![Kind::Antagonistic],
-            };
+            let kinds = kinds_of(follower, solution);
             let limit = timeout(t)?;
             let mut engine = Cegis::new(&p)
                 .with_seed(seed)
                 .with_samples(samples)
                 .with_iter_limit(max_iters)
+                .with_incremental(!no_incremental)
                 .with_progress(move |kind, it| {
                     if !quiet {
                         eprintln!("{}", report::progress_line(kind, it));

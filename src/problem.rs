@@ -1030,6 +1030,43 @@ impl Problem {
         })
     }
 
+    /// The largest robustness any trajectory in the state bounds can give `f` (at least
+    /// 0): the largest value one of its atoms can take on the state box. `None` when an
+    /// atom involves an unbounded state. Keeps margin optimizations bounded.
+    pub fn robustness_cap(&self, f: &Core) -> Option<Rat> {
+        fn atoms<'a>(c: &'a Core, out: &mut Vec<&'a stl::Affine>) {
+            match c {
+                Core::Atom { mu, .. } => out.push(mu),
+                Core::True | Core::False => {}
+                Core::Not(f) | Core::Eventually(_, f) | Core::Always(_, f) => atoms(f, out),
+                Core::And(fs) | Core::Or(fs) => fs.iter().for_each(|f| atoms(f, out)),
+                Core::Until(_, a, b) | Core::Release(_, a, b) => {
+                    atoms(a, out);
+                    atoms(b, out)
+                }
+            }
+        }
+        let mut list = Vec::new();
+        atoms(f, &mut list);
+        let mut cap = Rat::zero();
+        for mu in list {
+            let mut m = mu.constant.clone();
+            for (i, c) in mu.coefs.iter().enumerate() {
+                if c.is_zero() {
+                    continue;
+                }
+                let end = if c > &Rat::zero() {
+                    &self.state_set.upper[i]
+                } else {
+                    &self.state_set.lower[i]
+                };
+                m += c * end.as_ref()?;
+            }
+            cap = cap.max(m);
+        }
+        Some(cap)
+    }
+
     /// Number of state variables.
     pub fn n(&self) -> usize {
         self.state.len()

@@ -386,3 +386,41 @@ pub fn synth_summary(
     }
     out
 }
+
+/// The human summary of a `qe` run.
+pub fn qe_summary(
+    p: &Problem,
+    c: &crate::certificate::Certificate,
+    outcomes: &[&crate::qe::QeOutcome],
+) -> String {
+    let mut out = check_summary(p, c);
+    if let Some(b) = &c.margin_bracket {
+        out.push_str(&format!(
+            "worst-case margin: {}\n",
+            match b.hi.as_deref() {
+                Some(hi) if hi == b.lo =>
+                    format!("{} (proven optimal: no plan's worst case exceeds it)", b.lo),
+                Some(hi) => format!(
+                    "in [{}, {hi}) — lo achieved by the certified plan, hi proven unreachable",
+                    b.lo
+                ),
+                None => format!(">= {} (achieved); no upper bound proven", b.lo),
+            }
+        ));
+    }
+    out.push_str(&format!(
+        "{:<13} {:>8} {:>14} {:>12}  {}\n",
+        "kind", "queries", "margin", "time s", "stop"
+    ));
+    for o in outcomes {
+        out.push_str(&format!(
+            "{:<13} {:>8} {:>14} {:>12.2}  {:?}\n",
+            o.kind.as_str(),
+            o.queries.len(),
+            o.lo.as_ref().map_or("-".into(), |r| approx_decimal(r, 6)),
+            o.elapsed.as_secs_f64(),
+            o.stop
+        ));
+    }
+    out
+}

@@ -74,6 +74,8 @@ struct Play {
     /// States `1..=N` in X.
     admissible: Bool,
     states: Vec<Vec<Real>>,
+    /// The play's own variables: fresh follower inputs (if any) and the states `1..=N`.
+    vars: Vec<Real>,
 }
 
 fn num(r: &Rat) -> Real {
@@ -199,10 +201,17 @@ fn encode_play(p: &Problem, leader: &[Vec<Real>], follower: Option<&Sequence>, t
     for x in &states[1..] {
         set_facts(&p.state_set, x, &mut adm);
     }
+    let mut vars: Vec<Real> = if follower.is_none() {
+        uf.iter().flatten().cloned().collect()
+    } else {
+        Vec::new()
+    };
+    vars.extend(states.iter().flatten().cloned());
     Play {
         facts,
         admissible: and(adm),
         states,
+        vars,
     }
 }
 
@@ -430,8 +439,66 @@ impl Verifier<'_> {
         self.decide(&facts, &tag)
     }
 
+    /// Re-derives "no plan of this kind exists" from the exists-forall formula, encoded
+    /// here from scratch (state variables quantified with the follower's inputs) and
+    /// decided by Z3's default solver (MBQI — a different procedure from the engine's).
+    fn no_plan_quantified(&mut self, kind: &str) -> (bool, String, Vec<String>) {
+        let p = self.p;
+        self.count += 1;
+        let tag = self.count.to_string();
+        let mut facts = Vec::new();
+        let leader = leader_terms(p, None, &tag, &mut facts);
+        let fb = encode_play(p, &leader, Some(&p.fallback), &format!("{tag}f"));
+        facts.extend(fb.facts.iter().cloned());
+        facts.push(fb.admissible.clone());
+        let lead = &p.leader.core;
+        let fol = &p.follower.core;
+        let inner = encode_play(p, &leader, None, &format!("{tag}q"));
+        let mut e = Enc {
+            states: &inner.states,
+            memo: HashMap::new(),
+        };
+        let succ = Bool::and(&[inner.admissible.clone(), e.sat(fol, 0)]);
+        let body = match kind {
+            "cooperative" => {
+                let w = encode_play(p, &leader, None, &format!("{tag}w"));
+                let mut ew = Enc {
+                    states: &w.states,
+                    memo: HashMap::new(),
+                };
+                facts.extend(w.facts.iter().cloned());
+                facts.push(w.admissible.clone());
+                facts.push(ew.sat(fol, 0));
+                facts.push(ew.sat(lead, 0));
+                succ.implies(e.sat(lead, 0))
+            }
+            "antagonistic" => {
+                let mut ef = Enc {
+                    states: &fb.states,
+                    memo: HashMap::new(),
+                };
+                facts.push(ef.sat(lead, 0));
+                succ.not()
+            }
+            "adversarial" => inner.admissible.implies(e.sat(lead, 0)),
+            other => return (false, format!("unknown plan kind `{other}`"), Vec::new()),
+        };
+        let bound: Vec<&dyn z3::ast::Ast> =
+            inner.vars.iter().map(|r| r as &dyn z3::ast::Ast).collect();
+        facts.push(z3::ast::forall_const(
+            &bound,
+            &[],
+            &and(inner.facts.clone()).implies(&body),
+        ));
+        self.decide_logic(&facts, &tag, "LRA")
+    }
+
     /// Checks that `facts` are UNSAT with a fresh solver (and cvc5 when asked).
     fn decide(&self, facts: &[Bool], tag: &str) -> (bool, String, Vec<String>) {
+        self.decide_logic(facts, tag, "QF_LRA")
+    }
+
+    fn decide_logic(&self, facts: &[Bool], tag: &str, logic: &str) -> (bool, String, Vec<String>) {
         let s = Solver::new();
         if let Some(t) = self.opts.timeout {
             let mut prm = z3::Params::new();
@@ -460,7 +527,7 @@ impl Verifier<'_> {
         };
         let mut confirmed = Vec::new();
         if holds && self.opts.second_opinion {
-            match self.cvc5(&s, tag) {
+            match self.cvc5(&s, tag, logic) {
                 Ok(Some(v)) => confirmed.push(v),
                 Ok(None) => return (false, "cvc5 does not confirm UNSAT".into(), confirmed),
                 Err(e) => return (false, format!("cvc5 could not be run: {e}"), confirmed),
@@ -469,10 +536,10 @@ impl Verifier<'_> {
         (holds, note, confirmed)
     }
 
-    fn cvc5(&self, s: &Solver, tag: &str) -> Result<Option<String>, String> {
+    fn cvc5(&self, s: &Solver, tag: &str, logic: &str) -> Result<Option<String>, String> {
         std::fs::create_dir_all(&self.smt2_dir).map_err(|e| e.to_string())?;
         let path = self.smt2_dir.join(format!("claim-{tag}.smt2"));
-        std::fs::write(&path, format!("(set-logic QF_LRA)\n{}", s.to_smt2()))
+        std::fs::write(&path, format!("(set-logic {logic})\n{}", s.to_smt2()))
             .map_err(|e| e.to_string())?;
         let out = Command::new("cvc5")
             .arg("--lang=smt2")
@@ -697,25 +764,32 @@ fn verify_no_plan(
         count: 0,
     };
     for c in &cert.claims {
+        let quantified = c
+            .claim
+            .strip_prefix("no-")
+            .and_then(|k| k.strip_suffix("-plan-quantified"));
         let is_no_plan =
             c.method == "z3-unsat" && c.claim.starts_with("no-") && c.claim.ends_with("-plan");
-        let (ok, note, confirmed) = if is_no_plan {
-            let kind = c
-                .claim
-                .trim_start_matches("no-")
-                .trim_end_matches("-plan")
-                .to_string();
-            v.no_plan(&kind, candidates)
-        } else {
-            (
-                !c.holds,
-                format!(
-                    "claim `{}` does not belong in a no-plan certificate",
-                    c.claim
-                ),
-                Vec::new(),
-            )
-        };
+        let (ok, note, confirmed) =
+            if let (Some(kind), "z3-unsat") = (quantified, c.method.as_str()) {
+                v.no_plan_quantified(kind)
+            } else if is_no_plan {
+                let kind = c
+                    .claim
+                    .trim_start_matches("no-")
+                    .trim_end_matches("-plan")
+                    .to_string();
+                v.no_plan(&kind, candidates)
+            } else {
+                (
+                    !c.holds,
+                    format!(
+                        "claim `{}` does not belong in a no-plan certificate",
+                        c.claim
+                    ),
+                    Vec::new(),
+                )
+            };
         claims.push(ClaimCheck {
             claim: c.claim.clone(),
             ok: ok == c.holds,
@@ -727,7 +801,7 @@ fn verify_no_plan(
         .claims
         .iter()
         .filter(|c| c.holds)
-        .map(|c| c.claim.as_str())
+        .map(|c| c.claim.trim_end_matches("-quantified"))
         .collect();
     let need: &[&str] = match (cert.follower_model.as_str(), cert.solution.as_deref()) {
         ("adversarial", _) => &["no-adversarial-plan"],
@@ -735,7 +809,7 @@ fn verify_no_plan(
         (_, Some("antagonistic")) => &["no-antagonistic-plan"],
         _ => &["no-cooperative-plan", "no-antagonistic-plan"],
     };
-    if !need.iter().all(|k| kinds.contains(k)) {
+    if !need.iter().all(|k| kinds.iter().any(|c| c == k)) {
         problems.push(format!(
             "a no-plan certificate needs the claims {}",
             need.join(" and ")

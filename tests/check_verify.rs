@@ -457,17 +457,32 @@ fn forged_certificates_are_rejected() {
 #[test]
 fn both_state_encodings_agree() {
     let cases = [
-        ("problems/paper/double_integrator.toml", "problems/paper/plans/antagonistic.json"),
-        ("problems/paper/double_integrator.toml", "problems/paper/plans/cooperative.json"),
-        ("problems/paper/double_integrator.toml", "problems/paper/plans/refuted.json"),
-        ("problems/paper/multi_agent.toml", "problems/paper/plans/multi_agent_cooperative.json"),
+        (
+            "problems/paper/double_integrator.toml",
+            "problems/paper/plans/antagonistic.json",
+        ),
+        (
+            "problems/paper/double_integrator.toml",
+            "problems/paper/plans/cooperative.json",
+        ),
+        (
+            "problems/paper/double_integrator.toml",
+            "problems/paper/plans/refuted.json",
+        ),
+        (
+            "problems/paper/multi_agent.toml",
+            "problems/paper/plans/multi_agent_cooperative.json",
+        ),
     ];
     for (problem, plan) in cases {
         let (ca, a, _) = check(problem, plan, &["--encoding", "affine"]);
         let (cs, b, _) = check(problem, plan, &["--encoding", "state-vars"]);
         assert_eq!(ca, cs, "{plan}");
         assert_eq!(a["verdict"], b["verdict"], "{plan}");
-        assert_eq!(a["worst_case"]["leader_robustness"], b["worst_case"]["leader_robustness"], "{plan}");
+        assert_eq!(
+            a["worst_case"]["leader_robustness"], b["worst_case"]["leader_robustness"],
+            "{plan}"
+        );
         assert_eq!(a["worst_case"]["cost"], b["worst_case"]["cost"], "{plan}");
     }
 }

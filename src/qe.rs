@@ -1,0 +1,384 @@
+//! The exists-forall engine (`synth --engine qe`): the SSP-STL condition of DESIGN §3 as
+//! one quantified formula of linear real arithmetic per kind, decided by Z3's quantifier
+//! procedures, with exact bisection on the worst-case margin.
+//!
+//! * cooperative: `∃uL ∃w ∀uF: succ(uL,w) ∧ φL_r(uL,w) ∧ (succ(uL,uF) → φL_r(uL,uF))`
+//! * antagonistic: `∃uL ∀uF: ¬succ(uL,uF) ∧ φL_r(uL,fallback)`
+//! * adversarial: `∃uL ∀uF: (uF ∈ U_F ∧ adm(uL,uF)) → φL_r(uL,uF)`
+//!
+//! with `uL ∈ U_L`, the fallback play admissible, `succ = uF ∈ U_F ∧ admissible ∧ φF`, and
+//! `φL_r = φL ∧ ρ(φL) ≥ r`. A `sat` answer is never a certificate by itself: its plan is
+//! judged by the exact [`Checker`]. An `unsat` answer is a proof (labelled `z3-unsat`,
+//! quantified), re-derived by `verify` with its own encoding. Complete where Z3 answers,
+//! so it also proves "no plan exists".
+
+use std::time::{Duration, Instant};
+
+use num_traits::{One, Zero};
+use z3::ast::{forall_const, Ast, Bool, Real};
+use z3::{Params, SatResult, Solver, Tactic};
+
+use crate::cegis::Kind;
+use crate::dynamics::Sequence;
+use crate::encode::{conjunction, Encoder, Inputs, Lin, Margin};
+use crate::game::{CheckOptions, CheckResult, Checker, FollowerModel, Verdict};
+use crate::problem::Problem;
+use crate::rational::Rat;
+
+/// Which Z3 procedure decides the quantified formula.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Strategy {
+    /// The `qsat` tactic (quantifier satisfaction by model-based projection).
+    Qsat,
+    /// The `qe` tactic (quantifier elimination), then the `smt` tactic.
+    QeSmt,
+    /// The default solver (model-based quantifier instantiation).
+    Mbqi,
+}
+
+impl Strategy {
+    /// The name used on the command line and in reports.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Strategy::Qsat => "qsat",
+            Strategy::QeSmt => "qe",
+            Strategy::Mbqi => "mbqi",
+        }
+    }
+}
+
+/// One decision of the quantified formula.
+#[derive(Debug, Clone)]
+pub struct Query {
+    /// The margin asked for (`None`: Boolean satisfaction only).
+    pub margin: Option<Rat>,
+    /// `sat`, `unsat` or `unknown`.
+    pub answer: String,
+    /// Wall time.
+    pub time: Duration,
+    /// Whether the query asked for a margin strictly above `margin`.
+    pub strict: bool,
+    /// For `sat`: the exact worst-case robustness the checker certified for the plan.
+    pub certified: Option<Rat>,
+}
+
+/// Why the engine stopped.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum QeStop {
+    /// The bracket `[lo, hi]` is narrower than the precision.
+    Converged,
+    /// No plan of this kind exists (the Boolean formula is unsat).
+    NoPlan,
+    /// Z3 answered `unknown` (reason) or the time ran out.
+    Unknown(String),
+    /// The exact checker refuted the plan of a `sat` answer (a solver bug; reported).
+    Refuted(String),
+}
+
+/// The result of one kind.
+#[derive(Debug, Clone)]
+pub struct QeOutcome {
+    /// The kind.
+    pub kind: Kind,
+    /// Why it stopped.
+    pub stop: QeStop,
+    /// The best certified plan's check.
+    pub best: Option<CheckResult>,
+    /// Lower end of the margin bracket: achieved by `best` (certified).
+    pub lo: Option<Rat>,
+    /// Upper end: proven infeasible (no plan has worst-case margin ≥ hi), when known;
+    /// equal to `lo` when "margin > lo" is proven infeasible (`lo` is the optimum).
+    pub hi: Option<Rat>,
+    /// Every query.
+    pub queries: Vec<Query>,
+    /// Wall time.
+    pub elapsed: Duration,
+}
+
+/// The exists-forall engine.
+pub struct Qe<'p> {
+    p: &'p Problem,
+    strategy: Strategy,
+    precision: Rat,
+    timeout: Option<Duration>,
+}
+
+impl std::fmt::Debug for Qe<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Qe({}, {})", self.p.name, self.strategy.as_str())
+    }
+}
+
+impl<'p> Qe<'p> {
+    /// An engine for `p`: `qsat`, precision 1/1000, no time limit.
+    pub fn new(p: &'p Problem) -> Qe<'p> {
+        Qe {
+            p,
+            strategy: Strategy::Qsat,
+            precision: Rat::new(1.into(), 1000.into()),
+            timeout: None,
+        }
+    }
+    /// The quantifier procedure (default `qsat`).
+    pub fn with_strategy(mut self, s: Strategy) -> Self {
+        self.strategy = s;
+        self
+    }
+    /// Stop when the margin bracket is at most this wide (default 1/1000).
+    pub fn with_precision(mut self, r: Rat) -> Self {
+        self.precision = r;
+        self
+    }
+    /// Wall-clock limit (default none).
+    pub fn with_timeout(mut self, t: Option<Duration>) -> Self {
+        self.timeout = t;
+        self
+    }
+
+    /// The quantified formula of `kind` at margin `r` (`None`: Boolean), and the
+    /// encoder and leader inputs to read a model with.
+    /// `strict`: ask for `ρ(φL) > r` instead of `≥ r`.
+    pub fn formula(
+        &self,
+        kind: Kind,
+        margin: Option<&Rat>,
+        strict: bool,
+    ) -> (Bool, Encoder<'p>, Inputs) {
+        let p = self.p;
+        let mut enc = Encoder::new(p);
+        let ul = enc.fresh_leader("uL");
+        let uf = enc.fresh_follower("uF");
+        let fb = enc.play(ul.clone(), Encoder::known(&p.fallback));
+        let lead = |enc: &Encoder, play: &crate::encode::Play| {
+            let mut parts = vec![enc.formula(play, &p.leader.nnf, 0, &Margin::None)];
+            if let Some(r) = margin {
+                parts.push(enc.formula(
+                    play,
+                    &p.leader.nnf,
+                    0,
+                    &Margin::Shift(Lin::constant(r.clone()), strict),
+                ));
+            }
+            conjunction(parts)
+        };
+        let succ = |enc: &Encoder, play: &crate::encode::Play, u: &Inputs| {
+            conjunction(vec![
+                enc.inputs_in(&p.follower_set, u),
+                enc.admissible(play),
+                enc.formula(play, &p.follower.nnf, 0, &Margin::None),
+            ])
+        };
+        let play = enc.play(ul.clone(), uf.clone());
+        let mut outer = vec![enc.inputs_in(&p.leader_set, &ul), enc.admissible(&fb)];
+        let inner = match kind {
+            Kind::Cooperative => {
+                let w = enc.fresh_follower("w");
+                let wp = enc.play(ul.clone(), w.clone());
+                outer.push(succ(&enc, &wp, &w));
+                outer.push(lead(&enc, &wp));
+                succ(&enc, &play, &uf).implies(lead(&enc, &play))
+            }
+            Kind::Antagonistic => {
+                outer.push(lead(&enc, &fb));
+                succ(&enc, &play, &uf).not()
+            }
+            Kind::Adversarial => conjunction(vec![
+                enc.inputs_in(&p.follower_set, &uf),
+                enc.admissible(&play),
+            ])
+            .implies(lead(&enc, &play)),
+        };
+        let bound: Vec<Real> = uf
+            .iter()
+            .flatten()
+            .filter_map(|i| match i {
+                crate::encode::Input::Var(v) => Some(enc.var_term(*v).clone()),
+                crate::encode::Input::Known(_) => None,
+            })
+            .collect();
+        let refs: Vec<&dyn Ast> = bound.iter().map(|r| r as &dyn Ast).collect();
+        outer.push(if refs.is_empty() {
+            inner
+        } else {
+            forall_const(&refs, &[], &inner)
+        });
+        (conjunction(outer), enc, ul)
+    }
+
+    fn solver(&self, deadline: Option<Instant>) -> Solver {
+        let s = match self.strategy {
+            Strategy::Qsat => Tactic::new("qsat").solver(),
+            Strategy::QeSmt => Tactic::new("qe").and_then(&Tactic::new("smt")).solver(),
+            Strategy::Mbqi => Solver::new(),
+        };
+        if let Some(d) = deadline {
+            let mut prm = Params::new();
+            let left = d
+                .saturating_duration_since(Instant::now())
+                .as_millis()
+                .clamp(1, u32::MAX as u128);
+            prm.set_u32("timeout", left as u32);
+            s.set_params(&prm);
+        }
+        s
+    }
+
+    /// Decides `kind`: feasibility, then exact bisection of the worst-case margin.
+    pub fn run(&self, kind: Kind) -> QeOutcome {
+        let start = Instant::now();
+        let deadline = self.timeout.map(|t| start + t);
+        let p = self.p;
+        let checker = Checker::new(p);
+        let mut out = QeOutcome {
+            kind,
+            stop: QeStop::Converged,
+            best: None,
+            lo: None,
+            // strictly above every attainable value: "unsat at hi" is never needed
+            hi: p
+                .robustness_cap(p.leader.nnf.core())
+                .map(|c| c + Rat::one()),
+            queries: Vec::new(),
+            elapsed: Duration::ZERO,
+        };
+        let mut margin: Option<Rat> = None;
+        // Set for the last query: "some plan has worst-case margin > lo"; unsat proves lo optimal.
+        let mut strict = false;
+        loop {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                out.stop = QeStop::Unknown("timeout".into());
+                break;
+            }
+            let (f, enc, ul) = self.formula(kind, margin.as_ref(), strict);
+            let s = self.solver(deadline);
+            s.assert(&f);
+            let t0 = Instant::now();
+            let res = s.check();
+            let mut q = Query {
+                margin: margin.clone(),
+                answer: match res {
+                    SatResult::Sat => "sat",
+                    SatResult::Unsat => "unsat",
+                    SatResult::Unknown => "unknown",
+                }
+                .into(),
+                time: t0.elapsed(),
+                strict,
+                certified: None,
+            };
+            match res {
+                SatResult::Unknown => {
+                    out.stop =
+                        QeStop::Unknown(s.get_reason_unknown().unwrap_or_else(|| "unknown".into()));
+                    out.queries.push(q);
+                    break;
+                }
+                SatResult::Unsat => {
+                    out.queries.push(q);
+                    match &margin {
+                        None => {
+                            out.stop = QeStop::NoPlan;
+                            out.hi = None;
+                            break;
+                        }
+                        Some(r) => out.hi = Some(r.clone()),
+                    }
+                    if strict {
+                        out.stop = QeStop::Converged;
+                        break;
+                    }
+                }
+                SatResult::Sat => {
+                    let plan: Option<Sequence> =
+                        s.get_model().and_then(|m| enc.values(&m, &ul).ok());
+                    let Some(plan) = plan else {
+                        out.stop = QeStop::Unknown("the model has no plan".into());
+                        out.queries.push(q);
+                        break;
+                    };
+                    let opts = CheckOptions {
+                        follower: if kind == Kind::Adversarial {
+                            FollowerModel::Adversarial
+                        } else {
+                            FollowerModel::Rational
+                        },
+                        timeout: deadline.map(|d| d.saturating_duration_since(Instant::now())),
+                        ..CheckOptions::default()
+                    };
+                    let wanted = match kind {
+                        Kind::Cooperative => Verdict::Cooperative,
+                        Kind::Antagonistic => Verdict::Antagonistic,
+                        Kind::Adversarial => Verdict::Adversarial,
+                    };
+                    let r = match checker.check(&plan, &opts) {
+                        Ok(r) => r,
+                        Err(e) => {
+                            out.stop = QeStop::Unknown(e.to_string());
+                            out.queries.push(q);
+                            break;
+                        }
+                    };
+                    if r.verdict == Verdict::Unknown {
+                        out.stop = QeStop::Unknown(r.reason.clone());
+                        out.queries.push(q);
+                        break;
+                    }
+                    if r.verdict != wanted {
+                        out.stop = QeStop::Refuted(format!(
+                            "Z3 answered sat at margin {:?}, but the exact checker refutes its plan: {}",
+                            margin.as_ref().map(crate::rational::format_rational),
+                            r.reason
+                        ));
+                        out.queries.push(q);
+                        break;
+                    }
+                    let value = r
+                        .worst_case
+                        .as_ref()
+                        .map(|w| w.leader_robustness.clone())
+                        .unwrap_or_else(Rat::zero);
+                    q.certified = Some(value.clone());
+                    out.queries.push(q);
+                    if out.lo.as_ref().is_none_or(|lo| &value > lo) {
+                        out.lo = Some(value);
+                        out.best = Some(r);
+                    }
+                }
+            }
+            // Next margin: bisect [lo, hi]; stop when narrow enough.
+            let (Some(lo), Some(hi)) = (out.lo.clone(), out.hi.clone()) else {
+                out.stop = QeStop::Unknown("the margin is unbounded above (some state the leader's spec mentions has no bounds)".into());
+                break;
+            };
+            if strict || &hi - &lo <= self.precision {
+                if strict || hi == lo {
+                    out.stop = QeStop::Converged;
+                    break;
+                }
+                // Within precision: one last query, "worst-case margin > lo".
+                strict = true;
+                margin = Some(lo);
+                continue;
+            }
+            let mid = (&lo + &hi) / Rat::from_integer(2.into());
+            // Prefer a short dyadic rational inside the bracket (readable, smaller numbers).
+            margin = Some(round_between(&lo, &hi, &mid));
+        }
+        out.elapsed = start.elapsed();
+        out
+    }
+}
+
+/// A rational with a small power-of-two denominator strictly inside `(lo, hi)`, close
+/// to `mid` (falls back to `mid`).
+fn round_between(lo: &Rat, hi: &Rat, mid: &Rat) -> Rat {
+    let mut den = Rat::one();
+    for _ in 0..64 {
+        let cand = (mid * &den).round() / &den;
+        if &cand > lo && &cand < hi {
+            return cand;
+        }
+        den *= Rat::from_integer(2.into());
+    }
+    mid.clone()
+}
