@@ -354,7 +354,8 @@ impl<'p> Cegis<'p> {
                 },
                 timeout: deadline.map(|d| d.saturating_duration_since(Instant::now())),
                 emit_smt2: None,
-                states: crate::encode::StateEncoding::Variables,
+                // measured faster inside CEGIS (README "Encodings")
+                states: crate::encode::StateEncoding::Affine,
             };
             let r = match checker.check(&plan, &opts) {
                 Ok(r) => r,

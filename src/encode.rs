@@ -93,12 +93,12 @@ pub struct Play {
 /// How states reach the solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum StateEncoding {
-    /// States are affine functions of the inputs, substituted into every atom. The
-    /// synthesis step's default: measured faster there (README "Encodings").
+    /// States are affine functions of the inputs, substituted into every atom. CEGIS's
+    /// choice in both steps: measured faster there (README "Encodings").
     #[default]
     Affine,
     /// States are variables tied by `x[t+1] = A x[t] + B_L uL[t] + B_F uF[t] + c`. The
-    /// checker's default: measured faster there (README "Encodings").
+    /// default of `stackstl check`: measured faster there (README "Encodings").
     Variables,
 }
 

@@ -137,7 +137,10 @@ fn qe_strategies_agree_on_the_tiny_problems() {
 /// rejects it.
 #[test]
 fn a_wrong_quantified_unsat_is_rejected() {
-    let qe = synth("problems/tiny/always_1d.toml", &["--engine", "qe", "--solution", "antagonistic"]);
+    let qe = synth(
+        "problems/tiny/always_1d.toml",
+        &["--engine", "qe", "--solution", "antagonistic"],
+    );
     // always_1d has no antagonistic plan (the follower always succeeds): a genuine no-plan
     assert_eq!(qe["verdict"], "no-plan");
     let mut forged = qe.clone();
@@ -145,7 +148,11 @@ fn a_wrong_quantified_unsat_is_rejected() {
     forged["claims"][0]["claim"] = Value::from("no-cooperative-plan-quantified");
     forged["claims"][0]["statement"] = Value::from("forged");
     let dir = tmp();
-    let p = write(dir.path(), "forged.json", &serde_json::to_string_pretty(&forged).unwrap());
+    let p = write(
+        dir.path(),
+        "forged.json",
+        &serde_json::to_string_pretty(&forged).unwrap(),
+    );
     assert_rejected(&p, "a cooperative plan exists");
 }
 
@@ -158,10 +165,18 @@ fn z3_issue_7376_formula_is_decided_correctly_by_the_verifiers_route() {
         (or true (and (= 1.0 (/ 0 s)) (or (= o 0) (= s 1.0)) (= 1.0 1.0) (< o (* s x))))))";
     let default = z3::Solver::new();
     default.from_string(smt);
-    assert_eq!(default.check(), z3::SatResult::Sat, "the formula is satisfiable (s = -1)");
+    assert_eq!(
+        default.check(),
+        z3::SatResult::Sat,
+        "the formula is satisfiable (s = -1)"
+    );
     let qsat = z3::Tactic::new("qsat").solver();
     qsat.from_string(smt);
     // Recorded for the README, not asserted: the point is that no `unsat` from a single
     // quantifier procedure is trusted without the independent re-derivation above.
-    eprintln!("Z3 {} qsat on #7376: {:?}", z3::full_version(), qsat.check());
+    eprintln!(
+        "Z3 {} qsat on #7376: {:?}",
+        z3::full_version(),
+        qsat.check()
+    );
 }
