@@ -239,6 +239,29 @@ fn timeout(t: Option<f64>) -> Result<Option<std::time::Duration>, BadInput> {
     }
 }
 
+/// Writes a synthesis certificate (`-o`), prints it or the summary; the exit code.
+fn emit_synthesis(
+    cert: &certificate::Certificate,
+    output: Option<PathBuf>,
+    json: bool,
+    summary: &str,
+) -> Result<u8, BadInput> {
+    if let Some(out) = output {
+        std::fs::write(&out, cert.to_json())
+            .map_err(|e| format!("error: cannot write {}: {e}", out.display()))?;
+    }
+    if json {
+        print!("{}", cert.to_json());
+    } else {
+        print!("{summary}");
+    }
+    Ok(match cert.verdict.as_str() {
+        "no-plan" => 1,
+        "unknown" => 3,
+        _ => 0,
+    })
+}
+
 fn kinds_of(follower: Follower, solution: Solution) -> Vec<Kind> {
     match (follower, solution) {
         (Follower::Adversarial, _) => vec![Kind::Adversarial],
@@ -298,20 +321,8 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             let refs: Vec<_> = outcomes.iter().collect();
             let auto = matches!(solution, Solution::Auto) && matches!(follower, Follower::Rational);
             let cert = certificate::from_qe(&p, &refs, auto, start.elapsed().as_millis() as u64);
-            if let Some(out) = output {
-                std::fs::write(&out, cert.to_json())
-                    .map_err(|e| format!("error: cannot write {}: {e}", out.display()))?;
-            }
-            if json {
-                print!("{}", cert.to_json());
-            } else {
-                print!("{}", report::qe_summary(&p, &cert, &refs));
-            }
-            Ok(match cert.verdict.as_str() {
-                "no-plan" => 1,
-                "unknown" => 3,
-                _ => 0,
-            })
+            let summary = report::qe_summary(&p, &cert, &refs);
+            emit_synthesis(&cert, output, json, &summary)
         }
         Command::Synth {
             problem,
@@ -358,20 +369,8 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 auto,
                 start.elapsed().as_millis() as u64,
             );
-            if let Some(out) = output {
-                std::fs::write(&out, cert.to_json())
-                    .map_err(|e| format!("error: cannot write {}: {e}", out.display()))?;
-            }
-            if json {
-                print!("{}", cert.to_json());
-            } else {
-                print!("{}", report::synth_summary(&p, &cert, &refs));
-            }
-            Ok(match cert.verdict.as_str() {
-                "no-plan" => 1,
-                "unknown" => 3,
-                _ => 0,
-            })
+            let summary = report::synth_summary(&p, &cert, &refs);
+            emit_synthesis(&cert, output, json, &summary)
         }
         Command::Check {
             problem,

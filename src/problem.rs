@@ -469,7 +469,7 @@ impl Ctx<'_> {
                 .next()
                 .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
                 && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
-            if !ok || is_reserved(name) {
+            if !ok || stl::is_reserved(name) {
                 return Err(self.err(
                     ProblemErrorKind::Name(format!("`{name}` cannot be a variable name")),
                     s.span(),
@@ -655,31 +655,6 @@ fn flatten_atoms(c: &Core, out: &mut Vec<(stl::Affine, bool)>) -> bool {
     }
 }
 
-fn is_reserved(name: &str) -> bool {
-    matches!(
-        name,
-        "F" | "G"
-            | "U"
-            | "R"
-            | "true"
-            | "false"
-            | "and"
-            | "or"
-            | "not"
-            | "implies"
-            | "iff"
-            | "in"
-            | "until"
-            | "release"
-            | "always"
-            | "eventually"
-            | "alw_"
-            | "ev_"
-            | "alw"
-            | "ev"
-    )
-}
-
 impl Problem {
     /// Reads and validates a problem file.
     pub fn load(path: &Path) -> Result<Problem, ProblemError> {
@@ -798,7 +773,7 @@ impl Problem {
         // Regions
         let mut regions = BTreeMap::new();
         for (name, text) in &raw.regions {
-            if seen.contains_key(name) || is_reserved(name) {
+            if seen.contains_key(name) || stl::is_reserved(name) {
                 return Err(cx.err(
                     ProblemErrorKind::Name(format!(
                         "region name `{name}` clashes with a variable name or keyword"

@@ -15,6 +15,6 @@ mod semantics;
 
 pub use self::ast::{Cmp, Formula, Interval, Kind, LinExpr};
 pub use self::core::{nnf, resolve, Affine, Core, Nnf, ResolveError, ResolveErrorKind, Scope};
-pub use self::parser::{parse, ParseError, ParseErrorKind};
+pub use self::parser::{is_reserved, parse, ParseError, ParseErrorKind};
 pub use self::printer::print;
 pub use self::semantics::{robustness, satisfied, Ext, TraceTooShort};

@@ -755,6 +755,12 @@ impl Parser {
     }
 }
 
+/// Whether `name` cannot name a variable or region: a keyword, or an operator name
+/// (`F`, `G`, `U`, `R` and the aliases) that would make formulas ambiguous.
+pub fn is_reserved(name: &str) -> bool {
+    is_keyword(name) || matches!(name, "F" | "G" | "U" | "R" | "alw_" | "ev_" | "alw" | "ev")
+}
+
 fn is_keyword(w: &str) -> bool {
     matches!(
         w,
