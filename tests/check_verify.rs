@@ -486,3 +486,27 @@ fn both_state_encodings_agree() {
         assert_eq!(a["worst_case"]["cost"], b["worst_case"]["cost"], "{plan}");
     }
 }
+
+#[test]
+fn check_timeout_is_unknown_never_a_guess() {
+    let o = run(&[
+        "check",
+        "problems/paper/double_integrator.toml",
+        "problems/paper/plans/cooperative.json",
+        "--timeout",
+        "0.000001",
+        "--json",
+    ]);
+    assert_eq!(code(&o), 3, "{}{}", stdout(&o), stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["verdict"], "unknown");
+    assert!(v["worst_case"].is_null());
+    let o = run(&[
+        "check",
+        "problems/paper/double_integrator.toml",
+        "problems/paper/plans/cooperative.json",
+        "--timeout",
+        "-1",
+    ]);
+    assert_eq!(code(&o), 2, "a negative timeout is bad input");
+}
