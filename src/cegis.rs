@@ -216,7 +216,8 @@ impl<'p> Cegis<'p> {
         self.samples = k;
         self
     }
-    /// Optimality tolerance on the cost (default 10⁻⁹); 0 demands exact equality.
+    /// Stop refining when the certified cost is within this of the proven bound (default
+    /// 10⁻⁹); the run is reported `Optimal` only when they are equal, else `Gap`.
     pub fn with_tolerance(mut self, tol: Rat) -> Self {
         self.tolerance = tol;
         self
@@ -394,13 +395,16 @@ impl<'p> Cegis<'p> {
                     out.best = Some(r.clone());
                 }
                 if let Some(w) = &w {
-                    // A best response below the synthesis margin is a counterexample.
-                    if w.leader_robustness < margin || !w.attained && w.leader_robustness <= margin
-                    {
-                        if let Some(resp) = &w.response {
-                            if kind != Kind::Antagonistic {
-                                next = Some((resp.clone(), Broke::CostBound));
-                            }
+                    // A best response below the synthesis margin is a counterexample: the
+                    // worst one, or (unattained infimum) the bracketing one, by its own value.
+                    let own = if w.attained {
+                        Some(&w.leader_robustness)
+                    } else {
+                        w.upper.as_ref()
+                    };
+                    if let (Some(v), Some(resp)) = (own, &w.response) {
+                        if v < &margin && kind != Kind::Antagonistic {
+                            next = Some((resp.clone(), Broke::CostBound));
                         }
                     }
                 }
@@ -416,7 +420,13 @@ impl<'p> Cegis<'p> {
                             match synth.prove_bound(&bound, deadline) {
                                 Some(true) => {
                                     out.proven_bound = Some(bound.clone());
-                                    out.stop = Stop::Optimal;
+                                    // optimal only when value and proven bound meet;
+                                    // within the tolerance but apart: a stated gap
+                                    out.stop = if bc == bound {
+                                        Stop::Optimal
+                                    } else {
+                                        Stop::Gap
+                                    };
                                     self.report(kind, &it);
                                     out.history.push(it);
                                     break;

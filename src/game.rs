@@ -198,17 +198,20 @@ type ClaimFn = fn(Rat) -> ClaimKind;
 /// The certified worst case over the best responses.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct WorstCase {
-    /// Worst-case (infimum) leader robustness.
+    /// Worst-case leader robustness: attained by `response`, or (`attained: false`) a
+    /// proven strict lower bound `l` — every best response has robustness `> l` — with
+    /// `response` a best response of robustness `upper < l + 10⁻⁶·(1 + |l|)`.
     pub leader_robustness: Rat,
-    /// Whether some best response attains it (false: an infimum, strict atoms).
+    /// Whether `response` attains it.
     pub attained: bool,
-    /// A best response attaining it (or, for an infimum, one within `upper`).
+    /// A best response attaining it, or the bracketing one.
     pub response: Option<Sequence>,
-    /// For an unattained infimum: the robustness of `response`, an upper bracket.
+    /// `attained: false`: the robustness of `response`.
     pub upper: Option<Rat>,
     /// The leader's effort (exact).
     pub effort: Rat,
-    /// `w_e·effort − w_r·robustness`: the worst-case (supremum) cost.
+    /// `w_e·effort − w_r·robustness`: the worst-case cost (`attained: false`: a proven
+    /// upper bound on it, within the bracket).
     pub cost: Rat,
 }
 
@@ -686,133 +689,142 @@ impl<'p> Checker<'p> {
                 self.replay_admissible(plan, s).is_ok()
             }
         };
-        if member(&best) {
-            // Certify: nothing strictly worse. Descend if the optimizer stopped short.
-            for _ in 0..16 {
-                let mut q = cx.base.clone();
-                q.push(below(cx, &value, true));
-                match cx.session.solve("worst-case-lower-bound", &q)? {
-                    Answer::Unknown(why) => return worst_unknown(r, why),
-                    Answer::Unsat => {
-                        r.claims.push(Claim {
-                            kind: at_least(value.clone()),
-                            method: Method::Z3Unsat,
-                            holds: true,
-                        });
-                        r.claims.push(Claim {
-                            kind: attained_kind(value.clone()),
-                            method: Method::ExactReplay,
-                            holds: true,
-                        });
-                        r.worst_case = Some(WorstCase {
-                            cost: cost(p, plan, &value),
-                            effort: effort(p.cost.norm, plan),
-                            leader_robustness: value,
-                            attained: true,
-                            response: Some(best),
-                            upper: None,
-                        });
-                        return Ok(());
+        if !member(&best) {
+            // The closure's optimum is not attained by a member: an infimum candidate `l`.
+            let l = value.clone();
+            let mut q = cx.base.clone();
+            q.push(below(cx, &l, true));
+            match cx.session.solve("infimum-lower-bound", &q)? {
+                Answer::Unknown(why) => return worst_unknown(r, why),
+                Answer::Sat(_) => {
+                    return worst_unknown(r, "the closure bound is not a lower bound".into())
+                }
+                Answer::Unsat => {}
+            }
+            let mut q = cx.base.clone();
+            q.push(below(cx, &l, false));
+            match cx.session.solve("infimum-attained", &q)? {
+                Answer::Unknown(why) => return worst_unknown(r, why),
+                Answer::Sat(m) => {
+                    // attained at l after all: certify it below like any member
+                    let s = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
+                    if !member(&s) {
+                        return Err(CheckError::ModelReplay(
+                            "a worst-case response is not a member".into(),
+                        ));
                     }
-                    Answer::Sat(m) => {
+                    let traj = dynamics::simulate(p, plan, &s)?;
+                    value = leader_rho(p, &traj)?;
+                    best = s;
+                }
+                Answer::Unsat => {
+                    // Not attained at l. Report it only with a replayed member strictly
+                    // inside (l, l + δ): then every best response has robustness > l and
+                    // some has robustness `upper` < l + δ.
+                    let delta = Rat::new(1.into(), 1_000_000.into())
+                        * (Rat::from_integer(1.into()) + l.abs());
+                    let mut q = cx.base.clone();
+                    q.push(below(cx, &(&l + &delta), true));
+                    if let Answer::Sat(m) = cx.session.solve("infimum-bracket", &q)? {
                         let s = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
-                        if !member(&s) {
-                            return Err(CheckError::ModelReplay(
-                                "a response below the candidate worst case is not a member".into(),
-                            ));
+                        if member(&s) {
+                            let traj = dynamics::simulate(p, plan, &s)?;
+                            let rho = leader_rho(p, &traj)?;
+                            r.claims.push(Claim {
+                                kind: at_least(l.clone()),
+                                method: Method::Z3Unsat,
+                                holds: true,
+                            });
+                            r.claims.push(Claim {
+                                kind: above(l.clone()),
+                                method: Method::Z3Unsat,
+                                holds: true,
+                            });
+                            r.claims.push(Claim {
+                                kind: attained_kind(rho.clone()),
+                                method: Method::ExactReplay,
+                                holds: true,
+                            });
+                            r.worst_case = Some(WorstCase {
+                                cost: cost(p, plan, &l),
+                                effort: effort(p.cost.norm, plan),
+                                leader_robustness: l,
+                                attained: false,
+                                response: Some(s),
+                                upper: Some(rho),
+                            });
+                            return Ok(());
                         }
-                        let traj = dynamics::simulate(p, plan, &s)?;
-                        let rho = leader_rho(p, &traj)?;
-                        if rho >= value {
-                            return Err(CheckError::ModelReplay(
-                                "a response said to be worse is not worse".into(),
-                            ));
-                        }
-                        best = s;
-                        value = rho;
                     }
+                    // The closure point is no limit of best responses: descend from a
+                    // real one (the witness, or the admissible fallback).
+                    let start = if rational {
+                        r.witness.clone()
+                    } else {
+                        Some(p.fallback.clone())
+                    };
+                    let Some(s) = start else {
+                        return worst_unknown(
+                            r,
+                            "no best response to start the worst-case search from".into(),
+                        );
+                    };
+                    let traj = dynamics::simulate(p, plan, &s)?;
+                    value = leader_rho(p, &traj)?;
+                    best = s;
                 }
             }
-            return worst_unknown(r, "the optimizer's candidates did not converge".into());
         }
-        // The closure's optimum is not attained by a member: an infimum candidate.
-        let l = value;
-        let mut q = cx.base.clone();
-        q.push(below(cx, &l, true));
-        match cx.session.solve("infimum-lower-bound", &q)? {
-            Answer::Unknown(why) => return worst_unknown(r, why),
-            Answer::Sat(_) => {
-                return worst_unknown(r, "the closure bound is not a lower bound".into())
-            }
-            Answer::Unsat => r.claims.push(Claim {
-                kind: at_least(l.clone()),
-                method: Method::Z3Unsat,
-                holds: true,
-            }),
-        }
-        let mut q = cx.base.clone();
-        q.push(below(cx, &l, false));
-        match cx.session.solve("infimum-attained", &q)? {
-            Answer::Unknown(why) => return worst_unknown(r, why),
-            Answer::Sat(m) => {
-                let s = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
-                if !member(&s) {
-                    return Err(CheckError::ModelReplay(
-                        "a worst-case response is not a member".into(),
-                    ));
-                }
-                r.claims.push(Claim {
-                    kind: attained_kind(l.clone()),
-                    method: Method::ExactReplay,
-                    holds: true,
-                });
-                r.worst_case = Some(WorstCase {
-                    cost: cost(p, plan, &l),
-                    effort: effort(p.cost.norm, plan),
-                    leader_robustness: l,
-                    attained: true,
-                    response: Some(s),
-                    upper: None,
-                });
-                return Ok(());
-            }
-            Answer::Unsat => r.claims.push(Claim {
-                kind: above(l.clone()),
-                method: Method::Z3Unsat,
-                holds: true,
-            }),
-        }
-        // Bracket: a member within δ of the infimum.
-        let delta = Rat::new(1.into(), 1_000_000.into()) * (Rat::from_integer(1.into()) + l.abs());
-        let mut q = cx.base.clone();
-        q.push(below(cx, &(&l + &delta), true));
-        let upper = match cx.session.solve("infimum-bracket", &q)? {
-            Answer::Sat(m) => {
-                let s = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
-                let traj = dynamics::simulate(p, plan, &s)?;
-                let rho = leader_rho(p, &traj)?;
-                if member(&s) {
+        // Certify: nothing strictly worse. Descend if the optimizer stopped short.
+        for _ in 0..16 {
+            let mut q = cx.base.clone();
+            q.push(below(cx, &value, true));
+            match cx.session.solve("worst-case-lower-bound", &q)? {
+                Answer::Unknown(why) => return worst_unknown(r, why),
+                Answer::Unsat => {
                     r.claims.push(Claim {
-                        kind: attained_kind(rho.clone()),
+                        kind: at_least(value.clone()),
+                        method: Method::Z3Unsat,
+                        holds: true,
+                    });
+                    r.claims.push(Claim {
+                        kind: attained_kind(value.clone()),
                         method: Method::ExactReplay,
                         holds: true,
                     });
-                    Some((s, rho))
-                } else {
-                    None
+                    r.worst_case = Some(WorstCase {
+                        cost: cost(p, plan, &value),
+                        effort: effort(p.cost.norm, plan),
+                        leader_robustness: value,
+                        attained: true,
+                        response: Some(best),
+                        upper: None,
+                    });
+                    return Ok(());
+                }
+                Answer::Sat(m) => {
+                    let s = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
+                    if !member(&s) {
+                        return Err(CheckError::ModelReplay(
+                            "a response below the candidate worst case is not a member".into(),
+                        ));
+                    }
+                    let traj = dynamics::simulate(p, plan, &s)?;
+                    let rho = leader_rho(p, &traj)?;
+                    if rho >= value {
+                        return Err(CheckError::ModelReplay(
+                            "a response said to be worse is not worse".into(),
+                        ));
+                    }
+                    best = s;
+                    value = rho;
                 }
             }
-            _ => None,
-        };
-        r.worst_case = Some(WorstCase {
-            cost: cost(p, plan, &l),
-            effort: effort(p.cost.norm, plan),
-            leader_robustness: l,
-            attained: false,
-            response: upper.as_ref().map(|(s, _)| s.clone()),
-            upper: upper.map(|(_, v)| v),
-        });
-        Ok(())
+        }
+        worst_unknown(
+            r,
+            "the worst-case search did not converge (an unattained infimum?)".into(),
+        )
     }
 
     /// `cx.base` with the follower spec's strict atoms made non-strict (rational mode).

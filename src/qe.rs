@@ -337,6 +337,28 @@ impl<'p> Qe<'p> {
                         .as_ref()
                         .map(|w| w.leader_robustness.clone())
                         .unwrap_or_else(Rat::zero);
+                    // Z3 said some plan keeps margin ≥ m (> m when strict); the certified
+                    // worst case must agree, else the answers disagree: stop, loudly.
+                    let attained = r.worst_case.as_ref().is_some_and(|w| w.attained);
+                    if let Some(m) = &margin {
+                        // (an unattained worst case equal to m still has every response > m)
+                        if value < *m || (strict && value == *m && attained) {
+                            out.stop = QeStop::Refuted(format!(
+                                "Z3 answered sat at margin {}{}, but the exact worst case of its plan is {}",
+                                if strict { ">" } else { ">=" },
+                                crate::rational::format_rational(m),
+                                crate::rational::format_rational(&value)
+                            ));
+                            q.certified = Some(value.clone());
+                            out.queries.push(q);
+                            // the plan itself is certified by the checker: keep it if better
+                            if out.lo.as_ref().is_none_or(|lo| &value > lo) {
+                                out.lo = Some(value);
+                                out.best = Some(r);
+                            }
+                            break;
+                        }
+                    }
                     q.certified = Some(value.clone());
                     out.queries.push(q);
                     if out.lo.as_ref().is_none_or(|lo| &value > lo) {

@@ -266,6 +266,8 @@ pub struct VerificationOut {
     pub claims: Vec<VerifiedClaim>,
     /// Problems with the certificate as a whole.
     pub problems: Vec<String>,
+    /// Engine annotations not re-derived.
+    pub unchecked: Vec<String>,
 }
 
 /// One re-checked claim.
@@ -297,6 +299,7 @@ pub fn verification_json(v: &crate::verify::Verification) -> VerificationOut {
             })
             .collect(),
         problems: v.problems.clone(),
+        unchecked: v.unchecked.clone(),
     }
 }
 
@@ -323,6 +326,12 @@ pub fn verification_summary(v: &crate::verify::Verification) -> String {
     }
     for p in &v.problems {
         out.push_str(&format!("  [REJECTED] {p}\n"));
+    }
+    if !v.unchecked.is_empty() {
+        out.push_str(&format!(
+            "  not re-checked (engine annotations, not part of the verdict): {}\n",
+            v.unchecked.join(", ")
+        ));
     }
     out
 }

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
 
-use num_traits::Zero;
+use num_traits::{Signed, Zero};
 use z3::ast::{Bool, Real};
 use z3::{SatResult, Solver};
 
@@ -47,6 +47,9 @@ pub struct Verification {
     pub problems: Vec<String>,
     /// The certificate's verdict.
     pub verdict: String,
+    /// Engine annotations present in the certificate that `verify` does not re-derive
+    /// (`optimal`, `cost_bound`, `margin_bracket`, `history`, …): reported, not accepted.
+    pub unchecked: Vec<String>,
 }
 
 impl Verification {
@@ -598,6 +601,24 @@ fn rho(f: &Core, traj: &dynamics::Trajectory) -> Option<Rat> {
 
 /// Verifies a certificate against a problem.
 pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verification {
+    let mut v = verify_claims(p, cert, opts);
+    let mut unchecked = Vec::new();
+    let mut note = |present: bool, name: &str| {
+        if present {
+            unchecked.push(name.to_string());
+        }
+    };
+    note(cert.optimal.is_some(), "optimal");
+    note(cert.cost_bound.is_some(), "cost_bound");
+    note(cert.margin_bracket.is_some(), "margin_bracket");
+    note(!cert.history.is_empty(), "history");
+    note(!cert.bisection.is_empty(), "bisection");
+    note(cert.alternatives.is_some(), "alternatives");
+    v.unchecked = unchecked;
+    v
+}
+
+fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verification {
     let mut problems = Vec::new();
     let mut claims = Vec::new();
     if cert.format != FORMAT {
@@ -649,6 +670,7 @@ pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verifica
             claims,
             problems,
             verdict: cert.verdict.clone(),
+            unchecked: Vec::new(),
         };
     };
     let mut v = Verifier {
@@ -744,6 +766,7 @@ pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verifica
         claims,
         problems,
         verdict: cert.verdict.clone(),
+        unchecked: Vec::new(),
     }
 }
 
@@ -855,6 +878,22 @@ fn check_worst_case(p: &Problem, cert: &Certificate, plan: &Sequence, problems: 
                 && cl.value.as_deref().and_then(rat_in) == Some(r.clone())
         })
     };
+    // An unattained worst case must come with its bracket: a replayed best response
+    // (the response claim's value) strictly above r and within 10⁻⁶·(1 + |r|) of it.
+    let bracketed = |id: &str| {
+        let Some(upper) = w.upper.as_deref().and_then(rat_in) else {
+            return false;
+        };
+        let delta = Rat::new(1.into(), 1_000_000.into()) * (Rat::from_integer(1.into()) + r.abs());
+        upper > r
+            && upper < &r + delta
+            && w.response.is_some()
+            && cert.claims.iter().any(|cl| {
+                cl.claim == id
+                    && cl.holds
+                    && cl.value.as_deref().and_then(rat_in) == Some(upper.clone())
+            })
+    };
     let backed = match cert.verdict.as_str() {
         "antagonistic" => value_claim(&["fallback-satisfies-leader"]),
         "cooperative" => {
@@ -863,6 +902,7 @@ fn check_worst_case(p: &Problem, cert: &Certificate, plan: &Sequence, problems: 
                     value_claim(&["worst-response-robustness"])
                 } else {
                     value_claim(&["successful-robustness-above"])
+                        && bracketed("worst-response-robustness")
                 }
         }
         _ => {
@@ -871,6 +911,7 @@ fn check_worst_case(p: &Problem, cert: &Certificate, plan: &Sequence, problems: 
                     value_claim(&["worst-admissible-response-robustness"])
                 } else {
                     value_claim(&["admissible-robustness-above"])
+                        && bracketed("worst-admissible-response-robustness")
                 }
         }
     };

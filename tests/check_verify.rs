@@ -510,3 +510,66 @@ fn check_timeout_is_unknown_never_a_guess() {
     ]);
     assert_eq!(code(&o), 2, "a negative timeout is bad input");
 }
+
+#[test]
+fn a_closure_point_that_no_response_approaches_is_not_reported() {
+    // x[1] = w, w ∈ [0, 3], X: x ≤ 3. Follower: x > 3 ∨ x ≤ 1 — only x ≤ 1 is reachable,
+    // but the closure (x ≥ 3 ∨ x ≤ 1) also contains x = 3. Leader: 5 − x ≥ 0, so the
+    // true worst case is 4 at x = 1, not the closure's 2.
+    let dir = tmp();
+    let text = r#"name = "closure"
+horizon = 1
+[system]
+state = ["x"]
+leader_inputs = ["u"]
+follower_inputs = ["w"]
+A = [[0]]
+B_leader = [[0]]
+B_follower = [[1]]
+initial = [0]
+[bounds]
+state = { x = ["-inf", 3] }
+leader = { u = [0, 1] }
+follower = { w = [0, 3] }
+[leader]
+spec = "F[1,1] 5 - x >= 0"
+[follower]
+spec = "F[1,1] (x > 3 | x <= 1)"
+"#;
+    let p = write(dir.path(), "closure.toml", text);
+    let (code, cert, _) = check(&p, r#"{"leader": [[0]]}"#, &[]);
+    assert_eq!(code, 0);
+    assert_eq!(s(&cert, &["verdict"]), "cooperative");
+    assert_eq!(s(&cert, &["worst_case", "leader_robustness"]), "4");
+    assert_eq!(cert["worst_case"]["attained"], Value::Bool(true));
+}
+
+#[test]
+fn a_lowered_unattained_infimum_is_rejected() {
+    let dir = tmp();
+    let p = write(
+        dir.path(),
+        "inf.toml",
+        &boundary("F[1,1] x <= 2", "F[1,1] x < 2"),
+    );
+    let (_, cert, _) = check(&p, r#"{"leader": [[1]]}"#, &[]);
+    assert_eq!(cert["worst_case"]["attained"], Value::Bool(false));
+    // claim a lower worst case (-1) with a matching cost and claim values: the UNSAT
+    // claims still hold (nothing is below -1), but the bracket no longer does
+    let mut forged = cert.clone();
+    forged["worst_case"]["leader_robustness"] = Value::from("-1");
+    forged["worst_case"]["cost"] = Value::from("1");
+    for cl in forged["claims"].as_array_mut().unwrap() {
+        if cl["claim"] == "successful-robustness-at-least"
+            || cl["claim"] == "successful-robustness-above"
+        {
+            cl["value"] = Value::from("-1");
+        }
+    }
+    let f = write(
+        dir.path(),
+        "forged.json",
+        &serde_json::to_string_pretty(&forged).unwrap(),
+    );
+    assert_rejected(&f, "infimum lowered");
+}
