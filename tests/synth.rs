@@ -150,7 +150,7 @@ fn same_seed_same_certificate() {
 
 #[test]
 fn paper_antagonistic_case_is_certified_below_the_papers_cost() {
-    let (code, cert, _, _) = synth(
+    let (code, cert, text, _) = synth(
         "problems/paper/double_integrator.toml",
         &["--solution", "antagonistic"],
     );
@@ -161,6 +161,15 @@ fn paper_antagonistic_case_is_certified_below_the_papers_cost() {
     assert!(cost <= stackstl::rational::rat(-9999, 10000), "cost {cost}");
     // the proven bound: no antagonistic plan has margin above 1
     assert_eq!(s(&cert["cost_bound"]), "-1");
+    // deterministic: a second run gives the same certificate, byte for byte but timings
+    let (_, _, again, _) = synth(
+        "problems/paper/double_integrator.toml",
+        &["--solution", "antagonistic"],
+    );
+    assert_eq!(without_timings(&text), without_timings(&again));
+    insta::with_settings!({snapshot_path => "../snapshots", prepend_module_to_snapshot => false}, {
+        insta::assert_snapshot!("synth-double-integrator-antagonistic", without_timings(&text));
+    });
 }
 
 #[test]
