@@ -195,6 +195,25 @@ pub struct Claim {
 /// Builds a claim about a value.
 type ClaimFn = fn(Rat) -> ClaimKind;
 
+impl Claim {
+    /// A claim backed by a solver's UNSAT answer.
+    pub fn unsat(kind: ClaimKind) -> Claim {
+        Claim {
+            kind,
+            method: Method::Z3Unsat,
+            holds: true,
+        }
+    }
+    /// A claim decided by exact replay.
+    pub fn replay(kind: ClaimKind, holds: bool) -> Claim {
+        Claim {
+            kind,
+            method: Method::ExactReplay,
+            holds,
+        }
+    }
+}
+
 /// The certified worst case over the best responses.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct WorstCase {
@@ -456,30 +475,22 @@ impl<'p> Checker<'p> {
         r: &mut CheckResult,
     ) -> Result<(), CheckError> {
         let p = self.p;
-        let exact = |kind, holds| Claim {
-            kind,
-            method: Method::ExactReplay,
-            holds,
-        };
-        let unsat = |kind| Claim {
-            kind,
-            method: Method::Z3Unsat,
-            holds: true,
-        };
         // 1. The plan and the fallback play, exactly.
         if let Some(v) = dynamics::input_violation(&p.leader_set, plan) {
-            r.claims.push(exact(ClaimKind::PlanInBounds, false));
+            r.claims.push(Claim::replay(ClaimKind::PlanInBounds, false));
             r.reason = format!("the leader plan leaves U_L {v}");
             return Ok(());
         }
-        r.claims.push(exact(ClaimKind::PlanInBounds, true));
+        r.claims.push(Claim::replay(ClaimKind::PlanInBounds, true));
         let fallback_traj = dynamics::simulate(p, plan, &p.fallback)?;
         if let Some(v) = dynamics::state_violation(p, &fallback_traj) {
-            r.claims.push(exact(ClaimKind::FallbackAdmissible, false));
+            r.claims
+                .push(Claim::replay(ClaimKind::FallbackAdmissible, false));
             r.reason = format!("the fallback play leaves X {v}");
             return Ok(());
         }
-        r.claims.push(exact(ClaimKind::FallbackAdmissible, true));
+        r.claims
+            .push(Claim::replay(ClaimKind::FallbackAdmissible, true));
 
         // The follower's choices as Z3 variables; the plan folds into constants.
         let mut enc = Encoder::new(p).with_states(states);
@@ -508,22 +519,26 @@ impl<'p> Checker<'p> {
             Answer::Sat(m) => {
                 let w = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
                 self.replay_successful(plan, &w)?;
-                r.claims.push(exact(ClaimKind::WitnessSuccessful, true));
+                r.claims
+                    .push(Claim::replay(ClaimKind::WitnessSuccessful, true));
                 r.witness = Some(w);
             }
             Answer::Unsat => {
-                r.claims.push(unsat(ClaimKind::NoSuccessfulResponse));
+                r.claims.push(Claim::unsat(ClaimKind::NoSuccessfulResponse));
                 // 4. The fallback play decides.
                 let ok = stl::satisfied(&p.leader.core, &fallback_traj, 0).unwrap_or(false);
                 let rho = leader_rho(p, &fallback_traj)?;
                 if !ok {
-                    r.claims.push(exact(ClaimKind::FallbackBreaksLeader, true));
+                    r.claims
+                        .push(Claim::replay(ClaimKind::FallbackBreaksLeader, true));
                     r.counterexample = Some(p.fallback.clone());
                     r.reason = "no successful response exists, and the fallback play violates the leader spec".into();
                     return Ok(());
                 }
-                r.claims
-                    .push(exact(ClaimKind::FallbackSatisfiesLeader(rho.clone()), true));
+                r.claims.push(Claim::replay(
+                    ClaimKind::FallbackSatisfiesLeader(rho.clone()),
+                    true,
+                ));
                 r.verdict = Verdict::Antagonistic;
                 r.reason = "no successful follower response exists, and the fallback play satisfies the leader spec".into();
                 r.worst_case = Some(WorstCase {
@@ -555,12 +570,14 @@ impl<'p> Checker<'p> {
                     ));
                 }
                 r.claims
-                    .push(exact(ClaimKind::CounterexampleBreaksLeader, true));
+                    .push(Claim::replay(ClaimKind::CounterexampleBreaksLeader, true));
                 r.counterexample = Some(c);
                 r.reason = "a successful follower response violates the leader spec".into();
                 return Ok(());
             }
-            Answer::Unsat => r.claims.push(unsat(ClaimKind::NoSuccessfulBreaksLeader)),
+            Answer::Unsat => r
+                .claims
+                .push(Claim::unsat(ClaimKind::NoSuccessfulBreaksLeader)),
         }
         r.verdict = Verdict::Cooperative;
         r.reason =
@@ -592,21 +609,17 @@ impl<'p> Checker<'p> {
                         "the counterexample does not violate the leader spec".into(),
                     ));
                 }
-                r.claims.push(Claim {
-                    kind: ClaimKind::CounterexampleAdmissibleBreaksLeader,
-                    method: Method::ExactReplay,
-                    holds: true,
-                });
+                r.claims.push(Claim::replay(
+                    ClaimKind::CounterexampleAdmissibleBreaksLeader,
+                    true,
+                ));
                 r.counterexample = Some(c);
                 r.reason = "an admissible follower sequence violates the leader spec".into();
                 Ok(())
             }
             Answer::Unsat => {
-                r.claims.push(Claim {
-                    kind: ClaimKind::NoAdmissibleBreaksLeader,
-                    method: Method::Z3Unsat,
-                    holds: true,
-                });
+                r.claims
+                    .push(Claim::unsat(ClaimKind::NoAdmissibleBreaksLeader));
                 r.verdict = Verdict::Adversarial;
                 r.reason = "every admissible follower sequence keeps the leader spec".into();
                 self.worst_case(plan, cx, r, false)
@@ -730,21 +743,10 @@ impl<'p> Checker<'p> {
                         if member(&s) {
                             let traj = dynamics::simulate(p, plan, &s)?;
                             let rho = leader_rho(p, &traj)?;
-                            r.claims.push(Claim {
-                                kind: at_least(l.clone()),
-                                method: Method::Z3Unsat,
-                                holds: true,
-                            });
-                            r.claims.push(Claim {
-                                kind: above(l.clone()),
-                                method: Method::Z3Unsat,
-                                holds: true,
-                            });
-                            r.claims.push(Claim {
-                                kind: attained_kind(rho.clone()),
-                                method: Method::ExactReplay,
-                                holds: true,
-                            });
+                            r.claims.push(Claim::unsat(at_least(l.clone())));
+                            r.claims.push(Claim::unsat(above(l.clone())));
+                            r.claims
+                                .push(Claim::replay(attained_kind(rho.clone()), true));
                             r.worst_case = Some(WorstCase {
                                 cost: cost(p, plan, &l),
                                 effort: effort(p.cost.norm, plan),
@@ -782,16 +784,9 @@ impl<'p> Checker<'p> {
             match cx.session.solve("worst-case-lower-bound", &q)? {
                 Answer::Unknown(why) => return worst_unknown(r, why),
                 Answer::Unsat => {
-                    r.claims.push(Claim {
-                        kind: at_least(value.clone()),
-                        method: Method::Z3Unsat,
-                        holds: true,
-                    });
-                    r.claims.push(Claim {
-                        kind: attained_kind(value.clone()),
-                        method: Method::ExactReplay,
-                        holds: true,
-                    });
+                    r.claims.push(Claim::unsat(at_least(value.clone())));
+                    r.claims
+                        .push(Claim::replay(attained_kind(value.clone()), true));
                     r.worst_case = Some(WorstCase {
                         cost: cost(p, plan, &value),
                         effort: effort(p.cost.norm, plan),

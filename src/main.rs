@@ -246,6 +246,21 @@ fn emit_synthesis(
     json: bool,
     summary: &str,
 ) -> Result<u8, BadInput> {
+    emit(cert, output, json, summary)?;
+    Ok(match cert.verdict.as_str() {
+        "no-plan" => 1,
+        "unknown" => 3,
+        _ => 0,
+    })
+}
+
+/// Writes a certificate (`-o`), then prints it (`--json`) or the summary.
+fn emit(
+    cert: &certificate::Certificate,
+    output: Option<PathBuf>,
+    json: bool,
+    summary: &str,
+) -> Result<(), BadInput> {
     if let Some(out) = output {
         std::fs::write(&out, cert.to_json())
             .map_err(|e| format!("error: cannot write {}: {e}", out.display()))?;
@@ -255,11 +270,7 @@ fn emit_synthesis(
     } else {
         print!("{summary}");
     }
-    Ok(match cert.verdict.as_str() {
-        "no-plan" => 1,
-        "unknown" => 3,
-        _ => 0,
-    })
+    Ok(())
 }
 
 fn kinds_of(follower: Follower, solution: Solution) -> Vec<Kind> {
@@ -405,15 +416,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                     other => BadInput(format!("error: {other}")),
                 })?;
             let cert = certificate::from_check(&p, &r, model, "check", 0);
-            if let Some(out) = output {
-                std::fs::write(&out, cert.to_json())
-                    .map_err(|e| format!("error: cannot write {}: {e}", out.display()))?;
-            }
-            if json {
-                print!("{}", cert.to_json());
-            } else {
-                print!("{}", report::check_summary(&p, &cert));
-            }
+            emit(&cert, output, json, &report::check_summary(&p, &cert))?;
             Ok(exit_code(r.verdict))
         }
         Command::Verify {

@@ -18,7 +18,7 @@
 //! * `[cost]` is optional: effort weight 0 (norm `l1`), robustness weight 1.
 //! * The horizon is at most [`MAX_HORIZON`].
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 use std::ops::Range;
 use std::path::Path;
 
@@ -1045,24 +1045,5 @@ impl Problem {
     /// Number of state variables.
     pub fn n(&self) -> usize {
         self.state.len()
-    }
-
-    /// Whether the fallback is the zero sequence.
-    pub fn fallback_is_zero(&self) -> bool {
-        self.fallback.iter().flatten().all(Zero::is_zero)
-    }
-
-    /// Every region name used by either spec (in text order, no repeats).
-    pub fn used_regions(&self) -> Vec<String> {
-        let mut seen = BTreeSet::new();
-        let mut out = Vec::new();
-        for f in [&self.leader.formula, &self.follower.formula] {
-            for (r, _) in f.regions() {
-                if seen.insert(r.to_string()) {
-                    out.push(r.to_string());
-                }
-            }
-        }
-        out
     }
 }

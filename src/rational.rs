@@ -8,7 +8,7 @@
 
 use num_bigint::BigInt;
 use num_integer::Integer;
-use num_traits::{One, Signed, ToPrimitive, Zero};
+use num_traits::{One, Signed, Zero};
 use thiserror::Error;
 
 /// The exact number type used everywhere.
@@ -170,11 +170,6 @@ pub fn approx_decimal(r: &Rat, digits: usize) -> String {
 /// *as a candidate*: the value is then judged exactly.
 pub fn rational_from_f64(x: f64) -> Option<Rat> {
     Rat::from_float(x)
-}
-
-/// An `f64` near `r`, for display and plotting only.
-pub fn to_f64(r: &Rat) -> f64 {
-    r.to_f64().unwrap_or(f64::NAN)
 }
 
 /// Builds `n/d` from machine integers (test and table convenience).

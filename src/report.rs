@@ -43,13 +43,6 @@ fn ext_text(e: &Ext) -> String {
     e.to_string()
 }
 
-fn ext_approx(e: &Ext) -> String {
-    match e {
-        Ext::Fin(r) => approx_decimal(r, 6),
-        other => other.to_string(),
-    }
-}
-
 /// Evaluates a target on a trace at time `at`.
 pub fn robustness(
     p: &Problem,
@@ -203,11 +196,6 @@ impl SimulationReport {
         }
         out
     }
-}
-
-/// Approximate decimal of a robustness value, for tables.
-pub fn approx(e: &Ext) -> String {
-    ext_approx(e)
 }
 
 /// The human summary of a certificate.

@@ -176,22 +176,4 @@ impl Formula {
             | Kind::Release(_, a, b) => vec![a, b],
         }
     }
-
-    /// Every region name the formula mentions, with its span, in text order.
-    pub fn regions(&self) -> Vec<(&str, Span)> {
-        let mut out = Vec::new();
-        self.walk(&mut |f| {
-            if let Kind::Region(r) = &f.kind {
-                out.push((r.as_str(), f.span));
-            }
-        });
-        out
-    }
-
-    fn walk<'a>(&'a self, visit: &mut dyn FnMut(&'a Formula)) {
-        visit(self);
-        for c in self.children() {
-            c.walk(visit);
-        }
-    }
 }
