@@ -113,6 +113,12 @@ pub enum Stop {
     Timeout,
     /// A solver answered `unknown`.
     SolverUnknown(String),
+    /// The engine claimed a plan valid and the exact checker refuted it (MILP engine
+    /// without `--repair`): a soundness disagreement, reported, never hidden.
+    Refuted(String),
+    /// The engine claimed its synthesis step infeasible and the exact relaxation over
+    /// the same candidates has a plan (MILP engine): a disagreement.
+    Disputed(String),
 }
 
 /// The result of one kind's run.
@@ -132,6 +138,10 @@ pub struct Outcome {
     pub history: Vec<Iteration>,
     /// Every counterexample, with the iteration that found it.
     pub counterexamples: Vec<(usize, Sequence, Broke)>,
+    /// Disagreements between the engine and the exact checker, by iteration.
+    pub disagreements: Vec<(usize, String)>,
+    /// Which backend ran the synthesis step (`cegis`: Z3, `milp`: HiGHS).
+    pub engine: &'static str,
     /// The candidate set at the end (initial samples + counterexamples).
     pub candidates: Vec<Sequence>,
     /// Wall time.
@@ -158,6 +168,7 @@ pub struct Cegis<'p> {
     tolerance: Rat,
     incremental: bool,
     rlimit: u32,
+    repair: bool,
     progress: Option<Progress<'p>>,
 }
 
@@ -192,6 +203,7 @@ impl<'p> Cegis<'p> {
             tolerance: Rat::new(1.into(), 1_000_000_000.into()),
             incremental: true,
             rlimit: 5_000_000,
+            repair: false,
             progress: None,
         }
     }
@@ -234,6 +246,13 @@ impl<'p> Cegis<'p> {
         self.rlimit = r;
         self
     }
+    /// When the exact checker refutes a plan the engine claimed valid (the MILP
+    /// engine's soundness cross-check), add its counterexample to the candidates and go
+    /// on (default false: stop and report the disagreement).
+    pub fn with_repair(mut self, on: bool) -> Self {
+        self.repair = on;
+        self
+    }
     /// A callback after each iteration (progress reporting).
     pub fn with_progress(mut self, f: impl FnMut(Kind, &Iteration) + 'p) -> Self {
         self.progress = Some(Box::new(f));
@@ -267,8 +286,26 @@ impl<'p> Cegis<'p> {
         out
     }
 
-    /// Runs one kind.
+    /// Runs one kind with the exact Z3 synthesis step.
     pub fn run(&mut self, kind: Kind) -> Outcome {
+        let backend = Synth::new(self.p, kind, self.rlimit);
+        self.drive(kind, backend).0
+    }
+
+    /// Runs one kind with the MILP synthesis and verification steps (HiGHS), every
+    /// plan they accept judged by the exact checker; also returns every MILP solved.
+    pub fn run_milp(
+        &mut self,
+        kind: Kind,
+        opts: &crate::milp::MilpOptions,
+    ) -> Result<(Outcome, Vec<crate::milp::Solve>), crate::milp::MilpError> {
+        let backend = crate::milp::MilpSynth::new(self.p, kind, opts.clone())?;
+        let (out, b) = self.drive(kind, backend);
+        Ok((out, b.solves))
+    }
+
+    /// The one CEGIS loop, over any synthesis backend.
+    fn drive<B: Backend>(&mut self, kind: Kind, mut synth: B) -> (Outcome, B) {
         let start = Instant::now();
         let deadline = self.timeout.map(|t| start + t);
         let p = self.p;
@@ -285,11 +322,12 @@ impl<'p> Cegis<'p> {
             proven_bound: None,
             history: Vec::new(),
             counterexamples: Vec::new(),
+            disagreements: Vec::new(),
+            engine: synth.engine(),
             candidates: Vec::new(),
             elapsed: Duration::ZERO,
         };
         let mut cuts: Vec<Sequence> = Vec::new();
-        let mut synth = Synth::new(p, kind, self.rlimit);
         for c in &candidates {
             synth.add_candidate(c);
         }
@@ -299,12 +337,14 @@ impl<'p> Cegis<'p> {
                 break;
             }
             if !self.incremental && index > 1 {
-                synth = Synth::new(p, kind, self.rlimit);
-                for c in &candidates {
-                    synth.add_candidate(c);
-                }
-                for plan in &cuts {
-                    synth.refine_effort(plan);
+                if let Some(fresh) = synth.rebuilt() {
+                    synth = fresh;
+                    for c in &candidates {
+                        synth.add_candidate(c);
+                    }
+                    for plan in &cuts {
+                        synth.refine_effort(plan);
+                    }
                 }
             }
             let t0 = Instant::now();
@@ -323,6 +363,13 @@ impl<'p> Cegis<'p> {
             let (plan, margin, bound) = match step {
                 Step::Infeasible => {
                     out.stop = Stop::NoPlan;
+                    self.report(kind, &it);
+                    out.history.push(it);
+                    break;
+                }
+                Step::Disputed(why) => {
+                    out.disagreements.push((index, why.clone()));
+                    out.stop = Stop::Disputed(why);
                     self.report(kind, &it);
                     out.history.push(it);
                     break;
@@ -347,6 +394,56 @@ impl<'p> Cegis<'p> {
             out.last_plan = Some(plan.clone());
 
             let t1 = Instant::now();
+            // The engine's own verification step, if it has one (the MILP's
+            // counterexample query); the exact checker judges whatever it accepts.
+            let claimed_valid = match synth.engine_check(&plan, &margin, deadline) {
+                EngineCheck::Exact => false,
+                EngineCheck::Valid => true,
+                EngineCheck::Unknown(why) => {
+                    it.verify_time = t1.elapsed();
+                    out.stop = if deadline.is_some_and(|d| Instant::now() >= d) {
+                        Stop::Timeout
+                    } else {
+                        Stop::SolverUnknown(why)
+                    };
+                    out.history.push(it);
+                    break;
+                }
+                EngineCheck::Counterexample(c) => {
+                    it.verify_time = t1.elapsed();
+                    let broke = self.classify(kind, &plan, &c);
+                    if candidates.contains(&c) {
+                        out.stop = Stop::SolverUnknown(
+                            "the engine's counterexample repeated a candidate".into(),
+                        );
+                        out.history.push(it);
+                        break;
+                    }
+                    synth.add_candidate(&c);
+                    candidates.push(c.clone());
+                    out.counterexamples.push((index, c.clone(), broke));
+                    it.counterexample = Some((c, broke));
+                    self.report(kind, &it);
+                    out.history.push(it);
+                    continue;
+                }
+            };
+            let mut plan = plan;
+            if claimed_valid && self.repair {
+                if let Some(v) = dynamics::input_violation(&p.leader_set, &plan) {
+                    // a floating-point plan may overshoot U_L's box by the solver's
+                    // tolerance: recorded as a disagreement, repaired by clamping
+                    out.disagreements.push((
+                        index,
+                        format!(
+                            "the {} engine's plan of iteration {index} leaves U_L ({v}); clamped into its box",
+                            synth.engine()
+                        ),
+                    ));
+                    plan = clamp(&p.leader_set, &plan);
+                    out.last_plan = Some(plan.clone());
+                }
+            }
             let opts = CheckOptions {
                 follower: if kind == Kind::Adversarial {
                     FollowerModel::Adversarial
@@ -408,6 +505,24 @@ impl<'p> Cegis<'p> {
                         }
                     }
                 }
+                if claimed_valid {
+                    if let Some((_, Broke::CostBound)) = &next {
+                        let why = format!(
+                            "the {} engine found no response below margin {} for the plan of iteration {index}; the exact worst case is {}",
+                            synth.engine(),
+                            crate::rational::format_rational(&margin),
+                            w.as_ref().map_or("-".into(), |w| crate::rational::format_rational(&w.leader_robustness))
+                        );
+                        out.disagreements.push((index, why));
+                        if !self.repair {
+                            // the plan stands, at its exact (lower) worst case
+                            out.stop = Stop::Gap;
+                            self.report(kind, &it);
+                            out.history.push(it);
+                            break;
+                        }
+                    }
+                }
                 if next.is_none() {
                     let best_cost = out
                         .best
@@ -415,10 +530,17 @@ impl<'p> Cegis<'p> {
                         .and_then(|b| b.worst_case.as_ref())
                         .map(|w| w.cost.clone());
                     if let Some(bc) = best_cost {
-                        if &bc - &bound <= self.tolerance {
+                        if &bc - &bound <= synth.tolerance(&self.tolerance) {
                             // Prove the bound: the relaxation cannot do strictly better.
                             match synth.prove_bound(&bound, deadline) {
-                                Some(true) => {
+                                Proof::Unsupported => {
+                                    // certified, but the bound is only the engine's claim
+                                    out.stop = Stop::Gap;
+                                    self.report(kind, &it);
+                                    out.history.push(it);
+                                    break;
+                                }
+                                Proof::Proven => {
                                     out.proven_bound = Some(bound.clone());
                                     // optimal only when value and proven bound meet;
                                     // within the tolerance but apart: a stated gap
@@ -431,8 +553,8 @@ impl<'p> Cegis<'p> {
                                     out.history.push(it);
                                     break;
                                 }
-                                Some(false) => {}
-                                None => {
+                                Proof::Refuted => {}
+                                Proof::Unknown => {
                                     out.stop = Stop::Timeout;
                                     out.history.push(it);
                                     break;
@@ -440,7 +562,7 @@ impl<'p> Cegis<'p> {
                             }
                         }
                     }
-                    if synth.combined && !synth.squares.is_empty() {
+                    if synth.refinable() {
                         // Only the effort approximation separates bound and value: refine it.
                         synth.refine_effort(&plan);
                         cuts.push(plan.clone());
@@ -448,7 +570,7 @@ impl<'p> Cegis<'p> {
                         // Nothing left to tighten. Try the least-effort plan of the
                         // same cell (kept only if its certified cost is lower), then
                         // prove the bound and report the gap.
-                        if !synth.combined {
+                        if synth.lexicographic() {
                             if let Some(polished) = synth.polish(&margin, deadline) {
                                 if let Ok(r2) = checker.check(&polished, &opts) {
                                     let c2 = (r2.verdict == wanted)
@@ -468,13 +590,13 @@ impl<'p> Cegis<'p> {
                                 }
                             }
                         }
-                        let proven = if synth.combined {
+                        let proven = if !synth.lexicographic() {
                             synth.prove_bound(&bound, deadline)
                         } else {
                             // bound = −w_r·r_max and effort ≥ 0: proving r ≤ r_max suffices.
                             synth.prove_margin(&margin, deadline)
                         };
-                        if proven == Some(true) {
+                        if proven == Proof::Proven {
                             out.proven_bound = Some(bound.clone());
                         }
                         out.stop = Stop::Gap;
@@ -484,6 +606,20 @@ impl<'p> Cegis<'p> {
                     }
                 }
             } else {
+                if claimed_valid {
+                    let why = format!(
+                        "the {} engine accepted the plan of iteration {index}; the exact checker refutes it: {}",
+                        synth.engine(),
+                        r.reason
+                    );
+                    out.disagreements.push((index, why.clone()));
+                    if !self.repair {
+                        out.stop = Stop::Refuted(why);
+                        self.report(kind, &it);
+                        out.history.push(it);
+                        break;
+                    }
+                }
                 next = match kind {
                     Kind::Antagonistic => {
                         let left = deadline.map(|d| d.saturating_duration_since(Instant::now()));
@@ -520,7 +656,25 @@ impl<'p> Cegis<'p> {
         }
         out.candidates = candidates;
         out.elapsed = start.elapsed();
-        out
+        (out, synth)
+    }
+
+    /// What an engine's counterexample breaks, by exact replay: the leader spec itself,
+    /// or (it still holds) only the margin.
+    fn classify(&self, kind: Kind, plan: &Sequence, c: &Sequence) -> Broke {
+        if kind == Kind::Antagonistic {
+            return Broke::FollowerMustFail;
+        }
+        let p = self.p;
+        let holds = dynamics::simulate(p, plan, c)
+            .ok()
+            .and_then(|traj| crate::stl::satisfied(p.leader.nnf.core(), &traj, 0).ok())
+            .unwrap_or(false);
+        if holds {
+            Broke::CostBound
+        } else {
+            Broke::LeaderSpec
+        }
     }
 
     fn report(&mut self, kind: Kind, it: &Iteration) {
@@ -530,18 +684,127 @@ impl<'p> Cegis<'p> {
     }
 }
 
-enum Step {
+/// The answer of a synthesis step.
+pub(crate) enum Step {
+    /// A plan of the relaxation, its margin and objective value (the engine's bound).
     Plan {
         plan: Sequence,
         margin: Rat,
         bound: Rat,
     },
+    /// The relaxation is infeasible (proven by Z3).
     Infeasible,
+    /// No answer.
+    Unknown(String),
+    /// The engine says infeasible, the exact relaxation disagrees.
+    Disputed(String),
+}
+
+/// An engine's own verification step, run before the exact checker.
+pub(crate) enum EngineCheck {
+    /// None: the exact checker is the verification step (the Z3 engine).
+    Exact,
+    /// The engine found no counterexample (a claim the exact checker then judges).
+    Valid,
+    /// The engine's counterexample.
+    Counterexample(Sequence),
+    /// No answer.
     Unknown(String),
 }
 
+/// The answer to "prove this bound".
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Proof {
+    Proven,
+    Refuted,
+    Unknown,
+    /// The engine cannot prove bounds (an MILP optimum is not a proof).
+    Unsupported,
+}
+
+/// A synthesis backend of the CEGIS loop (CONVENTIONS §8): the loop is written once.
+pub(crate) trait Backend: Sized {
+    /// Adds a candidate follower sequence to the relaxation.
+    fn add_candidate(&mut self, c: &Sequence);
+    /// One synthesis step.
+    fn solve(&mut self, deadline: Option<Instant>) -> Step;
+    /// The engine's own verification step, if any.
+    fn engine_check(
+        &mut self,
+        plan: &Sequence,
+        margin: &Rat,
+        deadline: Option<Instant>,
+    ) -> EngineCheck;
+    /// UNSAT(relaxation ∧ objective < bound).
+    fn prove_bound(&self, bound: &Rat, deadline: Option<Instant>) -> Proof;
+    /// UNSAT(relaxation ∧ r > margin).
+    fn prove_margin(&self, margin: &Rat, deadline: Option<Instant>) -> Proof;
+    /// The least-effort plan of the last step's cell at the margin.
+    fn polish(&self, margin: &Rat, deadline: Option<Instant>) -> Option<Sequence>;
+    /// Whether only the effort approximation separates bound and value.
+    fn refinable(&self) -> bool;
+    /// Tightens the effort approximation at a plan.
+    fn refine_effort(&mut self, plan: &Sequence);
+    /// Whether the steps are margin-first (the bound is then `−w_r·r`).
+    fn lexicographic(&self) -> bool;
+    /// A fresh backend (non-incremental runs), if rebuilding means anything.
+    fn rebuilt(&self) -> Option<Self> {
+        None
+    }
+    /// The certificate's engine name.
+    fn engine(&self) -> &'static str;
+    /// How close value and bound must be to stop refining (given the loop's own).
+    fn tolerance(&self, loop_tolerance: &Rat) -> Rat {
+        loop_tolerance.clone()
+    }
+}
+
+impl Backend for Synth<'_> {
+    fn add_candidate(&mut self, c: &Sequence) {
+        Synth::add_candidate(self, c)
+    }
+    fn solve(&mut self, deadline: Option<Instant>) -> Step {
+        Synth::solve(self, deadline)
+    }
+    fn engine_check(&mut self, _: &Sequence, _: &Rat, _: Option<Instant>) -> EngineCheck {
+        EngineCheck::Exact
+    }
+    fn prove_bound(&self, bound: &Rat, deadline: Option<Instant>) -> Proof {
+        proof(Synth::prove_bound(self, bound, deadline))
+    }
+    fn prove_margin(&self, margin: &Rat, deadline: Option<Instant>) -> Proof {
+        proof(Synth::prove_margin(self, margin, deadline))
+    }
+    fn polish(&self, margin: &Rat, deadline: Option<Instant>) -> Option<Sequence> {
+        Synth::polish(self, margin, deadline)
+    }
+    fn refinable(&self) -> bool {
+        self.combined && !self.squares.is_empty()
+    }
+    fn refine_effort(&mut self, plan: &Sequence) {
+        Synth::refine_effort(self, plan)
+    }
+    fn lexicographic(&self) -> bool {
+        !self.combined
+    }
+    fn rebuilt(&self) -> Option<Self> {
+        Some(Synth::new(self.p, self.kind, self.rlimit))
+    }
+    fn engine(&self) -> &'static str {
+        "cegis"
+    }
+}
+
+fn proof(o: Option<bool>) -> Proof {
+    match o {
+        Some(true) => Proof::Proven,
+        Some(false) => Proof::Refuted,
+        None => Proof::Unknown,
+    }
+}
+
 /// The synthesis step's encoding, kept across iterations.
-struct Synth<'p> {
+pub(crate) struct Synth<'p> {
     p: &'p Problem,
     kind: Kind,
     enc: Encoder<'p>,
@@ -566,7 +829,7 @@ struct Synth<'p> {
 }
 
 impl<'p> Synth<'p> {
-    fn new(p: &'p Problem, kind: Kind, rlimit: u32) -> Synth<'p> {
+    pub(crate) fn new(p: &'p Problem, kind: Kind, rlimit: u32) -> Synth<'p> {
         let mut enc = Encoder::new(p);
         let ul = enc.fresh_leader("uL");
         let r = enc.fresh("r".into());
@@ -694,7 +957,7 @@ impl<'p> Synth<'p> {
     }
 
     /// Adds a candidate follower sequence to the relaxation.
-    fn add_candidate(&mut self, c: &Sequence) {
+    pub(crate) fn add_candidate(&mut self, c: &Sequence) {
         let p = self.p;
         self.candidates += 1;
         let play = self.enc.play(self.ul.clone(), Encoder::known(c));
@@ -796,7 +1059,7 @@ impl<'p> Synth<'p> {
     /// relaxation) within a deterministic resource budget; once that budget is exceeded,
     /// lexicographically: maximize the margin, then minimize the effort at that margin
     /// (the bound is then `−w_r·r_max`, valid since effort ≥ 0).
-    fn solve(&mut self, deadline: Option<Instant>) -> Step {
+    pub(crate) fn solve(&mut self, deadline: Option<Instant>) -> Step {
         if self.combined {
             self.opt
                 .set_params(&Self::params(deadline, Some(self.rlimit)));
@@ -917,6 +1180,27 @@ impl<'p> Synth<'p> {
             SatResult::Unknown => None,
         }
     }
+}
+
+/// Each input clamped into the set's box.
+fn clamp(set: &crate::problem::LinearSet, seq: &Sequence) -> Sequence {
+    seq.iter()
+        .map(|row| {
+            row.iter()
+                .enumerate()
+                .map(|(j, v)| {
+                    let mut v = v.clone();
+                    if let Some(lo) = &set.lower[j] {
+                        v = v.max(lo.clone());
+                    }
+                    if let Some(hi) = &set.upper[j] {
+                        v = v.min(hi.clone());
+                    }
+                    v
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// `a ≥ u` (`pos`) or `a ≥ −u`.

@@ -77,6 +77,47 @@ pub struct Certificate {
     /// `--solution auto`: each kind's own result.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub alternatives: Option<Alternatives>,
+    /// `milp` engine: its settings, what HiGHS claimed, and the exact cross-check.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub milp: Option<MilpOut>,
+}
+
+/// The MILP engine's record (DESIGN §3: its answers are candidates the exact checker
+/// judges). Not part of the verdict: `verify` re-derives the verdict from the claims.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MilpOut {
+    /// `per-row` (derived from the bounds) or the global value given.
+    pub big_m: String,
+    /// The strictness gap ε.
+    pub epsilon: String,
+    /// HiGHS' primal and MIP feasibility tolerance.
+    pub feasibility_tolerance: String,
+    /// HiGHS' relative MIP gap.
+    pub mip_rel_gap: String,
+    /// Whether refuted plans were repaired (`--repair`).
+    pub repair: bool,
+    /// MILPs solved (synthesis and verification steps).
+    pub solves: usize,
+    /// The largest number of binaries in one MILP.
+    pub max_binaries: usize,
+    /// The objective HiGHS reported for the returned plan's synthesis step (its claimed
+    /// cost), as printed by the float formatter.
+    pub claimed_cost: Option<String>,
+    /// The exact checker's verdict on the returned plan.
+    pub exact_verdict: String,
+    /// Every disagreement between HiGHS and the exact checks.
+    pub disagreements: Vec<DisagreementOut>,
+}
+
+/// One disagreement.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DisagreementOut {
+    /// The kind being synthesized.
+    pub kind: String,
+    /// The iteration.
+    pub iteration: usize,
+    /// What disagreed.
+    pub what: String,
 }
 
 /// One CEGIS iteration.
@@ -324,6 +365,58 @@ pub fn from_check(
         margin_bracket: None,
         bisection: Vec::new(),
         alternatives: None,
+        milp: None,
+    }
+}
+
+/// The `milp` record of a synthesis certificate: `runs` pairs each kind's outcome with
+/// the MILPs it solved.
+pub fn milp_record(
+    cert: &Certificate,
+    opts: &crate::milp::MilpOptions,
+    repair: bool,
+    runs: &[(&Outcome, &[crate::milp::Solve])],
+) -> MilpOut {
+    let chosen = cert.solution_kind();
+    let claimed = runs
+        .iter()
+        .find(|(o, _)| Some(o.kind.as_str()) == chosen.as_deref())
+        .and_then(|(o, solves)| {
+            let it = o.history.iter().rev().find(|it| it.certified.is_some())?;
+            let synth: Vec<&crate::milp::Solve> =
+                solves.iter().filter(|s| s.step == "synthesis").collect();
+            synth.get(it.index - 1).and_then(|s| s.objective)
+        });
+    MilpOut {
+        big_m: opts
+            .big_m
+            .as_ref()
+            .map_or("per-row".to_string(), format_rational),
+        epsilon: format_rational(&opts.epsilon),
+        feasibility_tolerance: format!("{:e}", opts.feasibility_tolerance),
+        mip_rel_gap: format!("{:e}", opts.mip_rel_gap),
+        repair,
+        solves: runs.iter().map(|(_, s)| s.len()).sum(),
+        max_binaries: runs
+            .iter()
+            .flat_map(|(_, s)| s.iter().map(|x| x.binaries))
+            .max()
+            .unwrap_or(0),
+        claimed_cost: claimed.map(|c| format!("{c}")),
+        exact_verdict: match cert.certified {
+            Some(true) => format!("certified {}", cert.verdict),
+            _ => cert.verdict.clone(),
+        },
+        disagreements: runs
+            .iter()
+            .flat_map(|(o, _)| {
+                o.disagreements.iter().map(|(i, w)| DisagreementOut {
+                    kind: o.kind.as_str().to_string(),
+                    iteration: *i,
+                    what: w.clone(),
+                })
+            })
+            .collect(),
     }
 }
 
@@ -465,6 +558,8 @@ fn stop_text(s: &Stop) -> String {
         Stop::IterationLimit => "iteration-limit".into(),
         Stop::Timeout => "timeout".into(),
         Stop::SolverUnknown(w) => format!("solver-unknown: {w}"),
+        Stop::Refuted(w) => format!("refuted-by-exact-check: {w}"),
+        Stop::Disputed(w) => format!("infeasibility-disputed: {w}"),
     }
 }
 
@@ -590,7 +685,7 @@ pub fn from_synthesis(
                     path: p.source.path.clone(),
                     sha256: p.source.sha256.clone(),
                 },
-                engine: "cegis".into(),
+                engine: String::new(),
                 follower_model: if follower == FollowerModel::Adversarial {
                     "adversarial"
                 } else {
@@ -641,10 +736,11 @@ pub fn from_synthesis(
                 margin_bracket: None,
                 bisection: Vec::new(),
                 alternatives: None,
+                milp: None,
             }
         }
     };
-    cert.engine = "cegis".into();
+    cert.engine = all.first().map_or("cegis", |o| o.engine).into();
     cert.solution = Some(if auto {
         "auto".to_string()
     } else {
@@ -667,6 +763,11 @@ pub fn from_synthesis(
 }
 
 impl Certificate {
+    /// The kind of the returned plan, when one is certified.
+    pub fn solution_kind(&self) -> Option<String> {
+        (self.certified == Some(true)).then(|| self.verdict.clone())
+    }
+
     /// Pretty JSON with a trailing newline.
     pub fn to_json(&self) -> String {
         let mut s = serde_json::to_string_pretty(self)

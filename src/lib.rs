@@ -44,7 +44,8 @@
 //! assert_eq!(format_rational(&w.leader_robustness), "1");
 //! ```
 #![deny(missing_docs)]
-#![forbid(unsafe_code)]
+// One `unsafe` call in the crate: HiGHS' MPS writer (`milp::write_mps`), allowed there.
+#![deny(unsafe_code)]
 // Errors carry a located, rendered diagnostic; they are built once on a cold path, so their
 // size does not matter and boxing them would only add noise.
 #![allow(clippy::result_large_err)]
@@ -56,6 +57,7 @@ pub mod dynamics;
 pub mod encode;
 pub mod game;
 pub mod io;
+pub mod milp;
 pub mod problem;
 pub mod qe;
 pub mod rational;

@@ -65,6 +65,9 @@ enum Engine {
     Cegis,
     /// The exists-forall formula decided by Z3's quantifier procedures (small instances).
     Qe,
+    /// The paper's big-M MILP encoding solved by HiGHS in the same CEGIS loop; every
+    /// plan it accepts is judged by the exact checker (the soundness cross-check).
+    Milp,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -123,6 +126,26 @@ enum Command {
         /// measurement: README "Incremental solving").
         #[arg(long)]
         no_incremental: bool,
+        /// `--engine milp`: one global big-M (default: per row, the smallest value the
+        /// variables' bounds allow).
+        #[arg(long)]
+        big_m: Option<String>,
+        /// `--engine milp`: the strictness gap ε of the atoms' binaries.
+        #[arg(long, default_value = "1e-6")]
+        epsilon: String,
+        /// `--engine milp`: HiGHS' primal and MIP feasibility tolerance.
+        #[arg(long, default_value_t = 1e-9)]
+        feasibility_tol: f64,
+        /// `--engine milp`: HiGHS' relative MIP gap.
+        #[arg(long, default_value_t = 1e-9)]
+        mip_gap: f64,
+        /// `--engine milp`: write every MILP solved as an MPS file into this folder.
+        #[arg(long)]
+        emit_mps: Option<PathBuf>,
+        /// `--engine milp`: when the exact checker refutes a plan the MILP accepted, add
+        /// its counterexample to the candidates and go on (default: stop and report).
+        #[arg(long)]
+        repair: bool,
     },
     /// Exact verdict for a given leader plan: cooperative / antagonistic / refuted.
     Check {
@@ -273,6 +296,35 @@ fn emit(
     Ok(())
 }
 
+fn milp_options(
+    big_m: Option<String>,
+    epsilon: &str,
+    feasibility_tol: f64,
+    mip_gap: f64,
+    emit_mps: Option<PathBuf>,
+) -> Result<stackstl::milp::MilpOptions, BadInput> {
+    let num = |flag: &str, v: &str| {
+        stackstl::rational::parse_rational(v)
+            .map_err(|e| BadInput(format!("error: {flag} `{v}`: {e}")))
+    };
+    let positive = |flag: &str, x: f64| {
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(BadInput(format!(
+                "error: {flag} must be a positive number (got {x})"
+            )))
+        }
+    };
+    Ok(stackstl::milp::MilpOptions {
+        big_m: big_m.map(|m| num("--big-m", &m)).transpose()?,
+        epsilon: num("--epsilon", epsilon)?,
+        feasibility_tolerance: positive("--feasibility-tol", feasibility_tol)?,
+        mip_rel_gap: positive("--mip-gap", mip_gap)?,
+        emit_mps,
+    })
+}
+
 fn kinds_of(follower: Follower, solution: Solution) -> Vec<Kind> {
     match (follower, solution) {
         (Follower::Adversarial, _) => vec![Kind::Adversarial],
@@ -338,7 +390,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
         Command::Synth {
             problem,
             solution,
-            engine: Engine::Cegis,
+            engine: engine @ (Engine::Cegis | Engine::Milp),
             follower,
             seed,
             samples,
@@ -348,8 +400,24 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             json,
             quiet,
             no_incremental,
+            big_m,
+            epsilon,
+            feasibility_tol,
+            mip_gap,
+            emit_mps,
+            repair,
             ..
         } => {
+            let milp = match engine {
+                Engine::Milp => Some(milp_options(
+                    big_m,
+                    &epsilon,
+                    feasibility_tol,
+                    mip_gap,
+                    emit_mps,
+                )?),
+                _ => None,
+            };
             let p = Problem::load(&problem)?;
             let start = std::time::Instant::now();
             let kinds = kinds_of(follower, solution);
@@ -359,6 +427,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 .with_samples(samples)
                 .with_iter_limit(max_iters)
                 .with_incremental(!no_incremental)
+                .with_repair(repair)
                 .with_progress(move |kind, it| {
                     if !quiet {
                         eprintln!("{}", report::progress_line(kind, it));
@@ -366,20 +435,45 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 });
             let sample_set = engine.samples();
             let mut outcomes = Vec::new();
+            let mut solves = Vec::new();
             for k in kinds {
                 let left = limit.map(|l| l.saturating_sub(start.elapsed()));
                 engine = engine.with_timeout(left);
-                outcomes.push(engine.run(k));
+                match &milp {
+                    None => outcomes.push(engine.run(k)),
+                    Some(opts) => {
+                        let (o, s) = engine
+                            .run_milp(k, opts)
+                            .map_err(|e| BadInput(format!("error: {e}")))?;
+                        outcomes.push(o);
+                        solves.push(s);
+                    }
+                }
             }
             let refs: Vec<_> = outcomes.iter().collect();
             let auto = matches!(solution, Solution::Auto) && matches!(follower, Follower::Rational);
-            let cert = certificate::from_synthesis(
+            let mut cert = certificate::from_synthesis(
                 &p,
                 &refs,
                 &sample_set,
                 auto,
                 start.elapsed().as_millis() as u64,
             );
+            if let Some(opts) = &milp {
+                let runs: Vec<_> = outcomes
+                    .iter()
+                    .zip(&solves)
+                    .map(|(o, s)| (o, s.as_slice()))
+                    .collect();
+                let rec = certificate::milp_record(&cert, opts, repair, &runs);
+                for d in &rec.disagreements {
+                    eprintln!(
+                        "SOUNDNESS: MILP and exact check disagree ({}, iteration {}): {}",
+                        d.kind, d.iteration, d.what
+                    );
+                }
+                cert.milp = Some(rec);
+            }
             let summary = report::synth_summary(&p, &cert, &refs);
             emit_synthesis(&cert, output, json, &summary)
         }

@@ -172,6 +172,17 @@ pub fn rational_from_f64(x: f64) -> Option<Rat> {
     Rat::from_float(x)
 }
 
+/// The nearest `f64` (for handing a model to a floating-point solver, or for drawing;
+/// never for a verdict). Values beyond `f64`'s range become ±∞.
+pub fn to_f64(r: &Rat) -> f64 {
+    use num_traits::ToPrimitive;
+    r.to_f64().unwrap_or(if r.is_negative() {
+        f64::NEG_INFINITY
+    } else {
+        f64::INFINITY
+    })
+}
+
 /// Builds `n/d` from machine integers (test and table convenience).
 pub fn rat(n: i64, d: i64) -> Rat {
     Rat::new(BigInt::from(n), BigInt::from(d))

@@ -614,6 +614,7 @@ pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verifica
     note(!cert.history.is_empty(), "history");
     note(!cert.bisection.is_empty(), "bisection");
     note(cert.alternatives.is_some(), "alternatives");
+    note(cert.milp.is_some(), "milp");
     v.unchecked = unchecked;
     v
 }
