@@ -7,7 +7,8 @@
 //!
 //! Pipeline, one module per stage, data flowing one way:
 //! [`rational`] → [`problem`] → [`stl`] → [`dynamics`] → [`encode`] → [`game`] (the exact
-//! checker) → [`cegis`] → [`certificate`] → [`verify`] (independent) / [`report`].
+//! checker) → [`cegis`] → [`certificate`] → [`verify`] (independent) / [`report`] /
+//! [`plot`] (SVG pictures of a certificate).
 //!
 //! ```
 //! use stackstl::game::{CheckOptions, Checker, Verdict};
@@ -56,6 +57,7 @@ pub mod dynamics;
 pub mod encode;
 pub mod game;
 pub mod io;
+pub mod plot;
 pub mod problem;
 pub mod qe;
 pub mod rational;

@@ -12,6 +12,7 @@ use stackstl::cegis::{Cegis, Kind};
 use stackstl::certificate;
 use stackstl::game::{CheckOptions, Checker, FollowerModel, Verdict};
 use stackstl::io;
+use stackstl::plot;
 use stackstl::problem::Problem;
 use stackstl::report::{self, Target};
 use stackstl::verify::{self, VerifyOptions};
@@ -107,6 +108,9 @@ enum Command {
         /// Write the certificate here.
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
+        /// Also draw the certificate (as `stackstl plot` does) into this SVG file.
+        #[arg(long)]
+        svg: Option<PathBuf>,
         /// Print the certificate (JSON) instead of the summary.
         #[arg(long)]
         json: bool,
@@ -172,6 +176,24 @@ enum Command {
         /// Print JSON.
         #[arg(long)]
         json: bool,
+    },
+    /// Draw a certificate as SVG: regions, trajectories, counterexamples (or `--timeline`).
+    Plot {
+        /// The certificate (JSON).
+        cert: PathBuf,
+        /// The SVG file to write.
+        #[arg(short = 'o', long = "output")]
+        output: PathBuf,
+        /// The problem file (default: the path recorded in the certificate).
+        #[arg(long)]
+        problem: Option<PathBuf>,
+        /// The two coordinates to draw, e.g. `x,y` (state names, or `t` for time).
+        /// Default: the first two position-like state names, else the first two states.
+        #[arg(long)]
+        axes: Option<String>,
+        /// Draw each spec's robustness over time instead of the trajectories.
+        #[arg(long)]
+        timeline: bool,
     },
     /// Exact satisfaction and robustness of a state trace.
     Robustness {
@@ -273,6 +295,45 @@ fn emit(
     Ok(())
 }
 
+/// The problem of a certificate: `--problem`, else the recorded path, else that path
+/// relative to the certificate's folder.
+fn problem_of(cert: &std::path::Path, given: Option<PathBuf>, recorded: &str) -> PathBuf {
+    match given {
+        Some(p) => p,
+        None => {
+            let recorded = PathBuf::from(recorded);
+            let beside = cert.parent().map(|d| d.join(&recorded));
+            match beside {
+                Some(b) if !recorded.exists() && b.exists() => b,
+                _ => recorded,
+            }
+        }
+    }
+}
+
+/// Writes the picture of a certificate (`plot`, `synth --svg`).
+fn write_plot(
+    p: &Problem,
+    cert: &certificate::Certificate,
+    out: &std::path::Path,
+    axes: Option<&str>,
+    timeline: bool,
+) -> Result<(), BadInput> {
+    let bad = |e: plot::PlotError| BadInput(format!("error: {e}"));
+    let opts = plot::PlotOptions {
+        axes: axes.map(plot::parse_axes).transpose().map_err(bad)?,
+        ..plot::PlotOptions::default()
+    };
+    let svg = if timeline {
+        plot::timeline_svg(p, cert, &opts)
+    } else {
+        plot::trajectories_svg(p, cert, &opts)
+    }
+    .map_err(bad)?;
+    std::fs::write(out, svg).map_err(|e| format!("error: cannot write {}: {e}", out.display()))?;
+    Ok(())
+}
+
 fn kinds_of(follower: Follower, solution: Solution) -> Vec<Kind> {
     match (follower, solution) {
         (Follower::Adversarial, _) => vec![Kind::Adversarial],
@@ -299,6 +360,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             follower,
             timeout: t,
             output,
+            svg,
             json,
             qe_strategy,
             precision,
@@ -333,6 +395,9 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             let auto = matches!(solution, Solution::Auto) && matches!(follower, Follower::Rational);
             let cert = certificate::from_qe(&p, &refs, auto, start.elapsed().as_millis() as u64);
             let summary = report::qe_summary(&p, &cert, &refs);
+            if let Some(svg) = svg {
+                write_plot(&p, &cert, &svg, None, false)?;
+            }
             emit_synthesis(&cert, output, json, &summary)
         }
         Command::Synth {
@@ -345,6 +410,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             max_iters,
             timeout: t,
             output,
+            svg,
             json,
             quiet,
             no_incremental,
@@ -381,6 +447,9 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 start.elapsed().as_millis() as u64,
             );
             let summary = report::synth_summary(&p, &cert, &refs);
+            if let Some(svg) = svg {
+                write_plot(&p, &cert, &svg, None, false)?;
+            }
             emit_synthesis(&cert, output, json, &summary)
         }
         Command::Check {
@@ -429,17 +498,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             json,
         } => {
             let mut c = verify::load_certificate(&cert)?;
-            let path = match problem {
-                Some(p) => p,
-                None => {
-                    let recorded = PathBuf::from(&c.problem.path);
-                    let beside = cert.parent().map(|d| d.join(&recorded));
-                    match beside {
-                        Some(b) if !recorded.exists() && b.exists() => b,
-                        _ => recorded,
-                    }
-                }
-            };
+            let path = problem_of(&cert, problem, &c.problem.path);
             let p = Problem::load(&path)?;
             let opts = VerifyOptions {
                 second_opinion,
@@ -466,6 +525,26 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             } else {
                 0
             })
+        }
+        Command::Plot {
+            cert,
+            output,
+            problem,
+            axes,
+            timeline,
+        } => {
+            let c = verify::load_certificate(&cert)?;
+            let path = problem_of(&cert, problem, &c.problem.path);
+            let p = Problem::load(&path)?;
+            if p.source.sha256 != c.problem.sha256 {
+                eprintln!(
+                    "warning: {} is not the file the certificate was made for (SHA-256 differs)",
+                    path.display()
+                );
+            }
+            write_plot(&p, &c, &output, axes.as_deref(), timeline)
+                .map_err(|BadInput(m)| BadInput(format!("{m}\n  --> {}", cert.display())))?;
+            Ok(0)
         }
         Command::Robustness {
             problem,
