@@ -887,6 +887,12 @@ pub fn trajectories_svg(
         }
         for role in roles {
             let (colour, width, dash, opacity) = line_style(role, multi.then_some(BLACK));
+            // A counterexample's sample line a little stronger than the faded lines.
+            let (width, opacity) = if role == Role::Counterexample {
+                (2, 0.6)
+            } else {
+                (width, opacity)
+            };
             lg.line(&mut g, colour, width, dash, opacity, role.label(&c.verdict))?;
         }
         if multi {
