@@ -33,6 +33,9 @@ use crate::diag::{render, Location, Span};
 use crate::rational::{format_rational, parse_rational, Rat};
 use crate::stl::{self, Core, Formula, Nnf, Scope};
 
+mod builder;
+pub use builder::ProblemBuilder;
+
 /// The largest horizon a problem may have.
 pub const MAX_HORIZON: usize = 10_000;
 
@@ -217,7 +220,8 @@ pub struct Source {
     pub sha256: String,
 }
 
-/// A validated problem. Built only by [`Problem::from_toml`] or [`Problem::load`]
+/// A validated problem. Built only by [`Problem::from_toml`] or [`Problem::load`] — or,
+/// in code, by [`ProblemBuilder`], which goes through the same validation
 /// (`non_exhaustive`: other crates cannot build one without validation).
 #[derive(Debug, Clone)]
 #[non_exhaustive]
