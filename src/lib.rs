@@ -64,3 +64,8 @@ pub mod rational;
 pub mod report;
 pub mod stl;
 pub mod verify;
+
+/// The README's code blocks, compiled and run as doctests (its "Library" example).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
