@@ -52,7 +52,7 @@ fn main() -> ExitCode {
 
     // Synthesize both kinds (like `stackstl synth --solution auto`).
     let mut engine = Cegis::new(&p).with_iter_limit(20);
-    let outcomes = vec![
+    let outcomes = [
         engine.run(Kind::Cooperative),
         engine.run(Kind::Antagonistic),
     ];

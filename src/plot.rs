@@ -20,7 +20,7 @@
 //!
 //! Text is emitted as SVG `<text>` without measuring (plotters without a font backend;
 //! no system font is read). plotters gives SVG elements no identifiers, so every drawn
-//! object is bracketed by invisible marker texts that [`finish`] rewrites into
+//! object is bracketed by invisible marker texts that `finish` rewrites into
 //! `<g id=… class=…>` groups: `trajectory`, `region`, `workspace`, `start`, `signal`,
 //! `window` (see the tests for the exact structure). Floating point here never decides
 //! a verdict.
@@ -503,7 +503,7 @@ fn coord(traj: &[f64], t: usize, ax: Axis) -> f64 {
 /// data where a bound is missing or the data leaves it.
 fn view(p: &Problem, plane: &Plane, plays: &[Play]) -> [[f64; 2]; 2] {
     let mut out = [[0.0; 2]; 2];
-    for k in 0..2 {
+    for (k, range) in out.iter_mut().enumerate() {
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         let (mut blo, mut bhi) = (Some(f64::INFINITY), Some(f64::NEG_INFINITY));
         for g in &plane.agents {
@@ -550,7 +550,7 @@ fn view(p: &Problem, plane: &Plane, plays: &[Play]) -> [[f64; 2]; 2] {
                 b += d;
             }
         }
-        out[k] = [a, b];
+        *range = [a, b];
     }
     out
 }

@@ -1,5 +1,5 @@
 //! Exact numbers: every constant of a problem, a plan, a trace or a certificate is a
-//! [`BigRational`], parsed straight from its text and printed canonically.
+//! [`BigRational`](num_rational::BigRational), parsed straight from its text and printed canonically.
 //!
 //! Accepted text forms (DESIGN §4): integers (`-3`, `+7`), decimals with an optional
 //! exponent (`0.125`, `1.6e-7`, `.5`, `2.`), and fractions of such numbers (`1/8`,

@@ -300,7 +300,7 @@ pub enum ResolveErrorKind {
     /// Regions that refer to each other in a cycle.
     #[error("regions refer to each other in a cycle: {0}")]
     Cycle(String),
-    /// Regions nested deeper than [`MAX_REGION_DEPTH`].
+    /// Regions nested deeper than `MAX_REGION_DEPTH` (64).
     #[error("regions refer to regions more than {0} levels deep")]
     TooDeep(usize),
     /// `x in [lo, hi]` with `lo > hi` (or an empty open range).
