@@ -142,7 +142,7 @@ fn seq(s: &[Vec<String>], what: &str) -> Result<Sequence, PlotError> {
 }
 
 /// The plan and every play of the certificate, most important first (the main play is
-/// the witness, else the refuting response, else the fallback play).
+/// the refuting response, else the witness, else the fallback play).
 fn plays(p: &Problem, c: &Certificate) -> Result<Vec<Play>, PlotError> {
     let Some(plan) = &c.leader_plan else {
         return Ok(Vec::new());
@@ -165,11 +165,12 @@ fn plays(p: &Problem, c: &Certificate) -> Result<Vec<Play>, PlotError> {
         });
         Ok(())
     };
-    if let Some(w) = &c.follower_witness {
-        add(Role::Witness, None, seq(w, "follower witness")?)?;
-    }
+    // A refuted certificate's witness, if any, is its refuting response: drawn as that.
     if let Some(w) = &c.counterexample {
         add(Role::Refuting, None, seq(w, "counterexample")?)?;
+    }
+    if let Some(w) = &c.follower_witness {
+        add(Role::Witness, None, seq(w, "follower witness")?)?;
     }
     add(Role::Fallback, None, seq(&c.fallback, "fallback")?)?;
     if let Some(w) = c.worst_case.as_ref().and_then(|w| w.response.as_ref()) {

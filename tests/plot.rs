@@ -219,6 +219,46 @@ fn paper_case_regions_and_agents() {
 }
 
 #[test]
+fn refuted_and_no_plan_certificates() {
+    let d = tmp();
+    let cert = d.path().join("r.json").display().to_string();
+    let o = run(&[
+        "check",
+        "problems/paper/double_integrator.toml",
+        "problems/paper/plans/refuted.json",
+        "-o",
+        &cert,
+    ]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    let svg = plot(&[&cert], d.path(), "r.svg");
+    let doc = parse(&svg);
+    let classes: Vec<&str> = groups(&doc, "trajectory")
+        .iter()
+        .map(|g| g.attribute("class").unwrap())
+        .collect();
+    assert_eq!(classes, ["trajectory fallback", "trajectory refuting"]);
+
+    // no plan: the regions and the start, no trajectory
+    let cert = d.path().join("n.json").display().to_string();
+    let o = run(&[
+        "synth",
+        "problems/small/chase_2d.toml",
+        "--follower",
+        "adversarial",
+        "-q",
+        "-o",
+        &cert,
+    ]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    for args in [vec![cert.as_str()], vec![cert.as_str(), "--timeline"]] {
+        let svg = plot(&args, d.path(), "n.svg");
+        let doc = parse(&svg);
+        assert!(groups(&doc, "trajectory").is_empty());
+        assert!(svg.contains("no leader plan in this certificate"));
+    }
+}
+
+#[test]
 fn timeline_has_one_signal_per_conjunct() {
     let d = tmp();
     let cert = d.path().join("di.json").display().to_string();
