@@ -26,11 +26,14 @@
 //! a verdict.
 
 mod geometry;
+mod svg;
+mod timeline;
+
+pub use timeline::timeline_svg;
 
 use std::fmt::Write as _;
 
 use num_traits::ToPrimitive;
-use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use thiserror::Error;
@@ -38,9 +41,12 @@ use thiserror::Error;
 use crate::certificate::{seq_in, Certificate};
 use crate::dynamics::{self, Sequence, Trajectory};
 use crate::problem::Problem;
-use crate::rational::{approx_decimal, parse_rational, Rat};
-use crate::stl::{self, Core, Formula, Kind};
-use geometry::{Axis, Controller, Plane};
+use crate::rational::Rat;
+use geometry::{Axis, Plane};
+use svg::{
+    agent_colours, bold, draw_err, esc, finish, font, headline, line_style, owner_colour, shorten,
+    Groups, Legend, BOTH, FOLLOWER, GREY, LEADER,
+};
 
 /// What can go wrong when plotting.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
@@ -133,7 +139,7 @@ struct Play {
     traj: Vec<Vec<f64>>,
 }
 
-fn f(r: &Rat) -> f64 {
+pub(crate) fn f(r: &Rat) -> f64 {
     r.to_f64().unwrap_or(f64::NAN)
 }
 
@@ -193,301 +199,6 @@ fn plays(p: &Problem, c: &Certificate) -> Result<Vec<Play>, PlotError> {
         )?;
     }
     Ok(out)
-}
-
-// ---------------------------------------------------------------------------------
-// SVG groups
-
-const MARK: &str = "stackstl-mark:";
-const END: &str = "stackstl-end";
-
-/// Attributes of the groups opened so far (the markers in the SVG index into this).
-#[derive(Default)]
-struct Groups(Vec<String>);
-
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
-type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
-
-fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
-    PlotError::Draw(e.to_string())
-}
-
-/// The font family written into the SVG: a list, so that viewers and rasterizers
-/// without a `sans-serif` alias still find a common font.
-const FAMILY: &str = "DejaVu Sans, Helvetica, Arial, sans-serif";
-
-const MARK_COLOUR: RGBAColor = RGBAColor(0, 0, 0, 0.01);
-
-fn marker_style() -> TextStyle<'static> {
-    TextStyle::from((FAMILY, 1).into_font()).color(&MARK_COLOUR)
-}
-
-impl Groups {
-    /// Opens a group `<g attrs><title>title</title>`.
-    fn open(&mut self, root: &Area, attrs: &str, title: &str) -> Result<(), PlotError> {
-        let i = self.0.len();
-        self.0
-            .push(format!("<g {attrs}><title>{}</title>", esc(title)));
-        root.draw_text(&format!("{MARK}{i}"), &marker_style(), (0, 0))
-            .map_err(draw_err)
-    }
-    fn close(&mut self, root: &Area) -> Result<(), PlotError> {
-        root.draw_text(END, &marker_style(), (0, 0))
-            .map_err(draw_err)
-    }
-}
-
-/// Rewrites the marker texts into `<g>` … `</g>`.
-fn finish(svg: &str, groups: &Groups) -> String {
-    let mut out = String::with_capacity(svg.len());
-    let mut rest = svg;
-    while let Some(at) = rest.find("stackstl-") {
-        let open = rest[..at].rfind("<text").unwrap_or(at);
-        let close = rest[at..]
-            .find("</text>")
-            .map_or(at, |i| at + i + "</text>".len());
-        let close = if rest[close..].starts_with('\n') {
-            close + 1
-        } else {
-            close
-        };
-        out.push_str(&rest[..open]);
-        let token = rest[at..].split_whitespace().next().unwrap_or("");
-        if let Some(i) = token.strip_prefix(MARK) {
-            let i: usize = i.parse().unwrap_or(usize::MAX);
-            out.push_str(groups.0.get(i).map_or("<g>", String::as_str));
-            out.push('\n');
-        } else {
-            out.push_str("</g>\n");
-        }
-        rest = &rest[close..];
-    }
-    out.push_str(rest);
-    out
-}
-
-// ---------------------------------------------------------------------------------
-// Style
-
-const LEADER: RGBColor = RGBColor(31, 95, 168);
-const FOLLOWER: RGBColor = RGBColor(224, 123, 0);
-const BOTH: RGBColor = RGBColor(46, 139, 87);
-const WORST: RGBColor = RGBColor(192, 57, 43);
-const GREY: RGBColor = RGBColor(110, 110, 110);
-const LEADER_AGENTS: [RGBColor; 3] = [
-    RGBColor(31, 95, 168),
-    RGBColor(42, 157, 143),
-    RGBColor(94, 60, 153),
-];
-const FOLLOWER_AGENTS: [RGBColor; 3] = [
-    RGBColor(224, 123, 0),
-    RGBColor(192, 57, 43),
-    RGBColor(184, 134, 11),
-];
-const PALETTE: [RGBColor; 6] = [
-    RGBColor(31, 95, 168),
-    RGBColor(224, 123, 0),
-    RGBColor(46, 139, 87),
-    RGBColor(192, 57, 43),
-    RGBColor(94, 60, 153),
-    RGBColor(140, 86, 75),
-];
-
-fn font(size: u32) -> TextStyle<'static> {
-    TextStyle::from((FAMILY, size).into_font())
-}
-
-fn bold(size: u32) -> TextStyle<'static> {
-    TextStyle::from((FAMILY, size, FontStyle::Bold).into_font())
-}
-
-/// How a (play, agent) line looks: colour, width, dash pattern, opacity.
-fn line_style(role: Role, agent_colour: Option<RGBColor>) -> (RGBColor, u32, &'static str, f64) {
-    let dash = match role {
-        Role::Witness | Role::Refuting => "",
-        Role::Fallback if agent_colour.is_some() => "8 5",
-        Role::Fallback => "",
-        Role::Worst => "2 4",
-        Role::Counterexample => "",
-    };
-    let colour = agent_colour.unwrap_or(match role {
-        Role::Witness => FOLLOWER,
-        Role::Refuting | Role::Worst => WORST,
-        Role::Fallback => LEADER,
-        Role::Counterexample => GREY,
-    });
-    match role {
-        Role::Counterexample => (agent_colour.unwrap_or(GREY), 1, dash, 0.3),
-        Role::Worst => (colour, 2, dash, 1.0),
-        _ => (colour, 3, dash, 1.0),
-    }
-}
-
-fn agent_colours(plane: &Plane) -> Vec<RGBColor> {
-    let (mut nl, mut nf) = (0, 0);
-    plane
-        .agents
-        .iter()
-        .map(|g| match g.controller {
-            Controller::Leader => {
-                nl += 1;
-                LEADER_AGENTS[(nl - 1) % 3]
-            }
-            Controller::Follower => {
-                nf += 1;
-                FOLLOWER_AGENTS[(nf - 1) % 3]
-            }
-            Controller::Both => BOTH,
-            Controller::Neither => GREY,
-        })
-        .collect()
-}
-
-fn owner_colour(o: geometry::Owners) -> RGBColor {
-    match (o.leader, o.follower) {
-        (true, false) => LEADER,
-        (false, true) => FOLLOWER,
-        _ => BOTH,
-    }
-}
-
-/// Word-wraps `text` to lines of at most `width` characters.
-fn wrap(text: &str, width: usize) -> Vec<String> {
-    let mut lines = vec![String::new()];
-    for word in text.split_whitespace() {
-        let last = lines.last_mut().expect("non-empty");
-        if !last.is_empty() && last.chars().count() + 1 + word.chars().count() > width {
-            lines.push(word.to_string());
-        } else {
-            if !last.is_empty() {
-                last.push(' ');
-            }
-            last.push_str(word);
-        }
-    }
-    lines
-}
-
-fn shorten(s: &str, n: usize) -> String {
-    if s.chars().count() <= n {
-        s.to_string()
-    } else {
-        format!("{}…", s.chars().take(n - 1).collect::<String>())
-    }
-}
-
-/// A value for humans, with its relation: `= 1`, `= -3/2` when short, else `≈ 0.3094`.
-fn show(r: &Rat) -> String {
-    let exact = crate::rational::format_rational(r);
-    if exact.len() <= 8 {
-        format!("= {exact}")
-    } else {
-        format!("≈ {}", approx_decimal(r, 6))
-    }
-}
-
-/// `name: verdict` and the certified worst case, for titles.
-fn headline(p: &Problem, c: &Certificate) -> (String, Option<String>) {
-    let title = format!("{}: {}", p.name, c.verdict);
-    let wc = c.worst_case.as_ref().map(|w| {
-        let shown = |x: &str| parse_rational(x).map_or_else(|_| format!("= {x}"), |r| show(&r));
-        format!(
-            "worst case over best responses: ρ(φL) {}, cost {}",
-            shown(&w.leader_robustness),
-            shown(&w.cost)
-        )
-    });
-    (title, wc)
-}
-
-/// A legend being written down the right-hand panel.
-struct Legend<'a, 'b> {
-    root: &'b Area<'a>,
-    x: i32,
-    y: i32,
-    width: usize,
-}
-
-impl Legend<'_, '_> {
-    fn heading(&mut self, s: &str) -> Result<(), PlotError> {
-        self.y += 8;
-        self.root
-            .draw_text(s, &bold(17), (self.x, self.y))
-            .map_err(draw_err)?;
-        self.y += 24;
-        Ok(())
-    }
-    fn text(&mut self, s: &str, indent: i32) -> Result<(), PlotError> {
-        for line in wrap(s, self.width - indent as usize / 7) {
-            self.root
-                .draw_text(&line, &font(14), (self.x + indent, self.y))
-                .map_err(draw_err)?;
-            self.y += 18;
-        }
-        Ok(())
-    }
-    /// A short line sample (coloured, dashed via the group) and its text.
-    fn line(
-        &mut self,
-        g: &mut Groups,
-        colour: RGBColor,
-        width: u32,
-        dash: &str,
-        opacity: f64,
-        s: &str,
-    ) -> Result<(), PlotError> {
-        let mut attrs = "class=\"legend-line\" stroke-linecap=\"round\"".to_string();
-        if !dash.is_empty() {
-            let _ = write!(attrs, " stroke-dasharray=\"{dash}\"");
-        }
-        g.open(self.root, &attrs, s)?;
-        let y = self.y + 7;
-        self.root
-            .draw(&PathElement::new(
-                vec![(self.x, y), (self.x + 34, y)],
-                colour.mix(opacity).stroke_width(width),
-            ))
-            .map_err(draw_err)?;
-        g.close(self.root)?;
-        self.text_after(s)
-    }
-    fn swatch(&mut self, colour: RGBColor, s: &str) -> Result<(), PlotError> {
-        self.root
-            .draw(&Rectangle::new(
-                [(self.x + 4, self.y), (self.x + 30, self.y + 14)],
-                colour.mix(0.25).filled(),
-            ))
-            .map_err(draw_err)?;
-        self.root
-            .draw(&Rectangle::new(
-                [(self.x + 4, self.y), (self.x + 30, self.y + 14)],
-                colour.stroke_width(2),
-            ))
-            .map_err(draw_err)?;
-        self.text_after(s)
-    }
-    fn dot(&mut self, colour: RGBColor, s: &str) -> Result<(), PlotError> {
-        self.root
-            .draw(&Circle::new((self.x + 17, self.y + 7), 6, colour.filled()))
-            .map_err(draw_err)?;
-        self.text_after(s)
-    }
-    fn text_after(&mut self, s: &str) -> Result<(), PlotError> {
-        let lines = wrap(s, self.width - 6);
-        for (i, line) in lines.iter().enumerate() {
-            self.root
-                .draw_text(line, &font(14), (self.x + 44, self.y + i as i32 * 17))
-                .map_err(draw_err)?;
-        }
-        self.y += 17 * lines.len() as i32 + 6;
-        Ok(())
-    }
 }
 
 // ---------------------------------------------------------------------------------
@@ -960,258 +671,9 @@ pub fn trajectories_svg(
     Ok(finish(&svg, &g))
 }
 
-// ---------------------------------------------------------------------------------
-// The timeline view
-
-/// One curve of the timeline: a conjunct of a spec and its robustness signal.
-struct Signal {
-    label: String,
-    /// The window `[a, b]` of an outermost `F` / `G`, whose body the signal is.
-    window: Option<(char, usize, usize)>,
-    points: Vec<(f64, f64)>,
-    /// The conjunct's exact robustness at `t = 0`.
-    at0: String,
-}
-
-fn conjuncts(f: &Formula) -> Vec<&Formula> {
-    match &f.kind {
-        Kind::And(a, b) => {
-            let mut v = conjuncts(a);
-            v.extend(conjuncts(b));
-            v
-        }
-        _ => vec![f],
-    }
-}
-
-fn signals(p: &Problem, spec: &Formula, x: &Trajectory) -> Result<Vec<Signal>, PlotError> {
-    let scope = p.scope();
-    let resolve = |g: &Formula| {
-        stl::resolve(g, &scope).map_err(|e| PlotError::Certificate(e.kind.to_string()))
-    };
-    let mut out = Vec::new();
-    for c in conjuncts(spec) {
-        let whole = resolve(c)?;
-        let at0 = match stl::robustness(&whole, x, 0) {
-            Ok(stl::Ext::Fin(r)) => show(&r),
-            Ok(e) => format!("= {e}"),
-            Err(e) => e.to_string(),
-        };
-        let (window, body): (_, Core) = match &c.kind {
-            Kind::Eventually(iv, b) => (Some(('F', iv.a, iv.b)), resolve(b)?),
-            Kind::Always(iv, b) => (Some(('G', iv.a, iv.b)), resolve(b)?),
-            _ => (None, whole),
-        };
-        let last = x.len().saturating_sub(body.horizon());
-        let points = (0..last)
-            .filter_map(|t| match stl::robustness(&body, x, t) {
-                Ok(stl::Ext::Fin(r)) => Some((t as f64, f(&r))),
-                _ => None,
-            })
-            .collect();
-        out.push(Signal {
-            label: stl::print(c),
-            window,
-            points,
-            at0,
-        });
-    }
-    Ok(out)
-}
-
-/// The timeline view: for the leader's and the follower's spec, each top-level conjunct's
-/// robustness over time on the main play (for `F[a,b] ψ` / `G[a,b] ψ`, the robustness of
-/// `ψ` at every `t`, with the window `[a, b]` shaded).
-pub fn timeline_svg(p: &Problem, c: &Certificate, opts: &PlotOptions) -> Result<String, PlotError> {
-    let plays = plays(p, c)?;
-    let (w, h) = opts.size;
-    let panel = 380.min(w / 3);
-    let mut svg = String::new();
-    let mut g = Groups::default();
-    {
-        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let (title, wc) = headline(p, c);
-        let Some(main) = plays.first() else {
-            root.draw_text(&title, &bold(24), (20, 30))
-                .map_err(draw_err)?;
-            root.draw_text("no leader plan in this certificate", &font(18), (20, 70))
-                .map_err(draw_err)?;
-            root.present().map_err(draw_err)?;
-            drop(root);
-            return Ok(finish(&svg, &g));
-        };
-        let (top, body) = root.split_vertically(56);
-        top.draw_text(
-            &format!("{title} — robustness over time"),
-            &bold(24),
-            (20, 12),
-        )
-        .map_err(draw_err)?;
-        let sub = format!(
-            "play: {}{}",
-            main.role.label(&c.verdict),
-            wc.map(|s| format!("; {s}")).unwrap_or_default()
-        );
-        top.draw_text(&sub, &font(15), (20, 38)).map_err(draw_err)?;
-        let panes = body.split_evenly((2, 1));
-        let specs = [
-            ("leader spec φL", &p.leader),
-            ("follower spec φF", &p.follower),
-        ];
-        for (pane, (name, spec)) in panes.iter().zip(specs) {
-            let sigs = signals(p, &spec.formula, &main.exact)?;
-            let rho = match stl::robustness(&spec.core, &main.exact, 0) {
-                Ok(stl::Ext::Fin(r)) => show(&r),
-                Ok(e) => e.to_string(),
-                Err(e) => e.to_string(),
-            };
-            let holds = stl::satisfied(&spec.core, &main.exact, 0).unwrap_or(false);
-            let (lo, hi) = sigs
-                .iter()
-                .flat_map(|s| s.points.iter().map(|q| q.1))
-                .fold((0.0f64, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
-            let pad = ((hi - lo) * 0.08).max(0.25);
-            // One strip per windowed signal above the curves: its time window.
-            let row = ((hi - lo) + 2.0 * pad) * 0.045;
-            let strips = sigs.iter().filter(|s| s.window.is_some()).count() as f64;
-            let top = hi + pad + row * strips;
-            let (plot, legend) = pane.split_horizontally(w - panel);
-            let mut chart = ChartBuilder::on(&plot)
-                .caption(
-                    format!(
-                        "{name}: ρ {rho} ({})",
-                        if holds { "satisfied" } else { "violated" }
-                    ),
-                    bold(18),
-                )
-                .margin(10)
-                .x_label_area_size(40)
-                .y_label_area_size(62)
-                .build_cartesian_2d(-0.5..p.horizon as f64 + 0.5, (lo - pad)..top)
-                .map_err(draw_err)?;
-            chart
-                .configure_mesh()
-                .x_desc("t")
-                .y_desc("robustness")
-                .x_label_formatter(&|v| tick(*v, true))
-                .axis_desc_style(bold(16))
-                .label_style(font(14))
-                .bold_line_style(BLACK.mix(0.08))
-                .light_line_style(TRANSPARENT)
-                .draw()
-                .map_err(draw_err)?;
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![(-0.5, 0.0), (p.horizon as f64 + 0.5, 0.0)],
-                    BLACK.mix(0.6).stroke_width(1),
-                )))
-                .map_err(draw_err)?;
-            let mut strip = 0.0;
-            for (i, s) in sigs.iter().enumerate() {
-                let colour = PALETTE[i % PALETTE.len()];
-                if let Some((_, a, b)) = s.window {
-                    let y1 = top - strip * row - row * 0.15;
-                    let y0 = y1 - row * 0.7;
-                    strip += 1.0;
-                    g.open(&root, "class=\"window\"", &format!("window of {}", s.label))?;
-                    chart
-                        .draw_series(std::iter::once(Rectangle::new(
-                            [(a as f64 - 0.3, y0), (b as f64 + 0.3, y1)],
-                            colour.mix(0.85).filled(),
-                        )))
-                        .map_err(draw_err)?;
-                    g.close(&root)?;
-                }
-            }
-            for (i, s) in sigs.iter().enumerate() {
-                let colour = PALETTE[i % PALETTE.len()];
-                g.open(
-                    &root,
-                    &format!(
-                        "class=\"signal\" data-formula=\"{}\" stroke-linejoin=\"round\"",
-                        esc(&s.label)
-                    ),
-                    &s.label,
-                )?;
-                // The whole signal thin, the part inside its window thick.
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        s.points.clone(),
-                        colour
-                            .mix(if s.window.is_some() { 0.45 } else { 1.0 })
-                            .stroke_width(2),
-                    )))
-                    .map_err(draw_err)?;
-                if let Some((_, a, b)) = s.window {
-                    let inside: Vec<(f64, f64)> = s
-                        .points
-                        .iter()
-                        .copied()
-                        .filter(|q| q.0 >= a as f64 && q.0 <= b as f64)
-                        .collect();
-                    chart
-                        .draw_series(std::iter::once(PathElement::new(
-                            inside.clone(),
-                            colour.stroke_width(4),
-                        )))
-                        .map_err(draw_err)?;
-                    chart
-                        .draw_series(inside.iter().map(|&q| Circle::new(q, 4, colour.filled())))
-                        .map_err(draw_err)?;
-                } else {
-                    chart
-                        .draw_series(s.points.iter().map(|&q| Circle::new(q, 3, colour.filled())))
-                        .map_err(draw_err)?;
-                }
-                g.close(&root)?;
-            }
-            let mut lg = Legend {
-                root: &root,
-                x: (w - panel) as i32 + 6,
-                y: legend.get_base_pixel().1 + 12,
-                width: (panel as usize).saturating_sub(24) / 7,
-            };
-            for (i, s) in sigs.iter().enumerate() {
-                let colour = PALETTE[i % PALETTE.len()];
-                let what = match s.window {
-                    Some(('F', a, b)) => {
-                        format!(": body's ρ over t, needed at some t in [{a},{b}] (bar)")
-                    }
-                    Some((_, a, b)) => {
-                        format!(": body's ρ over t, needed at all t in [{a},{b}] (bar)")
-                    }
-                    None => String::new(),
-                };
-                lg.line(
-                    &mut g,
-                    colour,
-                    3,
-                    "",
-                    1.0,
-                    &format!("{} (ρ {}){what}", shorten(&s.label, 60), s.at0),
-                )?;
-            }
-        }
-        root.present().map_err(draw_err)?;
-    }
-    Ok(finish(&svg, &g))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn markers_become_groups() {
-        let mut g = Groups::default();
-        g.0.push("<g class=\"a\"><title>A</title>".into());
-        let svg = "<svg>\n<text x=\"0\" y=\"0\">\nstackstl-mark:0\n</text>\n<polyline points=\"1,2 \"/>\n<text x=\"0\">\nstackstl-end\n</text>\n</svg>\n";
-        assert_eq!(
-            finish(svg, &g),
-            "<svg>\n<g class=\"a\"><title>A</title>\n<polyline points=\"1,2 \"/>\n</g>\n</svg>\n"
-        );
-    }
 
     #[test]
     fn axes_option() {
@@ -1225,11 +687,13 @@ mod tests {
     }
 
     #[test]
-    fn stamps_and_wrapping() {
+    fn stamps_and_ticks() {
         assert_eq!(stamp_step(2), 1);
         assert_eq!(stamp_step(25), 5);
         assert_eq!(stamp_step(100), 20);
-        assert_eq!(wrap("a bb ccc dddd", 6), vec!["a bb", "ccc", "dddd"]);
-        assert_eq!(shorten("abcdef", 4), "abc…");
+        assert_eq!(tick(2.0, true), "2");
+        assert_eq!(tick(2.5, true), "");
+        assert_eq!(tick(2.5, false), "2.5");
+        assert_eq!(tick(-0.0, false), "0");
     }
 }
