@@ -7,7 +7,8 @@
 //!
 //! Pipeline, one module per stage, data flowing one way:
 //! [`rational`] → [`problem`] → [`stl`] → [`dynamics`] → [`encode`] → [`game`] (the exact
-//! checker) → [`cegis`] → [`certificate`] → [`verify`] (independent) / [`report`].
+//! checker) → [`cegis`] → [`certificate`] → [`verify`] (independent) / [`report`] /
+//! [`plot`] (SVG pictures of a certificate).
 //!
 //! ```
 //! use stackstl::game::{CheckOptions, Checker, Verdict};
@@ -58,9 +59,15 @@ pub mod encode;
 pub mod game;
 pub mod io;
 pub mod milp;
+pub mod plot;
 pub mod problem;
 pub mod qe;
 pub mod rational;
 pub mod report;
 pub mod stl;
 pub mod verify;
+
+/// The README's code blocks, compiled and run as doctests (its "Library" example).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
