@@ -51,6 +51,7 @@
 // size does not matter and boxing them would only add noise.
 #![allow(clippy::result_large_err)]
 
+pub mod bench;
 pub mod cegis;
 pub mod certificate;
 pub mod diag;

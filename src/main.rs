@@ -218,6 +218,36 @@ enum Command {
         #[arg(long)]
         timeline: bool,
     },
+    /// Benchmark: problems × engines, each run N times (`synth` then `verify`).
+    Bench {
+        /// Problem files or folders (every `*.toml` inside).
+        #[arg(required = true)]
+        problems: Vec<PathBuf>,
+        /// Engines, comma-separated: cegis, milp, qe.
+        #[arg(long, default_value = "cegis,milp", value_delimiter = ',')]
+        engines: Vec<String>,
+        /// Runs per problem and engine.
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+        /// `--solution` values, comma-separated: a row for each.
+        #[arg(long, default_value = "auto", value_delimiter = ',')]
+        solution: Vec<String>,
+        /// `--timeout` of every run, seconds.
+        #[arg(long)]
+        timeout: Option<f64>,
+        /// `--max-iters` of every run.
+        #[arg(long)]
+        max_iters: Option<usize>,
+        /// Horizon sweep, e.g. `10,25,50,100`: each problem re-run with that horizon.
+        #[arg(long, value_delimiter = ',')]
+        horizon: Vec<usize>,
+        /// Print the rows as JSON.
+        #[arg(long, conflicts_with = "markdown")]
+        json: bool,
+        /// Print a Markdown table (default).
+        #[arg(long)]
+        markdown: bool,
+    },
     /// Exact satisfaction and robustness of a state trace.
     Robustness {
         /// The problem file (TOML).
@@ -619,6 +649,58 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             } else {
                 0
             })
+        }
+        Command::Bench {
+            problems,
+            engines,
+            runs,
+            solution,
+            timeout,
+            max_iters,
+            horizon,
+            json,
+            markdown: _,
+        } => {
+            for e in &engines {
+                if !matches!(e.as_str(), "cegis" | "milp" | "qe") {
+                    return Err(BadInput(format!(
+                        "error: unknown engine `{e}` (expected cegis, milp or qe)"
+                    )));
+                }
+            }
+            for s in &solution {
+                if !matches!(s.as_str(), "auto" | "cooperative" | "antagonistic") {
+                    return Err(BadInput(format!(
+                        "error: --solution `{s}` (expected auto, cooperative or antagonistic)"
+                    )));
+                }
+            }
+            let opts = stackstl::bench::BenchOptions {
+                problems,
+                engines,
+                runs,
+                solutions: solution,
+                timeout,
+                max_iters,
+                horizons: horizon,
+                exe: std::env::current_exe().map_err(|e| format!("error: {e}"))?,
+            };
+            let rows = stackstl::bench::run(&opts, |r| {
+                eprintln!(
+                    "{} / {} / {}: {} in {:.2} s (median of {})",
+                    r.problem, r.solution, r.engine, r.verdict, r.median_s, r.runs
+                )
+            })
+            .map_err(BadInput)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&rows).map_err(|e| format!("error: {e}"))?
+                );
+            } else {
+                print!("{}", stackstl::bench::markdown(&rows));
+            }
+            Ok(0)
         }
         Command::Plot {
             cert,

@@ -1,0 +1,91 @@
+//! `stackstl bench`: the JSON schema (snapshot, timings redacted), the Markdown table,
+//! and bad arguments.
+
+mod common;
+use common::*;
+
+#[test]
+fn bench_json_schema_and_values() {
+    let o = run(&[
+        "bench",
+        "problems/tiny/reach_1d.toml",
+        "--engines",
+        "cegis,milp,qe",
+        "--runs",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let rows: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    for r in rows {
+        assert_eq!(r["verdict"], "antagonistic", "{r}");
+        assert_eq!(r["margin"], "1");
+        assert_eq!(r["exact_check"], "accepted");
+        // cegis and qe prove the optimum: every engine's gap to the best proven bound is 0
+        assert_eq!(r["gap"], "0", "{r}");
+        assert!(r["min_s"].as_f64().unwrap() <= r["median_s"].as_f64().unwrap());
+    }
+    // the schema with the timings redacted (serde_json's arbitrary precision would show
+    // through insta's JSON serializer, so the text is snapshotted)
+    let mut shown = serde_json::Value::Array(rows.clone());
+    for r in shown.as_array_mut().unwrap() {
+        for k in ["median_s", "min_s", "max_s"] {
+            r[k] = "[seconds]".into();
+        }
+    }
+    insta::with_settings!({snapshot_path => "../snapshots", prepend_module_to_snapshot => true}, {
+        insta::assert_snapshot!("bench_json", serde_json::to_string_pretty(&shown).unwrap());
+    });
+}
+
+#[test]
+fn bench_markdown_and_horizon_sweep() {
+    let o = run(&[
+        "bench",
+        "problems/small/cooperative_1d.toml",
+        "--engines",
+        "cegis",
+        "--runs",
+        "1",
+        "--horizon",
+        "2,3",
+        "--solution",
+        "cooperative",
+        "--max-iters",
+        "5",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.starts_with("| problem | N | solution | engine |"),
+        "{out}"
+    );
+    assert!(
+        out.contains("| cooperative-1d | 2 | cooperative | cegis |"),
+        "{out}"
+    );
+    assert!(
+        out.contains("| cooperative-1d | 3 | cooperative | cegis |"),
+        "{out}"
+    );
+}
+
+#[test]
+fn bench_bad_arguments_are_exit_2() {
+    for args in [
+        &[
+            "bench",
+            "problems/tiny/reach_1d.toml",
+            "--engines",
+            "gurobi",
+        ][..],
+        &["bench", "no/such/file.toml"][..],
+        &["bench", "problems/tiny/reach_1d.toml", "--solution", "both"][..],
+    ] {
+        let o = run(args);
+        assert_eq!(code(&o), 2, "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("error"), "{}", stderr(&o));
+    }
+}
