@@ -655,6 +655,7 @@ fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verif
     if candidates.len() != cert.counterexamples.len() {
         problems.push("a recorded counterexample has a malformed number".into());
     }
+    structure(p, cert, &candidates, &mut problems);
     let dir = opts.smt2_dir.clone().unwrap_or_else(|| {
         std::env::temp_dir().join(format!("stackstl-verify-{}", std::process::id()))
     });
@@ -732,11 +733,12 @@ fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verif
                 && has("no-admissible-response-breaks-leader")
         }
         "refuted" => {
+            let rational = cert.follower_model == "rational";
             fails("plan-in-bounds")
                 || fails("fallback-admissible")
-                || (has("counterexample-breaks-leader") && cx.is_some())
-                || (has("counterexample-admissible-breaks-leader") && cx.is_some())
-                || (has("no-successful-response") && has("fallback-breaks-leader"))
+                || (rational && has("counterexample-breaks-leader") && cx.is_some())
+                || (!rational && has("counterexample-admissible-breaks-leader") && cx.is_some())
+                || (rational && has("no-successful-response") && has("fallback-breaks-leader"))
         }
         "unknown" => true,
         other => {
@@ -758,15 +760,52 @@ fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verif
     } else if cert.verdict == "refuted" && cert.worst_case.is_some() {
         problems.push("a refuted plan has no worst case".into());
     }
-    if cert.verdict != "cooperative" && cert.follower_witness.is_some() && cert.verdict != "refuted"
-    {
-        problems.push("only cooperative (or refuted) certificates carry a follower witness".into());
-    }
     Verification {
         claims,
         problems,
         verdict: cert.verdict.clone(),
         unchecked: Vec::new(),
+    }
+}
+
+/// Consistency of the certificate's parts, whatever its claims: a known follower model;
+/// a witness only in cooperative (or refuted) certificates, a counterexample only in
+/// refuted ones; every recorded counterexample a follower sequence in `U_F`; an
+/// antagonistic worst case is the fallback play's, attained.
+fn structure(p: &Problem, cert: &Certificate, candidates: &[Sequence], problems: &mut Vec<String>) {
+    if !matches!(cert.follower_model.as_str(), "rational" | "adversarial") {
+        problems.push(format!("unknown follower model `{}`", cert.follower_model));
+    }
+    if !matches!(cert.verdict.as_str(), "cooperative" | "refuted" | "unknown")
+        && cert.follower_witness.is_some()
+    {
+        problems.push("only cooperative (or refuted) certificates carry a follower witness".into());
+    }
+    if !matches!(cert.verdict.as_str(), "refuted" | "unknown") && cert.counterexample.is_some() {
+        problems.push("only refuted certificates carry a counterexample".into());
+    }
+    for s in candidates {
+        let bad = dynamics::check_shape(p, s, "follower", &p.follower_inputs)
+            .err()
+            .map(|e| e.to_string())
+            .or_else(|| dynamics::input_violation(&p.follower_set, s).map(|v| format!("{v}")));
+        if let Some(why) = bad {
+            problems.push(format!(
+                "a recorded counterexample is not a follower sequence in U_F: {why}"
+            ));
+            break;
+        }
+    }
+    if cert.verdict == "antagonistic" {
+        if let Some(w) = &cert.worst_case {
+            let fallback = w.response.as_deref().and_then(seq_in);
+            if !w.attained || fallback.as_ref() != Some(&p.fallback) || w.upper.is_some() {
+                problems.push(
+                    "an antagonistic worst case is the fallback play's: attained, with the fallback as its response"
+                        .into(),
+                );
+            }
+        }
     }
 }
 
