@@ -59,6 +59,9 @@ pub struct ParseError {
 const MAX_DEPTH: usize = 256;
 /// Largest time bound accepted in an interval.
 const MAX_TIME: usize = 1_000_000;
+/// Largest numerator or denominator of a folded number, in bits (a literal `1e±10000`
+/// has 33,220).
+const MAX_NUMBER_BITS: u64 = 40_000;
 
 #[derive(Debug, Clone, PartialEq)]
 enum Tok {
@@ -680,10 +683,27 @@ impl Parser {
             };
             self.bump();
             let t = self.term()?;
-            acc = acc.add(&t, &sign);
+            acc = self.sized(acc.add(&t, &sign))?;
         }
         self.depth -= 1;
         Ok(acc)
+    }
+
+    /// Bounds the size of folded numbers: each literal is limited (|exponent| ≤ 10,000),
+    /// but products and sums of literals multiply sizes, and exact arithmetic on numbers
+    /// of millions of digits would hang the tool (found by fuzzing).
+    fn sized(&self, e: LinExpr) -> PResult<LinExpr> {
+        let big =
+            |r: &Rat| r.numer().bits() > MAX_NUMBER_BITS || r.denom().bits() > MAX_NUMBER_BITS;
+        if big(&e.constant) || e.terms.values().any(big) {
+            return Err(ParseError {
+                kind: ParseErrorKind::Number(format!(
+                    "a number in this expression needs more than {MAX_NUMBER_BITS} bits"
+                )),
+                span: self.toks[self.pos.saturating_sub(1)].1,
+            });
+        }
+        Ok(e)
     }
 
     fn term(&mut self) -> PResult<LinExpr> {
@@ -712,6 +732,7 @@ impl Parser {
                 }
                 _ => acc.scale(&(Rat::one() / &rhs.constant)),
             };
+            acc = self.sized(acc)?;
         }
         Ok(acc)
     }
