@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests: run the built binary, read certificates.
 #![allow(dead_code)]
 
+pub mod random;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
