@@ -111,6 +111,8 @@ pub enum Stop {
     IterationLimit,
     /// The wall-clock limit was reached.
     Timeout,
+    /// Interrupted (SIGINT; [`crate::interrupt`]).
+    Interrupted,
     /// A solver answered `unknown`.
     SolverUnknown(String),
 }
@@ -298,6 +300,10 @@ impl<'p> Cegis<'p> {
                 out.stop = Stop::Timeout;
                 break;
             }
+            if crate::interrupt::requested() {
+                out.stop = Stop::Interrupted;
+                break;
+            }
             if !self.incremental && index > 1 {
                 synth = Synth::new(p, kind, self.rlimit);
                 for c in &candidates {
@@ -328,7 +334,9 @@ impl<'p> Cegis<'p> {
                     break;
                 }
                 Step::Unknown(why) => {
-                    out.stop = if deadline.is_some_and(|d| Instant::now() >= d) {
+                    out.stop = if crate::interrupt::requested() {
+                        Stop::Interrupted
+                    } else if deadline.is_some_and(|d| Instant::now() >= d) {
                         Stop::Timeout
                     } else {
                         Stop::SolverUnknown(why)
@@ -373,7 +381,9 @@ impl<'p> Cegis<'p> {
                 Kind::Adversarial => Verdict::Adversarial,
             };
             if r.verdict == Verdict::Unknown {
-                out.stop = if deadline.is_some_and(|d| Instant::now() >= d) {
+                out.stop = if crate::interrupt::requested() {
+                    Stop::Interrupted
+                } else if deadline.is_some_and(|d| Instant::now() >= d) {
                     Stop::Timeout
                 } else {
                     Stop::SolverUnknown(r.reason.clone())

@@ -464,6 +464,7 @@ fn stop_text(s: &Stop) -> String {
         Stop::Gap => "gap".into(),
         Stop::IterationLimit => "iteration-limit".into(),
         Stop::Timeout => "timeout".into(),
+        Stop::Interrupted => "interrupted".into(),
         Stop::SolverUnknown(w) => format!("solver-unknown: {w}"),
     }
 }

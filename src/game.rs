@@ -349,12 +349,20 @@ impl Session {
     }
 
     fn expired(&self) -> bool {
-        self.deadline.is_some_and(|d| Instant::now() >= d)
+        self.deadline.is_some_and(|d| Instant::now() >= d) || crate::interrupt::requested()
+    }
+
+    fn why_stopped(&self) -> String {
+        if crate::interrupt::requested() {
+            "interrupted".into()
+        } else {
+            "timeout".into()
+        }
     }
 
     fn solve(&mut self, name: &str, facts: &[Bool]) -> Result<Answer, CheckError> {
         if self.expired() {
-            return Ok(Answer::Unknown("timeout".into()));
+            return Ok(Answer::Unknown(self.why_stopped()));
         }
         let s = Solver::new();
         if let Some(p) = self.params() {
@@ -379,7 +387,7 @@ impl Session {
 
     fn minimize(&mut self, facts: &[Bool], objective: &Real) -> Result<Answer, CheckError> {
         if self.expired() {
-            return Ok(Answer::Unknown("timeout".into()));
+            return Ok(Answer::Unknown(self.why_stopped()));
         }
         let o = Optimize::new();
         if let Some(p) = self.params() {

@@ -55,6 +55,7 @@ pub mod diag;
 pub mod dynamics;
 pub mod encode;
 pub mod game;
+pub mod interrupt;
 pub mod io;
 pub mod problem;
 pub mod qe;

@@ -291,6 +291,10 @@ fn exit_code(v: Verdict) -> u8 {
 }
 
 fn run(cli: Cli) -> Result<u8, BadInput> {
+    if matches!(cli.command, Command::Synth { .. }) {
+        // SIGINT: stop after the current step and report (stackstl::interrupt)
+        let _ = stackstl::interrupt::install();
+    }
     match cli.command {
         Command::Synth {
             problem,

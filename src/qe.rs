@@ -249,6 +249,10 @@ impl<'p> Qe<'p> {
                 out.stop = QeStop::Unknown("timeout".into());
                 break;
             }
+            if crate::interrupt::requested() {
+                out.stop = QeStop::Unknown("interrupted".into());
+                break;
+            }
             let (f, enc, ul) = self.formula(kind, margin.as_ref(), strict);
             let s = self.solver(deadline);
             s.assert(&f);

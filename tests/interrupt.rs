@@ -1,0 +1,93 @@
+//! SIGINT during `synth` (issue #8, item 5): the run stops after the current step, writes
+//! its certificate — the best certified plan if any, else the last plan, *uncertified*
+//! (verdict `unknown`, exit 3) — and exits cleanly; a second SIGINT quits at once (130).
+
+mod common;
+
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{json, tmp};
+
+fn spawn(cert: &str) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_stackstl"))
+        .args([
+            "synth",
+            "problems/paper/double_integrator.toml",
+            "--solution",
+            "cooperative",
+            "-q",
+            "-o",
+            cert,
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs")
+}
+
+fn sigint(child: &Child) {
+    let ok = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs")
+        .success();
+    assert!(ok);
+}
+
+#[test]
+fn sigint_stops_synth_cleanly_with_the_plan() {
+    let dir = tmp();
+    let cert = dir.path().join("c.json").display().to_string();
+    let child = spawn(&cert);
+    // the first synthesis step of the paper's cooperative case takes seconds here
+    std::thread::sleep(Duration::from_millis(800));
+    sigint(&child);
+    let t = Instant::now();
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let code = out.status.code().expect("exited, not killed by the signal");
+    assert!(
+        t.elapsed() < Duration::from_secs(60),
+        "took {:?}",
+        t.elapsed()
+    );
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    assert!(stdout.contains("Interrupted"), "{stdout}");
+    let c = json(&cert);
+    match code {
+        3 => {
+            assert_eq!(c["verdict"], "unknown");
+            assert_eq!(c["certified"], false);
+            assert!(
+                c["leader_plan"].is_array(),
+                "the uncertified plan is written"
+            );
+        }
+        // (a fast machine certified a plan before the signal: it is reported, certified)
+        0 => {
+            assert_eq!(c["verdict"], "cooperative");
+            common::assert_verifies(&cert);
+        }
+        other => panic!("exit {other}: {stdout}{stderr}"),
+    }
+}
+
+#[test]
+fn a_second_sigint_quits_at_once() {
+    let dir = tmp();
+    let cert = dir.path().join("c.json").display().to_string();
+    let child = spawn(&cert);
+    std::thread::sleep(Duration::from_millis(800));
+    sigint(&child);
+    std::thread::sleep(Duration::from_millis(100));
+    sigint(&child);
+    let t = Instant::now();
+    let out = child.wait_with_output().unwrap();
+    // 130 when the second signal landed mid-step; 3 (or 0) when the run had already stopped
+    let code = out.status.code().expect("exited, not killed by the signal");
+    assert!(matches!(code, 130 | 3 | 0), "exit {code}");
+    assert!(t.elapsed() < Duration::from_secs(60));
+}
