@@ -96,24 +96,56 @@ impl fmt::Display for Location {
     }
 }
 
-/// Renders `error: message`, the location, the line with a caret, and `expected`.
+/// Renders `error: message`, the location, the line with a caret, and `expected`, with
+/// `codespan-reporting` (ASCII borders, no colours: the message is built once as text,
+/// the same on a terminal, in a file and in the snapshot tests).
 pub fn render(message: &str, at: &Location, help: Option<&str>) -> String {
-    let mut out = format!("error: {message}\n  --> {at}\n");
-    if at.line > 0 {
-        let num = at.line.to_string();
-        let pad = " ".repeat(num.len());
-        let lead: String = at
-            .line_text
-            .chars()
-            .take(at.column - 1)
-            .map(|c| if c == '\t' { '\t' } else { ' ' })
-            .collect();
-        out.push_str(&format!(
-            "{pad} |\n{num} | {}\n{pad} | {lead}{}\n",
-            at.line_text,
-            "^".repeat(at.width)
-        ));
+    use codespan_reporting::diagnostic::{Diagnostic, Label};
+    use codespan_reporting::files::SimpleFile;
+    use codespan_reporting::term::{self, Chars, Config};
+
+    let mut d = Diagnostic::error().with_message(message);
+    if let Some(h) = help {
+        d = d.with_notes(vec![h.to_string()]);
     }
+    // Only the location's own line is kept: a source of `line − 1` empty lines and that
+    // line gives codespan the right line number, and the caret columns are its bytes.
+    let source = if at.line > 0 {
+        format!("{}{}\n", "\n".repeat(at.line - 1), at.line_text)
+    } else {
+        String::new()
+    };
+    let file = SimpleFile::new(at.file.as_str(), source.as_str());
+    if at.line > 0 {
+        let base = at.line - 1;
+        let byte = |col: usize| {
+            base + at
+                .line_text
+                .char_indices()
+                .nth(col)
+                .map_or(at.line_text.len(), |(i, _)| i)
+        };
+        let start = byte(at.column - 1);
+        let end = byte(at.column - 1 + at.width).max(start);
+        d = d.with_labels(vec![Label::primary((), start..end)]);
+    }
+    let config = Config {
+        chars: Chars::ascii(),
+        ..Config::default()
+    };
+    let mut out =
+        term::emit_into_string(&config, &file, &d).unwrap_or_else(|_| fallback(message, at, help));
+    if at.line == 0 {
+        // no snippet: name the file as the snippet header would
+        let first = out.find('\n').map_or(out.len(), |i| i + 1);
+        out.insert_str(first, &format!("  --> {}\n", at.file));
+    }
+    out
+}
+
+/// The plain form (codespan cannot fail on a source built as above; kept for safety).
+fn fallback(message: &str, at: &Location, help: Option<&str>) -> String {
+    let mut out = format!("error: {message}\n  --> {at}\n");
     if let Some(h) = help {
         out.push_str(&format!("  = {h}\n"));
     }

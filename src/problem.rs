@@ -148,6 +148,38 @@ pub struct LinearSet {
 }
 
 impl LinearSet {
+    /// Whether no point satisfies the bounds and constraints (decided exactly by Z3;
+    /// `unknown` counts as non-empty).
+    pub fn is_empty(&self) -> bool {
+        use num_traits::Zero;
+        use z3::ast::Real;
+        let num = |r: &Rat| Real::from_big_rational(r);
+        let s = z3::Solver::new();
+        let xs: Vec<Real> = (0..self.names.len())
+            .map(|i| Real::new_const(format!("p{i}")))
+            .collect();
+        for (i, x) in xs.iter().enumerate() {
+            if let Some(lo) = &self.lower[i] {
+                s.assert(x.ge(num(lo)));
+            }
+            if let Some(hi) = &self.upper[i] {
+                s.assert(x.le(num(hi)));
+            }
+        }
+        for c in &self.constraints {
+            let mut parts = vec![num(&c.constant)];
+            for (k, x) in c.coefs.iter().zip(&xs) {
+                if !k.is_zero() {
+                    parts.push(Real::mul(&[num(k), x.clone()]));
+                }
+            }
+            let e = Real::add(&parts);
+            let zero = num(&Rat::zero());
+            s.assert(if c.strict { e.gt(zero) } else { e.ge(zero) });
+        }
+        s.check() == z3::SatResult::Unsat
+    }
+
     /// The first bound or constraint `v` violates, described, or `None` if `v` is in the set.
     pub fn violation(&self, v: &[Rat]) -> Option<String> {
         for (i, x) in v.iter().enumerate() {
@@ -634,12 +666,42 @@ impl Ctx<'_> {
                 });
             }
         }
-        Ok(LinearSet {
+        let set = LinearSet {
             names: names.to_vec(),
             lower,
             upper,
             constraints: cons,
-        })
+        };
+        if !constraints.is_empty() && set.is_empty() {
+            let first = constraints[0].span();
+            let last = constraints[constraints.len() - 1].span();
+            return Err(self.err(
+                ProblemErrorKind::Bounds(format!(
+                    "the {what} set {} is empty: no point satisfies its bounds and constraints",
+                    match what {
+                        "leader" => "U_L",
+                        "follower" => "U_F",
+                        _ => "X",
+                    }
+                )),
+                first.start..last.end,
+                Some(format!(
+                    "a {what} set must contain a point (check the signs of the constraints)"
+                )),
+            ));
+        }
+        Ok(set)
+    }
+}
+
+/// Whether some atom of `c` has a non-zero coefficient on a state variable.
+fn mentions_state(c: &Core) -> bool {
+    match c {
+        Core::True | Core::False => false,
+        Core::Atom { mu, .. } => !mu.is_constant(),
+        Core::Not(f) | Core::Eventually(_, f) | Core::Always(_, f) => mentions_state(f),
+        Core::And(fs) | Core::Or(fs) => fs.iter().any(mentions_state),
+        Core::Until(_, f, g) | Core::Release(_, f, g) => mentions_state(f) || mentions_state(g),
     }
 }
 
@@ -830,6 +892,15 @@ impl Problem {
                         "the leader spec is equivalent to `{}`: it constrains nothing a plan could change",
                         if matches!(nnf.core(), Core::True) { "true" } else { "false" }
                     )),
+                    s.span(),
+                    Some("write a leader spec that mentions the state, e.g. \"F[0,5] x >= 1\"".into()),
+                ));
+            }
+            if who == "leader" && !mentions_state(nnf.core()) {
+                return Err(cx.err(
+                    ProblemErrorKind::Invalid(
+                        "the leader spec mentions no state variable: its truth and robustness are constants that no plan could change".into(),
+                    ),
                     s.span(),
                     Some("write a leader spec that mentions the state, e.g. \"F[0,5] x >= 1\"".into()),
                 ));

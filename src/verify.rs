@@ -1152,18 +1152,29 @@ fn check_claim(
     }
 }
 
-/// Reads a certificate file.
+/// Reads a certificate file. A JSON or shape error is located (line, column, caret).
 pub fn load_certificate(path: &Path) -> Result<Certificate, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("error: cannot read {}: {e}", path.display()))?;
     serde_json::from_str(&text).map_err(|e| {
-        format!(
-            "error: {} is not a stackstl certificate: {}\n  --> {}:{}:{}",
-            path.display(),
-            e,
-            path.display(),
-            e.line(),
-            e.column()
+        let name = path.display().to_string();
+        let at = if e.line() == 0 {
+            crate::diag::Location::file_only(&name)
+        } else {
+            let line_text = text.lines().nth(e.line() - 1).unwrap_or("").to_string();
+            let column = e.column().clamp(1, line_text.chars().count() + 1);
+            crate::diag::Location {
+                file: name.clone(),
+                line: e.line(),
+                column,
+                line_text,
+                width: 1,
+            }
+        };
+        crate::diag::render(
+            &format!("{name} is not a stackstl certificate: {e}"),
+            &at,
+            Some("expected a certificate written by `stackstl synth` or `stackstl check` (README \"Certificates\")"),
         )
     })
 }

@@ -188,9 +188,12 @@ fn exe(args: &[&OsStr]) -> Output {
         .expect("run stackstl")
 }
 
-/// The `file`, line and column of the first `  --> ` line of a rendered error.
+/// The `file`, line and column of the first `-->` line of a rendered error (indented to
+/// the width of the line-number gutter, as codespan-reporting aligns it).
 fn location(stderr: &str) -> Option<(String, Option<(usize, usize)>)> {
-    let rest = stderr.lines().find_map(|l| l.strip_prefix("  --> "))?;
+    let rest = stderr
+        .lines()
+        .find_map(|l| l.trim_start().strip_prefix("--> "))?;
     let mut parts = rest.rsplitn(3, ':');
     let (c, l, f) = (parts.next(), parts.next(), parts.next());
     if let (Some(c), Some(l), Some(f)) = (c, l, f) {
@@ -243,7 +246,7 @@ fn check(case: Case) {
         Blame::Formula => "<formula>".to_string(),
     };
     let Some((shown, pos)) = location(&stderr) else {
-        panic!("{ctx}\nno `  --> FILE` location line");
+        panic!("{ctx}\nno `--> FILE` location line");
     };
     assert_eq!(shown, file, "{ctx}\nthe error must name the offending file");
     match case.at {
@@ -655,6 +658,61 @@ fn initial_state_outside_state_bounds() {
             "initial state is outside the state bounds",
             "x = 11 is above its upper bound 10",
         ],
+    ));
+}
+
+// Inconsistent but parseable (issue #8): each box is fine, their combination is not.
+
+#[test]
+fn empty_follower_input_set() {
+    // line 25 `follower_constraints = ["uF >= 2"]`: the list's first string at column 25
+    check(Case::problem(
+        "empty_follower_input_set",
+        edit(
+            "follower = { uF = [-1, 1] }",
+            "follower = { uF = [-1, 1] }\nfollower_constraints = [\"uF >= 2\"]",
+        ),
+        At::Exact(25, 25),
+        &["follower set U_F is empty", "contain a point"],
+    ));
+}
+
+#[test]
+fn empty_leader_input_set() {
+    // line 24 `leader_constraints = [...]`: column 23
+    check(Case::problem(
+        "empty_leader_input_set",
+        edit(
+            "leader = { uL = [-1, 1] }",
+            "leader = { uL = [-1, 1] }\nleader_constraints = [\"uL >= 1/2\", \"uL <= 1/4\"]",
+        ),
+        At::Exact(24, 23),
+        &["leader set U_L is empty"],
+    ));
+}
+
+#[test]
+fn empty_state_set() {
+    // line 23 `state_constraints = ["x >= 11"]`: column 22
+    check(Case::problem(
+        "empty_state_set",
+        edit(
+            "state = { x = [-10, 10] }",
+            "state = { x = [-10, 10] }\nstate_constraints = [\"x >= 11\"]",
+        ),
+        At::Exact(23, 22),
+        &["state set X is empty"],
+    ));
+}
+
+#[test]
+fn leader_spec_mentioning_no_variable() {
+    // line 27 `spec = "F[2,2] 1 >= 0"`: the formula at column 8 (its opening quote)
+    check(Case::problem(
+        "leader_spec_mentioning_no_variable",
+        edit("spec = \"F[2,2] x >= 1\"", "spec = \"F[2,2] 1 >= 0\""),
+        At::Lines(&[27]),
+        &["leader spec mentions no state variable"],
     ));
 }
 
