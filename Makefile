@@ -2,6 +2,8 @@
 #   make deps     system packages (cmake, libclang-dev, cvc5) + the pinned Z3 5.4.1 in .deps/z3
 #   make demo     deps + release build + the paper's first case study
 #   make test     fmt check, clippy -D warnings, cargo test --release
+#   make soak     long property, differential and metamorphic runs
+#   make fuzz-smoke   a few seconds per fuzz target (needs cargo-fuzz; not in CI)
 #   make deps Z3=system   use the system's libz3 (Debian: libz3-dev) instead of the pinned build
 SHELL := /bin/bash
 Z3 ?= pinned
@@ -12,7 +14,7 @@ CARGO ?= cargo
 PROFILE := --release
 BIN = $${CARGO_TARGET_DIR:-target}/release/stackstl
 
-.PHONY: deps demo test build fmt clippy soak clean-deps
+.PHONY: deps demo test build fmt clippy soak fuzz-smoke clean-deps
 
 deps: $(DEPS)/z3/.stamp-$(Z3)
 	@missing=""; \
@@ -59,9 +61,26 @@ clippy: deps
 test: deps fmt clippy
 	$(CARGO) test $(PROFILE)
 
-# Long runs of the property tests (make test runs the default 256 cases).
+# Long runs of the property tests (make test runs the default 256 cases; the
+# differential and metamorphic tests default to 128 and 24 cases): docs/RELIABILITY.md.
 soak: deps
 	PROPTEST_CASES=20000 $(CARGO) test $(PROFILE) --test stl_properties
+	PROPTEST_CASES=2000 $(CARGO) test $(PROFILE) --test differential -- --nocapture
+	PROPTEST_CASES=200 $(CARGO) test $(PROFILE) --test metamorphic -- --nocapture
+
+# A few seconds of each fuzz target from its seed corpus (docs/RELIABILITY.md). Needs
+# `cargo install cargo-fuzz` and a first build of fuzz/ (minutes); not part of `make test`
+# or CI. RUSTC_BOOTSTRAP=1 lets cargo-fuzz use its nightly flags on a stable toolchain.
+# The long campaigns: fuzz/campaign.sh.
+FUZZ_TARGETS := formula problem plan_trace verify
+fuzz-smoke: deps
+	@command -v cargo-fuzz >/dev/null || { echo "cargo install cargo-fuzz" >&2; exit 2; }
+	cd fuzz && for t in $(FUZZ_TARGETS); do \
+	  tmp=$$(mktemp -d) && \
+	  LD_LIBRARY_PATH=$(CURDIR)/$(DEPS)/z3/lib RUSTC_BOOTSTRAP=1 $(CARGO) fuzz run -O $$t $$tmp seeds/$$t -- \
+	    -max_total_time=5 -timeout=20 -rss_limit_mb=2048 || exit 1; \
+	  rm -rf $$tmp; \
+	done
 
 clean-deps:
 	rm -rf $(DEPS)

@@ -298,9 +298,10 @@ fn agree(text: &str, picks: &[usize], stats: &mut Stats) -> Result<(), String> {
                 k.as_str()
             ));
         }
+        // (a continuous follower space can keep CEGIS iterating: 10 iterations, 5 s)
         let cg = Cegis::new(&p)
-            .with_iter_limit(20)
-            .with_timeout(Some(LIMIT))
+            .with_iter_limit(10)
+            .with_timeout(Some(LIMIT / 2))
             .run(k);
         let mut mine: Vec<(String, CheckResult)> = certified
             .iter()
