@@ -631,11 +631,11 @@ fn neutral(p: &Problem, base: &Value, m: &Certificate, mv: &Value) -> bool {
         let mut rest = mv.clone();
         rest["solution"] = base["solution"].clone();
         if rest == *base
-            && matches!(
-                m.solution.as_deref(),
-                Some("cooperative") | Some("antagonistic") | None
-            )
-            || (rest == *base && m.follower_model == "adversarial")
+            && (m.follower_model == "adversarial"
+                || matches!(
+                    m.solution.as_deref(),
+                    Some("cooperative") | Some("antagonistic") | None
+                ))
         {
             return true;
         }
@@ -854,7 +854,7 @@ fn forged_certificates_through_the_cli() {
             continue;
         }
         assert!(
-            matches!(c, 1 | 2 | 3),
+            (1..=3).contains(&c),
             "verify exited {c} on `{}` ({}):\n{}{}",
             m.label,
             bases[m.base].name,
