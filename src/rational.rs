@@ -26,16 +26,25 @@ pub enum RationalError {
     /// A fraction with a zero denominator.
     #[error("division by zero in `{0}`")]
     ZeroDenominator(String),
-    /// An exponent too large to be meant (|e| > 10000).
-    #[error("exponent out of range in `{0}` (at most 10000 in absolute value)")]
+    /// An exponent too large to be meant (|e| > 1000).
+    #[error("exponent out of range in `{0}` (at most 1000 in absolute value)")]
     ExponentRange(String),
+    /// A number whose numerator or denominator needs more than [`MAX_BITS`] bits.
+    #[error("`{0}` is too large a number (at most {MAX_BITS} bits in numerator and denominator)")]
+    TooLarge(String),
     /// `inf` and `nan` are not numbers here.
     #[error("`{0}` is not a finite number")]
     NotFinite(String),
 }
 
 /// Largest exponent accepted in a decimal's `e` part; guards against `1e999999999`.
-const MAX_EXPONENT: i64 = 10_000;
+const MAX_EXPONENT: i64 = 1_000;
+
+/// Largest numerator or denominator of a number read from text, in bits (`1e±1000` has
+/// 3,322). Exact arithmetic on larger numbers gets slow (num-bigint's gcd is quadratic:
+/// about 10 ms per operation at 33,000 bits), and fuzzing found inputs that multiply
+/// such costs.
+pub const MAX_BITS: u64 = 4096;
 
 /// Parses an exact rational from text (see the module docs for the forms).
 pub fn parse_rational(text: &str) -> Result<Rat, RationalError> {
@@ -48,17 +57,33 @@ pub fn parse_rational(text: &str) -> Result<Rat, RationalError> {
     if bare == "inf" || bare == "nan" || bare == "infinity" {
         return Err(RationalError::NotFinite(t.to_string()));
     }
-    match t.split_once('/') {
+    if t.len() > 3 * MAX_BITS as usize {
+        return Err(RationalError::TooLarge(format!("{}…", head(t))));
+    }
+    let v = match t.split_once('/') {
         Some((num, den)) => {
             let n = parse_decimal(num.trim(), t)?;
             let d = parse_decimal(den.trim(), t)?;
             if d.is_zero() {
                 return Err(RationalError::ZeroDenominator(t.to_string()));
             }
-            Ok(n / d)
+            n / d
         }
-        None => parse_decimal(t, t),
+        None => parse_decimal(t, t)?,
+    };
+    if v.numer().bits() > MAX_BITS || v.denom().bits() > MAX_BITS {
+        return Err(RationalError::TooLarge(if t.len() > 40 {
+            format!("{}…", head(t))
+        } else {
+            t.to_string()
+        }));
     }
+    Ok(v)
+}
+
+/// The first 20 characters of `t` (for messages about huge numbers).
+fn head(t: &str) -> String {
+    t.chars().take(20).collect()
 }
 
 /// Parses `[+-]digits[.digits][e[+-]digits]` exactly.

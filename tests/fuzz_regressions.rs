@@ -112,3 +112,29 @@ fn fuzz_findings_stay_fixed() {
     }
     assert!(n > 0);
 }
+
+/// The family of the `formula` target's hang, at its worst: deep parentheses (the
+/// parser's backtracking point) around many of the largest literals allowed. Each
+/// literal is read once and bounded (4,096 bits), so this is an error within a second.
+#[test]
+fn nested_parentheses_around_large_literals_are_fast() {
+    let lits = ["1e1000", "1e-999", "1e998", "1e-997"]
+        .repeat(2)
+        .join(" + ");
+    let text = format!("{}x + {lits} >= 0 +", "(".repeat(250));
+    let start = Instant::now();
+    assert!(stl::parse(&text).is_err());
+    assert!(
+        start.elapsed() < Duration::from_secs(3),
+        "{:?}",
+        start.elapsed()
+    );
+    // a literal past the bounds is refused outright
+    for big in ["1e1001", &"9".repeat(2000)] {
+        let e = stl::parse(&format!("x >= {big}")).unwrap_err().to_string();
+        assert!(
+            e.contains("exponent out of range") || e.contains("too large"),
+            "{e}"
+        );
+    }
+}

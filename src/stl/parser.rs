@@ -59,9 +59,9 @@ pub struct ParseError {
 const MAX_DEPTH: usize = 256;
 /// Largest time bound accepted in an interval.
 const MAX_TIME: usize = 1_000_000;
-/// Largest numerator or denominator of a folded number, in bits (a literal `1e±10000`
-/// has 33,220).
-const MAX_NUMBER_BITS: u64 = 40_000;
+/// Largest numerator or denominator of a folded number, in bits (twice a literal's
+/// [`crate::rational::MAX_BITS`]).
+const MAX_NUMBER_BITS: u64 = 8192;
 
 #[derive(Debug, Clone, PartialEq)]
 enum Tok {
@@ -231,6 +231,7 @@ pub fn parse(text: &str) -> Result<Formula, ParseError> {
         toks,
         pos: 0,
         depth: 0,
+        numbers: std::collections::HashMap::new(),
     };
     let f = p.formula()?;
     match p.peek() {
@@ -246,6 +247,10 @@ struct Parser {
     toks: Vec<(Tok, Span)>,
     pos: usize,
     depth: usize,
+    /// Numbers already read, by token index: the one point of backtracking re-reads the
+    /// inside of a `(` as arithmetic (found by fuzzing: nested parentheses around large
+    /// literals took seconds).
+    numbers: std::collections::HashMap<usize, Rat>,
 }
 
 type PResult<T> = Result<T, ParseError>;
@@ -689,7 +694,7 @@ impl Parser {
         Ok(acc)
     }
 
-    /// Bounds the size of folded numbers: each literal is limited (|exponent| ≤ 10,000),
+    /// Bounds the size of folded numbers: each literal is limited (4,096 bits),
     /// but products and sums of literals multiply sizes, and exact arithmetic on numbers
     /// of millions of digits would hang the tool (found by fuzzing).
     fn sized(&self, e: LinExpr) -> PResult<LinExpr> {
@@ -754,11 +759,16 @@ impl Parser {
                 f
             }
             Tok::Num(n) => {
+                let at = self.pos;
                 let span = self.bump().1;
+                if let Some(v) = self.numbers.get(&at) {
+                    return Ok(LinExpr::constant(v.clone()));
+                }
                 let v = parse_rational(&n).map_err(|e| ParseError {
                     kind: ParseErrorKind::Number(e.to_string()),
                     span,
                 })?;
+                self.numbers.insert(at, v.clone());
                 Ok(LinExpr::constant(v))
             }
             Tok::Ident(w) if !is_keyword(&w) => {
