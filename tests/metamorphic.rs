@@ -243,6 +243,13 @@ fn same(pair: &Pair, picks: &[usize]) -> Result<bool, String> {
     ) {
         (Ok(a), Ok(b)) => (a, b),
         (Err(_), Err(_)) => return Ok(false),
+        // the loader's "mentions no state variable" is syntactic on purpose (`y - y >= 0`
+        // is refused, its absorbed form that mentions ψ's variables is not)
+        (Ok(_), Err(e)) | (Err(e), Ok(_))
+            if e.to_string().contains("mentions no state variable") =>
+        {
+            return Ok(false);
+        }
         (Ok(_), Err(e)) | (Err(e), Ok(_)) => {
             return Err(format!("only one of the two loads: {e}"));
         }
