@@ -111,6 +111,8 @@ pub enum Stop {
     IterationLimit,
     /// The wall-clock limit was reached.
     Timeout,
+    /// Interrupted (SIGINT; [`crate::interrupt`]).
+    Interrupted,
     /// A solver answered `unknown`.
     SolverUnknown(String),
     /// The engine claimed a plan valid and the exact checker refuted it (MILP engine
@@ -336,6 +338,10 @@ impl<'p> Cegis<'p> {
                 out.stop = Stop::Timeout;
                 break;
             }
+            if crate::interrupt::requested() {
+                out.stop = Stop::Interrupted;
+                break;
+            }
             if !self.incremental && index > 1 {
                 if let Some(fresh) = synth.rebuilt() {
                     synth = fresh;
@@ -375,7 +381,9 @@ impl<'p> Cegis<'p> {
                     break;
                 }
                 Step::Unknown(why) => {
-                    out.stop = if deadline.is_some_and(|d| Instant::now() >= d) {
+                    out.stop = if crate::interrupt::requested() {
+                        Stop::Interrupted
+                    } else if deadline.is_some_and(|d| Instant::now() >= d) {
                         Stop::Timeout
                     } else {
                         Stop::SolverUnknown(why)
@@ -470,7 +478,9 @@ impl<'p> Cegis<'p> {
                 Kind::Adversarial => Verdict::Adversarial,
             };
             if r.verdict == Verdict::Unknown {
-                out.stop = if deadline.is_some_and(|d| Instant::now() >= d) {
+                out.stop = if crate::interrupt::requested() {
+                    Stop::Interrupted
+                } else if deadline.is_some_and(|d| Instant::now() >= d) {
                     Stop::Timeout
                 } else {
                     Stop::SolverUnknown(r.reason.clone())

@@ -557,6 +557,7 @@ fn stop_text(s: &Stop) -> String {
         Stop::Gap => "gap".into(),
         Stop::IterationLimit => "iteration-limit".into(),
         Stop::Timeout => "timeout".into(),
+        Stop::Interrupted => "interrupted".into(),
         Stop::SolverUnknown(w) => format!("solver-unknown: {w}"),
         Stop::Refuted(w) => format!("refuted-by-exact-check: {w}"),
         Stop::Disputed(w) => format!("infeasibility-disputed: {w}"),

@@ -58,6 +58,7 @@ pub mod diag;
 pub mod dynamics;
 pub mod encode;
 pub mod game;
+pub mod interrupt;
 pub mod io;
 pub mod milp;
 pub mod plot;

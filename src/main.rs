@@ -232,9 +232,10 @@ enum Command {
         /// `--solution` values, comma-separated: a row for each.
         #[arg(long, default_value = "auto", value_delimiter = ',')]
         solution: Vec<String>,
-        /// `--timeout` of every run, seconds.
-        #[arg(long)]
-        timeout: Option<f64>,
+        /// `--timeout` of every run, seconds (a run that hits it reports `unknown`, or
+        /// its best certified plan, like `synth --timeout`).
+        #[arg(long, default_value_t = 30.0)]
+        timeout: f64,
         /// `--max-iters` of every run.
         #[arg(long)]
         max_iters: Option<usize>,
@@ -434,6 +435,10 @@ fn exit_code(v: Verdict) -> u8 {
 }
 
 fn run(cli: Cli) -> Result<u8, BadInput> {
+    if matches!(cli.command, Command::Synth { .. }) {
+        // SIGINT: stop after the current step and report (stackstl::interrupt)
+        let _ = stackstl::interrupt::install();
+    }
     match cli.command {
         Command::Synth {
             problem,
@@ -680,7 +685,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 engines,
                 runs,
                 solutions: solution,
-                timeout,
+                timeout: Some(timeout),
                 max_iters,
                 horizons: horizon,
                 exe: std::env::current_exe().map_err(|e| format!("error: {e}"))?,

@@ -656,6 +656,7 @@ fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verif
     if candidates.len() != cert.counterexamples.len() {
         problems.push("a recorded counterexample has a malformed number".into());
     }
+    structure(p, cert, &candidates, &mut problems);
     let dir = opts.smt2_dir.clone().unwrap_or_else(|| {
         std::env::temp_dir().join(format!("stackstl-verify-{}", std::process::id()))
     });
@@ -733,11 +734,12 @@ fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verif
                 && has("no-admissible-response-breaks-leader")
         }
         "refuted" => {
+            let rational = cert.follower_model == "rational";
             fails("plan-in-bounds")
                 || fails("fallback-admissible")
-                || (has("counterexample-breaks-leader") && cx.is_some())
-                || (has("counterexample-admissible-breaks-leader") && cx.is_some())
-                || (has("no-successful-response") && has("fallback-breaks-leader"))
+                || (rational && has("counterexample-breaks-leader") && cx.is_some())
+                || (!rational && has("counterexample-admissible-breaks-leader") && cx.is_some())
+                || (rational && has("no-successful-response") && has("fallback-breaks-leader"))
         }
         "unknown" => true,
         other => {
@@ -759,15 +761,52 @@ fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verif
     } else if cert.verdict == "refuted" && cert.worst_case.is_some() {
         problems.push("a refuted plan has no worst case".into());
     }
-    if cert.verdict != "cooperative" && cert.follower_witness.is_some() && cert.verdict != "refuted"
-    {
-        problems.push("only cooperative (or refuted) certificates carry a follower witness".into());
-    }
     Verification {
         claims,
         problems,
         verdict: cert.verdict.clone(),
         unchecked: Vec::new(),
+    }
+}
+
+/// Consistency of the certificate's parts, whatever its claims: a known follower model;
+/// a witness only in cooperative (or refuted) certificates, a counterexample only in
+/// refuted ones; every recorded counterexample a follower sequence in `U_F`; an
+/// antagonistic worst case is the fallback play's, attained.
+fn structure(p: &Problem, cert: &Certificate, candidates: &[Sequence], problems: &mut Vec<String>) {
+    if !matches!(cert.follower_model.as_str(), "rational" | "adversarial") {
+        problems.push(format!("unknown follower model `{}`", cert.follower_model));
+    }
+    if !matches!(cert.verdict.as_str(), "cooperative" | "refuted" | "unknown")
+        && cert.follower_witness.is_some()
+    {
+        problems.push("only cooperative (or refuted) certificates carry a follower witness".into());
+    }
+    if !matches!(cert.verdict.as_str(), "refuted" | "unknown") && cert.counterexample.is_some() {
+        problems.push("only refuted certificates carry a counterexample".into());
+    }
+    for s in candidates {
+        let bad = dynamics::check_shape(p, s, "follower", &p.follower_inputs)
+            .err()
+            .map(|e| e.to_string())
+            .or_else(|| dynamics::input_violation(&p.follower_set, s).map(|v| format!("{v}")));
+        if let Some(why) = bad {
+            problems.push(format!(
+                "a recorded counterexample is not a follower sequence in U_F: {why}"
+            ));
+            break;
+        }
+    }
+    if cert.verdict == "antagonistic" {
+        if let Some(w) = &cert.worst_case {
+            let fallback = w.response.as_deref().and_then(seq_in);
+            if !w.attained || fallback.as_ref() != Some(&p.fallback) || w.upper.is_some() {
+                problems.push(
+                    "an antagonistic worst case is the fallback play's: attained, with the fallback as its response"
+                        .into(),
+                );
+            }
+        }
     }
 }
 
@@ -1114,18 +1153,29 @@ fn check_claim(
     }
 }
 
-/// Reads a certificate file.
+/// Reads a certificate file. A JSON or shape error is located (line, column, caret).
 pub fn load_certificate(path: &Path) -> Result<Certificate, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("error: cannot read {}: {e}", path.display()))?;
     serde_json::from_str(&text).map_err(|e| {
-        format!(
-            "error: {} is not a stackstl certificate: {}\n  --> {}:{}:{}",
-            path.display(),
-            e,
-            path.display(),
-            e.line(),
-            e.column()
+        let name = path.display().to_string();
+        let at = if e.line() == 0 {
+            crate::diag::Location::file_only(&name)
+        } else {
+            let line_text = text.lines().nth(e.line() - 1).unwrap_or("").to_string();
+            let column = e.column().clamp(1, line_text.chars().count() + 1);
+            crate::diag::Location {
+                file: name.clone(),
+                line: e.line(),
+                column,
+                line_text,
+                width: 1,
+            }
+        };
+        crate::diag::render(
+            &format!("{name} is not a stackstl certificate: {e}"),
+            &at,
+            Some("expected a certificate written by `stackstl synth` or `stackstl check` (README \"Certificates\")"),
         )
     })
 }

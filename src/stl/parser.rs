@@ -59,6 +59,9 @@ pub struct ParseError {
 const MAX_DEPTH: usize = 256;
 /// Largest time bound accepted in an interval.
 const MAX_TIME: usize = 1_000_000;
+/// Largest numerator or denominator of a folded number, in bits (twice a literal's
+/// [`crate::rational::MAX_BITS`]).
+const MAX_NUMBER_BITS: u64 = 8192;
 
 #[derive(Debug, Clone, PartialEq)]
 enum Tok {
@@ -228,6 +231,7 @@ pub fn parse(text: &str) -> Result<Formula, ParseError> {
         toks,
         pos: 0,
         depth: 0,
+        numbers: std::collections::HashMap::new(),
     };
     let f = p.formula()?;
     match p.peek() {
@@ -243,6 +247,10 @@ struct Parser {
     toks: Vec<(Tok, Span)>,
     pos: usize,
     depth: usize,
+    /// Numbers already read, by token index: the one point of backtracking re-reads the
+    /// inside of a `(` as arithmetic (found by fuzzing: nested parentheses around large
+    /// literals took seconds).
+    numbers: std::collections::HashMap<usize, Rat>,
 }
 
 type PResult<T> = Result<T, ParseError>;
@@ -680,10 +688,27 @@ impl Parser {
             };
             self.bump();
             let t = self.term()?;
-            acc = acc.add(&t, &sign);
+            acc = self.sized(acc.add(&t, &sign))?;
         }
         self.depth -= 1;
         Ok(acc)
+    }
+
+    /// Bounds the size of folded numbers: each literal is limited (4,096 bits),
+    /// but products and sums of literals multiply sizes, and exact arithmetic on numbers
+    /// of millions of digits would hang the tool (found by fuzzing).
+    fn sized(&self, e: LinExpr) -> PResult<LinExpr> {
+        let big =
+            |r: &Rat| r.numer().bits() > MAX_NUMBER_BITS || r.denom().bits() > MAX_NUMBER_BITS;
+        if big(&e.constant) || e.terms.values().any(big) {
+            return Err(ParseError {
+                kind: ParseErrorKind::Number(format!(
+                    "a number in this expression needs more than {MAX_NUMBER_BITS} bits"
+                )),
+                span: self.toks[self.pos.saturating_sub(1)].1,
+            });
+        }
+        Ok(e)
     }
 
     fn term(&mut self) -> PResult<LinExpr> {
@@ -712,6 +737,7 @@ impl Parser {
                 }
                 _ => acc.scale(&(Rat::one() / &rhs.constant)),
             };
+            acc = self.sized(acc)?;
         }
         Ok(acc)
     }
@@ -733,11 +759,16 @@ impl Parser {
                 f
             }
             Tok::Num(n) => {
+                let at = self.pos;
                 let span = self.bump().1;
+                if let Some(v) = self.numbers.get(&at) {
+                    return Ok(LinExpr::constant(v.clone()));
+                }
                 let v = parse_rational(&n).map_err(|e| ParseError {
                     kind: ParseErrorKind::Number(e.to_string()),
                     span,
                 })?;
+                self.numbers.insert(at, v.clone());
                 Ok(LinExpr::constant(v))
             }
             Tok::Ident(w) if !is_keyword(&w) => {
