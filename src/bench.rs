@@ -117,6 +117,11 @@ fn with_horizon(path: &Path, n: usize, dir: &Path) -> Result<PathBuf, String> {
     if !found {
         return Err(format!("error: {} has no `horizon` line", path.display()));
     }
+    // a problem family: `{N}` in the file stands for the horizon
+    let out: Vec<String> = out
+        .iter()
+        .map(|l| l.replace("{N}", &n.to_string()))
+        .collect();
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("p");
     let f = dir.join(format!("{stem}_h{n}.toml"));
     std::fs::write(&f, out.join("\n") + "\n").map_err(|e| format!("error: {e}"))?;

@@ -420,17 +420,14 @@ impl<'p> Cegis<'p> {
                 EngineCheck::Counterexample(c) => {
                     it.verify_time = t1.elapsed();
                     let broke = self.classify(kind, &plan, &c);
-                    if candidates.contains(&c) {
+                    if !add_counterexample(&mut synth, &mut candidates, &mut out, &mut it, c, broke)
+                    {
                         out.stop = Stop::SolverUnknown(
                             "the engine's counterexample repeated a candidate".into(),
                         );
                         out.history.push(it);
                         break;
                     }
-                    synth.add_candidate(&c);
-                    candidates.push(c.clone());
-                    out.counterexamples.push((index, c.clone(), broke));
-                    it.counterexample = Some((c, broke));
                     self.report(kind, &it);
                     out.history.push(it);
                     continue;
@@ -650,16 +647,12 @@ impl<'p> Cegis<'p> {
                 }
             }
             if let Some((c, broke)) = next {
-                if candidates.contains(&c) {
+                if !add_counterexample(&mut synth, &mut candidates, &mut out, &mut it, c, broke) {
                     // Cannot happen for an exact synthesis step; never loop on it.
                     out.stop = Stop::SolverUnknown("a counterexample repeated".into());
                     out.history.push(it);
                     break;
                 }
-                synth.add_candidate(&c);
-                candidates.push(c.clone());
-                out.counterexamples.push((index, c.clone(), broke));
-                it.counterexample = Some((c, broke));
             }
             self.report(kind, &it);
             out.history.push(it);
@@ -1045,15 +1038,21 @@ impl<'p> Synth<'p> {
         }
     }
 
-    fn infeasible(&self) -> Step {
+    fn infeasible(&self, deadline: Option<Instant>) -> Step {
         // Confirm with a plain solver: infeasibility is a proof claim.
         let s = Solver::new();
+        s.set_params(&Self::params(deadline, None));
         for f in &self.facts {
             s.assert(f);
         }
         match s.check() {
             SatResult::Unsat => Step::Infeasible,
-            _ => Step::Unknown("the optimizer and the solver disagree on feasibility".into()),
+            SatResult::Unknown => {
+                Step::Unknown(s.get_reason_unknown().unwrap_or_else(|| "unknown".into()))
+            }
+            SatResult::Sat => {
+                Step::Unknown("the optimizer and the solver disagree on feasibility".into())
+            }
         }
     }
 
@@ -1075,7 +1074,7 @@ impl<'p> Synth<'p> {
                 .set_params(&Self::params(deadline, Some(self.rlimit)));
             let res = self.opt.check(&[]);
             match res {
-                SatResult::Unsat => return self.infeasible(),
+                SatResult::Unsat => return self.infeasible(deadline),
                 SatResult::Sat => {
                     let Some(m) = self.opt.get_model() else {
                         return Step::Unknown("no model".into());
@@ -1103,7 +1102,7 @@ impl<'p> Synth<'p> {
         }
         let (m, margin) = match self.margin_step(deadline) {
             Ok(Some(x)) => x,
-            Ok(None) => return self.infeasible(),
+            Ok(None) => return self.infeasible(deadline),
             Err(step) => return step,
         };
         let plan = match self.enc.values(&m, &self.ul) {
@@ -1192,8 +1191,28 @@ impl<'p> Synth<'p> {
     }
 }
 
+/// Adds a counterexample to the candidates and the records; `false` (nothing added) when
+/// it repeats a candidate.
+fn add_counterexample<B: Backend>(
+    synth: &mut B,
+    candidates: &mut Vec<Sequence>,
+    out: &mut Outcome,
+    it: &mut Iteration,
+    c: Sequence,
+    broke: Broke,
+) -> bool {
+    if candidates.contains(&c) {
+        return false;
+    }
+    synth.add_candidate(&c);
+    candidates.push(c.clone());
+    out.counterexamples.push((it.index, c.clone(), broke));
+    it.counterexample = Some((c, broke));
+    true
+}
+
 /// Each input clamped into the set's box.
-fn clamp(set: &crate::problem::LinearSet, seq: &Sequence) -> Sequence {
+pub(crate) fn clamp(set: &crate::problem::LinearSet, seq: &Sequence) -> Sequence {
     seq.iter()
         .map(|row| {
             row.iter()

@@ -417,6 +417,17 @@ fn write_plot(
     Ok(())
 }
 
+/// The time limit of the `i`-th of `n` kinds: an equal share of what is left, so that
+/// under `auto` the first kind cannot starve the second (what one leaves unused goes on).
+fn share(
+    limit: Option<std::time::Duration>,
+    start: std::time::Instant,
+    i: u32,
+    n: u32,
+) -> Option<std::time::Duration> {
+    limit.map(|l| l.saturating_sub(start.elapsed()) / (n - i).max(1))
+}
+
 fn kinds_of(follower: Follower, solution: Solution) -> Vec<Kind> {
     match (follower, solution) {
         (Follower::Adversarial, _) => vec![Kind::Adversarial],
@@ -466,8 +477,9 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             let limit = timeout(t)?;
             let kinds = kinds_of(follower, solution);
             let mut outcomes = Vec::new();
-            for k in kinds {
-                let left = limit.map(|l| l.saturating_sub(start.elapsed()));
+            let n = kinds.len() as u32;
+            for (i, k) in kinds.into_iter().enumerate() {
+                let left = share(limit, start, i as u32, n);
                 let engine = stackstl::qe::Qe::new(&p)
                     .with_precision(prec.clone())
                     .with_timeout(left)
@@ -537,8 +549,9 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             let sample_set = engine.samples();
             let mut outcomes = Vec::new();
             let mut solves = Vec::new();
-            for k in kinds {
-                let left = limit.map(|l| l.saturating_sub(start.elapsed()));
+            let n = kinds.len() as u32;
+            for (i, k) in kinds.into_iter().enumerate() {
+                let left = share(limit, start, i as u32, n);
                 engine = engine.with_timeout(left);
                 match &milp {
                     None => outcomes.push(engine.run(k)),

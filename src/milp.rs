@@ -272,51 +272,25 @@ impl<'a> Model<'a> {
         Ind::Col(z)
     }
 
-    fn lin(i: usize) -> Lin {
-        Lin::var(i)
-    }
-
     /// `⋀ parts`.
     pub fn and(&mut self, parts: Vec<Ind>) -> Ind {
-        let mut cols = Vec::new();
-        for p in parts {
-            match p {
-                Ind::Const(false) => return Ind::Const(false),
-                Ind::Const(true) => {}
-                Ind::Col(c) => {
-                    if !cols.contains(&c) {
-                        cols.push(c)
-                    }
-                }
-            }
-        }
-        match cols.len() {
-            0 => Ind::Const(true),
-            1 => Ind::Col(cols[0]),
-            k => {
-                let z = self.column(Some(Rat::zero()), Some(Rat::one()));
-                let mut sum = Lin::var(z);
-                for &c in &cols {
-                    // z ≤ c
-                    let mut e = Self::lin(c);
-                    e.add_scaled(&Lin::var(z), &-Rat::one());
-                    self.row(&e, Some(Rat::zero()), None);
-                    sum.add_scaled(&Lin::var(c), &-Rat::one());
-                }
-                // z − Σc ≥ −(k − 1)
-                self.row(&sum, Some(-Rat::from_integer((k as i64 - 1).into())), None);
-                Ind::Col(z)
-            }
-        }
+        self.junction(parts, true)
     }
 
     /// `⋁ parts`.
     pub fn or(&mut self, parts: Vec<Ind>) -> Ind {
+        self.junction(parts, false)
+    }
+
+    /// `⋀` (`conj`) or `⋁` of indicators: constants folded; `k ≥ 2` columns get a
+    /// continuous `z ∈ [0, 1]` tied both ways — `∧`: `z ≤ cᵢ`, `z ≥ Σcᵢ − (k − 1)`;
+    /// `∨`: `z ≥ cᵢ`, `z ≤ Σcᵢ`.
+    fn junction(&mut self, parts: Vec<Ind>, conj: bool) -> Ind {
         let mut cols = Vec::new();
         for p in parts {
             match p {
-                Ind::Const(true) => return Ind::Const(true),
-                Ind::Const(false) => {}
+                Ind::Const(b) if b != conj => return Ind::Const(b),
+                Ind::Const(_) => {}
                 Ind::Col(c) => {
                     if !cols.contains(&c) {
                         cols.push(c)
@@ -325,20 +299,27 @@ impl<'a> Model<'a> {
             }
         }
         match cols.len() {
-            0 => Ind::Const(false),
+            0 => Ind::Const(conj),
             1 => Ind::Col(cols[0]),
-            _ => {
+            k => {
                 let z = self.column(Some(Rat::zero()), Some(Rat::one()));
+                // (z − Σc) ≥ −(k − 1) for ∧, ≤ 0 for ∨
                 let mut sum = Lin::var(z);
                 for &c in &cols {
-                    // z ≥ c
-                    let mut e = Lin::var(z);
-                    e.add_scaled(&Self::lin(c), &-Rat::one());
+                    // ∧: c − z ≥ 0;  ∨: z − c ≥ 0
+                    let mut e = Lin::var(c);
+                    e.add_scaled(&Lin::var(z), &-Rat::one());
+                    if !conj {
+                        e = negate(&e);
+                    }
                     self.row(&e, Some(Rat::zero()), None);
                     sum.add_scaled(&Lin::var(c), &-Rat::one());
                 }
-                // z − Σc ≤ 0
-                self.row(&sum, None, Some(Rat::zero()));
+                if conj {
+                    self.row(&sum, Some(-Rat::from_integer((k as i64 - 1).into())), None);
+                } else {
+                    self.row(&sum, None, Some(Rat::zero()));
+                }
                 Ind::Col(z)
             }
         }
@@ -1218,24 +1199,11 @@ impl<'p> MilpSynth<'p> {
                 // exact values, clamped into U_F's box (HiGHS may overshoot a bound by
                 // its tolerance; a candidate must be a real follower sequence)
                 let set = &p.follower_set;
-                let c: Sequence = uf
+                let raw: Sequence = uf
                     .iter()
-                    .map(|row| {
-                        row.iter()
-                            .enumerate()
-                            .map(|(j, u)| {
-                                let mut v = eval(u, &solved.values);
-                                if let Some(lo) = &set.lower[j] {
-                                    v = v.max(lo.clone());
-                                }
-                                if let Some(hi) = &set.upper[j] {
-                                    v = v.min(hi.clone());
-                                }
-                                v
-                            })
-                            .collect()
-                    })
+                    .map(|row| row.iter().map(|u| eval(u, &solved.values)).collect())
                     .collect();
+                let c = crate::cegis::clamp(set, &raw);
                 if crate::dynamics::input_violation(set, &c).is_some() {
                     EngineCheck::Unknown(
                         "the MILP counterexample violates U_F's linear constraints".into(),
@@ -1262,6 +1230,12 @@ fn boolean(
     } else {
         Ind::Const(true)
     }
+}
+
+fn negate(e: &Lin) -> Lin {
+    let mut n = Lin::default();
+    n.add_scaled(e, &-Rat::one());
+    n
 }
 
 fn eval(e: &Lin, values: &[f64]) -> Rat {

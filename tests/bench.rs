@@ -73,6 +73,33 @@ fn bench_markdown_and_horizon_sweep() {
 }
 
 #[test]
+fn horizon_sweep_substitutes_n_in_a_family() {
+    let o = run(&[
+        "bench",
+        "problems/scaling/pursuit_1d.toml",
+        "--engines",
+        "cegis,qe",
+        "--runs",
+        "1",
+        "--horizon",
+        "2,5",
+        "--json",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let rows: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    for (r, n) in rows.iter().zip([2, 2, 5, 5]) {
+        assert_eq!(r["horizon"], n, "{r}");
+        // the follower ends level with the leader, at most 1/2 ahead on the way: the
+        // leader's worst case is 1/4 whatever the horizon (hand: x = 5/4, y >= x)
+        assert_eq!(r["verdict"], "cooperative", "{r}");
+        assert_eq!(r["margin"], "1/4", "{r}");
+        assert_eq!(r["gap"], "0", "{r}");
+    }
+}
+
+#[test]
 fn bench_bad_arguments_are_exit_2() {
     for args in [
         &[

@@ -186,3 +186,25 @@ fn timeout_gives_unknown_with_the_plan_uncertified() {
     assert_eq!(code(&o), 3, "{}{}", stdout(&o), stderr(&o));
     assert!(stdout(&o).contains("verdict: unknown"));
 }
+
+#[test]
+fn auto_splits_the_time_limit_between_the_kinds() {
+    // Case 1's cooperative run never closes its gap; with the limit split, the
+    // antagonistic run still gets its share and `auto` returns its (cheaper) plan.
+    let dir = tmp();
+    let cert = dir.path().join("c.json").display().to_string();
+    let o = run(&[
+        "synth",
+        "problems/paper/double_integrator.toml",
+        "--timeout",
+        "6",
+        "-q",
+        "-o",
+        &cert,
+    ]);
+    assert_eq!(code(&o), 0, "{}{}", stdout(&o), stderr(&o));
+    let c = json(&cert);
+    assert_eq!(c["verdict"], "antagonistic", "{}", c["reason"]);
+    assert_eq!(c["alternatives"]["cooperative"]["stop"], "timeout");
+    assert_verifies(&cert);
+}
