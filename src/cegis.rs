@@ -132,6 +132,8 @@ pub struct Outcome {
     pub stop: Stop,
     /// The best certified plan's check (if any plan was certified).
     pub best: Option<CheckResult>,
+    /// The iteration whose plan is `best`.
+    pub best_iteration: Option<usize>,
     /// The last plan synthesized, when none was certified (uncertified).
     pub last_plan: Option<Sequence>,
     /// The proven lower bound on the cost (from the last synthesis step), if proven.
@@ -320,6 +322,7 @@ impl<'p> Cegis<'p> {
             kind,
             stop: Stop::IterationLimit,
             best: None,
+            best_iteration: None,
             last_plan: None,
             proven_bound: None,
             history: Vec::new(),
@@ -418,6 +421,14 @@ impl<'p> Cegis<'p> {
                     break;
                 }
                 EngineCheck::Counterexample(c) => {
+                    // The engine's step goes on, but its plan may still be certified
+                    // exactly (a worst case just below the synthesis margin): keep it.
+                    if let Ok(r) = checker.check(&plan, &check_options(kind, deadline)) {
+                        if r.verdict == wanted(kind) {
+                            it.certified = r.worst_case.as_ref().map(|w| w.cost.clone());
+                            keep_if_better(&mut out, r, index);
+                        }
+                    }
                     it.verify_time = t1.elapsed();
                     let broke = self.classify(kind, &plan, &c);
                     if !add_counterexample(&mut synth, &mut candidates, &mut out, &mut it, c, broke)
@@ -449,17 +460,7 @@ impl<'p> Cegis<'p> {
                     out.last_plan = Some(plan.clone());
                 }
             }
-            let opts = CheckOptions {
-                follower: if kind == Kind::Adversarial {
-                    FollowerModel::Adversarial
-                } else {
-                    FollowerModel::Rational
-                },
-                timeout: deadline.map(|d| d.saturating_duration_since(Instant::now())),
-                emit_smt2: None,
-                // measured faster inside CEGIS (README "Encodings")
-                states: crate::encode::StateEncoding::Affine,
-            };
+            let opts = check_options(kind, deadline);
             let r = match checker.check(&plan, &opts) {
                 Ok(r) => r,
                 Err(e) => {
@@ -469,11 +470,7 @@ impl<'p> Cegis<'p> {
                 }
             };
             it.verify_time = t1.elapsed();
-            let wanted = match kind {
-                Kind::Cooperative => Verdict::Cooperative,
-                Kind::Antagonistic => Verdict::Antagonistic,
-                Kind::Adversarial => Verdict::Adversarial,
-            };
+            let wanted = wanted(kind);
             if r.verdict == Verdict::Unknown {
                 out.stop = if crate::interrupt::requested() {
                     Stop::Interrupted
@@ -490,14 +487,7 @@ impl<'p> Cegis<'p> {
                 let w = r.worst_case.clone();
                 let certified = w.as_ref().map(|w| w.cost.clone());
                 it.certified.clone_from(&certified);
-                let better = match (&out.best, &certified) {
-                    (None, Some(_)) => true,
-                    (Some(b), Some(c)) => b.worst_case.as_ref().is_some_and(|bw| c < &bw.cost),
-                    _ => false,
-                };
-                if better {
-                    out.best = Some(r.clone());
-                }
+                keep_if_better(&mut out, r.clone(), index);
                 if let Some(w) = &w {
                     // A best response below the synthesis margin is a counterexample: the
                     // worst one, or (unattained infimum) the bracketing one, by its own value.
@@ -592,6 +582,7 @@ impl<'p> Cegis<'p> {
                                         if c2 < cur {
                                             it.certified = Some(c2);
                                             out.best = Some(r2);
+                                            out.best_iteration = Some(index);
                                         }
                                     }
                                 }
@@ -1188,6 +1179,44 @@ impl<'p> Synth<'p> {
             SatResult::Sat => Some(false),
             SatResult::Unknown => None,
         }
+    }
+}
+
+/// The exact checker's options inside the loop.
+fn check_options(kind: Kind, deadline: Option<Instant>) -> CheckOptions {
+    CheckOptions {
+        follower: if kind == Kind::Adversarial {
+            FollowerModel::Adversarial
+        } else {
+            FollowerModel::Rational
+        },
+        timeout: deadline.map(|d| d.saturating_duration_since(Instant::now())),
+        emit_smt2: None,
+        // measured faster inside CEGIS (README "Encodings")
+        states: crate::encode::StateEncoding::Affine,
+    }
+}
+
+/// The verdict a plan of `kind` must get.
+fn wanted(kind: Kind) -> Verdict {
+    match kind {
+        Kind::Cooperative => Verdict::Cooperative,
+        Kind::Antagonistic => Verdict::Antagonistic,
+        Kind::Adversarial => Verdict::Adversarial,
+    }
+}
+
+/// Keeps a certified check as the best plan when its certified cost is lower.
+fn keep_if_better(out: &mut Outcome, r: CheckResult, index: usize) {
+    let cost = |c: &CheckResult| c.worst_case.as_ref().map(|w| w.cost.clone());
+    let better = match (&out.best, cost(&r)) {
+        (None, Some(_)) => true,
+        (Some(b), Some(c)) => cost(b).is_some_and(|bc| c < bc),
+        _ => false,
+    };
+    if better {
+        out.best = Some(r);
+        out.best_iteration = Some(index);
     }
 }
 

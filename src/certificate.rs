@@ -382,10 +382,11 @@ pub fn milp_record(
         .iter()
         .find(|(o, _)| Some(o.kind.as_str()) == chosen.as_deref())
         .and_then(|(o, solves)| {
-            let it = o.history.iter().rev().find(|it| it.certified.is_some())?;
+            // the synthesis step of the iteration whose plan is returned
+            let index = o.best_iteration?;
             let synth: Vec<&crate::milp::Solve> =
                 solves.iter().filter(|s| s.step == "synthesis").collect();
-            synth.get(it.index - 1).and_then(|s| s.objective)
+            synth.get(index - 1).and_then(|s| s.objective)
         });
     MilpOut {
         big_m: opts

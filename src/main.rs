@@ -24,6 +24,11 @@ use stackstl::verify::{self, VerifyOptions};
     about = "Exact Stackelberg STL control synthesis with uncontrollable agents"
 )]
 struct Cli {
+    /// Z3 resource limit for every query (deterministic, machine-independent; a query
+    /// that exhausts it answers `unknown`, exit 3). Default: none (`--timeout` is the
+    /// wall-clock backstop). CEGIS's combined-objective step keeps its own budget.
+    #[arg(long, global = true)]
+    rlimit: Option<u32>,
     #[command(subcommand)]
     command: Command,
 }
@@ -446,6 +451,9 @@ fn exit_code(v: Verdict) -> u8 {
 }
 
 fn run(cli: Cli) -> Result<u8, BadInput> {
+    if let Some(r) = cli.rlimit {
+        z3::set_global_param("rlimit", &r.to_string());
+    }
     if matches!(cli.command, Command::Synth { .. }) {
         // SIGINT: stop after the current step and report (stackstl::interrupt)
         let _ = stackstl::interrupt::install();

@@ -830,18 +830,18 @@ impl<'p> Encoder<'p> {
 /// `min(cap, max μ)` over the leader's atoms and the state bounds (every robustness
 /// value lies in it; outside it the margin constraints are vacuous or infeasible).
 ///
-/// When `φL` has no strict atom the range starts at 0: a play satisfying `φL` has
-/// `ρ ≥ 0` (NNF), so `r ≥ 0` loses no plan, and `ρ ≥ r ≥ 0` then implies `φL` itself —
-/// the Boolean copy of `φL` is left out ([`needs_boolean_copy`]), halving its binaries.
+/// With `r ≥ 0` and no strict atom in `φL`, `ρ ≥ r` implies `φL` itself, so the Boolean
+/// copy of `φL` is left out ([`needs_boolean_copy`]), halving its binaries.
+///
+/// The range always starts at 0: a play satisfying `φL` has `ρ ≥ 0` (NNF), so `r ≥ 0`
+/// loses no plan. A zero robustness weight pins `r = 0` (the objective would leave it
+/// arbitrary, and the verification step would chase it).
 fn margin_range(p: &Problem) -> (Rat, Rat) {
-    let cap = p.robustness_cap(p.leader.nnf.core());
-    let hi = cap.unwrap_or_else(Rat::zero);
-    if !needs_boolean_copy(p.leader.nnf.core()) {
-        return (Rat::zero(), hi.max(Rat::zero()));
+    if p.cost.robustness_weight.is_zero() {
+        return (Rat::zero(), Rat::zero());
     }
-    let neg = p.robustness_cap(&negated_atoms(p.leader.nnf.core()));
-    let lo = -(neg.unwrap_or_else(Rat::zero).max(hi.abs())) - Rat::one();
-    (lo, hi)
+    let cap = p.robustness_cap(p.leader.nnf.core());
+    (Rat::zero(), cap.unwrap_or_else(Rat::zero).max(Rat::zero()))
 }
 
 /// Whether `f` has a strict atom (then `ρ ≥ 0` does not imply `f`).
@@ -853,27 +853,6 @@ fn needs_boolean_copy(f: &Core) -> bool {
         Core::And(gs) | Core::Or(gs) => gs.iter().any(needs_boolean_copy),
         Core::Until(_, a, b) | Core::Release(_, a, b) => {
             needs_boolean_copy(a) || needs_boolean_copy(b)
-        }
-    }
-}
-
-fn negated_atoms(c: &Core) -> Core {
-    match c {
-        Core::Atom { mu, strict } => Core::Atom {
-            mu: mu.neg(),
-            strict: *strict,
-        },
-        Core::True | Core::False => c.clone(),
-        Core::Not(f) => Core::Not(Box::new(negated_atoms(f))),
-        Core::And(fs) => Core::And(fs.iter().map(negated_atoms).collect()),
-        Core::Or(fs) => Core::Or(fs.iter().map(negated_atoms).collect()),
-        Core::Eventually(i, f) => Core::Eventually(*i, Box::new(negated_atoms(f))),
-        Core::Always(i, f) => Core::Always(*i, Box::new(negated_atoms(f))),
-        Core::Until(i, a, b) => {
-            Core::Until(*i, Box::new(negated_atoms(a)), Box::new(negated_atoms(b)))
-        }
-        Core::Release(i, a, b) => {
-            Core::Release(*i, Box::new(negated_atoms(a)), Box::new(negated_atoms(b)))
         }
     }
 }
@@ -1174,7 +1153,9 @@ impl<'p> MilpSynth<'p> {
         let t0 = Instant::now();
         let solved = m.solve(&objective, deadline, &name)?;
         if let (Some(r), MilpStatus::Optimal) = (&threshold, &solved.status) {
-            // the least leader robustness reaches the margin: HiGHS sees no counterexample
+            // the least leader robustness reaches the margin: HiGHS sees no response
+            // below it; with strict atoms in φL, ρ ≥ r ≥ 0 does not imply φL, so ask
+            // for a (successful) response that breaks φL itself
             if eval(&objective, &solved.values) >= *r {
                 self.solves.push(Solve {
                     step: "verification",
@@ -1183,6 +1164,9 @@ impl<'p> MilpSynth<'p> {
                     binaries: m.binaries(),
                     time: t0.elapsed(),
                 });
+                if needs_boolean_copy(p.leader.nnf.core()) {
+                    return self.boolean_counterexample(plan, deadline);
+                }
                 return Ok(EngineCheck::Valid);
             }
         }
@@ -1195,23 +1179,61 @@ impl<'p> MilpSynth<'p> {
         });
         Ok(match solved.status {
             MilpStatus::Infeasible | MilpStatus::EncodingInfeasible => EngineCheck::Valid,
-            MilpStatus::Optimal => {
-                // exact values, clamped into U_F's box (HiGHS may overshoot a bound by
-                // its tolerance; a candidate must be a real follower sequence)
-                let set = &p.follower_set;
-                let raw: Sequence = uf
-                    .iter()
-                    .map(|row| row.iter().map(|u| eval(u, &solved.values)).collect())
-                    .collect();
-                let c = crate::cegis::clamp(set, &raw);
-                if crate::dynamics::input_violation(set, &c).is_some() {
-                    EngineCheck::Unknown(
-                        "the MILP counterexample violates U_F's linear constraints".into(),
-                    )
-                } else {
-                    EngineCheck::Counterexample(c)
-                }
-            }
+            MilpStatus::Optimal => self.follower_of(&uf, &solved.values),
+            other => EngineCheck::Unknown(format!("HiGHS: {}", other.as_str())),
+        })
+    }
+
+    /// A follower sequence from HiGHS' values: exact, clamped into U_F's box (HiGHS may
+    /// overshoot a bound by its tolerance; a candidate must be a real follower sequence).
+    fn follower_of(&self, uf: &[Vec<Lin>], values: &[f64]) -> EngineCheck {
+        let set = &self.p.follower_set;
+        let raw: Sequence = uf
+            .iter()
+            .map(|row| row.iter().map(|u| eval(u, values)).collect())
+            .collect();
+        let c = crate::cegis::clamp(set, &raw);
+        if crate::dynamics::input_violation(set, &c).is_some() {
+            EngineCheck::Unknown("the MILP counterexample violates U_F's linear constraints".into())
+        } else {
+            EngineCheck::Counterexample(c)
+        }
+    }
+
+    /// A (successful, for the cooperative kind) admissible response under which `φL`
+    /// itself fails: a feasibility MILP.
+    fn boolean_counterexample(
+        &mut self,
+        plan: &Sequence,
+        deadline: Option<Instant>,
+    ) -> Result<EngineCheck, MilpError> {
+        let p = self.p;
+        let opts = self.opts.clone();
+        let mut m = Model::new(&opts);
+        let mut enc = Encoder::new(p);
+        let uf = enc.inputs(&mut m, &p.follower_set, "follower")?;
+        let play = enc.play(&Encoder::known(plan), &uf);
+        let a = enc.admissible(&mut m, &play);
+        m.require(a, true);
+        if self.kind == Kind::Cooperative {
+            let f = enc.formula(&mut m, 1, &play, p.follower.nnf.core(), 0, None);
+            m.require(f, true);
+        }
+        let l = enc.formula(&mut m, 1, &play, p.leader.nnf.core(), 0, None);
+        m.require(l, false);
+        let name = self.name("verification-boolean");
+        let t0 = Instant::now();
+        let solved = m.solve(&Lin::default(), deadline, &name)?;
+        self.solves.push(Solve {
+            step: "verification",
+            status: solved.status.clone(),
+            objective: None,
+            binaries: m.binaries(),
+            time: t0.elapsed(),
+        });
+        Ok(match solved.status {
+            MilpStatus::Infeasible | MilpStatus::EncodingInfeasible => EngineCheck::Valid,
+            MilpStatus::Optimal => self.follower_of(&uf, &solved.values),
             other => EngineCheck::Unknown(format!("HiGHS: {}", other.as_str())),
         })
     }

@@ -42,6 +42,8 @@ const CASES: &[Case] = &[
         &["--big-m", "2"],
     ),
     ("tolerance_cut", &[], "cooperative", Some("0"), &[]),
+    // effort-only cost: the margin is no optimum here, only the verdict is asserted
+    ("strict_effort_only", &[], "cooperative", None, &[]),
 ];
 
 /// `verify` accepts what was written (exit 0, or 3 for an honest `unknown`).
@@ -150,6 +152,7 @@ fn milp_engine_agrees_on_the_hand_checked_problems() {
     // (problem, the verdict the MILP engine certifies, its worst-case margin)
     let cases = [
         ("small/antagonistic_1d", "antagonistic", "1"),
+        ("small/cooperative_1d", "cooperative", "1"),
         ("small/chase_2d", "cooperative", "1"),
         ("tiny/always_1d", "cooperative", "3/2"),
         ("tiny/reach_1d", "antagonistic", "1"),
