@@ -512,6 +512,31 @@ fn check_timeout_is_unknown_never_a_guess() {
 }
 
 #[test]
+fn an_exhausted_resource_limit_is_unknown() {
+    // --rlimit: Z3's deterministic resource limit for every query; exhausted ⇒ unknown
+    let o = run(&[
+        "--rlimit",
+        "1",
+        "check",
+        "problems/paper/double_integrator.toml",
+        "problems/paper/plans/cooperative.json",
+        "--json",
+    ]);
+    assert_eq!(code(&o), 3, "{}{}", stdout(&o), stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["verdict"], "unknown");
+    // and a generous one changes nothing
+    let o = run(&[
+        "--rlimit",
+        "4000000000",
+        "check",
+        "problems/paper/double_integrator.toml",
+        "problems/paper/plans/cooperative.json",
+    ]);
+    assert_eq!(code(&o), 0, "{}{}", stdout(&o), stderr(&o));
+}
+
+#[test]
 fn a_closure_point_that_no_response_approaches_is_not_reported() {
     // x[1] = w, w ∈ [0, 3], X: x ≤ 3. Follower: x > 3 ∨ x ≤ 1 — only x ≤ 1 is reachable,
     // but the closure (x ≥ 3 ∨ x ≤ 1) also contains x = 3. Leader: 5 − x ≥ 0, so the
