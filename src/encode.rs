@@ -399,27 +399,10 @@ impl<'p> Encoder<'p> {
 
     /// `v ∈ set` for one vector of linear expressions.
     fn in_set(&self, set: &LinearSet, v: &[Lin]) -> Vec<Bool> {
-        let mut out = Vec::new();
-        for (i, x) in v.iter().enumerate() {
-            if let Some(lo) = &set.lower[i] {
-                let mut e = x.clone();
-                e.constant -= lo;
-                out.push(self.compare(&e, false));
-            }
-            if let Some(hi) = &set.upper[i] {
-                let mut e = Lin::constant(hi.clone());
-                e.add_scaled(x, &-Rat::one());
-                out.push(self.compare(&e, false));
-            }
-        }
-        for c in &set.constraints {
-            let mut e = Lin::constant(c.constant.clone());
-            for (a, x) in c.coefs.iter().zip(v) {
-                e.add_scaled(x, a);
-            }
-            out.push(self.compare(&e, c.strict));
-        }
-        out
+        set_rows(set, v)
+            .iter()
+            .map(|(e, strict)| self.compare(e, *strict))
+            .collect()
     }
 
     /// Every input of a grid lies in its set.
@@ -470,6 +453,32 @@ impl<'p> Encoder<'p> {
             )
         })
     }
+}
+
+/// `v ∈ set` as linear rows `e ≥ 0` (`e > 0` when the flag is set): the box ends, then
+/// the set's inequalities. Shared by the Z3 and the MILP encoders.
+pub fn set_rows(set: &LinearSet, v: &[Lin]) -> Vec<(Lin, bool)> {
+    let mut out = Vec::new();
+    for (i, x) in v.iter().enumerate() {
+        if let Some(lo) = &set.lower[i] {
+            let mut e = x.clone();
+            e.constant -= lo;
+            out.push((e, false));
+        }
+        if let Some(hi) = &set.upper[i] {
+            let mut e = Lin::constant(hi.clone());
+            e.add_scaled(x, &-Rat::one());
+            out.push((e, false));
+        }
+    }
+    for c in &set.constraints {
+        let mut e = Lin::constant(c.constant.clone());
+        for (a, x) in c.coefs.iter().zip(v) {
+            e.add_scaled(x, a);
+        }
+        out.push((e, c.strict));
+    }
+    out
 }
 
 /// `⋀ bs` (true when empty).

@@ -696,29 +696,12 @@ impl<'p> Encoder<'p> {
 
     /// States `1..=N` in X.
     fn admissible(&mut self, m: &mut Model, states: &[Vec<Lin>]) -> Ind {
-        let set = &self.p.state_set;
-        let mut parts = Vec::new();
-        for x in states.iter().skip(1) {
-            for (i, xi) in x.iter().enumerate() {
-                if let Some(lo) = &set.lower[i] {
-                    let mut e = xi.clone();
-                    e.constant -= lo;
-                    parts.push(m.atom(&e, false));
-                }
-                if let Some(hi) = &set.upper[i] {
-                    let mut e = Lin::constant(hi.clone());
-                    e.add_scaled(xi, &-Rat::one());
-                    parts.push(m.atom(&e, false));
-                }
-            }
-            for c in &set.constraints {
-                let mut e = Lin::constant(c.constant.clone());
-                for (a, xi) in c.coefs.iter().zip(x) {
-                    e.add_scaled(xi, a);
-                }
-                parts.push(m.atom(&e, c.strict));
-            }
-        }
+        let parts = states
+            .iter()
+            .skip(1)
+            .flat_map(|x| crate::encode::set_rows(&self.p.state_set, x))
+            .map(|(e, strict)| m.atom(&e, strict))
+            .collect();
         m.and(parts)
     }
 
@@ -772,53 +755,31 @@ impl<'p> Encoder<'p> {
                     }
                 }
             }
-            Core::And(gs) => {
+            Core::And(gs) | Core::Or(gs) => {
                 let parts = gs
                     .iter()
                     .map(|g| self.formula(m, play, states, g, t, shift))
                     .collect();
-                m.and(parts)
+                m.junction(parts, matches!(f, Core::And(_)))
             }
-            Core::Or(gs) => {
-                let parts = gs
-                    .iter()
-                    .map(|g| self.formula(m, play, states, g, t, shift))
-                    .collect();
-                m.or(parts)
-            }
-            Core::Eventually(iv, g) => {
+            Core::Eventually(iv, g) | Core::Always(iv, g) => {
                 let parts = (t + iv.a..=t + iv.b)
                     .map(|u| self.formula(m, play, states, g, u, shift))
                     .collect();
-                m.or(parts)
+                m.junction(parts, matches!(f, Core::Always(..)))
             }
-            Core::Always(iv, g) => {
-                let parts = (t + iv.a..=t + iv.b)
-                    .map(|u| self.formula(m, play, states, g, u, shift))
-                    .collect();
-                m.and(parts)
-            }
-            Core::Until(iv, a, g) => {
-                let mut opts = Vec::new();
+            // a U b: some u with b at u and a on [t, u]; a R b, its dual
+            Core::Until(iv, a, g) | Core::Release(iv, a, g) => {
+                let until = matches!(f, Core::Until(..));
+                let mut outer = Vec::new();
                 for u in t + iv.a..=t + iv.b {
-                    let mut conj = vec![self.formula(m, play, states, g, u, shift)];
+                    let mut inner = vec![self.formula(m, play, states, g, u, shift)];
                     for v in t..=u {
-                        conj.push(self.formula(m, play, states, a, v, shift));
+                        inner.push(self.formula(m, play, states, a, v, shift));
                     }
-                    opts.push(m.and(conj));
+                    outer.push(m.junction(inner, until));
                 }
-                m.or(opts)
-            }
-            Core::Release(iv, a, g) => {
-                let mut conds = Vec::new();
-                for u in t + iv.a..=t + iv.b {
-                    let mut disj = vec![self.formula(m, play, states, g, u, shift)];
-                    for v in t..=u {
-                        disj.push(self.formula(m, play, states, a, v, shift));
-                    }
-                    conds.push(m.or(disj));
-                }
-                m.and(conds)
+                m.junction(outer, !until)
             }
         };
         self.memo.insert(key, i);
