@@ -154,8 +154,8 @@ pub enum Ind {
 
 /// An MILP under construction, exact until [`Model::solve`].
 #[derive(Debug)]
-pub struct Model<'a> {
-    opts: &'a MilpOptions,
+pub struct Model {
+    opts: MilpOptions,
     cols: Vec<Column>,
     rows: Vec<Row>,
     /// A constraint was found false while encoding.
@@ -163,11 +163,11 @@ pub struct Model<'a> {
     binaries: usize,
 }
 
-impl<'a> Model<'a> {
+impl Model {
     /// An empty model.
-    pub fn new(opts: &'a MilpOptions) -> Model<'a> {
+    pub fn new(opts: &MilpOptions) -> Model {
         Model {
-            opts,
+            opts: opts.clone(),
             cols: Vec::new(),
             rows: Vec::new(),
             infeasible: false,
@@ -909,8 +909,7 @@ impl<'p> MilpSynth<'p> {
 
     fn synthesis(&mut self, deadline: Option<Instant>) -> Result<Step, MilpError> {
         let p = self.p;
-        let opts = self.opts.clone();
-        let mut m = Model::new(&opts);
+        let mut m = Model::new(&self.opts);
         let mut enc = Encoder::new(p);
         let ul = enc.inputs(&mut m, &p.leader_set, "leader")?;
         let (rlo, rhi) = margin_range(p);
@@ -1017,16 +1016,7 @@ impl<'p> MilpSynth<'p> {
         let mut objective = Lin::default();
         objective.add_scaled(&effort, &p.cost.effort_weight);
         objective.add_scaled(&rl, &-p.cost.robustness_weight.clone());
-        let name = self.name("synthesis");
-        let t0 = Instant::now();
-        let solved = m.solve(&objective, deadline, &name)?;
-        self.solves.push(Solve {
-            step: "synthesis",
-            status: solved.status.clone(),
-            objective: (solved.status == MilpStatus::Optimal).then_some(solved.objective),
-            binaries: m.binaries(),
-            time: t0.elapsed(),
-        });
+        let solved = self.run(&m, &objective, deadline, "synthesis")?;
         Ok(match solved.status {
             MilpStatus::Optimal => {
                 let plan: Sequence = ul
@@ -1062,9 +1052,51 @@ impl<'p> MilpSynth<'p> {
         }
     }
 
-    /// The paper's counterexample query (line 4 of Procedure 1) as a feasibility MILP:
-    /// a follower sequence that succeeds and breaks `φL` or the margin (cooperative,
-    /// adversarial without "succeeds"), or any successful one (antagonistic).
+    /// Solves `m`, names its MPS file after `step`, and records it in [`MilpSynth::solves`].
+    fn run(
+        &mut self,
+        m: &Model,
+        objective: &Lin,
+        deadline: Option<Instant>,
+        step: &'static str,
+    ) -> Result<Solved, MilpError> {
+        let name = self.name(step);
+        let t0 = Instant::now();
+        let solved = m.solve(objective, deadline, &name)?;
+        self.solves.push(Solve {
+            step,
+            status: solved.status.clone(),
+            objective: (solved.status == MilpStatus::Optimal).then_some(solved.objective),
+            binaries: m.binaries(),
+            time: t0.elapsed(),
+        });
+        Ok(solved)
+    }
+
+    /// The follower's side of a verification MILP against a fixed plan: the follower's
+    /// input columns and the play, required admissible and (except against adversarial
+    /// followers) successful.
+    #[allow(clippy::type_complexity)]
+    fn response_model(
+        &self,
+        plan: &Sequence,
+    ) -> Result<(Model, Encoder<'p>, Vec<Vec<Lin>>, Vec<Vec<Lin>>), MilpError> {
+        let p = self.p;
+        let mut m = Model::new(&self.opts);
+        let mut enc = Encoder::new(p);
+        let uf = enc.inputs(&mut m, &p.follower_set, "follower")?;
+        let play = enc.play(&Encoder::known(plan), &uf);
+        let a = enc.admissible(&mut m, &play);
+        m.require(a, true);
+        if self.kind != Kind::Adversarial {
+            let f = enc.formula(&mut m, 1, &play, p.follower.nnf.core(), 0, None);
+            m.require(f, true);
+        }
+        Ok((m, enc, uf, play))
+    }
+
+    /// The paper's counterexample query (line 4 of Procedure 1) as an MILP: the most
+    /// damaging response to the plan (see below); `Valid` when it does no damage.
     fn verification(
         &mut self,
         plan: &Sequence,
@@ -1072,13 +1104,7 @@ impl<'p> MilpSynth<'p> {
         deadline: Option<Instant>,
     ) -> Result<EngineCheck, MilpError> {
         let p = self.p;
-        let opts = self.opts.clone();
-        let mut m = Model::new(&opts);
-        let mut enc = Encoder::new(p);
-        let uf = enc.inputs(&mut m, &p.follower_set, "follower")?;
-        let play = enc.play(&Encoder::known(plan), &uf);
-        let a = enc.admissible(&mut m, &play);
-        m.require(a, true);
+        let (mut m, mut enc, uf, play) = self.response_model(plan)?;
         // The paper's line 4: the most damaging response — the successful one of least
         // leader robustness (cooperative; adversarial: any admissible one), or the
         // successful one of greatest follower robustness (antagonistic). An optimum at or
@@ -1087,10 +1113,6 @@ impl<'p> MilpSynth<'p> {
         let mut threshold: Option<Rat> = None;
         match self.kind {
             Kind::Cooperative | Kind::Adversarial => {
-                if self.kind == Kind::Cooperative {
-                    let f = enc.formula(&mut m, 1, &play, p.follower.nnf.core(), 0, None);
-                    m.require(f, true);
-                }
                 match enc.robustness(&mut m, 1, &play, p.leader.nnf.core(), 0) {
                     Rob::PosInf => return Ok(EngineCheck::Valid),
                     Rob::NegInf => {}
@@ -1101,8 +1123,6 @@ impl<'p> MilpSynth<'p> {
                 }
             }
             Kind::Antagonistic => {
-                let f = enc.formula(&mut m, 1, &play, p.follower.nnf.core(), 0, None);
-                m.require(f, true);
                 if let Rob::Lin(e, _, _) =
                     enc.robustness(&mut m, 1, &play, p.follower.nnf.core(), 0)
                 {
@@ -1110,39 +1130,28 @@ impl<'p> MilpSynth<'p> {
                 }
             }
         }
-        let name = self.name("verification");
-        let t0 = Instant::now();
-        let solved = m.solve(&objective, deadline, &name)?;
+        let solved = self.run(&m, &objective, deadline, "verification")?;
         if let (Some(r), MilpStatus::Optimal) = (&threshold, &solved.status) {
             // the least leader robustness reaches the margin: HiGHS sees no response
             // below it; with strict atoms in φL, ρ ≥ r ≥ 0 does not imply φL, so ask
             // for a (successful) response that breaks φL itself
             if eval(&objective, &solved.values) >= *r {
-                self.solves.push(Solve {
-                    step: "verification",
-                    status: solved.status.clone(),
-                    objective: Some(solved.objective),
-                    binaries: m.binaries(),
-                    time: t0.elapsed(),
-                });
                 if needs_boolean_copy(p.leader.nnf.core()) {
                     return self.boolean_counterexample(plan, deadline);
                 }
                 return Ok(EngineCheck::Valid);
             }
         }
-        self.solves.push(Solve {
-            step: "verification",
-            status: solved.status.clone(),
-            objective: None,
-            binaries: m.binaries(),
-            time: t0.elapsed(),
-        });
-        Ok(match solved.status {
+        Ok(self.response_or_valid(&solved, &uf))
+    }
+
+    /// `Valid` when no response exists, the response HiGHS found otherwise.
+    fn response_or_valid(&self, solved: &Solved, uf: &[Vec<Lin>]) -> EngineCheck {
+        match &solved.status {
             MilpStatus::Infeasible | MilpStatus::EncodingInfeasible => EngineCheck::Valid,
-            MilpStatus::Optimal => self.follower_of(&uf, &solved.values),
+            MilpStatus::Optimal => self.follower_of(uf, &solved.values),
             other => EngineCheck::Unknown(format!("HiGHS: {}", other.as_str())),
-        })
+        }
     }
 
     /// A follower sequence from HiGHS' values: exact, clamped into U_F's box (HiGHS may
@@ -1169,34 +1178,11 @@ impl<'p> MilpSynth<'p> {
         deadline: Option<Instant>,
     ) -> Result<EngineCheck, MilpError> {
         let p = self.p;
-        let opts = self.opts.clone();
-        let mut m = Model::new(&opts);
-        let mut enc = Encoder::new(p);
-        let uf = enc.inputs(&mut m, &p.follower_set, "follower")?;
-        let play = enc.play(&Encoder::known(plan), &uf);
-        let a = enc.admissible(&mut m, &play);
-        m.require(a, true);
-        if self.kind == Kind::Cooperative {
-            let f = enc.formula(&mut m, 1, &play, p.follower.nnf.core(), 0, None);
-            m.require(f, true);
-        }
+        let (mut m, mut enc, uf, play) = self.response_model(plan)?;
         let l = enc.formula(&mut m, 1, &play, p.leader.nnf.core(), 0, None);
         m.require(l, false);
-        let name = self.name("verification-boolean");
-        let t0 = Instant::now();
-        let solved = m.solve(&Lin::default(), deadline, &name)?;
-        self.solves.push(Solve {
-            step: "verification",
-            status: solved.status.clone(),
-            objective: None,
-            binaries: m.binaries(),
-            time: t0.elapsed(),
-        });
-        Ok(match solved.status {
-            MilpStatus::Infeasible | MilpStatus::EncodingInfeasible => EngineCheck::Valid,
-            MilpStatus::Optimal => self.follower_of(&uf, &solved.values),
-            other => EngineCheck::Unknown(format!("HiGHS: {}", other.as_str())),
-        })
+        let solved = self.run(&m, &Lin::default(), deadline, "verification")?;
+        Ok(self.response_or_valid(&solved, &uf))
     }
 }
 
