@@ -1080,26 +1080,22 @@ impl Problem {
         })
     }
 
-    /// The largest robustness any trajectory in the state bounds can give `f` (at least
-    /// 0): the largest value one of its atoms can take on the state box. `None` when an
-    /// atom involves an unbounded state. Keeps margin optimizations bounded.
+    /// An upper bound on the robustness any trajectory in the state bounds can give `f`
+    /// (at least 0), by structure: an atom's largest value on the state box; for a
+    /// conjunction, also half the largest value of the sum of any two of its atoms (an
+    /// interval's `x ≥ a ∧ x ≤ b` gives `(b − a)/2`); a disjunction's largest; a temporal
+    /// operator's operand (the box is the same at every step, and the initial state lies
+    /// in it). `None` when no finite bound follows (an atom on an unbounded state under
+    /// every branch). Keeps margin optimizations bounded: Z3's `max r` over case 1 at
+    /// horizon 50 took 49 s with the loose cap 10 and 5 s with the cap 1.
     pub fn robustness_cap(&self, f: &Core) -> Option<Rat> {
-        fn atoms<'a>(c: &'a Core, out: &mut Vec<&'a stl::Affine>) {
-            match c {
-                Core::Atom { mu, .. } => out.push(mu),
-                Core::True | Core::False => {}
-                Core::Not(f) | Core::Eventually(_, f) | Core::Always(_, f) => atoms(f, out),
-                Core::And(fs) | Core::Or(fs) => fs.iter().for_each(|f| atoms(f, out)),
-                Core::Until(_, a, b) | Core::Release(_, a, b) => {
-                    atoms(a, out);
-                    atoms(b, out)
-                }
-            }
-        }
-        let mut list = Vec::new();
-        atoms(f, &mut list);
-        let mut cap = Rat::zero();
-        for mu in list {
+        self.cap(f).map(|c| c.max(Rat::zero()))
+    }
+
+    /// [`Problem::robustness_cap`] without the floor at 0 (`None` = unbounded). `False`
+    /// has robustness −∞; it is read as any finite value below its siblings.
+    fn cap(&self, f: &Core) -> Option<Rat> {
+        let max_on_box = |mu: &stl::Affine| -> Option<Rat> {
             let mut m = mu.constant.clone();
             for (i, c) in mu.coefs.iter().enumerate() {
                 if c.is_zero() {
@@ -1112,13 +1108,114 @@ impl Problem {
                 };
                 m += c * end.as_ref()?;
             }
-            cap = cap.max(m);
+            Some(m)
+        };
+        let min = |a: Option<Rat>, b: Option<Rat>| match (a, b) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, None) => a,
+            (None, b) => b,
+        };
+        match f {
+            Core::Atom { mu, .. } => max_on_box(mu),
+            Core::True => None,
+            // no trajectory satisfies it: any bound is sound; 0 keeps the floor
+            Core::False => Some(Rat::zero()),
+            Core::And(fs) => {
+                let atoms: Vec<&stl::Affine> = fs
+                    .iter()
+                    .filter_map(|g| match g {
+                        Core::Atom { mu, .. } => Some(mu),
+                        _ => None,
+                    })
+                    .collect();
+                let mut cap: Option<Rat> = None;
+                for g in fs {
+                    cap = min(cap, self.cap(g));
+                }
+                // min(μ_i, μ_j) ≤ (μ_i + μ_j)/2 ≤ max over the box of (μ_i + μ_j)/2
+                for (k, a) in atoms.iter().enumerate() {
+                    for b in &atoms[k + 1..] {
+                        let sum = stl::Affine {
+                            coefs: a.coefs.iter().zip(&b.coefs).map(|(x, y)| x + y).collect(),
+                            constant: &a.constant + &b.constant,
+                        };
+                        cap = min(
+                            cap,
+                            max_on_box(&sum).map(|m| m / Rat::from_integer(2.into())),
+                        );
+                    }
+                }
+                cap
+            }
+            Core::Or(fs) => {
+                let mut cap = Some(Rat::zero());
+                for g in fs {
+                    cap = Some(cap?.max(self.cap(g)?));
+                }
+                if fs.is_empty() {
+                    Some(Rat::zero())
+                } else {
+                    cap
+                }
+            }
+            Core::Not(g) => {
+                // not in negation normal form; only atoms are bounded here
+                match &**g {
+                    Core::Atom { mu, .. } => max_on_box(&stl::Affine {
+                        coefs: mu.coefs.iter().map(|c| -c).collect(),
+                        constant: -&mu.constant,
+                    }),
+                    _ => None,
+                }
+            }
+            Core::Eventually(_, g) | Core::Always(_, g) => self.cap(g),
+            // ρ(φ U ψ) ≤ ρ(ψ) somewhere; ρ(φ R ψ) ≤ max(ρ(φ), ρ(ψ))
+            Core::Until(_, _, b) => self.cap(b),
+            Core::Release(_, a, b) => Some(self.cap(a)?.max(self.cap(b)?)),
         }
-        Some(cap)
     }
 
     /// Number of state variables.
     pub fn n(&self) -> usize {
         self.state.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rational::rat;
+    use crate::stl::nnf;
+
+    fn case1() -> Problem {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/problems/paper/double_integrator.toml"
+        );
+        Problem::load(Path::new(path)).expect("case 1 loads")
+    }
+
+    #[test]
+    fn robustness_cap_reads_intervals_as_half_widths() {
+        let p = case1();
+        // A1..A3 are 2 wide on both axes: ρ ≤ 1 (the atoms' own largest value on the
+        // state box [0, 10] would allow 10)
+        assert_eq!(p.robustness_cap(p.leader.nnf.core()), Some(rat(1, 1)));
+        // B1's y range [6.5, 8] is the narrowest interval: 3/4
+        assert_eq!(p.robustness_cap(p.follower.nnf.core()), Some(rat(3, 4)));
+        // an atom alone, a disjunction (its widest branch), and an unbounded-above `True`
+        let f = |s: &str| nnf(&p.formula(s).expect("parses"));
+        assert_eq!(p.robustness_cap(f("x >= 4").core()), Some(rat(6, 1)));
+        assert_eq!(
+            p.robustness_cap(f("x in [1, 2] | G[0,3] y in [0, 4]").core()),
+            Some(rat(2, 1))
+        );
+        assert_eq!(
+            p.robustness_cap(f("x >= 4 & y <= 1").core()),
+            Some(rat(1, 1))
+        );
+        assert_eq!(p.robustness_cap(f("true").core()), None);
+        // the floor at 0: no trajectory in the box gets above −1, the cap says 0
+        assert_eq!(p.robustness_cap(f("x >= 11").core()), Some(rat(0, 1)));
     }
 }

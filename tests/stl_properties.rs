@@ -422,6 +422,52 @@ proptest! {
         prop_assert!(satisfied(&core, &s.trace, past).is_err());
         prop_assert!(robustness(&core, &s.trace, past).is_err());
     }
+
+    /// `Problem::robustness_cap` bounds the robustness of every trace in the state box
+    /// (here `[−2, 2]²`, which holds every generated trace value), at every valid time,
+    /// for the formula and for its NNF: a margin optimization capped by it loses no plan.
+    #[test]
+    fn robustness_cap_bounds_every_trace_in_the_box(s in sample()) {
+        let (_, core) = load(&s)?;
+        let n = nnf(&core);
+        let p = boxed_problem();
+        for c in [&core, n.core()] {
+            let Some(cap) = p.robustness_cap(c) else { continue };
+            for t in times(c, &s.trace) {
+                let r = rho(c, &s.trace, t)?;
+                prop_assert!(r <= Ext::Fin(cap.clone()),
+                    "{} at t={}: ρ = {} above the cap {}; trace {}", s.text, t, r, cap, show(&s.trace));
+            }
+        }
+    }
+}
+
+/// A problem over `x, y` whose state box `[−2, 2]²` holds every generated trace value.
+fn boxed_problem() -> stackstl::problem::Problem {
+    stackstl::problem::Problem::from_toml(
+        "box.toml",
+        r#"
+name = "box"
+horizon = 1
+[system]
+state = ["x", "y"]
+leader_inputs = ["u"]
+follower_inputs = ["v"]
+A = [[1, 0], [0, 1]]
+B_leader = [[1], [0]]
+B_follower = [[0], [1]]
+initial = [0, 0]
+[bounds]
+state = { x = [-2, 2], y = [-2, 2] }
+leader = { u = [-1, 1] }
+follower = { v = [-1, 1] }
+[leader]
+spec = "F[1,1] x >= 0"
+[follower]
+spec = "F[1,1] y >= 0"
+"#,
+    )
+    .expect("the box problem parses")
 }
 
 /// Exact zeros really occur in the generated samples (so strictness is exercised): a
