@@ -892,9 +892,6 @@ fn proof(o: Option<bool>) -> Proof {
     }
 }
 
-/// Rounds of the robust step (reach bounds, then Lagrangian refinements).
-const ROBUST_ROUNDS: usize = 3;
-
 /// The synthesis step's encoding, kept across iterations.
 pub(crate) struct Synth<'p> {
     p: &'p Problem,
@@ -1185,9 +1182,8 @@ impl<'p> Synth<'p> {
         if self.kind == Kind::Antagonistic {
             return None;
         }
-        // Rounds: the reach bounds first, then Lagrangian bounds with multipliers from
-        // the LP duals at the seeds (the relaxation's plans) and at each round's plan
-        // (which stays feasible, so the margin never drops), while the margin grows.
+        // The reach bounds, and (cooperative, finite-box U_F) Lagrangian bounds with
+        // multipliers from the LP duals at the seeds (the relaxation's plans).
         let lagrangian = self.kind == Kind::Cooperative && robust::supported(&p.follower_set);
         let paths = robust::Paths::new(p);
         let maps = crate::dynamics::AffineMaps::new(p);
@@ -1197,7 +1193,6 @@ impl<'p> Synth<'p> {
             .tight
             .take()
             .unwrap_or_else(|| robust::Tightening::new(paths.paths.len()));
-        let mut best: Option<(Sequence, Rat, std::rc::Rc<robust::Tightening>)> = None;
         let expand = |tight: &mut robust::Tightening, plan: &Sequence, r: &Rat| {
             let zeros = vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon];
             let mut open = Vec::new();
@@ -1235,30 +1230,18 @@ impl<'p> Synth<'p> {
                 expand(&mut tight, seed, r);
             }
         }
-        for _round in 0..ROBUST_ROUNDS {
-            if deadline.is_some_and(|d| Instant::now() >= d) {
-                break;
-            }
-            let rc = std::rc::Rc::new(tight.clone());
-            // refinements get a deterministic budget (their formulas grow with every
-            // round's bounds); the first step has none but the deadline
-            let budget = best.is_some().then(|| self.rlimit.saturating_mul(4));
-            let Some((plan, r)) = self.robust_step(&rc, None, budget, deadline) else {
-                break;
-            };
-            if best.as_ref().is_some_and(|(_, b, _)| &r <= b) {
-                break;
-            }
-            best = Some((plan.clone(), r.clone(), rc));
-            if !lagrangian {
-                break;
-            }
-            expand(&mut tight, &plan, &r);
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            self.tight = Some(tight);
+            return None;
         }
+        // One optimization, no budget but the deadline: refinement rounds (expanding at
+        // this step's plan, re-solving) gained nothing on case 1, h50 or the pursuit and
+        // cost their time (README "How CEGIS converges").
+        let rc = std::rc::Rc::new(tight.clone());
         self.tight = Some(tight);
-        let (mut plan, r, rc) = best?;
+        let (mut plan, r) = self.robust_step(&rc, None, deadline)?;
         if !self.effort.terms.is_empty() && !p.cost.effort_weight.is_zero() {
-            if let Some((polished, _)) = self.robust_step(&rc, Some(&r), None, deadline) {
+            if let Some((polished, _)) = self.robust_step(&rc, Some(&r), deadline) {
                 plan = polished;
             }
         }
@@ -1272,7 +1255,6 @@ impl<'p> Synth<'p> {
         &mut self,
         tight: &std::rc::Rc<robust::Tightening>,
         at_least: Option<&Rat>,
-        rlimit: Option<u32>,
         deadline: Option<Instant>,
     ) -> Option<(Sequence, Rat)> {
         let p = self.p;
@@ -1304,7 +1286,7 @@ impl<'p> Synth<'p> {
             None => {
                 // The margin alone (the combined objective tends to exhaust its budget,
                 // as in the relaxation).
-                o.set_params(&Self::params(deadline, rlimit));
+                o.set_params(&Self::params(deadline, None));
                 for f in &facts {
                     o.assert(f);
                 }
