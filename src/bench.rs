@@ -58,6 +58,10 @@ pub struct Row {
     pub min_s: f64,
     /// Slowest run (s).
     pub max_s: f64,
+    /// Median, over the runs that certified a plan, of the time until their first
+    /// certified plan (s; the certificate's `stats.first_certified_ms`). An anytime
+    /// measure: the returned plan may come later.
+    pub first_certified_s: Option<f64>,
     /// Verdict of the last run.
     pub verdict: String,
     /// Iterations of the last run.
@@ -210,15 +214,21 @@ pub fn run(o: &BenchOptions, mut progress: impl FnMut(&Row)) -> Result<Vec<Row>,
             .flat_map(|s| o.engines.iter().map(move |e| (s, e)))
         {
             let mut times = Vec::new();
+            let mut firsts = Vec::new();
             let mut last = None;
             for k in 0..o.runs.max(1) {
                 let cert = dir.join(format!("{}-{engine}-{solution}-{k}.json", p.name));
                 let r = one_run(o, f, engine, solution, &cert)?;
                 times.push(r.seconds);
+                if let Some(ms) = r.cert["stats"]["first_certified_ms"].as_u64() {
+                    firsts.push(ms as f64 / 1000.0);
+                }
                 last = Some(r);
             }
             let last = last.expect("at least one run");
             times.sort_by(f64::total_cmp);
+            firsts.sort_by(f64::total_cmp);
+            let first = firsts.get(firsts.len() / 2).copied();
             let c = &last.cert;
             let bound = match engine.as_str() {
                 "qe" => {
@@ -230,17 +240,18 @@ pub fn run(o: &BenchOptions, mut progress: impl FnMut(&Row)) -> Result<Vec<Row>,
             cells.push((
                 (engine.clone(), solution.clone()),
                 times,
+                first,
                 last.accepted,
                 c.clone(),
                 bound,
             ));
         }
-        for ((engine, solution), times, accepted, c, bound) in cells.clone() {
+        for ((engine, solution), times, first, accepted, c, bound) in cells.clone() {
             // the best bound proved by any engine for the same question
             let best: Option<Rat> = cells
                 .iter()
                 .filter(|x| x.0 .1 == solution)
-                .filter_map(|x| x.4.clone())
+                .filter_map(|x| x.5.clone())
                 .max();
             let cost = rat_of(&c["worst_case"]["cost"]);
             let row = Row {
@@ -253,6 +264,7 @@ pub fn run(o: &BenchOptions, mut progress: impl FnMut(&Row)) -> Result<Vec<Row>,
                 median_s: times[times.len() / 2],
                 min_s: times[0],
                 max_s: times[times.len() - 1],
+                first_certified_s: first,
                 verdict: c["verdict"].as_str().unwrap_or("?").to_string(),
                 iterations: c["stats"]["iterations"].as_u64().unwrap_or(0),
                 cost: cost.as_ref().map(format_rational),
@@ -292,7 +304,7 @@ fn approx(r: &Option<String>, digits: usize) -> String {
 /// The Markdown table.
 pub fn markdown(rows: &[Row]) -> String {
     let mut s = String::from(
-        "| problem | N | solution | engine | verdict | worst-case margin | certified cost | gap to best proven bound | iterations | time, median (min–max) | exact check |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| problem | N | solution | engine | verdict | worst-case margin | certified cost | gap to best proven bound | iterations | time, median (min–max) | first certified plan, median | exact check |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let check = match r.disagreements {
@@ -304,7 +316,7 @@ pub fn markdown(rows: &[Row]) -> String {
             _ => r.exact_check.clone(),
         };
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2} s ({:.2}–{:.2}) | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2} s ({:.2}–{:.2}) | {} | {} |\n",
             r.problem,
             r.horizon,
             r.solution,
@@ -317,6 +329,8 @@ pub fn markdown(rows: &[Row]) -> String {
             r.median_s,
             r.min_s,
             r.max_s,
+            r.first_certified_s
+                .map_or("–".into(), |t| format!("{t:.2} s")),
             check
         ));
     }

@@ -154,6 +154,9 @@ pub struct Outcome {
     pub candidates: Vec<Sequence>,
     /// Wall time.
     pub elapsed: Duration,
+    /// Wall time until the first certified plan (an anytime measure: later plans may be
+    /// better), if any plan was certified.
+    pub first_certified: Option<Duration>,
 }
 
 impl Outcome {
@@ -353,6 +356,7 @@ impl<'p> Cegis<'p> {
             engine: synth.engine(),
             candidates: Vec::new(),
             elapsed: Duration::ZERO,
+            first_certified: None,
         };
         let mut cuts: Vec<Sequence> = Vec::new();
         let mut tried_restricted = false;
@@ -465,7 +469,7 @@ impl<'p> Cegis<'p> {
                     if let Ok(r) = checker.check(&plan, &check_options(kind, deadline)) {
                         if r.verdict == wanted(kind) {
                             it.certified = r.worst_case.as_ref().map(|w| w.cost.clone());
-                            keep_if_better(&mut out, r, index);
+                            keep_if_better(&mut out, r, index, start);
                         }
                     }
                     it.verify_time = t1.elapsed();
@@ -526,7 +530,7 @@ impl<'p> Cegis<'p> {
                 let w = r.worst_case.clone();
                 let certified = w.as_ref().map(|w| w.cost.clone());
                 it.certified.clone_from(&certified);
-                keep_if_better(&mut out, r.clone(), index);
+                keep_if_better(&mut out, r.clone(), index, start);
                 if let Some(w) = &w {
                     // A best response below the synthesis margin is a counterexample: the
                     // worst one, or (unattained infimum) the bracketing one, by its own value.
@@ -655,7 +659,7 @@ impl<'p> Cegis<'p> {
                     if let Ok(r) = checker.check(&rp, &check_options(kind, deadline)) {
                         if r.verdict == wanted {
                             it.robust = r.worst_case.as_ref().map(|w| w.cost.clone());
-                            keep_if_better(&mut out, r, index);
+                            keep_if_better(&mut out, r, index, start);
                         }
                     }
                 }
@@ -1525,7 +1529,7 @@ fn wanted(kind: Kind) -> Verdict {
 }
 
 /// Keeps a certified check as the best plan when its certified cost is lower.
-fn keep_if_better(out: &mut Outcome, r: CheckResult, index: usize) {
+fn keep_if_better(out: &mut Outcome, r: CheckResult, index: usize, start: Instant) {
     let cost = |c: &CheckResult| c.worst_case.as_ref().map(|w| w.cost.clone());
     let better = match (&out.best, cost(&r)) {
         (None, Some(_)) => true,
@@ -1533,6 +1537,9 @@ fn keep_if_better(out: &mut Outcome, r: CheckResult, index: usize) {
         _ => false,
     };
     if better {
+        if out.best.is_none() {
+            out.first_certified = Some(start.elapsed());
+        }
         out.best = Some(r);
         out.best_iteration = Some(index);
     }

@@ -275,6 +275,10 @@ pub struct StatsOut {
     pub queries: usize,
     /// Wall time in milliseconds.
     pub elapsed_ms: u64,
+    /// Synthesis: wall time until the first certified plan, in milliseconds (kinds run
+    /// one after the other; an anytime measure, the returned plan may come later).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_certified_ms: Option<u64>,
 }
 
 /// A sequence as strings.
@@ -360,6 +364,7 @@ pub fn from_check(
             iterations,
             queries: r.queries,
             elapsed_ms: r.elapsed.as_millis() as u64,
+            first_certified_ms: None,
         },
         solution: None,
         certified: None,
@@ -749,6 +754,7 @@ pub fn from_synthesis(
                     iterations,
                     queries: 0,
                     elapsed_ms,
+                    first_certified_ms: None,
                 },
                 solution: None,
                 certified: Some(false),
@@ -775,6 +781,16 @@ pub fn from_synthesis(
     cert.history = history(all);
     cert.stats.iterations = iterations;
     cert.stats.elapsed_ms = elapsed_ms;
+    // the kinds ran in this order, each from the end of the one before
+    let mut offset = std::time::Duration::ZERO;
+    let mut first: Option<std::time::Duration> = None;
+    for o in all {
+        if let Some(f) = o.first_certified {
+            first = Some(first.map_or(offset + f, |b| b.min(offset + f)));
+        }
+        offset += o.elapsed;
+    }
+    cert.stats.first_certified_ms = first.map(|d| d.as_millis() as u64);
     if auto && all.len() == 2 {
         cert.alternatives = Some(Alternatives {
             cooperative: alternative(all[0]),

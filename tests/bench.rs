@@ -26,13 +26,24 @@ fn bench_json_schema_and_values() {
         // cegis and qe prove the optimum: every engine's gap to the best proven bound is 0
         assert_eq!(r["gap"], "0", "{r}");
         assert!(r["min_s"].as_f64().unwrap() <= r["median_s"].as_f64().unwrap());
+        // the CEGIS loop's engines record when their first plan was certified, which is
+        // before their process ended; qe records none
+        match r["engine"].as_str() {
+            Some("qe") => assert!(r["first_certified_s"].is_null(), "{r}"),
+            _ => assert!(
+                r["first_certified_s"].as_f64().unwrap() <= r["median_s"].as_f64().unwrap(),
+                "{r}"
+            ),
+        }
     }
     // the schema with the timings redacted (serde_json's arbitrary precision would show
     // through insta's JSON serializer, so the text is snapshotted)
     let mut shown = serde_json::Value::Array(rows.clone());
     for r in shown.as_array_mut().unwrap() {
-        for k in ["median_s", "min_s", "max_s"] {
-            r[k] = "[seconds]".into();
+        for k in ["median_s", "min_s", "max_s", "first_certified_s"] {
+            if r[k].is_number() {
+                r[k] = "[seconds]".into();
+            }
         }
     }
     insta::with_settings!({snapshot_path => "../snapshots", prepend_module_to_snapshot => true}, {

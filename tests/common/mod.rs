@@ -48,21 +48,19 @@ pub fn json(path: &str) -> serde_json::Value {
         .expect("certificate is JSON")
 }
 
-/// Certificate (or report) text with its timings redacted: what determinism tests and
-/// snapshots compare. Field order is the certificate's own.
+/// Certificate (or report) text with its timings redacted (every `"…_ms": <digits>`
+/// field: `elapsed_ms`, `first_certified_ms`): what determinism tests and snapshots
+/// compare. Field order is the certificate's own.
 pub fn without_timings(text: &str) -> String {
     let mut out = String::new();
     for line in text.lines() {
-        match line.find("\"elapsed_ms\": ") {
-            Some(i) => {
-                let rest = &line[i + 14..];
+        match line.find("_ms\": ") {
+            Some(i) if line[..i].trim_start().starts_with('"') => {
+                let rest = &line[i + 6..];
                 let tail = rest.trim_start_matches(|c: char| c.is_ascii_digit());
-                out.push_str(&format!(
-                    "{}\"elapsed_ms\": \"[redacted]\"{tail}",
-                    &line[..i]
-                ));
+                out.push_str(&format!("{}_ms\": \"[redacted]\"{tail}", &line[..i]));
             }
-            None => out.push_str(line),
+            _ => out.push_str(line),
         }
         out.push('\n');
     }
