@@ -420,7 +420,7 @@ impl<'p> Cegis<'p> {
                 Step::Unknown(why) => {
                     out.stop = if crate::interrupt::requested() {
                         Stop::Interrupted
-                    } else if deadline.is_some_and(|d| Instant::now() >= d) {
+                    } else if expired(deadline) {
                         Stop::Timeout
                     } else {
                         Stop::SolverUnknown(why)
@@ -455,7 +455,7 @@ impl<'p> Cegis<'p> {
                 EngineCheck::Valid => true,
                 EngineCheck::Unknown(why) => {
                     it.verify_time = t1.elapsed();
-                    out.stop = if deadline.is_some_and(|d| Instant::now() >= d) {
+                    out.stop = if expired(deadline) {
                         Stop::Timeout
                     } else {
                         Stop::SolverUnknown(why)
@@ -517,7 +517,7 @@ impl<'p> Cegis<'p> {
             if r.verdict == Verdict::Unknown {
                 out.stop = if crate::interrupt::requested() {
                     Stop::Interrupted
-                } else if deadline.is_some_and(|d| Instant::now() >= d) {
+                } else if expired(deadline) {
                     Stop::Timeout
                 } else {
                     Stop::SolverUnknown(r.reason.clone())
@@ -886,6 +886,14 @@ fn close<B: Backend>(
         Proof::Refuted => None,
         Proof::Unknown => Some(Stop::Timeout),
     }
+}
+
+/// Whether an `unknown` answer is the deadline's: Z3's `timeout` is whole
+/// milliseconds, rounded down from the time left, so it can give up just before the
+/// deadline itself (then a timeout read as a solver failure, and the combined
+/// objective given up for good, made runs end in "solver-unknown: canceled").
+fn expired(deadline: Option<Instant>) -> bool {
+    deadline.is_some_and(|d| Instant::now() + Duration::from_millis(50) >= d)
 }
 
 fn proof(o: Option<bool>) -> Proof {
@@ -1406,7 +1414,7 @@ impl<'p> Synth<'p> {
                     };
                 }
                 SatResult::Unknown => {
-                    if deadline.is_some_and(|d| Instant::now() >= d) {
+                    if expired(deadline) {
                         return Step::Unknown("timeout".into());
                     }
                     self.combined = false;

@@ -110,6 +110,12 @@ fn no_plan_at_all_exits_1_with_the_reason() {
     assert_eq!(s(&cert["verdict"]), "no-plan");
     assert!(s(&cert["reason"]).contains("no cooperative or antagonistic plan exists"));
     assert!(cert["leader_plan"].is_null() && cert["worst_case"].is_null());
+    // nothing was ever certified: no anytime figure
+    assert!(
+        cert["stats"].get("first_certified_ms").is_none(),
+        "{}",
+        cert["stats"]
+    );
     insta::with_settings!({snapshot_path => "../snapshots", prepend_module_to_snapshot => false}, {
         insta::assert_snapshot!("synth-no_plan_1d", without_timings(&text));
     });
@@ -222,6 +228,13 @@ fn auto_splits_the_time_limit_between_the_kinds() {
     let c = json(&cert);
     assert_eq!(c["verdict"], "antagonistic", "{}", c["reason"]);
     assert_eq!(c["alternatives"]["cooperative"]["stop"], "timeout");
+    // the cooperative kind ran first and certified plans before its share ran out: the
+    // first certified plan came well before the end of the run
+    let first = c["stats"]["first_certified_ms"]
+        .as_u64()
+        .expect("a first certified plan");
+    let total = c["stats"]["elapsed_ms"].as_u64().unwrap();
+    assert!(first < total / 2, "first {first} ms of {total} ms");
     assert_verifies(&cert);
 }
 
