@@ -1248,7 +1248,7 @@ impl<'p> Synth<'p> {
         }
         // One optimization, no budget but the deadline: refinement rounds (expanding at
         // this step's plan, re-solving) gained nothing on case 1, h50 or the pursuit and
-        // cost their time (README "How CEGIS converges").
+        // cost their time (DECISIONS "Robust step", tried and not kept).
         let rc = std::rc::Rc::new(tight.clone());
         self.tight = Some(tight);
         let (mut plan, r) = self.robust_step(&rc, None, deadline)?;

@@ -1087,7 +1087,7 @@ impl Problem {
     /// operator's operand (the box is the same at every step, and the initial state lies
     /// in it). `None` when no finite bound follows (an atom on an unbounded state under
     /// every branch). Keeps margin optimizations bounded: Z3's `max r` over case 1 at
-    /// horizon 50 took 49 s with the loose cap 10 and 5 s with the cap 1.
+    /// horizon 50 took 49 s with the loose cap 10 and about 4 s with the cap 1.
     pub fn robustness_cap(&self, f: &Core) -> Option<Rat> {
         self.cap(f).map(|c| c.max(Rat::zero()))
     }
