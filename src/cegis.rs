@@ -913,8 +913,6 @@ pub(crate) struct Synth<'p> {
     cap: Option<Bool>,
     /// The effort's facts (absolute values, maxima, the l2sq tangents so far).
     effort_facts: Vec<Bool>,
-    /// The robust step's multipliers so far.
-    tight: Option<robust::Tightening>,
     /// Robust optimizations built (for unique witness names).
     robust_calls: usize,
     /// Moving counterexamples added (for unique variable names).
@@ -1062,7 +1060,6 @@ impl<'p> Synth<'p> {
             common,
             cap,
             effort_facts,
-            tight: None,
             robust_calls: 0,
             trackings: 0,
             nominal,
@@ -1201,10 +1198,7 @@ impl<'p> Synth<'p> {
         let maps = crate::dynamics::AffineMaps::new(p);
         let mut atoms = Vec::new();
         robust::occurrences(p.leader.nnf.core(), 0, &mut atoms);
-        let mut tight = self
-            .tight
-            .take()
-            .unwrap_or_else(|| robust::Tightening::new(paths.paths.len()));
+        let mut tight = robust::Tightening::new(paths.paths.len());
         let expand = |tight: &mut robust::Tightening, plan: &Sequence, r: &Rat| {
             let zeros = vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon];
             let mut open = Vec::new();
@@ -1243,14 +1237,12 @@ impl<'p> Synth<'p> {
             }
         }
         if deadline.is_some_and(|d| Instant::now() >= d) {
-            self.tight = Some(tight);
             return None;
         }
         // One optimization, no budget but the deadline: refinement rounds (expanding at
         // this step's plan, re-solving) gained nothing on case 1, h50 or the pursuit and
         // cost their time (DECISIONS "Robust step", tried and not kept).
-        let rc = std::rc::Rc::new(tight.clone());
-        self.tight = Some(tight);
+        let rc = std::rc::Rc::new(tight);
         let (mut plan, r) = self.robust_step(&rc, None, deadline)?;
         if !self.effort.terms.is_empty() && !p.cost.effort_weight.is_zero() {
             if let Some((polished, _)) = self.robust_step(&rc, Some(&r), deadline) {

@@ -1147,27 +1147,15 @@ impl Problem {
                 }
                 cap
             }
-            Core::Or(fs) => {
-                let mut cap = Some(Rat::zero());
-                for g in fs {
-                    cap = Some(cap?.max(self.cap(g)?));
-                }
-                if fs.is_empty() {
-                    Some(Rat::zero())
-                } else {
-                    cap
-                }
-            }
-            Core::Not(g) => {
-                // not in negation normal form; only atoms are bounded here
-                match &**g {
-                    Core::Atom { mu, .. } => max_on_box(&stl::Affine {
-                        coefs: mu.coefs.iter().map(|c| -c).collect(),
-                        constant: -&mu.constant,
-                    }),
-                    _ => None,
-                }
-            }
+            // (empty: `false`, the floor)
+            Core::Or(fs) => fs
+                .iter()
+                .try_fold(Rat::zero(), |cap, g| Some(cap.max(self.cap(g)?))),
+            // not in negation normal form; only atoms are bounded here
+            Core::Not(g) => match &**g {
+                Core::Atom { mu, .. } => max_on_box(&mu.neg()),
+                _ => None,
+            },
             Core::Eventually(_, g) | Core::Always(_, g) => self.cap(g),
             // ρ(φ U ψ) ≤ ρ(ψ) somewhere; ρ(φ R ψ) ≤ max(ρ(φ), ρ(ψ))
             Core::Until(_, _, b) => self.cap(b),
