@@ -334,19 +334,59 @@ pub fn box_range(set: &LinearSet, c: &[Vec<Rat>]) -> (Rat, Rat) {
 }
 
 /// A row at a plan: the row, its nominal value, the follower's influence on it.
-pub type Live<'r> = (&'r Row, Rat, Vec<Vec<Rat>>);
+pub type Live<'r> = (&'r Row, Rat, Influence);
+
+/// A row's influence, per step and follower input (shared between the paths).
+pub type Influence = std::rc::Rc<Vec<Vec<Rat>>>;
 
 /// The follower's influence and nominal value of each row at `plan`, for the rows the
 /// follower can push below zero from `U_F` (the others never bind).
 pub fn live<'r>(p: &Problem, maps: &AffineMaps, rows: &'r [Row], plan: &Sequence) -> Vec<Live<'r>> {
-    let zeros = vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon];
-    rows.iter()
-        .filter_map(|row| {
-            let f = influence(maps, &row.mu, row.t);
-            let nominal = row.mu.eval(&maps.state(row.t, plan, &zeros));
-            (&nominal + box_min(&p.follower_set, &f) < Rat::zero()).then_some((row, nominal, f))
-        })
-        .collect()
+    AtPlan::new(p, maps, plan).live(p, rows)
+}
+
+/// The rows of the follower's paths read at one plan: the play of `(uL, 0)` computed
+/// once, and each row's influence once (the admissibility rows repeat on every path;
+/// reading them per path and per step took 11 s of h100's robust step).
+pub struct AtPlan<'m> {
+    maps: &'m AffineMaps,
+    /// `x̄[0..=N]`, the play of `(uL, 0)`.
+    states: Vec<Vec<Rat>>,
+    /// Per row, its influence and the least value of it over `U_F`.
+    influence: HashMap<Row, (Influence, Rat)>,
+}
+
+impl<'m> AtPlan<'m> {
+    /// The play of `(plan, 0)`.
+    pub fn new(p: &Problem, maps: &'m AffineMaps, plan: &Sequence) -> AtPlan<'m> {
+        let zeros = vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon];
+        let states = crate::dynamics::simulate(p, plan, &zeros).unwrap_or_else(|_| {
+            (0..=p.horizon)
+                .map(|t| maps.state(t, plan, &zeros))
+                .collect()
+        });
+        AtPlan {
+            maps,
+            states,
+            influence: HashMap::new(),
+        }
+    }
+
+    /// [`live`], with the influences cached.
+    pub fn live<'r>(&mut self, p: &Problem, rows: &'r [Row]) -> Vec<Live<'r>> {
+        rows.iter()
+            .filter_map(|row| {
+                let maps = self.maps;
+                let (f, least) = self.influence.entry(row.clone()).or_insert_with(|| {
+                    let f = influence(maps, &row.mu, row.t);
+                    let least = box_min(&p.follower_set, &f);
+                    (std::rc::Rc::new(f), least)
+                });
+                let nominal = row.mu.eval(&self.states[row.t]);
+                (&nominal + &*least < Rat::zero()).then(|| (row, nominal, f.clone()))
+            })
+            .collect()
+    }
 }
 
 /// A Lagrangian bound on `cᵀuF` (the follower's part of an atom) over one path's
@@ -381,7 +421,10 @@ pub fn emptiness(
 /// The row duals of `min cᵀuF s.t. uF ∈ U_F, f_iᵀuF ≥ −n_i` from HiGHS, rounded to
 /// rationals and clamped at 0. Floating point only *chooses* the multipliers: the
 /// bound built from them ([`exact_bound`]) is exact and valid for any `λ ≥ 0`. `None`
-/// when HiGHS does not find the optimum (e.g. the path is empty here).
+/// when HiGHS does not find the optimum (e.g. the path is empty here). A fresh model
+/// per call: re-solving one model per path from its last basis was 5× faster at
+/// horizon 100, but its (degenerate) duals made the robust step at horizon 50 4× slower
+/// (DECISIONS).
 fn primal_duals(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>]) -> Option<Vec<Rat>> {
     let set = &p.follower_set;
     let m = p.follower_inputs.len();
