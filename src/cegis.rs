@@ -182,6 +182,7 @@ pub struct Cegis<'p> {
     repair: bool,
     robust_step: bool,
     tracking: bool,
+    budgets: Budgets,
     progress: Option<Progress<'p>>,
 }
 
@@ -219,6 +220,7 @@ impl<'p> Cegis<'p> {
             repair: false,
             robust_step: true,
             tracking: true,
+            budgets: Budgets::DEFAULT,
             progress: None,
         }
     }
@@ -317,7 +319,8 @@ impl<'p> Cegis<'p> {
 
     /// Runs one kind with the exact Z3 synthesis step.
     pub fn run(&mut self, kind: Kind) -> Outcome {
-        let backend = Synth::new(self.p, kind, self.rlimit);
+        let mut backend = Synth::new(self.p, kind, self.rlimit);
+        backend.budgets = self.budgets;
         self.drive(kind, backend).0
     }
 
@@ -359,7 +362,9 @@ impl<'p> Cegis<'p> {
             first_certified: None,
         };
         let mut cuts: Vec<Sequence> = Vec::new();
-        let mut tried_restricted = false;
+        // The robust step: not yet tried, or (out of its budget) waiting for a
+        // certified plan, with the seed it was tried at.
+        let mut restricted = RobustStep::Pending;
         let paths = (self.tracking && kind == Kind::Cooperative).then(|| robust::Paths::new(p));
         let maps = crate::dynamics::AffineMaps::new(p);
         let mut trackings: Vec<robust::Tracking> = Vec::new();
@@ -650,12 +655,29 @@ impl<'p> Cegis<'p> {
                     break;
                 }
             }
-            if self.robust_step && !tried_restricted && next.is_some() {
-                // Once, when the relaxation's first plan is not the answer: a
-                // restriction's plan (sufficient, not a bound), judged exactly.
-                tried_restricted = true;
+            // Once, when the relaxation's first plan is not the answer: a restriction's
+            // plan (sufficient, not a bound), judged exactly. Out of its budget, it is
+            // tried again with twice the budget on each later iteration that has a
+            // certified plan (anytime: a first certified plan before the costly
+            // improvement, and the iterations go on between the tries).
+            let attempt = match &restricted {
+                RobustStep::Pending if self.robust_step && next.is_some() => {
+                    Some(((plan.clone(), margin.clone()), 1))
+                }
+                RobustStep::Deferred(seed, scale) if out.best.is_some() => {
+                    Some((seed.clone(), 2 * scale))
+                }
+                _ => None,
+            };
+            if let Some((seed, scale)) = attempt {
                 let t = Instant::now();
-                if let Some(rp) = synth.restricted(&[(plan.clone(), margin.clone())], deadline) {
+                let result = synth.restricted(std::slice::from_ref(&seed), deadline, scale);
+                restricted = if matches!(result, Restricted::OutOfBudget) {
+                    RobustStep::Deferred(seed, scale)
+                } else {
+                    RobustStep::Done
+                };
+                if let Restricted::Plan(rp) = result {
                     if let Ok(r) = checker.check(&rp, &check_options(kind, deadline)) {
                         if r.verdict == wanted {
                             it.robust = r.worst_case.as_ref().map(|w| w.cost.clone());
@@ -790,13 +812,14 @@ pub(crate) trait Backend: Sized {
     /// The certificate's engine name.
     fn engine(&self) -> &'static str;
     /// A plan from a restriction of the problem (a sufficient condition, so never a
-    /// bound), tried once on the first iteration and judged by the exact checker.
+    /// bound), judged by the exact checker; within `scale` times the base budget.
     fn restricted(
         &mut self,
         _seeds: &[(Sequence, Rat)],
         _deadline: Option<Instant>,
-    ) -> Option<Sequence> {
-        None
+        _scale: u32,
+    ) -> Restricted {
+        Restricted::Nothing
     }
     /// Adds a counterexample that moves with the plan (a no-op where unsupported).
     fn add_tracking(&mut self, _tr: &robust::Tracking) {}
@@ -835,7 +858,9 @@ impl Backend for Synth<'_> {
         !self.combined
     }
     fn rebuilt(&self) -> Option<Self> {
-        Some(Synth::new(self.p, self.kind, self.rlimit))
+        let mut fresh = Synth::new(self.p, self.kind, self.rlimit);
+        fresh.budgets = self.budgets;
+        Some(fresh)
     }
     fn engine(&self) -> &'static str {
         "cegis"
@@ -844,8 +869,14 @@ impl Backend for Synth<'_> {
         &mut self,
         seeds: &[(Sequence, Rat)],
         deadline: Option<Instant>,
-    ) -> Option<Sequence> {
-        self.robust(seeds, deadline).map(|(plan, _)| plan)
+        scale: u32,
+    ) -> Restricted {
+        let budget = Some(self.robust_budget(scale));
+        match self.robust(seeds, deadline, budget) {
+            Ok(Some((plan, _))) => Restricted::Plan(plan),
+            Ok(None) => Restricted::Nothing,
+            Err(OutOfBudget) => Restricted::OutOfBudget,
+        }
     }
     fn add_tracking(&mut self, tr: &robust::Tracking) {
         Synth::add_tracking(self, tr)
@@ -904,6 +935,91 @@ fn proof(o: Option<bool>) -> Proof {
     }
 }
 
+/// Z3 resource budget (`rlimit`) of a margin step in construction order (bounds
+/// first); past it, [`Order::Untracked`] for the rest of the run. Z3's search follows
+/// the assertion order, and neither order wins everywhere: case 1 at horizon 100 gets
+/// no answer in 120 s in construction order (4·10⁹ units) and one in 4 s reversed
+/// (7.5·10⁶), while at horizon 50 construction order's first plan (7.4·10⁷ units,
+/// 3.8 s) seeds a better robust step (−0.753 against −0.633). Deterministic, like every
+/// budget here.
+const MARGIN_BUDGET: u32 = 150_000_000;
+
+/// The robust step's first budget, relative to the margin step before it (Z3 resource
+/// units), with a floor. Measured: case 1 needs 0.8× (2.3·10⁶ units), horizon 50 0.3×
+/// (2.5·10⁷); horizon 100 more than 25× (1.9·10⁸ in 220 s without an answer). Past
+/// it the step waits for a certified plan ([`RobustStep::Deferred`]).
+const ROBUST_BUDGET_FACTOR: u64 = 2;
+const ROBUST_BUDGET_FLOOR: u64 = 10_000_000;
+/// Most Lagrangian LPs (binding atoms × follower paths) the robust step's first try
+/// builds: case 1 needs 180, horizon 50 836, horizon 100 4,368 (about 40 s of LPs).
+const EXPANSION_BUDGET: usize = 2_000;
+
+/// The budgets of the margin step's first order and of the robust step's first try.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Budgets {
+    /// [`MARGIN_BUDGET`].
+    pub(crate) margin: u32,
+    /// [`EXPANSION_BUDGET`].
+    pub(crate) expansion: usize,
+}
+
+impl Budgets {
+    pub(crate) const DEFAULT: Budgets = Budgets {
+        margin: MARGIN_BUDGET,
+        expansion: EXPANSION_BUDGET,
+    };
+}
+
+/// The robust step's budget: Z3 resource units for its optimization, and its LPs.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RobustBudget {
+    rlimit: u32,
+    lps: usize,
+}
+
+/// The robust step's resource budget ran out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct OutOfBudget;
+
+/// What [`Backend::restricted`] gives.
+pub(crate) enum Restricted {
+    Plan(Sequence),
+    Nothing,
+    OutOfBudget,
+}
+
+/// Where the run is with the robust step.
+enum RobustStep {
+    Pending,
+    /// Out of its budget at this seed and scale: tried again, at twice the scale, on
+    /// each later iteration with a certified plan.
+    Deferred((Sequence, Rat), u32),
+    Done,
+}
+
+/// How the margin optimizer is built: construction order, within [`MARGIN_BUDGET`];
+/// past it, for the rest of the run, its construction facts reversed and without the
+/// moving counterexamples (a weaker relaxation, so its bound stays a bound). At horizon
+/// 100, with one moving counterexample, the reversed second margin step ran past 100 s
+/// or exhausted the budget, and took 2.4 s without it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Order {
+    Construction,
+    Untracked,
+}
+
+/// Z3's resource counter (`rlimit count`), shared by every solver of the context.
+fn rlimit_count(o: &Optimize) -> u64 {
+    match o.get_statistics().value("rlimit count") {
+        Some(z3::StatisticsValue::UInt(v)) => v.into(),
+        Some(z3::StatisticsValue::Double(v)) => v as u64,
+        None => 0,
+    }
+}
+
+/// The robust step's seeds and the multipliers expanded at them.
+type RobustCache = (Vec<(Sequence, Rat)>, std::rc::Rc<robust::Tightening>);
+
 /// The synthesis step's encoding, kept across iterations.
 pub(crate) struct Synth<'p> {
     p: &'p Problem,
@@ -915,6 +1031,8 @@ pub(crate) struct Synth<'p> {
     effort_facts: Vec<Bool>,
     /// Robust optimizations built (for unique witness names).
     robust_calls: usize,
+    /// The robust step's seeds and multipliers, kept for a retry past its budget.
+    robust_cache: Option<RobustCache>,
     /// Moving counterexamples added (for unique variable names).
     trackings: usize,
     /// The play of `(uL, 0)`: the robust step's atoms and the moving counterexamples'
@@ -931,6 +1049,16 @@ pub(crate) struct Synth<'p> {
     opt: Optimize,
     /// The margin alone (`max r`, effort facts left out), for the lexicographic fallback.
     margin_opt: Optimize,
+    /// What `margin_opt` holds, in assertion order (to rebuild it), each marked whether
+    /// it belongs to a moving counterexample.
+    margin_facts: Vec<(Bool, bool)>,
+    budgets: Budgets,
+    /// How many of `margin_facts` are construction facts.
+    core_facts: usize,
+    /// How `margin_opt` is built ([`MARGIN_BUDGET`]).
+    order: Order,
+    /// Z3 resources (`rlimit` units) of the last margin step that answered.
+    margin_usage: u64,
     objective: Lin,
     effort: Lin,
     /// Whether the combined objective is still tried (it is given up for good once it
@@ -1053,6 +1181,10 @@ impl<'p> Synth<'p> {
                 margin_opt.assert(f);
             }
         }
+        let margin_facts = facts[..core_facts]
+            .iter()
+            .map(|f| (f.clone(), false))
+            .collect();
         opt.minimize(&enc.term(&objective));
         margin_opt.maximize(&enc.term(&rlin));
         let effort_facts = facts[core_facts..].to_vec();
@@ -1061,6 +1193,7 @@ impl<'p> Synth<'p> {
             cap,
             effort_facts,
             robust_calls: 0,
+            robust_cache: None,
             trackings: 0,
             nominal,
             p,
@@ -1072,6 +1205,11 @@ impl<'p> Synth<'p> {
             facts,
             opt,
             margin_opt,
+            margin_facts,
+            core_facts,
+            budgets: Budgets::DEFAULT,
+            order: Order::Construction,
+            margin_usage: 0,
             objective,
             effort,
             combined: true,
@@ -1090,7 +1228,7 @@ impl<'p> Synth<'p> {
     /// a best response, the leader spec holds with margin r on its play". Cooperative
     /// only (elsewhere a no-op: the antagonistic relaxation needs fixed candidates).
     pub(crate) fn add_tracking(&mut self, tr: &robust::Tracking) {
-        if self.kind != Kind::Cooperative {
+        if self.kind != Kind::Cooperative || self.order == Order::Untracked {
             return;
         }
         let deltas: Vec<Lin> = tr
@@ -1124,6 +1262,7 @@ impl<'p> Synth<'p> {
         for f in &ties {
             self.opt.assert(f);
             self.margin_opt.assert(f);
+            self.margin_facts.push((f.clone(), true));
             self.facts.push(f.clone());
         }
         self.add_grid(grid, true);
@@ -1155,6 +1294,7 @@ impl<'p> Synth<'p> {
         for f in play.facts.iter().chain(std::iter::once(&fact)) {
             self.opt.assert(f);
             self.margin_opt.assert(f);
+            self.margin_facts.push((f.clone(), moving));
             self.facts.push(f.clone());
         }
     }
@@ -1186,10 +1326,17 @@ impl<'p> Synth<'p> {
         &mut self,
         seeds: &[(Sequence, Rat)],
         deadline: Option<Instant>,
-    ) -> Option<(Sequence, Rat)> {
+        budget: Option<RobustBudget>,
+    ) -> Result<Option<(Sequence, Rat)>, OutOfBudget> {
         let p = self.p;
         if self.kind == Kind::Antagonistic {
-            return None;
+            return Ok(None);
+        }
+        if let Some((at, rc)) = &self.robust_cache {
+            if at.as_slice() == seeds {
+                let rc = rc.clone();
+                return self.robust_solve(&rc, deadline, budget);
+            }
         }
         // The reach bounds, and (cooperative, finite-box U_F) Lagrangian bounds with
         // multipliers from the LP duals at the seeds (the relaxation's plans).
@@ -1199,57 +1346,104 @@ impl<'p> Synth<'p> {
         let mut atoms = Vec::new();
         robust::occurrences(p.leader.nnf.core(), 0, &mut atoms);
         let mut tight = robust::Tightening::new(paths.paths.len());
-        let expand = |tight: &mut robust::Tightening, plan: &Sequence, r: &Rat| {
+        // The atoms that can bind near margin `r` at `plan` (the others keep the reach
+        // bound), with their influences.
+        let binding = |plan: &Sequence, r: &Rat| {
             let zeros = vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon];
-            let mut open = Vec::new();
-            for (k, rows) in paths.paths.iter().enumerate() {
-                let live = robust::live(p, &maps, rows, plan);
-                match robust::emptiness(p, &maps, &live, plan) {
-                    Some(l) => tight.add_empty(k, l),
-                    None => open.push((k, live)),
-                }
-            }
+            let mut out = Vec::new();
             for (t, mu) in &atoms {
-                if deadline.is_some_and(|d| Instant::now() >= d) {
-                    return;
-                }
                 let c = robust::influence(&maps, mu, *t);
                 let (lo, hi) = robust::box_range(&p.follower_set, &c);
                 if lo == hi {
                     continue;
                 }
-                // atoms that cannot bind near this margin keep the reach bound
                 let v = mu.eval(&maps.state(*t, plan, &zeros));
                 let range = &hi - &lo;
                 if &v + &hi < r - &range || &v + &lo > r + &range {
                     continue;
                 }
+                out.push((*t, mu, c));
+            }
+            out
+        };
+        let expand = |tight: &mut robust::Tightening, plan: &Sequence, r: &Rat| {
+            let mut open = Vec::new();
+            let mut at = robust::AtPlan::new(p, &maps, plan);
+            for (k, rows) in paths.paths.iter().enumerate() {
+                let live = at.live(p, rows);
+                match robust::emptiness(p, &maps, &live, plan) {
+                    Some(l) => tight.add_empty(k, l),
+                    None => open.push((k, live)),
+                }
+            }
+            for (t, mu, c) in binding(plan, r) {
+                if deadline.is_some_and(|d| Instant::now() >= d) {
+                    return;
+                }
                 for (k, live) in &open {
                     if let Some(l) = robust::bound(p, live, &c) {
-                        tight.add_bound(mu, *t, *k, l);
+                        tight.add_bound(mu, t, *k, l);
                     }
                 }
             }
         };
+        if let (true, Some(budget)) = (lagrangian, &budget) {
+            // Within a budget, the expansion's size too: its LPs, one per binding atom
+            // and path ([`EXPANSION_BUDGET`]).
+            let lps: usize = seeds
+                .iter()
+                .map(|(s, r)| binding(s, r).len() * paths.paths.len())
+                .sum();
+            if lps > budget.lps {
+                return Err(OutOfBudget);
+            }
+        }
         if lagrangian {
             for (seed, r) in seeds {
                 expand(&mut tight, seed, r);
             }
         }
         if deadline.is_some_and(|d| Instant::now() >= d) {
-            return None;
+            return Ok(None);
         }
-        // One optimization, no budget but the deadline: refinement rounds (expanding at
-        // this step's plan, re-solving) gained nothing on case 1, h50 or the pursuit and
-        // cost their time (DECISIONS "Robust step", tried and not kept).
         let rc = std::rc::Rc::new(tight);
-        let (mut plan, r) = self.robust_step(&rc, None, deadline)?;
+        self.robust_cache = Some((seeds.to_vec(), rc.clone()));
+        self.robust_solve(&rc, deadline, budget)
+    }
+
+    /// The robust step's optimization and its effort polish. One optimization:
+    /// refinement rounds (expanding at this step's plan, re-solving) gained nothing on
+    /// case 1, h50 or the pursuit and cost their time (DECISIONS "Robust step", tried
+    /// and not kept).
+    fn robust_solve(
+        &mut self,
+        rc: &std::rc::Rc<robust::Tightening>,
+        deadline: Option<Instant>,
+        budget: Option<RobustBudget>,
+    ) -> Result<Option<(Sequence, Rat)>, OutOfBudget> {
+        let p = self.p;
+        let rlimit = budget.map(|b| b.rlimit);
+        let Some((mut plan, r)) = self.robust_step(rc, None, deadline, rlimit)? else {
+            return Ok(None);
+        };
         if !self.effort.terms.is_empty() && !p.cost.effort_weight.is_zero() {
-            if let Some((polished, _)) = self.robust_step(&rc, Some(&r), deadline) {
+            if let Ok(Some((polished, _))) = self.robust_step(rc, Some(&r), deadline, None) {
                 plan = polished;
             }
         }
-        Some((plan, r))
+        Ok(Some((plan, r)))
+    }
+
+    /// The robust step's budget at `scale`: [`ROBUST_BUDGET_FACTOR`] times the last
+    /// margin step's resources (at least [`ROBUST_BUDGET_FLOOR`]) and
+    /// [`EXPANSION_BUDGET`] LPs, each times `scale`.
+    fn robust_budget(&self, scale: u32) -> RobustBudget {
+        let rlimit =
+            (ROBUST_BUDGET_FACTOR * self.margin_usage).max(ROBUST_BUDGET_FLOOR) * u64::from(scale);
+        RobustBudget {
+            rlimit: rlimit.try_into().unwrap_or(u32::MAX),
+            lps: self.budgets.expansion.saturating_mul(scale as usize),
+        }
     }
 
     /// One robust optimization: `max r` (or, given `at_least`, the least effort at
@@ -1260,7 +1454,8 @@ impl<'p> Synth<'p> {
         tight: &std::rc::Rc<robust::Tightening>,
         at_least: Option<&Rat>,
         deadline: Option<Instant>,
-    ) -> Option<(Sequence, Rat)> {
+        budget: Option<u32>,
+    ) -> Result<Option<(Sequence, Rat)>, OutOfBudget> {
         let p = self.p;
         let nominal = self.nominal.clone();
         let rlin = Lin::var(self.r);
@@ -1290,7 +1485,7 @@ impl<'p> Synth<'p> {
             None => {
                 // The margin alone (the combined objective tends to exhaust its budget,
                 // as in the relaxation).
-                o.set_params(&Self::params(deadline, None));
+                o.set_params(&Self::params(deadline, budget));
                 for f in &facts {
                     o.assert(f);
                 }
@@ -1307,13 +1502,20 @@ impl<'p> Synth<'p> {
                 o.minimize(&self.enc.term(&self.effort));
             }
         }
-        if o.check(&[]) != SatResult::Sat {
-            return None;
+        let res = o.check(&[]);
+        if res == SatResult::Unknown && budget.is_some() && !expired(deadline) {
+            return Err(OutOfBudget);
         }
-        let m = o.get_model()?;
-        let plan = self.enc.values(&m, &self.ul).ok()?;
-        let r = self.enc.value(&m, self.r).ok()?;
-        Some((plan, r))
+        if res != SatResult::Sat {
+            return Ok(None);
+        }
+        let read = || {
+            let m = o.get_model()?;
+            let plan = self.enc.values(&m, &self.ul).ok()?;
+            let r = self.enc.value(&m, self.r).ok()?;
+            Some((plan, r))
+        };
+        Ok(read())
     }
 
     fn params(deadline: Option<Instant>, rlimit: Option<u32>) -> Params {
@@ -1332,10 +1534,30 @@ impl<'p> Synth<'p> {
     }
 
     /// `max r` over the relaxation: the model and `r`; `None` when infeasible.
-    fn margin_step(&self, deadline: Option<Instant>) -> Result<Option<(z3::Model, Rat)>, Step> {
+    fn margin_step(&mut self, deadline: Option<Instant>) -> Result<Option<(z3::Model, Rat)>, Step> {
+        let res = loop {
+            let budget = (self.order == Order::Construction).then_some(self.budgets.margin);
+            self.margin_opt.set_params(&Self::params(deadline, budget));
+            let before = rlimit_count(&self.margin_opt);
+            let res = self.margin_opt.check(&[]);
+            if res != SatResult::Unknown || self.order == Order::Untracked || expired(deadline) {
+                self.margin_usage = rlimit_count(&self.margin_opt).saturating_sub(before);
+                break res;
+            }
+            // The other way, for the rest of the run (see MARGIN_BUDGET).
+            self.order = Order::Untracked;
+            let o = Optimize::new();
+            let (core, added) = self.margin_facts.split_at(self.core_facts);
+            for (f, _) in core.iter().rev() {
+                o.assert(f);
+            }
+            for (f, _) in added.iter().filter(|(_, moving)| !moving) {
+                o.assert(f);
+            }
+            o.maximize(&self.enc.term(&Lin::var(self.r)));
+            self.margin_opt = o;
+        };
         let o = &self.margin_opt;
-        o.set_params(&Self::params(deadline, None));
-        let res = o.check(&[]);
         match res {
             SatResult::Unsat => Ok(None),
             SatResult::Unknown => Err(Step::Unknown(
@@ -1599,4 +1821,86 @@ fn tangent(enc: &Encoder, u: usize, s: usize, at: &Rat) -> Bool {
     e.add_scaled(&Lin::var(u), &(-Rat::from_integer(2.into()) * at));
     e.constant += at * at;
     enc.compare(&e, false)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use num_traits::Signed;
+
+    fn case1() -> Problem {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/problems/paper/double_integrator.toml"
+        );
+        Problem::from_toml(
+            "double_integrator.toml",
+            &std::fs::read_to_string(path).unwrap(),
+        )
+        .unwrap()
+    }
+
+    fn margin(step: Step) -> Rat {
+        match step {
+            Step::Plan { margin, .. } => margin,
+            _ => panic!("no plan"),
+        }
+    }
+
+    #[test]
+    fn a_margin_step_past_its_budget_goes_on_in_the_other_order() {
+        let p = case1();
+        let mut first = Synth::new(&p, Kind::Cooperative, 5_000_000);
+        let optimum = margin(first.solve(None));
+        assert_eq!(first.order, Order::Construction);
+        assert_eq!(optimum, Rat::new(607.into(), 1600.into()));
+        // one resource unit: construction order gives up at once, the other answers
+        let mut starved = Synth::new(&p, Kind::Cooperative, 5_000_000);
+        starved.budgets.margin = 1;
+        assert_eq!(margin(starved.solve(None)), optimum);
+        assert_eq!(starved.order, Order::Untracked);
+        assert!(starved.margin_usage > 0);
+        // and moving counterexamples are no longer added
+        let facts = starved.margin_facts.len();
+        let c = vec![vec![Rat::zero(); 2]; p.horizon];
+        let tr = robust::Tracking {
+            base: c,
+            rows: Vec::new(),
+            pivots: Vec::new(),
+        };
+        starved.add_tracking(&tr);
+        assert_eq!(starved.margin_facts.len(), facts);
+        first.add_tracking(&tr);
+        assert!(first.margin_facts.len() > facts);
+    }
+
+    #[test]
+    fn a_robust_step_past_its_budget_waits_for_a_certified_plan() {
+        let p = case1();
+        let run = |expansion: usize| {
+            let mut c = Cegis::new(&p).with_iter_limit(2);
+            c.budgets.expansion = expansion;
+            c.run(Kind::Cooperative)
+        };
+        let robust = |o: &Outcome| {
+            o.history
+                .iter()
+                .map(|i| i.robust.clone())
+                .collect::<Vec<_>>()
+        };
+        // case 1's expansion: 30 binding atoms × 6 paths = 180 LPs
+        let on_time = run(EXPANSION_BUDGET);
+        let deferred = run(100);
+        assert!(robust(&on_time)[0].is_some(), "{:?}", robust(&on_time));
+        assert_eq!(robust(&deferred)[0], None);
+        // iteration 1 certified a plan: iteration 2 tries again at twice the budget and
+        // finds the same robust plan (its effort polish may differ in the last digits)
+        let (late, first) = (
+            robust(&deferred)[1].clone().expect("tried again"),
+            robust(&on_time)[0].clone().unwrap(),
+        );
+        assert!((&late - &first).abs() < Rat::new(1.into(), 100_000.into()));
+        let never = run(10);
+        assert!(robust(&never).iter().all(Option::is_none));
+    }
 }
