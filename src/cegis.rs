@@ -860,6 +860,11 @@ impl Backend for Synth<'_> {
     fn rebuilt(&self) -> Option<Self> {
         let mut fresh = Synth::new(self.p, self.kind, self.rlimit);
         fresh.budgets = self.budgets;
+        if self.order == Order::Untracked {
+            // the way it was given up stays given up (`--no-incremental` measures the
+            // rebuild, not the budget)
+            fresh.untrack();
+        }
         Some(fresh)
     }
     fn engine(&self) -> &'static str {
@@ -1533,6 +1538,22 @@ impl<'p> Synth<'p> {
         prm
     }
 
+    /// Rebuilds the margin optimizer as [`Order::Untracked`]: construction facts reversed,
+    /// the moving counterexamples left out (and no more added).
+    fn untrack(&mut self) {
+        self.order = Order::Untracked;
+        let o = Optimize::new();
+        let (core, added) = self.margin_facts.split_at(self.core_facts);
+        for (f, _) in core.iter().rev() {
+            o.assert(f);
+        }
+        for (f, _) in added.iter().filter(|(_, moving)| !moving) {
+            o.assert(f);
+        }
+        o.maximize(&self.enc.term(&Lin::var(self.r)));
+        self.margin_opt = o;
+    }
+
     /// `max r` over the relaxation: the model and `r`; `None` when infeasible.
     fn margin_step(&mut self, deadline: Option<Instant>) -> Result<Option<(z3::Model, Rat)>, Step> {
         let res = loop {
@@ -1545,17 +1566,7 @@ impl<'p> Synth<'p> {
                 break res;
             }
             // The other way, for the rest of the run (see MARGIN_BUDGET).
-            self.order = Order::Untracked;
-            let o = Optimize::new();
-            let (core, added) = self.margin_facts.split_at(self.core_facts);
-            for (f, _) in core.iter().rev() {
-                o.assert(f);
-            }
-            for (f, _) in added.iter().filter(|(_, moving)| !moving) {
-                o.assert(f);
-            }
-            o.maximize(&self.enc.term(&Lin::var(self.r)));
-            self.margin_opt = o;
+            self.untrack();
         };
         let o = &self.margin_opt;
         match res {
@@ -1860,6 +1871,9 @@ mod tests {
         assert_eq!(margin(starved.solve(None)), optimum);
         assert_eq!(starved.order, Order::Untracked);
         assert!(starved.margin_usage > 0);
+        // a rebuild (`--no-incremental`) keeps the way it was given up
+        assert_eq!(Backend::rebuilt(&starved).unwrap().order, Order::Untracked);
+        assert_eq!(Backend::rebuilt(&first).unwrap().order, Order::Construction);
         // and moving counterexamples are no longer added
         let facts = starved.margin_facts.len();
         let c = vec![vec![Rat::zero(); 2]; p.horizon];
