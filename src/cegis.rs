@@ -263,7 +263,8 @@ impl<'p> Cegis<'p> {
         self.rlimit = r;
         self
     }
-    /// Run the robust step once, on the first iteration (default true): a restriction's
+    /// Run the robust step (default true): once, on the first iteration with a
+    /// counterexample, or later within growing budgets ([`RobustStep`]); a restriction's
     /// plan, robust against every best response by the follower's reach and the
     /// Lagrangian bounds of its paths ([`crate::robust`]), checked exactly.
     pub fn with_robust_step(mut self, on: bool) -> Self {
@@ -662,20 +663,21 @@ impl<'p> Cegis<'p> {
             // improvement, and the iterations go on between the tries).
             let attempt = match &restricted {
                 RobustStep::Pending if self.robust_step && next.is_some() => {
-                    Some(((plan.clone(), margin.clone()), 1))
+                    Some(((plan.clone(), margin.clone()), None))
                 }
-                RobustStep::Deferred(seed, scale) if out.best.is_some() => {
-                    Some((seed.clone(), 2 * scale))
+                RobustStep::Deferred(seed, last) if out.best.is_some() => {
+                    Some((seed.clone(), Some(*last)))
                 }
                 _ => None,
             };
-            if let Some((seed, scale)) = attempt {
+            if let Some((seed, last)) = attempt {
                 let t = Instant::now();
-                let result = synth.restricted(std::slice::from_ref(&seed), deadline, scale);
-                restricted = if matches!(result, Restricted::OutOfBudget) {
-                    RobustStep::Deferred(seed, scale)
-                } else {
-                    RobustStep::Done
+                let result = synth.restricted(std::slice::from_ref(&seed), deadline, last);
+                restricted = match result {
+                    Restricted::OutOfBudget(used) if used.doubled().is_some() => {
+                        RobustStep::Deferred(seed, used)
+                    }
+                    _ => RobustStep::Done,
                 };
                 if let Restricted::Plan(rp) = result {
                     if let Ok(r) = checker.check(&rp, &check_options(kind, deadline)) {
@@ -812,12 +814,13 @@ pub(crate) trait Backend: Sized {
     /// The certificate's engine name.
     fn engine(&self) -> &'static str;
     /// A plan from a restriction of the problem (a sufficient condition, so never a
-    /// bound), judged by the exact checker; within `scale` times the base budget.
+    /// bound), judged by the exact checker; within a budget: the engine's first one, or
+    /// twice the `last` one that ran out.
     fn restricted(
         &mut self,
         _seeds: &[(Sequence, Rat)],
         _deadline: Option<Instant>,
-        _scale: u32,
+        _last: Option<RobustBudget>,
     ) -> Restricted {
         Restricted::Nothing
     }
@@ -874,13 +877,19 @@ impl Backend for Synth<'_> {
         &mut self,
         seeds: &[(Sequence, Rat)],
         deadline: Option<Instant>,
-        scale: u32,
+        last: Option<RobustBudget>,
     ) -> Restricted {
-        let budget = Some(self.robust_budget(scale));
-        match self.robust(seeds, deadline, budget) {
+        let budget = match last {
+            None => self.robust_budget(),
+            Some(b) => match b.doubled() {
+                Some(b) => b,
+                None => return Restricted::Nothing,
+            },
+        };
+        match self.robust(seeds, deadline, Some(budget)) {
             Ok(Some((plan, _))) => Restricted::Plan(plan),
             Ok(None) => Restricted::Nothing,
-            Err(OutOfBudget) => Restricted::OutOfBudget,
+            Err(OutOfBudget) => Restricted::OutOfBudget(budget),
         }
     }
     fn add_tracking(&mut self, tr: &robust::Tracking) {
@@ -966,20 +975,37 @@ pub(crate) struct Budgets {
     pub(crate) margin: u32,
     /// [`EXPANSION_BUDGET`].
     pub(crate) expansion: usize,
+    /// [`ROBUST_BUDGET_FACTOR`].
+    pub(crate) robust_factor: u64,
+    /// [`ROBUST_BUDGET_FLOOR`].
+    pub(crate) robust_floor: u64,
 }
 
 impl Budgets {
     pub(crate) const DEFAULT: Budgets = Budgets {
         margin: MARGIN_BUDGET,
         expansion: EXPANSION_BUDGET,
+        robust_factor: ROBUST_BUDGET_FACTOR,
+        robust_floor: ROBUST_BUDGET_FLOOR,
     };
 }
 
 /// The robust step's budget: Z3 resource units for its optimization, and its LPs.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct RobustBudget {
     rlimit: u32,
     lps: usize,
+}
+
+impl RobustBudget {
+    /// Twice this budget; `None` once it cannot grow (a retry would repeat a try).
+    fn doubled(self) -> Option<RobustBudget> {
+        let next = RobustBudget {
+            rlimit: self.rlimit.saturating_mul(2),
+            lps: self.lps.saturating_mul(2),
+        };
+        (next != self).then_some(next)
+    }
 }
 
 /// The robust step's resource budget ran out.
@@ -990,15 +1016,16 @@ pub(crate) struct OutOfBudget;
 pub(crate) enum Restricted {
     Plan(Sequence),
     Nothing,
-    OutOfBudget,
+    /// Out of this budget.
+    OutOfBudget(RobustBudget),
 }
 
 /// Where the run is with the robust step.
 enum RobustStep {
     Pending,
-    /// Out of its budget at this seed and scale: tried again, at twice the scale, on
-    /// each later iteration with a certified plan.
-    Deferred((Sequence, Rat), u32),
+    /// Out of this budget at this seed: tried again, at twice the budget, on each later
+    /// iteration with a certified plan, until the budget cannot grow.
+    Deferred((Sequence, Rat), RobustBudget),
     Done,
 }
 
@@ -1013,12 +1040,26 @@ enum Order {
     Untracked,
 }
 
-/// Z3's resource counter (`rlimit count`), shared by every solver of the context.
+/// Z3's resource counter (`rlimit count`), shared by every solver of the context
+/// (read as 32 bits by the z3 crate: see [`units_between`]).
 fn rlimit_count(o: &Optimize) -> u64 {
     match o.get_statistics().value("rlimit count") {
         Some(z3::StatisticsValue::UInt(v)) => v.into(),
         Some(z3::StatisticsValue::Double(v)) => v as u64,
         None => 0,
+    }
+}
+
+/// The units spent between two readings of [`rlimit_count`]: the 32-bit reading wraps
+/// after 4.3·10⁹ units of the whole process (about two minutes of Z3 at h100), exact
+/// for any one check below that.
+fn units_between(before: u64, after: u64) -> u64 {
+    if after >= before {
+        after - before
+    } else if before <= u64::from(u32::MAX) {
+        after + (1u64 << 32) - before
+    } else {
+        0
     }
 }
 
@@ -1326,7 +1367,7 @@ impl<'p> Synth<'p> {
     /// ([`Margin::Robust`]), on the play of every follower sequence in `U_F`, with (for
     /// the cooperative kind) a witness that succeeds. One quantifier-free optimization;
     /// its plan is judged by the exact checker like any other. `None` for the
-    /// antagonistic kind, when infeasible, or when the budget runs out.
+    /// antagonistic kind or when infeasible; `Err` when the budget runs out.
     pub(crate) fn robust(
         &mut self,
         seeds: &[(Sequence, Rat)],
@@ -1439,15 +1480,18 @@ impl<'p> Synth<'p> {
         Ok(Some((plan, r)))
     }
 
-    /// The robust step's budget at `scale`: [`ROBUST_BUDGET_FACTOR`] times the last
-    /// margin step's resources (at least [`ROBUST_BUDGET_FLOOR`]) and
-    /// [`EXPANSION_BUDGET`] LPs, each times `scale`.
-    fn robust_budget(&self, scale: u32) -> RobustBudget {
-        let rlimit =
-            (ROBUST_BUDGET_FACTOR * self.margin_usage).max(ROBUST_BUDGET_FLOOR) * u64::from(scale);
+    /// The robust step's first budget: [`ROBUST_BUDGET_FACTOR`] times the last margin
+    /// step's resources (at least [`ROBUST_BUDGET_FLOOR`]; the floor alone when the
+    /// combined objective answered, since only the margin step is measured) and
+    /// [`EXPANSION_BUDGET`] LPs.
+    fn robust_budget(&self) -> RobustBudget {
+        let rlimit = self
+            .margin_usage
+            .saturating_mul(self.budgets.robust_factor)
+            .max(self.budgets.robust_floor);
         RobustBudget {
             rlimit: rlimit.try_into().unwrap_or(u32::MAX),
-            lps: self.budgets.expansion.saturating_mul(scale as usize),
+            lps: self.budgets.expansion,
         }
     }
 
@@ -1562,7 +1606,7 @@ impl<'p> Synth<'p> {
             let before = rlimit_count(&self.margin_opt);
             let res = self.margin_opt.check(&[]);
             if res != SatResult::Unknown || self.order == Order::Untracked || expired(deadline) {
-                self.margin_usage = rlimit_count(&self.margin_opt).saturating_sub(before);
+                self.margin_usage = units_between(before, rlimit_count(&self.margin_opt));
                 break res;
             }
             // The other way, for the rest of the run (see MARGIN_BUDGET).
@@ -1671,8 +1715,17 @@ impl<'p> Synth<'p> {
         let m = self.last_margin_model.as_ref()?;
         let polish = Optimize::new();
         polish.set_params(&Self::params(deadline, Some(self.rlimit)));
-        for f in &self.facts {
-            polish.assert(f);
+        // the facts the margin model satisfies: without the moving counterexamples once
+        // the margin optimizer left them out
+        if self.order == Order::Untracked {
+            let kept = self.margin_facts.iter().filter(|(_, moving)| !moving);
+            for f in kept.map(|(f, _)| f).chain(&self.effort_facts) {
+                polish.assert(f);
+            }
+        } else {
+            for f in &self.facts {
+                polish.assert(f);
+            }
         }
         for a in self.enc.atoms() {
             match m.eval(&a, true).and_then(|v| v.as_bool()) {
@@ -1858,6 +1911,14 @@ mod tests {
         }
     }
 
+    fn zero_tracking(p: &Problem) -> robust::Tracking {
+        robust::Tracking {
+            base: vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon],
+            rows: Vec::new(),
+            pivots: Vec::new(),
+        }
+    }
+
     #[test]
     fn a_margin_step_past_its_budget_goes_on_in_the_other_order() {
         let p = case1();
@@ -1873,19 +1934,57 @@ mod tests {
         assert!(starved.margin_usage > 0);
         // a rebuild (`--no-incremental`) keeps the way it was given up
         assert_eq!(Backend::rebuilt(&starved).unwrap().order, Order::Untracked);
-        assert_eq!(Backend::rebuilt(&first).unwrap().order, Order::Construction);
-        // and moving counterexamples are no longer added
-        let facts = starved.margin_facts.len();
-        let c = vec![vec![Rat::zero(); 2]; p.horizon];
-        let tr = robust::Tracking {
-            base: c,
-            rows: Vec::new(),
-            pivots: Vec::new(),
-        };
-        starved.add_tracking(&tr);
-        assert_eq!(starved.margin_facts.len(), facts);
+        // moving counterexamples: added before, not after
+        let tr = zero_tracking(&p);
+        let (n, held) = (
+            first.margin_facts.len(),
+            first.margin_opt.get_assertions().len(),
+        );
         first.add_tracking(&tr);
-        assert!(first.margin_facts.len() > facts);
+        assert!(first.margin_facts.len() > n);
+        assert!(first.margin_opt.get_assertions().len() > held);
+        let n = starved.margin_facts.len();
+        starved.add_tracking(&tr);
+        assert_eq!(starved.margin_facts.len(), n);
+        // and those added before the switch leave the rebuilt optimizer
+        first.untrack();
+        assert_eq!(first.margin_opt.get_assertions().len(), held);
+        assert_eq!(margin(first.solve(None)), optimum);
+    }
+
+    #[test]
+    fn units_between_readings_survive_the_32_bit_wrap() {
+        assert_eq!(units_between(10, 25), 15);
+        assert_eq!(units_between(u64::from(u32::MAX) - 4, 5), 10);
+    }
+
+    #[test]
+    fn a_robust_step_out_of_resources_keeps_its_multipliers_for_the_retry() {
+        let p = case1();
+        let mut s = Synth::new(&p, Kind::Cooperative, 5_000_000);
+        let Step::Plan { plan, margin, .. } = s.solve(None) else {
+            panic!("no plan")
+        };
+        let seeds = [(plan, margin)];
+        let starved = RobustBudget {
+            rlimit: 1,
+            lps: EXPANSION_BUDGET,
+        };
+        assert_eq!(s.robust(&seeds, None, Some(starved)), Err(OutOfBudget));
+        assert!(s.robust_cache.is_some(), "the expansion ran and is kept");
+        let (plan, r) = s
+            .robust(&seeds, None, None)
+            .unwrap()
+            .expect("a robust plan");
+        assert_eq!(r, Rat::new(47.into(), 128.into()));
+        assert!(dynamics::input_violation(&p.leader_set, &plan).is_none());
+        // doubling stops where the budget cannot grow
+        let top = RobustBudget {
+            rlimit: u32::MAX,
+            lps: usize::MAX,
+        };
+        assert_eq!(top.doubled(), None);
+        assert_eq!(starved.doubled().map(|b| b.rlimit), Some(2));
     }
 
     #[test]
@@ -1914,7 +2013,8 @@ mod tests {
             robust(&on_time)[0].clone().unwrap(),
         );
         assert!((&late - &first).abs() < Rat::new(1.into(), 100_000.into()));
-        let never = run(10);
-        assert!(robust(&never).iter().all(Option::is_none));
+        // a quarter of the LPs: the retry at twice the budget is still short
+        let short = run(45);
+        assert!(robust(&short).iter().all(Option::is_none));
     }
 }

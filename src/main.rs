@@ -135,8 +135,8 @@ enum Command {
         /// measurement: README "Incremental solving").
         #[arg(long)]
         no_incremental: bool,
-        /// Skip the robust step (a restriction's plan, tried once; README "How CEGIS
-        /// converges"), for measurement.
+        /// Skip the robust step (a restriction's plan, tried once, or again within growing
+        /// budgets; README "How CEGIS converges"), for measurement.
         #[arg(long)]
         no_robust_step: bool,
         /// Add counterexamples as fixed follower sequences only, not as sequences that
