@@ -237,46 +237,53 @@ pub fn run(o: &BenchOptions, mut progress: impl FnMut(&Row)) -> Result<Vec<Row>,
                 "cegis" => rat_of(&c["cost_bound"]),
                 _ => None,
             };
-            cells.push((
-                (engine.clone(), solution.clone()),
+            cells.push(Cell {
+                engine: engine.clone(),
+                solution: solution.clone(),
                 times,
                 first,
-                last.accepted,
-                c.clone(),
+                accepted: last.accepted,
+                cert: c.clone(),
                 bound,
-            ));
+            });
         }
-        for ((engine, solution), times, first, accepted, c, bound) in cells.clone() {
+        for cell in &cells {
             // the best bound proved by any engine for the same question
             let best: Option<Rat> = cells
                 .iter()
-                .filter(|x| x.0 .1 == solution)
-                .filter_map(|x| x.5.clone())
+                .filter(|x| x.solution == cell.solution)
+                .filter_map(|x| x.bound.clone())
                 .max();
+            let (c, times) = (&cell.cert, &cell.times);
             let cost = rat_of(&c["worst_case"]["cost"]);
             let row = Row {
                 problem: p.name.clone(),
                 path: f.display().to_string(),
                 horizon: p.horizon,
-                engine,
-                solution,
+                engine: cell.engine.clone(),
+                solution: cell.solution.clone(),
                 runs: times.len(),
                 median_s: times[times.len() / 2],
                 min_s: times[0],
                 max_s: times[times.len() - 1],
-                first_certified_s: first,
+                first_certified_s: cell.first,
                 verdict: c["verdict"].as_str().unwrap_or("?").to_string(),
                 iterations: c["stats"]["iterations"].as_u64().unwrap_or(0),
                 cost: cost.as_ref().map(format_rational),
                 margin: c["worst_case"]["leader_robustness"]
                     .as_str()
                     .map(str::to_string),
-                proven_bound: bound.as_ref().map(format_rational),
+                proven_bound: cell.bound.as_ref().map(format_rational),
                 gap: cost
                     .as_ref()
                     .zip(best.as_ref())
                     .map(|(c, b)| format_rational(&(c - b))),
-                exact_check: if accepted { "accepted" } else { "rejected" }.into(),
+                exact_check: if cell.accepted {
+                    "accepted"
+                } else {
+                    "rejected"
+                }
+                .into(),
                 disagreements: c["milp"]["disagreements"]
                     .as_array()
                     .map(|a| a.len() as u64),
@@ -287,6 +294,22 @@ pub fn run(o: &BenchOptions, mut progress: impl FnMut(&Row)) -> Result<Vec<Row>,
     }
     std::fs::remove_dir_all(&dir).ok();
     Ok(rows)
+}
+
+/// One engine × solution of one problem, before the rows compare their bounds.
+struct Cell {
+    engine: String,
+    solution: String,
+    /// Wall times of the runs, sorted.
+    times: Vec<f64>,
+    /// Median time to the first certified plan, over the runs that had one.
+    first: Option<f64>,
+    /// Whether `verify` accepted the last run's certificate.
+    accepted: bool,
+    /// The last run's certificate.
+    cert: serde_json::Value,
+    /// The bound the engine proved, on the cost.
+    bound: Option<Rat>,
 }
 
 fn tempfile_dir() -> Result<PathBuf, String> {
