@@ -674,9 +674,8 @@ impl<'p> Cegis<'p> {
                 let t = Instant::now();
                 let result = synth.restricted(std::slice::from_ref(&seed), deadline, last);
                 restricted = match result {
-                    Restricted::OutOfBudget(used) if used.doubled().is_some() => {
-                        RobustStep::Deferred(seed, used)
-                    }
+                    // (past the largest budget the retry gives Nothing: done)
+                    Restricted::OutOfBudget(used) => RobustStep::Deferred(seed, used),
                     _ => RobustStep::Done,
                 };
                 if let Restricted::Plan(rp) = result {
@@ -1890,19 +1889,8 @@ fn tangent(enc: &Encoder, u: usize, s: usize, at: &Rat) -> Bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::problem::tests::case1;
     use num_traits::Signed;
-
-    fn case1() -> Problem {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/problems/paper/double_integrator.toml"
-        );
-        Problem::from_toml(
-            "double_integrator.toml",
-            &std::fs::read_to_string(path).unwrap(),
-        )
-        .unwrap()
-    }
 
     fn margin(step: Step) -> Rat {
         match step {

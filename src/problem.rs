@@ -1170,12 +1170,13 @@ impl Problem {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::rational::rat;
     use crate::stl::nnf;
 
-    fn case1() -> Problem {
+    /// The paper's case 1 (`problems/paper/double_integrator.toml`), for unit tests.
+    pub(crate) fn case1() -> Problem {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/problems/paper/double_integrator.toml"
