@@ -697,7 +697,7 @@ impl<'p> Cegis<'p> {
                 }
             }
             if let Some((c, broke)) = next {
-                if let Some(paths) = &paths {
+                if let Some(paths) = paths.as_ref().filter(|_| synth.tracks()) {
                     if let Some(tr) = robust::tracking(p, &maps, paths, &plan, &c) {
                         synth.add_tracking(&tr);
                         trackings.push(tr);
@@ -825,6 +825,11 @@ pub(crate) trait Backend: Sized {
     }
     /// Adds a counterexample that moves with the plan (a no-op where unsupported).
     fn add_tracking(&mut self, _tr: &robust::Tracking) {}
+    /// Whether [`Backend::add_tracking`] adds anything now (else the loop does not
+    /// compute the moving counterexample).
+    fn tracks(&self) -> bool {
+        false
+    }
     /// How close value and bound must be to stop refining (given the loop's own).
     fn tolerance(&self, loop_tolerance: &Rat) -> Rat {
         loop_tolerance.clone()
@@ -893,6 +898,9 @@ impl Backend for Synth<'_> {
     }
     fn add_tracking(&mut self, tr: &robust::Tracking) {
         Synth::add_tracking(self, tr)
+    }
+    fn tracks(&self) -> bool {
+        self.kind == Kind::Cooperative && self.order != Order::Untracked
     }
 }
 
@@ -1391,10 +1399,9 @@ impl<'p> Synth<'p> {
         let mut atoms = Vec::new();
         robust::occurrences(p.leader.nnf.core(), 0, &mut atoms);
         let mut tight = robust::Tightening::new(paths.paths.len());
-        // The atoms that can bind near margin `r` at `plan` (the others keep the reach
+        // The atoms that can bind near margin `r` at a plan (the others keep the reach
         // bound), with their influences.
-        let binding = |plan: &Sequence, r: &Rat| {
-            let zeros = vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon];
+        let binding = |at: &robust::AtPlan, r: &Rat| {
             let mut out = Vec::new();
             for (t, mu) in &atoms {
                 let c = robust::influence(&maps, mu, *t);
@@ -1402,7 +1409,7 @@ impl<'p> Synth<'p> {
                 if lo == hi {
                     continue;
                 }
-                let v = mu.eval(&maps.state(*t, plan, &zeros));
+                let v = mu.eval(at.state(*t));
                 let range = &hi - &lo;
                 if &v + &hi < r - &range || &v + &lo > r + &range {
                     continue;
@@ -1411,41 +1418,50 @@ impl<'p> Synth<'p> {
             }
             out
         };
-        let expand = |tight: &mut robust::Tightening, plan: &Sequence, r: &Rat| {
-            let mut open = Vec::new();
-            let mut at = robust::AtPlan::new(p, &maps, plan);
-            for (k, rows) in paths.paths.iter().enumerate() {
-                let live = at.live(p, rows);
-                match robust::emptiness(p, &maps, &live, plan) {
-                    Some(l) => tight.add_empty(k, l),
-                    None => open.push((k, live)),
-                }
-            }
-            for (t, mu, c) in binding(plan, r) {
-                if deadline.is_some_and(|d| Instant::now() >= d) {
-                    return;
-                }
-                for (k, live) in &open {
-                    if let Some(l) = robust::bound(p, live, &c) {
-                        tight.add_bound(mu, t, *k, l);
+        let expand =
+            |tight: &mut robust::Tightening,
+             plan: &Sequence,
+             mut at: robust::AtPlan,
+             binding: Vec<(usize, &crate::stl::Affine, Vec<Vec<Rat>>)>| {
+                let mut open = Vec::new();
+                for (k, rows) in paths.paths.iter().enumerate() {
+                    let live = at.live(p, rows);
+                    match robust::emptiness(p, &maps, &live, plan) {
+                        Some(l) => tight.add_empty(k, l),
+                        None => open.push((k, live)),
                     }
                 }
-            }
-        };
-        if let (true, Some(budget)) = (lagrangian, &budget) {
-            // Within a budget, the expansion's size too: its LPs, one per binding atom
-            // and path ([`EXPANSION_BUDGET`]).
-            let lps: usize = seeds
-                .iter()
-                .map(|(s, r)| binding(s, r).len() * paths.paths.len())
-                .sum();
-            if lps > budget.lps {
-                return Err(OutOfBudget);
-            }
-        }
+                for (t, mu, c) in binding {
+                    if deadline.is_some_and(|d| Instant::now() >= d) {
+                        return;
+                    }
+                    for (k, live) in &open {
+                        if let Some(l) = robust::bound(p, live, &c) {
+                            tight.add_bound(mu, t, *k, l);
+                        }
+                    }
+                }
+            };
         if lagrangian {
-            for (seed, r) in seeds {
-                expand(&mut tight, seed, r);
+            let points: Vec<_> = seeds
+                .iter()
+                .map(|(seed, r)| {
+                    let at = robust::AtPlan::new(p, &maps, seed);
+                    let b = binding(&at, r);
+                    (seed, at, b)
+                })
+                .collect();
+            if let Some(budget) = &budget {
+                // Within a budget, the expansion's size too: its LPs, one per binding
+                // atom and path ([`EXPANSION_BUDGET`]).
+                let lps: usize =
+                    points.iter().map(|(_, _, b)| b.len()).sum::<usize>() * paths.paths.len();
+                if lps > budget.lps {
+                    return Err(OutOfBudget);
+                }
+            }
+            for (seed, at, b) in points {
+                expand(&mut tight, seed, at, b);
             }
         }
         if deadline.is_some_and(|d| Instant::now() >= d) {

@@ -372,6 +372,11 @@ impl<'m> AtPlan<'m> {
         }
     }
 
+    /// `x̄[t]`, the state of the play of `(uL, 0)` at `t`.
+    pub fn state(&self, t: usize) -> &[Rat] {
+        &self.states[t]
+    }
+
     /// [`live`], with the influences cached.
     pub fn live<'r>(&mut self, p: &Problem, rows: &'r [Row]) -> Vec<Live<'r>> {
         rows.iter()
