@@ -141,6 +141,9 @@ pub struct Encoder<'p> {
     plays: usize,
     /// Every (in)equality built so far, for [`Encoder::atoms`].
     atoms: std::cell::RefCell<Vec<Bool>>,
+    /// Each (in)equality built so far with its linear expression and strictness, for
+    /// [`Encoder::linear_rows`].
+    linear: std::cell::RefCell<HashMap<Bool, (Lin, bool)>>,
     /// `min_{v∈U_F} cᵀv` per coefficient vector `c` (`None`: unbounded below).
     reach: std::cell::RefCell<HashMap<Vec<Rat>, Option<Rat>>>,
 }
@@ -162,6 +165,7 @@ impl<'p> Encoder<'p> {
             states: StateEncoding::Affine,
             plays: 0,
             atoms: std::cell::RefCell::new(Vec::new()),
+            linear: std::cell::RefCell::new(HashMap::new()),
             reach: std::cell::RefCell::new(HashMap::new()),
         }
     }
@@ -336,7 +340,22 @@ impl<'p> Encoder<'p> {
         let l = self.term(&lhs);
         let b = if strict { l.gt(&rhs) } else { l.ge(&rhs) };
         self.atoms.borrow_mut().push(b.clone());
+        self.linear
+            .borrow_mut()
+            .insert(b.clone(), (e.clone(), strict));
         b
+    }
+
+    /// The comparisons `e ≥ 0` / `e > 0` (the flag) that `lits` are, as this encoder
+    /// built them ([`Encoder::compare`]); `None` if any literal is something else.
+    pub fn linear_rows(&self, lits: &[Bool]) -> Option<Vec<(Lin, bool)>> {
+        let linear = self.linear.borrow();
+        lits.iter().map(|b| linear.get(b).cloned()).collect()
+    }
+
+    /// How many variables the encoder has made (indices `0..n`).
+    pub fn var_count(&self) -> usize {
+        self.vars.len()
     }
 
     /// Every linear (in)equality the encoder has built. Fixing each to its truth value
@@ -621,6 +640,146 @@ pub fn set_min(set: &LinearSet, c: &[Rat]) -> Option<Rat> {
     numeral(&lower.to_string())
 }
 
+/// How much a formula holds by in a model: `None` when it is false there; the least
+/// gap of its comparisons otherwise (min over a conjunction, max over a disjunction;
+/// `+∞` for `true`, 0 for a literal that is not a comparison).
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Slack {
+    False,
+    Finite(Rat),
+    Infinite,
+}
+
+impl Slack {
+    fn rank(&self) -> (u8, Option<&Rat>) {
+        match self {
+            Slack::False => (0, None),
+            Slack::Finite(r) => (1, Some(r)),
+            Slack::Infinite => (2, None),
+        }
+    }
+    fn better(&self, other: &Slack) -> bool {
+        self.rank() > other.rank()
+    }
+}
+
+/// Literals of `f` that hold in the model `m` and whose conjunction implies `f`: every
+/// conjunct kept, one disjunct per disjunction (the one that holds by the most in `m`,
+/// the first of equals), any other sub-formula kept whole as a literal. With `f` built
+/// from linear comparisons by ∧ and ∨, the literals are linear comparisons: the
+/// polyhedron they cut out contains `m`'s point and lies inside `f`'s set, so an LP
+/// over it moves `m` without leaving `f` (the robust step's local search). Empty when
+/// `f` is false in `m` — then nothing implies it through `m`.
+pub fn implicant(f: &Bool, m: &Model) -> Vec<Bool> {
+    use z3::ast::{Ast, Dynamic};
+    use z3::DeclKind;
+    fn holds(m: &Model, d: &Dynamic) -> bool {
+        d.as_bool()
+            .and_then(|b| m.eval(&b, true))
+            .and_then(|b| b.as_bool())
+            .unwrap_or(false)
+    }
+    fn value(m: &Model, d: &Dynamic) -> Option<Rat> {
+        let r = d.as_real()?;
+        numeral(&m.eval(&r, true)?.to_string())
+    }
+    fn slack(m: &Model, d: &Dynamic, memo: &mut HashMap<Dynamic, Slack>) -> Slack {
+        if let Some(s) = memo.get(d) {
+            return s.clone();
+        }
+        let kind = d.safe_decl().map(|f| f.kind()).ok();
+        let kids = d.children();
+        let s = match kind {
+            Some(DeclKind::True) => Slack::Infinite,
+            Some(DeclKind::False) => Slack::False,
+            Some(DeclKind::And) => {
+                let mut out = Slack::Infinite;
+                for k in &kids {
+                    let sk = slack(m, k, memo);
+                    if out.better(&sk) {
+                        out = sk;
+                    }
+                    if out == Slack::False {
+                        break;
+                    }
+                }
+                out
+            }
+            Some(DeclKind::Or) => {
+                let mut out = Slack::False;
+                for k in &kids {
+                    let sk = slack(m, k, memo);
+                    if sk.better(&out) {
+                        out = sk;
+                    }
+                }
+                out
+            }
+            _ if !holds(m, d) => Slack::False,
+            Some(k @ (DeclKind::Ge | DeclKind::Gt | DeclKind::Le | DeclKind::Lt))
+                if kids.len() == 2 =>
+            {
+                match (value(m, &kids[0]), value(m, &kids[1])) {
+                    (Some(a), Some(b)) => Slack::Finite(match k {
+                        DeclKind::Ge | DeclKind::Gt => a - b,
+                        _ => b - a,
+                    }),
+                    _ => Slack::Finite(Rat::zero()),
+                }
+            }
+            _ => Slack::Finite(Rat::zero()),
+        };
+        memo.insert(d.clone(), s.clone());
+        s
+    }
+    fn walk(
+        m: &Model,
+        d: &Dynamic,
+        memo: &mut HashMap<Dynamic, Slack>,
+        seen: &mut std::collections::HashSet<Dynamic>,
+        out: &mut Vec<Bool>,
+    ) {
+        if !seen.insert(d.clone()) {
+            return;
+        }
+        match d.safe_decl().map(|f| f.kind()).ok() {
+            Some(DeclKind::True) => {}
+            Some(DeclKind::And) => {
+                for k in d.children() {
+                    walk(m, &k, memo, seen, out);
+                }
+            }
+            Some(DeclKind::Or) => {
+                let mut best: Option<(Slack, Dynamic)> = None;
+                for k in d.children() {
+                    let sk = slack(m, &k, memo);
+                    if best.as_ref().is_none_or(|(b, _)| sk.better(b)) {
+                        best = Some((sk, k));
+                    }
+                }
+                if let Some((s, k)) = best {
+                    if s != Slack::False {
+                        walk(m, &k, memo, seen, out);
+                    }
+                }
+            }
+            _ => {
+                if let Some(b) = d.as_bool() {
+                    out.push(b);
+                }
+            }
+        }
+    }
+    let mut memo = HashMap::new();
+    let root = Dynamic::from_ast(f);
+    if slack(m, &root, &mut memo) == Slack::False {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    walk(m, &root, &mut memo, &mut Default::default(), &mut out);
+    out
+}
+
 /// `⋀ bs` (true when empty).
 pub fn conjunction(mut bs: Vec<Bool>) -> Bool {
     match bs.len() {
@@ -696,6 +855,42 @@ mod tests {
     use super::*;
     use crate::rational::{int, parse_rational, rat};
     use z3::{SatResult, Solver};
+
+    #[test]
+    fn an_implicant_keeps_conjuncts_and_the_roomiest_disjunct() {
+        let p = crate::problem::tests::case1();
+        let mut enc = Encoder::new(&p);
+        let (x, y) = (enc.fresh("x".into()), enc.fresh("y".into()));
+        let at_least = |v: usize, k: i64| {
+            let mut e = Lin::var(v);
+            e.constant -= int(k);
+            e
+        };
+        let (x1, x5, y0) = (
+            enc.compare(&at_least(x, 1), false),
+            enc.compare(&at_least(x, 5), true),
+            enc.compare(&at_least(y, 0), false),
+        );
+        let f = conjunction(vec![disjunction(vec![x5.clone(), x1.clone()]), y0.clone()]);
+        let model = |xv: i64, yv: i64| {
+            let s = Solver::new();
+            s.assert(enc.var_term(x).eq(Real::from_big_rational(&int(xv))));
+            s.assert(enc.var_term(y).eq(Real::from_big_rational(&int(yv))));
+            assert_eq!(s.check(), SatResult::Sat);
+            s.get_model().unwrap()
+        };
+        // x = 6: x ≥ 1 holds by 5, x > 5 by 1 — the roomier one, and every conjunct
+        let lits = implicant(&f, &model(6, 1));
+        assert_eq!(lits, vec![x1.clone(), y0.clone()]);
+        // x = 3: only x ≥ 1 holds
+        assert_eq!(implicant(&f, &model(3, 0)), vec![x1.clone(), y0.clone()]);
+        // false in the model: nothing implies it through the model
+        assert!(implicant(&f, &model(0, 1)).is_empty());
+        // the literals are the encoder's comparisons, read back as rows
+        let rows = enc.linear_rows(&lits).unwrap();
+        assert_eq!(rows, vec![(at_least(x, 1), false), (at_least(y, 0), false)]);
+        assert_eq!(enc.linear_rows(&[f]), None);
+    }
 
     #[test]
     fn set_minimum_box_constraints_and_unbounded() {

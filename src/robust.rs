@@ -300,6 +300,39 @@ pub fn occurrences(f: &Core, t: usize, out: &mut Vec<(usize, Affine)>) {
     }
 }
 
+/// The atom occurrences of `f` at `t` that decide its robustness on `trace`: every
+/// conjunct, and of each disjunction (`∨`, `F`) only the disjunct of the largest
+/// robustness there (the first of equals); `U` and `R` whole, as [`occurrences`] does.
+/// A subset of [`occurrences`]: where it is too many to bound them all, the robust step's
+/// first try bounds these (DECISIONS "The robust step's local search").
+pub fn skeleton(f: &Core, trace: &[Vec<Rat>], t: usize, out: &mut Vec<(usize, Affine)>) {
+    fn best<'f>(trace: &[Vec<Rat>], options: Vec<(&'f Core, usize)>) -> Option<(&'f Core, usize)> {
+        options
+            .into_iter()
+            .map(|(g, u)| (crate::stl::robustness(g, trace, u).ok(), g, u))
+            .reduce(|a, b| if b.0 > a.0 { b } else { a })
+            .map(|(_, g, u)| (g, u))
+    }
+    match f {
+        Core::True | Core::False => {}
+        Core::Atom { .. } | Core::Not(_) | Core::Until(..) | Core::Release(..) => {
+            occurrences(f, t, out)
+        }
+        Core::And(gs) => gs.iter().for_each(|g| skeleton(g, trace, t, out)),
+        Core::Always(iv, g) => (t + iv.a..=t + iv.b).for_each(|u| skeleton(g, trace, u, out)),
+        Core::Or(gs) => {
+            if let Some((g, u)) = best(trace, gs.iter().map(|g| (g, t)).collect()) {
+                skeleton(g, trace, u, out)
+            }
+        }
+        Core::Eventually(iv, g) => {
+            if let Some((g, u)) = best(trace, (t + iv.a..=t + iv.b).map(|u| (&**g, u)).collect()) {
+                skeleton(g, trace, u, out)
+            }
+        }
+    }
+}
+
 /// Whether the Lagrangian bounds support `U_F`: a box with finite ends and no extra
 /// constraints (the inner minimum is then separable in closed form).
 pub fn supported(set: &LinearSet) -> bool {
@@ -375,6 +408,11 @@ impl<'m> AtPlan<'m> {
     /// `x̄[t]`, the state of the play of `(uL, 0)` at `t`.
     pub fn state(&self, t: usize) -> &[Rat] {
         &self.states[t]
+    }
+
+    /// `x̄[0..=N]`.
+    pub fn states(&self) -> &[Vec<Rat>] {
+        &self.states
     }
 
     /// [`live`], with the influences cached.
@@ -755,6 +793,37 @@ mod tests {
         let text = std::fs::read_to_string(path).unwrap();
         let text = crate::bench::at_horizon(&text, n).unwrap();
         Problem::from_toml("pursuit_di.toml", &text).unwrap()
+    }
+
+    #[test]
+    fn the_skeleton_keeps_conjuncts_and_the_best_time_of_an_eventually() {
+        // F[0,2] (x ≥ 1) ∧ G[0,1] (x ≤ 5) on x = 0, 3, 2, 4 (one state coordinate)
+        let atom = |c: i64, k: i64| Core::Atom {
+            mu: Affine {
+                coefs: vec![rat(c, 1)],
+                constant: rat(k, 1),
+            },
+            strict: false,
+        };
+        let iv = |a, b| crate::stl::Interval { a, b };
+        let f = Core::And(vec![
+            Core::Eventually(iv(0, 2), Box::new(atom(1, -1))),
+            Core::Always(iv(0, 1), Box::new(atom(-1, 5))),
+        ]);
+        let trace: Vec<Vec<Rat>> = [0, 3, 2, 4].iter().map(|&v| vec![rat(v, 1)]).collect();
+        let mut out = Vec::new();
+        skeleton(&f, &trace, 0, &mut out);
+        let times: Vec<(usize, i64)> = out
+            .iter()
+            .map(|(t, mu)| (*t, if mu.coefs[0] > Rat::zero() { 1 } else { -1 }))
+            .collect();
+        // F: only t = 1 (x − 1 = 2 is the largest); G: both its times
+        assert_eq!(times, vec![(1, 1), (0, -1), (1, -1)]);
+        // a subset of every occurrence
+        let mut all = Vec::new();
+        occurrences(&f, 0, &mut all);
+        assert!(out.iter().all(|o| all.contains(o)));
+        assert_eq!(all.len(), 5);
     }
 
     fn constant_plan(p: &Problem, v: Rat) -> Sequence {
