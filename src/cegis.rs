@@ -181,6 +181,7 @@ pub struct Cegis<'p> {
     rlimit: u32,
     repair: bool,
     robust_step: bool,
+    local_search: bool,
     tracking: bool,
     budgets: Budgets,
     progress: Option<Progress<'p>>,
@@ -219,6 +220,7 @@ impl<'p> Cegis<'p> {
             rlimit: 5_000_000,
             repair: false,
             robust_step: true,
+            local_search: true,
             tracking: true,
             budgets: Budgets::DEFAULT,
             progress: None,
@@ -269,6 +271,13 @@ impl<'p> Cegis<'p> {
     /// Lagrangian bounds of its paths ([`crate::robust`]), checked exactly.
     pub fn with_robust_step(mut self, on: bool) -> Self {
         self.robust_step = on;
+        self
+    }
+    /// Start the robust step with its local search (default true): a first robust plan
+    /// from LPs over implicants ([`Synth::robust_local`]), checked at once, with the
+    /// full optimization deferred to the next iteration that has a certified plan.
+    pub fn with_local_search(mut self, on: bool) -> Self {
+        self.local_search = on;
         self
     }
     /// Generalize each cooperative counterexample to a follower sequence that moves
@@ -662,27 +671,62 @@ impl<'p> Cegis<'p> {
             // certified plan (anytime: a first certified plan before the costly
             // improvement, and the iterations go on between the tries).
             let attempt = match &restricted {
-                RobustStep::Pending if self.robust_step && next.is_some() => {
-                    Some(((plan.clone(), margin.clone()), None))
-                }
-                RobustStep::Deferred(seed, last) if out.best.is_some() => {
-                    Some((seed.clone(), Some(*last)))
+                RobustStep::Pending if self.robust_step && next.is_some() => Some((
+                    (plan.clone(), margin.clone()),
+                    Attempt::First {
+                        local: self.local_search,
+                    },
+                )),
+                RobustStep::Deferred(seed, next) if out.best.is_some() => {
+                    Some((seed.clone(), Attempt::Full(*next)))
                 }
                 _ => None,
             };
-            if let Some((seed, last)) = attempt {
+            if let Some((seed, attempt)) = attempt {
                 let t = Instant::now();
-                let result = synth.restricted(std::slice::from_ref(&seed), deadline, last);
-                restricted = match result {
-                    // (past the largest budget the retry gives Nothing: done)
-                    Restricted::OutOfBudget(used) => RobustStep::Deferred(seed, used),
-                    _ => RobustStep::Done,
-                };
-                if let Restricted::Plan(rp) = result {
-                    if let Ok(r) = checker.check(&rp, &check_options(kind, deadline)) {
-                        if r.verdict == wanted {
-                            it.robust = r.worst_case.as_ref().map(|w| w.cost.clone());
-                            keep_if_better(&mut out, r, index, start);
+                let mut attempt = Some(attempt);
+                while let Some(a) = attempt.take() {
+                    let result = synth.restricted(std::slice::from_ref(&seed), deadline, a);
+                    restricted = match &result {
+                        // twice the budget next time, until it cannot grow
+                        Restricted::OutOfBudget(used) => match used.doubled() {
+                            Some(next) => RobustStep::Deferred(seed.clone(), next),
+                            None => RobustStep::Done,
+                        },
+                        _ => RobustStep::Done,
+                    };
+                    if let Restricted::Plan(rp, then) = result {
+                        let opts = check_options(kind, deadline);
+                        let checked = if then == Then::Done {
+                            checker.check(&rp, &opts)
+                        } else {
+                            // the local search's plan, checked in a context of its own
+                            // like the search (Synth::isolated): the loop's context, and
+                            // so the full optimization after it, stay as they were
+                            z3::with_z3_config(&z3::Config::new(), || {
+                                Checker::new(p).check(&rp, &opts)
+                            })
+                        };
+                        if let Ok(r) = checked {
+                            if r.verdict == wanted {
+                                if let Some(w) = &r.worst_case {
+                                    if it.robust.as_ref().is_none_or(|b| &w.cost < b) {
+                                        it.robust = Some(w.cost.clone());
+                                    }
+                                }
+                                keep_if_better(&mut out, r, index, start);
+                            }
+                        }
+                        // the local search's plan is kept (and counted) before the full
+                        // optimization runs
+                        match then {
+                            Then::Done => {}
+                            Then::Full(b) => attempt = Some(Attempt::Full(b)),
+                            Then::Later(used) => {
+                                if let Some(next) = used.doubled() {
+                                    restricted = RobustStep::Deferred(seed.clone(), next);
+                                }
+                            }
                         }
                     }
                 }
@@ -813,13 +857,13 @@ pub(crate) trait Backend: Sized {
     /// The certificate's engine name.
     fn engine(&self) -> &'static str;
     /// A plan from a restriction of the problem (a sufficient condition, so never a
-    /// bound), judged by the exact checker; within a budget: the engine's first one, or
-    /// twice the `last` one that ran out.
+    /// bound), judged by the exact checker: the first try ([`Attempt`]), or the full
+    /// optimization within a given budget.
     fn restricted(
         &mut self,
         _seeds: &[(Sequence, Rat)],
         _deadline: Option<Instant>,
-        _last: Option<RobustBudget>,
+        _attempt: Attempt,
     ) -> Restricted {
         Restricted::Nothing
     }
@@ -881,17 +925,39 @@ impl Backend for Synth<'_> {
         &mut self,
         seeds: &[(Sequence, Rat)],
         deadline: Option<Instant>,
-        last: Option<RobustBudget>,
+        attempt: Attempt,
     ) -> Restricted {
-        let budget = match last {
-            None => self.robust_budget(),
-            Some(b) => match b.doubled() {
-                Some(b) => b,
-                None => return Restricted::Nothing,
-            },
+        let (budget, local) = match attempt {
+            Attempt::First { local } => (self.robust_budget(), local),
+            Attempt::Full(b) => (b, false),
         };
+        if local {
+            // past the LP budget, the skeleton's atoms only, and the full step later
+            let (rc, then) = match self.expanded(seeds, deadline, Some(budget), false) {
+                Err(OutOfBudget) => (
+                    self.expanded(seeds, deadline, Some(budget), true),
+                    Then::Later(budget),
+                ),
+                full => (full, Then::Full(budget)),
+            };
+            match rc {
+                Ok(None) => return Restricted::Nothing,
+                Ok(Some(rc)) => {
+                    let seed = &seeds[0].0;
+                    if let Some((plan, _)) = self.isolated(&rc, |s, rc| {
+                        s.robust_local(rc, seed, deadline, budget.rlimit)
+                    }) {
+                        return Restricted::Plan(plan, then);
+                    }
+                }
+                Err(OutOfBudget) => {}
+            }
+            if let Then::Later(b) = then {
+                return Restricted::OutOfBudget(b);
+            }
+        }
         match self.robust(seeds, deadline, Some(budget)) {
-            Ok(Some((plan, _))) => Restricted::Plan(plan),
+            Ok(Some((plan, _))) => Restricted::Plan(plan, Then::Done),
             Ok(None) => Restricted::Nothing,
             Err(OutOfBudget) => Restricted::OutOfBudget(budget),
         }
@@ -902,6 +968,42 @@ impl Backend for Synth<'_> {
     fn tracks(&self) -> bool {
         self.kind == Kind::Cooperative && self.order != Order::Untracked
     }
+}
+
+/// `max x_objective` subject to `e ≥ LOCAL_SLACK` for every row (`e > 0` rows alike),
+/// over variables `0..n` (free), by HiGHS: the values, `None` unless optimal. Floating
+/// point only proposes here: the plan read from it is judged by the exact checker.
+fn lp_max(
+    rows: &[(Lin, bool)],
+    n: usize,
+    objective: usize,
+    deadline: Option<Instant>,
+) -> Option<Vec<f64>> {
+    let f = crate::rational::to_f64;
+    let mut pb = highs::RowProblem::default();
+    let cols: Vec<highs::Col> = (0..n)
+        .map(|v| {
+            let cost = if v == objective { 1.0 } else { 0.0 };
+            pb.add_column(cost, f64::NEG_INFINITY..=f64::INFINITY)
+        })
+        .collect();
+    for (e, _) in rows {
+        let coefs: Vec<(highs::Col, f64)> = e.terms.iter().map(|(v, c)| (cols[*v], f(c))).collect();
+        pb.add_row((LOCAL_SLACK - f(&e.constant))..=f64::INFINITY, &coefs);
+    }
+    let mut model = highs::Model::try_new(pb).ok()?;
+    model.make_quiet();
+    model.set_sense(highs::Sense::Maximise);
+    model.try_set_option("threads", 1).ok()?;
+    if let Some(d) = deadline {
+        let left = d.saturating_duration_since(Instant::now()).as_secs_f64();
+        model.try_set_option("time_limit", left.max(1e-3)).ok()?;
+    }
+    let solved = model.try_solve().ok()?;
+    if solved.status() != highs::HighsModelStatus::Optimal {
+        return None;
+    }
+    Some(solved.get_solution().columns().to_vec())
 }
 
 /// When the best certified plan so far meets `bound` within the engine's tolerance:
@@ -974,6 +1076,11 @@ const ROBUST_BUDGET_FLOOR: u64 = 10_000_000;
 /// Most Lagrangian LPs (binding atoms × follower paths) the robust step's first try
 /// builds: case 1 needs 180, horizon 50 836, horizon 100 4,368 (about 40 s of LPs).
 const EXPANSION_BUDGET: usize = 2_000;
+/// The robust step's local search ([`Synth::robust_local`]): its LP's rows hold with
+/// this slack (so its floating-point answer, rounded to the 2^-`LOCAL_GRID` grid, stays
+/// inside them: at h100 a row sums about 10³ inputs' coefficients).
+const LOCAL_SLACK: f64 = 1e-6;
+const LOCAL_GRID: u32 = 36;
 
 /// The budgets of the margin step's first order and of the robust step's first try.
 #[derive(Debug, Clone, Copy)]
@@ -1019,9 +1126,37 @@ impl RobustBudget {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct OutOfBudget;
 
+/// What is left of the robust step after a plan ([`Restricted::Plan`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Then {
+    /// Nothing.
+    Done,
+    /// The full optimization within this budget, right after the plan is checked and
+    /// kept (the plan was the local search's).
+    Full(RobustBudget),
+    /// The full expansion ran out of this budget (the local search's plan was made on
+    /// the skeleton's bounds): as [`Restricted::OutOfBudget`].
+    Later(RobustBudget),
+}
+
+/// Which try of the robust step [`Backend::restricted`] makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Attempt {
+    /// The first: the expansion within the first budget, then (with `local`) the local
+    /// search ([`Synth::robust_local`]) and, after its plan is checked, the full
+    /// optimization within the same budget; without `local`, or when it finds nothing,
+    /// the full optimization at once. With `local`, an expansion past the LP budget is
+    /// made for the leader spec's skeleton at the seed only ([`robust::skeleton`]), for
+    /// the local search, and the full step waits as after running out of its budget.
+    First { local: bool },
+    /// The full optimization within this budget (the expansion is cached).
+    Full(RobustBudget),
+}
+
 /// What [`Backend::restricted`] gives.
 pub(crate) enum Restricted {
-    Plan(Sequence),
+    /// A plan, and what is left of the step.
+    Plan(Sequence, Then),
     Nothing,
     /// Out of this budget.
     OutOfBudget(RobustBudget),
@@ -1030,8 +1165,9 @@ pub(crate) enum Restricted {
 /// Where the run is with the robust step.
 enum RobustStep {
     Pending,
-    /// Out of this budget at this seed: tried again, at twice the budget, on each later
-    /// iteration with a certified plan, until the budget cannot grow.
+    /// The full optimization at this seed, within this budget (twice the one that ran
+    /// out), on the next iteration with a certified plan; doubled again each time, until
+    /// the budget cannot grow.
     Deferred((Sequence, Rat), RobustBudget),
     Done,
 }
@@ -1381,14 +1517,56 @@ impl<'p> Synth<'p> {
         deadline: Option<Instant>,
         budget: Option<RobustBudget>,
     ) -> Result<Option<(Sequence, Rat)>, OutOfBudget> {
+        match self.expanded(seeds, deadline, budget, false)? {
+            Some(rc) => self.robust_solve(&rc, deadline, budget),
+            None => Ok(None),
+        }
+    }
+
+    /// Runs `f` on a fresh encoding of the problem in a fresh Z3 context: the robust
+    /// step's local search. Z3's search depends on everything its context holds: with
+    /// the local search's terms in the loop's context, the full optimization after it
+    /// took from 14 s to past 45 s at h50. Isolated, the local search leaves the loop's
+    /// context as it was, and depends on the problem, the bounds and the seed alone.
+    fn isolated<R: Send + Sync>(
+        &self,
+        tight: &robust::Tightening,
+        f: impl FnOnce(&mut Synth<'_>, &std::rc::Rc<robust::Tightening>) -> R + Send + Sync,
+    ) -> R {
+        let (p, kind, rlimit, budgets, usage) = (
+            self.p,
+            self.kind,
+            self.rlimit,
+            self.budgets,
+            self.margin_usage,
+        );
+        z3::with_z3_config(&z3::Config::new(), move || {
+            let mut s = Synth::new(p, kind, rlimit);
+            s.budgets = budgets;
+            s.margin_usage = usage;
+            let rc = std::rc::Rc::new(tight.clone());
+            f(&mut s, &rc)
+        })
+    }
+
+    /// The robust step's bounds at the seeds (cached for a retry at the same seeds):
+    /// `None` for the antagonistic kind or past the deadline. With `skeleton`, only for
+    /// the binding atoms of the leader spec's skeleton at each seed ([`robust::skeleton`];
+    /// not cached).
+    fn expanded(
+        &mut self,
+        seeds: &[(Sequence, Rat)],
+        deadline: Option<Instant>,
+        budget: Option<RobustBudget>,
+        skeleton: bool,
+    ) -> Result<Option<std::rc::Rc<robust::Tightening>>, OutOfBudget> {
         let p = self.p;
         if self.kind == Kind::Antagonistic {
             return Ok(None);
         }
-        if let Some((at, rc)) = &self.robust_cache {
+        if let Some((at, rc)) = self.robust_cache.as_ref().filter(|_| !skeleton) {
             if at.as_slice() == seeds {
-                let rc = rc.clone();
-                return self.robust_solve(&rc, deadline, budget);
+                return Ok(Some(rc.clone()));
             }
         }
         // The reach bounds, and (cooperative, finite-box U_F) Lagrangian bounds with
@@ -1447,7 +1625,12 @@ impl<'p> Synth<'p> {
                 .iter()
                 .map(|(seed, r)| {
                     let at = robust::AtPlan::new(p, &maps, seed);
-                    let b = binding(&at, r);
+                    let mut b = binding(&at, r);
+                    if skeleton {
+                        let mut keep = Vec::new();
+                        robust::skeleton(p.leader.nnf.core(), at.states(), 0, &mut keep);
+                        b.retain(|(t, mu, _)| keep.iter().any(|(u, m)| u == t && &m == mu));
+                    }
                     (seed, at, b)
                 })
                 .collect();
@@ -1468,8 +1651,10 @@ impl<'p> Synth<'p> {
             return Ok(None);
         }
         let rc = std::rc::Rc::new(tight);
-        self.robust_cache = Some((seeds.to_vec(), rc.clone()));
-        self.robust_solve(&rc, deadline, budget)
+        if !skeleton {
+            self.robust_cache = Some((seeds.to_vec(), rc.clone()));
+        }
+        Ok(Some(rc))
     }
 
     /// The robust step's optimization and its effort polish. One optimization:
@@ -1510,6 +1695,118 @@ impl<'p> Synth<'p> {
         }
     }
 
+    /// The robust restriction's facts: `uL ∈ U_L`, the fallback play, the cap, the leader
+    /// spec on the nominal play with every atom robust at margin `r` (and, with `strict`,
+    /// at margin 0 with the atoms' own strictness: implied when `r > 0`), and for the
+    /// cooperative kind a fresh witness that succeeds.
+    fn robust_facts(
+        &mut self,
+        tight: &std::rc::Rc<robust::Tightening>,
+        strict: bool,
+        witness: &str,
+    ) -> Vec<Bool> {
+        let p = self.p;
+        let nominal = self.nominal.clone();
+        let rlin = Lin::var(self.r);
+        let mut facts = self.common.clone();
+        facts.extend(self.cap.iter().cloned());
+        facts.extend(nominal.facts.iter().cloned());
+        let t = Some(tight.clone());
+        if strict {
+            facts.push(self.enc.formula(
+                &nominal,
+                &p.leader.nnf,
+                0,
+                &Margin::Robust(None, t.clone()),
+            ));
+        }
+        facts.push(
+            self.enc
+                .formula(&nominal, &p.leader.nnf, 0, &Margin::Robust(Some(rlin), t)),
+        );
+        if self.kind == Kind::Cooperative {
+            let w = self.enc.fresh_follower(witness);
+            let play = self.enc.play(self.ul.clone(), w.clone());
+            facts.extend(play.facts.iter().cloned());
+            facts.push(self.enc.inputs_in(&p.follower_set, &w));
+            facts.push(self.enc.admissible(&play));
+            facts.push(self.enc.formula(&play, &p.follower.nnf, 0, &Margin::None));
+        }
+        facts
+    }
+
+    /// The robust restriction by local search from a seed plan, without a disjunction
+    /// for Z3 to search: the seed's best margin (its plan fixed, Z3), an implicant of the
+    /// restriction at that model ([`crate::encode::implicant`]: every conjunct, one
+    /// disjunct per disjunction, the one with the most slack), and one LP over it,
+    /// `max r` ([`lp_max`], HiGHS). Any point of the implicant's polyhedron satisfies the
+    /// restriction; the LP's floating-point optimum, with every row held at a slack and
+    /// rounded to a fine grid, is only a proposal: the loop judges the plan exactly.
+    /// Z3's own `max r` over the same implicant took 2 s at h50 and ran out of its budget
+    /// (37 s) at h100; more rounds (re-choosing the disjuncts at the LP's optimum) gained
+    /// nothing on case 1 or h50. No effort polish: the full optimization that follows
+    /// ([`Attempt::First`]) polishes its own plan. `None` when the seed gives no model,
+    /// some literal is not a linear comparison, the LP has no optimum, or the margin is
+    /// not positive (the margin-0 facts with the atoms' own strictness are left out:
+    /// `r > 0` implies them).
+    fn robust_local(
+        &mut self,
+        tight: &std::rc::Rc<robust::Tightening>,
+        seed: &Sequence,
+        deadline: Option<Instant>,
+        rlimit: u32,
+    ) -> Option<(Sequence, Rat)> {
+        let facts = self.robust_facts(tight, false, "lw");
+        let f = conjunction(facts.clone());
+        let o = Optimize::new();
+        o.set_params(&Self::params(deadline, Some(rlimit)));
+        for x in &facts {
+            o.assert(x);
+        }
+        for (row, vals) in self.ul.iter().zip(seed) {
+            for (i, v) in row.iter().zip(vals) {
+                if let Input::Var(x) = i {
+                    // x = v, as x − v ≥ 0 and v − x ≥ 0
+                    let mut e = Lin::var(*x);
+                    e.constant -= v;
+                    o.assert(self.enc.compare(&e, false));
+                    let mut neg = Lin::constant(v.clone());
+                    neg.add_scaled(&Lin::var(*x), &-Rat::one());
+                    o.assert(self.enc.compare(&neg, false));
+                }
+            }
+        }
+        o.maximize(&self.enc.term(&Lin::var(self.r)));
+        if o.check(&[]) != SatResult::Sat {
+            return None;
+        }
+        let model = o.get_model()?;
+        let lits = crate::encode::implicant(&f, &model);
+        let rows = self.enc.linear_rows(&lits)?;
+        let values = lp_max(&rows, self.enc.var_count(), self.r, deadline)?;
+        let grid = Rat::from_integer(num_bigint::BigInt::from(1u64 << LOCAL_GRID));
+        let read = |v: usize| {
+            let x = crate::rational::rational_from_f64(
+                (values[v] * 2f64.powi(LOCAL_GRID as i32)).round(),
+            )?;
+            Some(x / &grid)
+        };
+        let plan: Option<Sequence> = self
+            .ul
+            .iter()
+            .map(|row| {
+                row.iter()
+                    .map(|i| match i {
+                        Input::Known(k) => Some(k.clone()),
+                        Input::Var(v) => read(*v),
+                    })
+                    .collect()
+            })
+            .collect();
+        let r = read(self.r)?;
+        plan.filter(|_| r > Rat::zero()).map(|plan| (plan, r))
+    }
+
     /// One robust optimization: `max r` (or, given `at_least`, the least effort at
     /// margin ≥ `at_least`) subject to the leader spec on the nominal play with every
     /// atom robust ([`Margin::Robust`]) and, for the cooperative kind, a witness.
@@ -1520,30 +1817,8 @@ impl<'p> Synth<'p> {
         deadline: Option<Instant>,
         budget: Option<u32>,
     ) -> Result<Option<(Sequence, Rat)>, OutOfBudget> {
-        let p = self.p;
-        let nominal = self.nominal.clone();
-        let rlin = Lin::var(self.r);
-        let mut facts = self.common.clone();
-        facts.extend(self.cap.iter().cloned());
-        facts.extend(nominal.facts.iter().cloned());
-        let t = Some(tight.clone());
-        facts.push(
-            self.enc
-                .formula(&nominal, &p.leader.nnf, 0, &Margin::Robust(None, t.clone())),
-        );
-        facts.push(
-            self.enc
-                .formula(&nominal, &p.leader.nnf, 0, &Margin::Robust(Some(rlin), t)),
-        );
-        if self.kind == Kind::Cooperative {
-            self.robust_calls += 1;
-            let w = self.enc.fresh_follower(&format!("rw{}", self.robust_calls));
-            let play = self.enc.play(self.ul.clone(), w.clone());
-            facts.extend(play.facts.iter().cloned());
-            facts.push(self.enc.inputs_in(&p.follower_set, &w));
-            facts.push(self.enc.admissible(&play));
-            facts.push(self.enc.formula(&play, &p.follower.nnf, 0, &Margin::None));
-        }
+        self.robust_calls += 1;
+        let facts = self.robust_facts(tight, true, &format!("rw{}", self.robust_calls));
         let o = Optimize::new();
         match at_least {
             None => {
@@ -1995,7 +2270,7 @@ mod tests {
     fn a_robust_step_past_its_budget_waits_for_a_certified_plan() {
         let p = case1();
         let run = |expansion: usize| {
-            let mut c = Cegis::new(&p).with_iter_limit(2);
+            let mut c = Cegis::new(&p).with_iter_limit(2).with_local_search(false);
             c.budgets.expansion = expansion;
             c.run(Kind::Cooperative)
         };
@@ -2020,5 +2295,74 @@ mod tests {
         // a quarter of the LPs: the retry at twice the budget is still short
         let short = run(45);
         assert!(robust(&short).iter().all(Option::is_none));
+    }
+
+    #[test]
+    fn the_local_search_plan_is_inside_the_restriction() {
+        let p = case1();
+        let mut s = Synth::new(&p, Kind::Cooperative, 5_000_000);
+        let Step::Plan { plan, margin, .. } = s.solve(None) else {
+            panic!("no plan")
+        };
+        let seeds = [(plan, margin)];
+        let rc = s
+            .expanded(&seeds, None, None, false)
+            .unwrap()
+            .expect("bounds");
+        let (plan, r) = s
+            .isolated(&rc, |w, rc| w.robust_local(rc, &seeds[0].0, None, u32::MAX))
+            .expect("a local plan");
+        // the LP's margin, and the exact worst case of its plan at least that (its rows
+        // held at a slack): measured 0.3584 against the full optimization's 47/128
+        assert!(r > Rat::new(35.into(), 100.into()) && r < Rat::new(47.into(), 128.into()));
+        let c = Checker::new(&p)
+            .check(&plan, &CheckOptions::default())
+            .unwrap();
+        assert_eq!(c.verdict, Verdict::Cooperative, "{}", c.reason);
+        assert!(c.worst_case.unwrap().leader_robustness >= r);
+    }
+
+    #[test]
+    fn a_local_search_runs_on_the_skeleton_past_the_lp_budget() {
+        let p = case1();
+        let run = |local: bool| {
+            let mut c = Cegis::new(&p).with_iter_limit(2).with_local_search(local);
+            // case 1's full expansion is 180 LPs; its skeleton's, fewer
+            c.budgets.expansion = 100;
+            c.run(Kind::Cooperative)
+        };
+        let robust = |o: &Outcome| {
+            o.history
+                .iter()
+                .map(|i| i.robust.clone())
+                .collect::<Vec<_>>()
+        };
+        let (with, without) = (run(true), run(false));
+        assert_eq!(robust(&without)[0], None);
+        // a plan at once from the skeleton's bounds, then the full step at twice the
+        // budget on iteration 2, as without the local search
+        let first = robust(&with)[0].clone().expect("the local search's plan");
+        let late = robust(&with)[1].clone().expect("the full step, deferred");
+        assert!(late < first, "{late} vs {first}");
+        let alone = robust(&without)[1].clone().unwrap();
+        assert!((&late - &alone).abs() < Rat::new(1.into(), 100_000.into()));
+    }
+
+    #[test]
+    fn lp_max_holds_its_rows_at_the_slack() {
+        // max x subject to 2 − x ≥ 0 and x − y ≥ 0, y free: x = 2 − slack
+        let row = |terms: &[(usize, i64)], k: i64| {
+            let mut e = Lin::constant(Rat::from_integer(k.into()));
+            for &(v, c) in terms {
+                e.add_scaled(&Lin::var(v), &Rat::from_integer(c.into()));
+            }
+            (e, false)
+        };
+        let rows = [row(&[(0, -1)], 2), row(&[(0, 1), (1, -1)], 0)];
+        let v = lp_max(&rows, 2, 0, None).expect("optimal");
+        assert!((v[0] - (2.0 - LOCAL_SLACK)).abs() < 1e-9, "{v:?}");
+        assert!(v[0] - v[1] >= LOCAL_SLACK - 1e-12);
+        // unbounded: no optimum
+        assert!(lp_max(&rows[1..], 2, 0, None).is_none());
     }
 }

@@ -139,6 +139,10 @@ enum Command {
         /// budgets; README "How CEGIS converges"), for measurement.
         #[arg(long)]
         no_robust_step: bool,
+        /// Start the robust step with its full optimization instead of its local search
+        /// (README "How CEGIS converges"), for measurement.
+        #[arg(long)]
+        no_local_search: bool,
         /// Add counterexamples as fixed follower sequences only, not as sequences that
         /// move with the plan (README "How CEGIS converges"), for measurement.
         #[arg(long)]
@@ -530,6 +534,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             quiet,
             no_incremental,
             no_robust_step,
+            no_local_search,
             no_tracking,
             big_m,
             epsilon,
@@ -559,6 +564,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 .with_iter_limit(max_iters)
                 .with_incremental(!no_incremental)
                 .with_robust_step(!no_robust_step)
+                .with_local_search(!no_local_search)
                 .with_tracking(!no_tracking)
                 .with_repair(repair)
                 .with_progress(move |kind, it| {
