@@ -2270,9 +2270,11 @@ mod tests {
     fn a_robust_step_past_its_budget_waits_for_a_certified_plan() {
         let p = case1();
         let run = |expansion: usize| {
-            let mut c = Cegis::new(&p).with_iter_limit(2).with_local_search(false);
-            c.budgets.expansion = expansion;
-            c.run(Kind::Cooperative)
+            z3::with_z3_config(&z3::Config::new(), || {
+                let mut c = Cegis::new(&p).with_iter_limit(2).with_local_search(false);
+                c.budgets.expansion = expansion;
+                c.run(Kind::Cooperative)
+            })
         };
         let robust = |o: &Outcome| {
             o.history
@@ -2325,11 +2327,15 @@ mod tests {
     #[test]
     fn a_local_search_runs_on_the_skeleton_past_the_lp_budget() {
         let p = case1();
+        // each run in a Z3 context of its own (a run's search depends on what its context
+        // held before it)
         let run = |local: bool| {
-            let mut c = Cegis::new(&p).with_iter_limit(2).with_local_search(local);
-            // case 1's full expansion is 180 LPs; its skeleton's, fewer
-            c.budgets.expansion = 100;
-            c.run(Kind::Cooperative)
+            z3::with_z3_config(&z3::Config::new(), || {
+                let mut c = Cegis::new(&p).with_iter_limit(2).with_local_search(local);
+                // case 1's full expansion is 180 LPs; its skeleton's, fewer
+                c.budgets.expansion = 100;
+                c.run(Kind::Cooperative)
+            })
         };
         let robust = |o: &Outcome| {
             o.history

@@ -143,7 +143,7 @@ pub struct Encoder<'p> {
     atoms: std::cell::RefCell<Vec<Bool>>,
     /// Each (in)equality built so far with its linear expression and strictness, for
     /// [`Encoder::linear_rows`].
-    linear: std::cell::RefCell<HashMap<Bool, (Lin, bool)>>,
+    linear: std::cell::RefCell<AstMap<Bool, (Lin, bool)>>,
     /// `min_{v∈U_F} cᵀv` per coefficient vector `c` (`None`: unbounded below).
     reach: std::cell::RefCell<HashMap<Vec<Rat>, Option<Rat>>>,
 }
@@ -165,7 +165,7 @@ impl<'p> Encoder<'p> {
             states: StateEncoding::Affine,
             plays: 0,
             atoms: std::cell::RefCell::new(Vec::new()),
-            linear: std::cell::RefCell::new(HashMap::new()),
+            linear: std::cell::RefCell::new(AstMap::default()),
             reach: std::cell::RefCell::new(HashMap::new()),
         }
     }
@@ -640,6 +640,53 @@ pub fn set_min(set: &LinearSet, c: &[Rat]) -> Option<Rat> {
     numeral(&lower.to_string())
 }
 
+/// A map keyed by Z3 terms that holds them in a `Vec`, so they are released in a fixed
+/// order: Z3 reuses the ids of released terms, and its search follows term ids, so a
+/// `HashMap<Bool, _>` (released in a random order per process) made the margin steps
+/// after it differ from run to run. The index is a `HashMap` of plain numbers (Z3's hash
+/// of the term through a fixed-key hasher).
+pub struct AstMap<K, V> {
+    entries: Vec<(K, V)>,
+    index: HashMap<u64, Vec<usize>>,
+}
+
+impl<K, V> Default for AstMap<K, V> {
+    fn default() -> Self {
+        AstMap {
+            entries: Vec::new(),
+            index: HashMap::new(),
+        }
+    }
+}
+
+impl<K: z3::ast::Ast + std::hash::Hash + PartialEq, V> AstMap<K, V> {
+    fn key(k: &K) -> u64 {
+        use std::hash::Hasher;
+        // `DefaultHasher::new()`: the same keys in every process
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        k.hash(&mut h);
+        h.finish()
+    }
+    /// The value of `k`.
+    pub fn get(&self, k: &K) -> Option<&V> {
+        self.index
+            .get(&Self::key(k))?
+            .iter()
+            .map(|&i| &self.entries[i])
+            .find(|(e, _)| e == k)
+            .map(|(_, v)| v)
+    }
+    /// Sets the value of `k` (keeps the first one).
+    pub fn insert(&mut self, k: K, v: V) {
+        if self.get(&k).is_some() {
+            return;
+        }
+        let i = self.entries.len();
+        self.index.entry(Self::key(&k)).or_default().push(i);
+        self.entries.push((k, v));
+    }
+}
+
 /// How much a formula holds by in a model: `None` when it is false there; the least
 /// gap of its comparisons otherwise (min over a conjunction, max over a disjunction;
 /// `+∞` for `true`, 0 for a literal that is not a comparison).
@@ -683,7 +730,7 @@ pub fn implicant(f: &Bool, m: &Model) -> Vec<Bool> {
         let r = d.as_real()?;
         numeral(&m.eval(&r, true)?.to_string())
     }
-    fn slack(m: &Model, d: &Dynamic, memo: &mut HashMap<Dynamic, Slack>) -> Slack {
+    fn slack(m: &Model, d: &Dynamic, memo: &mut AstMap<Dynamic, Slack>) -> Slack {
         if let Some(s) = memo.get(d) {
             return s.clone();
         }
@@ -735,13 +782,14 @@ pub fn implicant(f: &Bool, m: &Model) -> Vec<Bool> {
     fn walk(
         m: &Model,
         d: &Dynamic,
-        memo: &mut HashMap<Dynamic, Slack>,
-        seen: &mut std::collections::HashSet<Dynamic>,
+        memo: &mut AstMap<Dynamic, Slack>,
+        seen: &mut AstMap<Dynamic, ()>,
         out: &mut Vec<Bool>,
     ) {
-        if !seen.insert(d.clone()) {
+        if seen.get(d).is_some() {
             return;
         }
+        seen.insert(d.clone(), ());
         match d.safe_decl().map(|f| f.kind()).ok() {
             Some(DeclKind::True) => {}
             Some(DeclKind::And) => {
@@ -770,7 +818,7 @@ pub fn implicant(f: &Bool, m: &Model) -> Vec<Bool> {
             }
         }
     }
-    let mut memo = HashMap::new();
+    let mut memo = AstMap::default();
     let root = Dynamic::from_ast(f);
     if slack(m, &root, &mut memo) == Slack::False {
         return Vec::new();
