@@ -274,8 +274,8 @@ impl<'p> Cegis<'p> {
         self
     }
     /// Start the robust step with its local search (default true): a first robust plan
-    /// from LPs over implicants ([`Synth::robust_local`]), checked at once, with the
-    /// full optimization deferred to the next iteration that has a certified plan.
+    /// from one LP over an implicant of the restriction ([`Synth::robust_local`]), checked
+    /// at once, then the full optimization as without it ([`Attempt::First`]).
     pub fn with_local_search(mut self, on: bool) -> Self {
         self.local_search = on;
         self
@@ -941,7 +941,8 @@ impl Backend for Synth<'_> {
                 full => (full, Then::Full(budget)),
             };
             match rc {
-                Ok(None) => return Restricted::Nothing,
+                Ok(None) if then == Then::Full(budget) => return Restricted::Nothing,
+                Ok(None) => {}
                 Ok(Some(rc)) => {
                     let seed = &seeds[0].0;
                     if let Some((plan, _)) = self.isolated(&rc, |s, rc| {
@@ -970,14 +971,16 @@ impl Backend for Synth<'_> {
     }
 }
 
-/// `max x_objective` subject to `e ≥ LOCAL_SLACK` for every row (`e > 0` rows alike),
-/// over variables `0..n` (free), by HiGHS: the values, `None` unless optimal. Floating
-/// point only proposes here: the plan read from it is judged by the exact checker.
+/// `max x_objective` subject to `e ≥ LOCAL_SLACK` for every row (`e ≥ 0` / `e > 0` rows
+/// alike; with `strict_only`, `e ≥ 0` for the non-strict ones), over variables `0..n`
+/// (free), by HiGHS: the values, `None` unless optimal. Floating point only proposes
+/// here: the plan read from it is judged by the exact checker.
 fn lp_max(
     rows: &[(Lin, bool)],
     n: usize,
     objective: usize,
     deadline: Option<Instant>,
+    strict_only: bool,
 ) -> Option<Vec<f64>> {
     let f = crate::rational::to_f64;
     let mut pb = highs::RowProblem::default();
@@ -987,9 +990,14 @@ fn lp_max(
             pb.add_column(cost, f64::NEG_INFINITY..=f64::INFINITY)
         })
         .collect();
-    for (e, _) in rows {
+    for (e, strict) in rows {
         let coefs: Vec<(highs::Col, f64)> = e.terms.iter().map(|(v, c)| (cols[*v], f(c))).collect();
-        pb.add_row((LOCAL_SLACK - f(&e.constant))..=f64::INFINITY, &coefs);
+        let slack = if *strict || !strict_only {
+            LOCAL_SLACK
+        } else {
+            0.0
+        };
+        pb.add_row((slack - f(&e.constant))..=f64::INFINITY, &coefs);
     }
     let mut model = highs::Model::try_new(pb).ok()?;
     model.make_quiet();
@@ -1783,7 +1791,11 @@ impl<'p> Synth<'p> {
         let model = o.get_model()?;
         let lits = crate::encode::implicant(&f, &model);
         let rows = self.enc.linear_rows(&lits)?;
-        let values = lp_max(&rows, self.enc.var_count(), self.r, deadline)?;
+        let n = self.enc.var_count();
+        // every row at the slack; if that is empty (an equality among the rows, e.g. a
+        // box of zero width), the strict rows only
+        let values = lp_max(&rows, n, self.r, deadline, false)
+            .or_else(|| lp_max(&rows, n, self.r, deadline, true))?;
         let grid = Rat::from_integer(num_bigint::BigInt::from(1u64 << LOCAL_GRID));
         let read = |v: usize| {
             let x = crate::rational::rational_from_f64(
@@ -2237,14 +2249,24 @@ mod tests {
         assert_eq!(units_between(u64::from(u32::MAX) - 4, 5), 10);
     }
 
-    #[test]
-    fn a_robust_step_out_of_resources_keeps_its_multipliers_for_the_retry() {
-        let p = case1();
-        let mut s = Synth::new(&p, Kind::Cooperative, 5_000_000);
+    /// A cooperative synthesis encoding of `p` and its first plan as the robust step's seed.
+    fn seeded(p: &Problem) -> (Synth<'_>, [(Sequence, Rat); 1]) {
+        let mut s = Synth::new(p, Kind::Cooperative, 5_000_000);
         let Step::Plan { plan, margin, .. } = s.solve(None) else {
             panic!("no plan")
         };
-        let seeds = [(plan, margin)];
+        (s, [(plan, margin)])
+    }
+
+    /// Per iteration, the certified cost of the robust step's plan.
+    fn robust(o: &Outcome) -> Vec<Option<Rat>> {
+        o.history.iter().map(|i| i.robust.clone()).collect()
+    }
+
+    #[test]
+    fn a_robust_step_out_of_resources_keeps_its_multipliers_for_the_retry() {
+        let p = case1();
+        let (mut s, seeds) = seeded(&p);
         let starved = RobustBudget {
             rlimit: 1,
             lps: EXPANSION_BUDGET,
@@ -2276,12 +2298,6 @@ mod tests {
                 c.run(Kind::Cooperative)
             })
         };
-        let robust = |o: &Outcome| {
-            o.history
-                .iter()
-                .map(|i| i.robust.clone())
-                .collect::<Vec<_>>()
-        };
         // case 1's expansion: 30 binding atoms × 6 paths = 180 LPs
         let on_time = run(EXPANSION_BUDGET);
         let deferred = run(100);
@@ -2302,11 +2318,7 @@ mod tests {
     #[test]
     fn the_local_search_plan_is_inside_the_restriction() {
         let p = case1();
-        let mut s = Synth::new(&p, Kind::Cooperative, 5_000_000);
-        let Step::Plan { plan, margin, .. } = s.solve(None) else {
-            panic!("no plan")
-        };
-        let seeds = [(plan, margin)];
+        let (mut s, seeds) = seeded(&p);
         let rc = s
             .expanded(&seeds, None, None, false)
             .unwrap()
@@ -2337,12 +2349,6 @@ mod tests {
                 c.run(Kind::Cooperative)
             })
         };
-        let robust = |o: &Outcome| {
-            o.history
-                .iter()
-                .map(|i| i.robust.clone())
-                .collect::<Vec<_>>()
-        };
         let (with, without) = (run(true), run(false));
         assert_eq!(robust(&without)[0], None);
         // a plan at once from the skeleton's bounds, then the full step at twice the
@@ -2365,10 +2371,15 @@ mod tests {
             (e, false)
         };
         let rows = [row(&[(0, -1)], 2), row(&[(0, 1), (1, -1)], 0)];
-        let v = lp_max(&rows, 2, 0, None).expect("optimal");
+        let v = lp_max(&rows, 2, 0, None, false).expect("optimal");
         assert!((v[0] - (2.0 - LOCAL_SLACK)).abs() < 1e-9, "{v:?}");
         assert!(v[0] - v[1] >= LOCAL_SLACK - 1e-12);
         // unbounded: no optimum
-        assert!(lp_max(&rows[1..], 2, 0, None).is_none());
+        assert!(lp_max(&rows[1..], 2, 0, None, false).is_none());
+        // x = 2 as two rows: empty at the slack, x = 2 with the strict rows only at it
+        let eq = [row(&[(0, -1)], 2), row(&[(0, 1)], -2)];
+        assert!(lp_max(&eq, 1, 0, None, false).is_none());
+        let v = lp_max(&eq, 1, 0, None, true).expect("optimal");
+        assert!((v[0] - 2.0).abs() < 1e-9, "{v:?}");
     }
 }

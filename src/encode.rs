@@ -687,12 +687,14 @@ impl<K: z3::ast::Ast + std::hash::Hash + PartialEq, V> AstMap<K, V> {
     }
 }
 
-/// How much a formula holds by in a model: `None` when it is false there; the least
+/// How much a formula holds by in a model: `False` when it is false there; the least
 /// gap of its comparisons otherwise (min over a conjunction, max over a disjunction;
-/// `+∞` for `true`, 0 for a literal that is not a comparison).
+/// `+∞` for `true`). A true literal that is not a comparison ranks below every gap: a
+/// disjunct made of comparisons is preferred, since only those become LP rows.
 #[derive(Debug, Clone, PartialEq, Eq)]
 enum Slack {
     False,
+    Opaque,
     Finite(Rat),
     Infinite,
 }
@@ -701,8 +703,9 @@ impl Slack {
     fn rank(&self) -> (u8, Option<&Rat>) {
         match self {
             Slack::False => (0, None),
-            Slack::Finite(r) => (1, Some(r)),
-            Slack::Infinite => (2, None),
+            Slack::Opaque => (1, None),
+            Slack::Finite(r) => (2, Some(r)),
+            Slack::Infinite => (3, None),
         }
     }
     fn better(&self, other: &Slack) -> bool {
@@ -771,10 +774,10 @@ pub fn implicant(f: &Bool, m: &Model) -> Vec<Bool> {
                         DeclKind::Ge | DeclKind::Gt => a - b,
                         _ => b - a,
                     }),
-                    _ => Slack::Finite(Rat::zero()),
+                    _ => Slack::Opaque,
                 }
             }
-            _ => Slack::Finite(Rat::zero()),
+            _ => Slack::Opaque,
         };
         memo.insert(d.clone(), s.clone());
         s
