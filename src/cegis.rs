@@ -2258,6 +2258,16 @@ mod tests {
         (s, [(plan, margin)])
     }
 
+    /// Two cooperative iterations with this LP budget, in a Z3 context of their own (a
+    /// run's search depends on what its context held before it).
+    fn two_iterations(p: &Problem, expansion: usize, local: bool) -> Outcome {
+        z3::with_z3_config(&z3::Config::new(), || {
+            let mut c = Cegis::new(p).with_iter_limit(2).with_local_search(local);
+            c.budgets.expansion = expansion;
+            c.run(Kind::Cooperative)
+        })
+    }
+
     /// Per iteration, the certified cost of the robust step's plan.
     fn robust(o: &Outcome) -> Vec<Option<Rat>> {
         o.history.iter().map(|i| i.robust.clone()).collect()
@@ -2291,13 +2301,7 @@ mod tests {
     #[test]
     fn a_robust_step_past_its_budget_waits_for_a_certified_plan() {
         let p = case1();
-        let run = |expansion: usize| {
-            z3::with_z3_config(&z3::Config::new(), || {
-                let mut c = Cegis::new(&p).with_iter_limit(2).with_local_search(false);
-                c.budgets.expansion = expansion;
-                c.run(Kind::Cooperative)
-            })
-        };
+        let run = |expansion: usize| two_iterations(&p, expansion, false);
         // case 1's expansion: 30 binding atoms × 6 paths = 180 LPs
         let on_time = run(EXPANSION_BUDGET);
         let deferred = run(100);
@@ -2339,16 +2343,8 @@ mod tests {
     #[test]
     fn a_local_search_runs_on_the_skeleton_past_the_lp_budget() {
         let p = case1();
-        // each run in a Z3 context of its own (a run's search depends on what its context
-        // held before it)
-        let run = |local: bool| {
-            z3::with_z3_config(&z3::Config::new(), || {
-                let mut c = Cegis::new(&p).with_iter_limit(2).with_local_search(local);
-                // case 1's full expansion is 180 LPs; its skeleton's, fewer
-                c.budgets.expansion = 100;
-                c.run(Kind::Cooperative)
-            })
-        };
+        // case 1's full expansion is 180 LPs; its skeleton's, fewer
+        let run = |local: bool| two_iterations(&p, 100, local);
         let (with, without) = (run(true), run(false));
         assert_eq!(robust(&without)[0], None);
         // a plan at once from the skeleton's bounds, then the full step at twice the
