@@ -688,11 +688,7 @@ impl<'p> Cegis<'p> {
                 while let Some(a) = attempt.take() {
                     let result = synth.restricted(std::slice::from_ref(&seed), deadline, a);
                     restricted = match &result {
-                        // twice the budget next time, until it cannot grow
-                        Restricted::OutOfBudget(used) => match used.doubled() {
-                            Some(next) => RobustStep::Deferred(seed.clone(), next),
-                            None => RobustStep::Done,
-                        },
+                        Restricted::OutOfBudget(used) => RobustStep::after(seed.clone(), *used),
                         _ => RobustStep::Done,
                     };
                     if let Restricted::Plan(rp, then) = result {
@@ -722,11 +718,7 @@ impl<'p> Cegis<'p> {
                         match then {
                             Then::Done => {}
                             Then::Full(b) => attempt = Some(Attempt::Full(b)),
-                            Then::Later(used) => {
-                                if let Some(next) = used.doubled() {
-                                    restricted = RobustStep::Deferred(seed.clone(), next);
-                                }
-                            }
+                            Then::Later(used) => restricted = RobustStep::after(seed.clone(), used),
                         }
                     }
                 }
@@ -1178,6 +1170,15 @@ enum RobustStep {
     /// the budget cannot grow.
     Deferred((Sequence, Rat), RobustBudget),
     Done,
+}
+
+impl RobustStep {
+    /// After the full step ran out of `used` at `seed`: again at twice the budget, until
+    /// it cannot grow.
+    fn after(seed: (Sequence, Rat), used: RobustBudget) -> RobustStep {
+        used.doubled()
+            .map_or(RobustStep::Done, |next| RobustStep::Deferred(seed, next))
+    }
 }
 
 /// How the margin optimizer is built: construction order, within [`MARGIN_BUDGET`];
