@@ -1076,6 +1076,8 @@ const ROBUST_BUDGET_FLOOR: u64 = 10_000_000;
 /// Most Lagrangian LPs (binding atoms × follower paths) the robust step's first try
 /// builds: case 1 needs 180, horizon 50 836, horizon 100 4,368 (about 40 s of LPs).
 const EXPANSION_BUDGET: usize = 2_000;
+/// Most threads for the robust step's Lagrangian LPs (HiGHS, one model each).
+const LP_WORKERS: usize = 4;
 /// The robust step's local search ([`Synth::robust_local`]): its LP's rows hold with
 /// this slack (so its floating-point answer, rounded to the 2^-`LOCAL_GRID` grid, stays
 /// inside them: at h100 a row sums about 10³ inputs' coefficients).
@@ -1618,14 +1620,45 @@ impl<'p> Synth<'p> {
                         None => open.push((k, live)),
                     }
                 }
-                for (t, mu, c) in binding {
-                    if deadline.is_some_and(|d| Instant::now() >= d) {
-                        return;
-                    }
-                    for (k, live) in &open {
-                        if let Some(l) = robust::bound(p, live, &c) {
-                            tight.add_bound(mu, t, *k, l);
+                // The LPs are independent: on every core, each worker taking every
+                // `workers`-th atom, then added in the sequential order (the
+                // restriction's formula, and so Z3's search, is the same on any machine).
+                let workers = std::thread::available_parallelism()
+                    .map_or(1, |n| n.get())
+                    .clamp(1, LP_WORKERS);
+                let one = |i: usize| -> Vec<(usize, Vec<(usize, robust::Lagrange)>)> {
+                    let mut out = Vec::new();
+                    for (j, (_, _, c)) in binding.iter().enumerate().skip(i).step_by(workers) {
+                        if deadline.is_some_and(|d| Instant::now() >= d) {
+                            break;
                         }
+                        let found = open
+                            .iter()
+                            .filter_map(|(k, live)| robust::bound(p, live, c).map(|l| (*k, l)))
+                            .collect();
+                        out.push((j, found));
+                    }
+                    out
+                };
+                let mut done: Vec<(usize, Vec<(usize, robust::Lagrange)>)> = if workers == 1 {
+                    one(0)
+                } else {
+                    std::thread::scope(|sc| {
+                        let hs: Vec<_> = (0..workers).map(|i| sc.spawn(move || one(i))).collect();
+                        hs.into_iter()
+                            .flat_map(|h| h.join().unwrap_or_default())
+                            .collect()
+                    })
+                };
+                done.sort_by_key(|(j, _)| *j);
+                // past the deadline a worker stops early: keep the atoms before the first gap
+                for (n, (j, found)) in done.into_iter().enumerate() {
+                    if j != n {
+                        break;
+                    }
+                    let (t, mu, _) = &binding[j];
+                    for (k, l) in found {
+                        tight.add_bound(mu, *t, k, l);
                     }
                 }
             };

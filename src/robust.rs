@@ -370,7 +370,7 @@ pub fn box_range(set: &LinearSet, c: &[Vec<Rat>]) -> (Rat, Rat) {
 pub type Live<'r> = (&'r Row, Rat, Influence);
 
 /// A row's influence, per step and follower input (shared between the paths).
-pub type Influence = std::rc::Rc<Vec<Vec<Rat>>>;
+pub type Influence = std::sync::Arc<Vec<Vec<Rat>>>;
 
 /// The follower's influence and nominal value of each row at `plan`, for the rows the
 /// follower can push below zero from `U_F` (the others never bind).
@@ -423,7 +423,7 @@ impl<'m> AtPlan<'m> {
                 let (f, least) = self.influence.entry(row.clone()).or_insert_with(|| {
                     let f = influence(maps, &row.mu, row.t);
                     let least = box_min(&p.follower_set, &f);
-                    (std::rc::Rc::new(f), least)
+                    (std::sync::Arc::new(f), least)
                 });
                 let nominal = row.mu.eval(&self.states[row.t]);
                 (&nominal + &*least < Rat::zero()).then(|| (row, nominal, f.clone()))
