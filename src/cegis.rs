@@ -925,28 +925,26 @@ impl Backend for Synth<'_> {
         };
         if local {
             // past the LP budget, the skeleton's atoms only, and the full step later
-            let (rc, then) = match self.expanded(seeds, deadline, Some(budget), false) {
-                Err(OutOfBudget) => (
-                    self.expanded(seeds, deadline, Some(budget), true),
-                    Then::Later(budget),
-                ),
-                full => (full, Then::Full(budget)),
-            };
-            match rc {
-                Ok(None) if then == Then::Full(budget) => return Restricted::Nothing,
-                Ok(None) => {}
-                Ok(Some(rc)) => {
+            match self.expanded(seeds, deadline, Some(budget), true) {
+                Err(OutOfBudget) => return Restricted::OutOfBudget(budget),
+                Ok(None) => return Restricted::Nothing,
+                Ok(Some((rc, skeleton))) => {
                     let seed = &seeds[0].0;
-                    if let Some((plan, _)) = self.isolated(&rc, |s, rc| {
+                    let found = self.isolated(&rc, |s, rc| {
                         s.robust_local(rc, seed, deadline, budget.rlimit)
-                    }) {
-                        return Restricted::Plan(plan, then);
+                    });
+                    match (found, skeleton) {
+                        (Some((plan, _)), false) => {
+                            return Restricted::Plan(plan, Then::Full(budget))
+                        }
+                        (Some((plan, _)), true) => {
+                            return Restricted::Plan(plan, Then::Later(budget))
+                        }
+                        (None, true) => return Restricted::OutOfBudget(budget),
+                        // the full optimization at once, on the cached bounds
+                        (None, false) => {}
                     }
                 }
-                Err(OutOfBudget) => {}
-            }
-            if let Then::Later(b) = then {
-                return Restricted::OutOfBudget(b);
             }
         }
         match self.robust(seeds, deadline, Some(budget)) {
@@ -1529,7 +1527,7 @@ impl<'p> Synth<'p> {
         budget: Option<RobustBudget>,
     ) -> Result<Option<(Sequence, Rat)>, OutOfBudget> {
         match self.expanded(seeds, deadline, budget, false)? {
-            Some(rc) => self.robust_solve(&rc, deadline, budget),
+            Some((rc, _)) => self.robust_solve(&rc, deadline, budget),
             None => Ok(None),
         }
     }
@@ -1544,40 +1542,33 @@ impl<'p> Synth<'p> {
         tight: &robust::Tightening,
         f: impl FnOnce(&mut Synth<'_>, &std::rc::Rc<robust::Tightening>) -> R + Send + Sync,
     ) -> R {
-        let (p, kind, rlimit, budgets, usage) = (
-            self.p,
-            self.kind,
-            self.rlimit,
-            self.budgets,
-            self.margin_usage,
-        );
+        let (p, kind, rlimit) = (self.p, self.kind, self.rlimit);
         z3::with_z3_config(&z3::Config::new(), move || {
             let mut s = Synth::new(p, kind, rlimit);
-            s.budgets = budgets;
-            s.margin_usage = usage;
             let rc = std::rc::Rc::new(tight.clone());
             f(&mut s, &rc)
         })
     }
 
-    /// The robust step's bounds at the seeds (cached for a retry at the same seeds):
-    /// `None` for the antagonistic kind or past the deadline. With `skeleton`, only for
-    /// the binding atoms of the leader spec's skeleton at each seed ([`robust::skeleton`];
-    /// not cached).
+    /// The robust step's bounds at the seeds (cached for a retry at the same seeds), and
+    /// whether they are the skeleton's only: `None` for the antagonistic kind or past the
+    /// deadline. With `skeleton`, an expansion past the budget's LPs is made for the
+    /// binding atoms of the leader spec's skeleton at each seed ([`robust::skeleton`];
+    /// not cached), if those fit.
     fn expanded(
         &mut self,
         seeds: &[(Sequence, Rat)],
         deadline: Option<Instant>,
         budget: Option<RobustBudget>,
         skeleton: bool,
-    ) -> Result<Option<std::rc::Rc<robust::Tightening>>, OutOfBudget> {
+    ) -> Result<Option<(std::rc::Rc<robust::Tightening>, bool)>, OutOfBudget> {
         let p = self.p;
         if self.kind == Kind::Antagonistic {
             return Ok(None);
         }
-        if let Some((at, rc)) = self.robust_cache.as_ref().filter(|_| !skeleton) {
+        if let Some((at, rc)) = &self.robust_cache {
             if at.as_slice() == seeds {
-                return Ok(Some(rc.clone()));
+                return Ok(Some((rc.clone(), false)));
             }
         }
         // The reach bounds, and (cooperative, finite-box U_F) Lagrangian bounds with
@@ -1588,6 +1579,7 @@ impl<'p> Synth<'p> {
         let mut atoms = Vec::new();
         robust::occurrences(p.leader.nnf.core(), 0, &mut atoms);
         let mut tight = robust::Tightening::new(paths.paths.len());
+        let mut on_skeleton = false;
         // The atoms that can bind near margin `r` at a plan (the others keep the reach
         // bound), with their influences.
         let binding = |at: &robust::AtPlan, r: &Rat| {
@@ -1663,25 +1655,29 @@ impl<'p> Synth<'p> {
                 }
             };
         if lagrangian {
-            let points: Vec<_> = seeds
+            let mut points: Vec<_> = seeds
                 .iter()
                 .map(|(seed, r)| {
                     let at = robust::AtPlan::new(p, &maps, seed);
-                    let mut b = binding(&at, r);
-                    if skeleton {
-                        let mut keep = Vec::new();
-                        robust::skeleton(p.leader.nnf.core(), at.states(), 0, &mut keep);
-                        b.retain(|(t, mu, _)| keep.iter().any(|(u, m)| u == t && &m == mu));
-                    }
+                    let b = binding(&at, r);
                     (seed, at, b)
                 })
                 .collect();
             if let Some(budget) = &budget {
                 // Within a budget, the expansion's size too: its LPs, one per binding
                 // atom and path ([`EXPANSION_BUDGET`]).
-                let lps: usize =
-                    points.iter().map(|(_, _, b)| b.len()).sum::<usize>() * paths.paths.len();
-                if lps > budget.lps {
+                let lps = |points: &[(_, robust::AtPlan, Vec<(usize, _, _)>)]| {
+                    points.iter().map(|(_, _, b)| b.len()).sum::<usize>() * paths.paths.len()
+                };
+                if lps(&points) > budget.lps && skeleton {
+                    for (_, at, b) in &mut points {
+                        let mut keep = Vec::new();
+                        robust::skeleton(p.leader.nnf.core(), at.states(), 0, &mut keep);
+                        b.retain(|(t, mu, _)| keep.iter().any(|(u, m)| u == t && &m == mu));
+                    }
+                    on_skeleton = true;
+                }
+                if lps(&points) > budget.lps {
                     return Err(OutOfBudget);
                 }
             }
@@ -1693,10 +1689,10 @@ impl<'p> Synth<'p> {
             return Ok(None);
         }
         let rc = std::rc::Rc::new(tight);
-        if !skeleton {
+        if !on_skeleton {
             self.robust_cache = Some((seeds.to_vec(), rc.clone()));
         }
-        Ok(Some(rc))
+        Ok(Some((rc, on_skeleton)))
     }
 
     /// The robust step's optimization and its effort polish. One optimization:
@@ -2357,10 +2353,11 @@ mod tests {
     fn the_local_search_plan_is_inside_the_restriction() {
         let p = case1();
         let (mut s, seeds) = seeded(&p);
-        let rc = s
+        let (rc, skeleton) = s
             .expanded(&seeds, None, None, false)
             .unwrap()
             .expect("bounds");
+        assert!(!skeleton);
         let (plan, r) = s
             .isolated(&rc, |w, rc| w.robust_local(rc, &seeds[0].0, None, u32::MAX))
             .expect("a local plan");
