@@ -31,6 +31,8 @@ pub struct BenchOptions {
     pub timeout: Option<f64>,
     /// `--max-iters` per run.
     pub max_iters: Option<usize>,
+    /// `--patience` per run (`None`: synth's default).
+    pub patience: Option<usize>,
     /// Horizon sweep: each problem re-run with `horizon` set to each value.
     pub horizons: Vec<usize>,
     /// The `stackstl` binary to run.
@@ -152,6 +154,9 @@ fn one_run(
         .arg(cert);
     if let Some(t) = o.timeout {
         cmd.args(["--timeout", &t.to_string()]);
+    }
+    if let Some(n) = o.patience {
+        cmd.args(["--patience", &n.to_string()]);
     }
     if let Some(n) = o.max_iters {
         cmd.args(["--max-iters", &n.to_string()]);

@@ -113,6 +113,9 @@ pub enum Stop {
     NoPlan,
     /// The iteration limit was reached.
     IterationLimit,
+    /// A plan is certified, and neither its cost nor the relaxation's bound improved in
+    /// this many iterations ([`Cegis::with_patience`]).
+    Stalled(usize),
     /// The wall-clock limit was reached.
     Timeout,
     /// Interrupted (SIGINT; [`crate::interrupt`]).
@@ -173,6 +176,7 @@ type Progress<'p> = Box<dyn FnMut(Kind, &Iteration) + 'p>;
 pub struct Cegis<'p> {
     p: &'p Problem,
     iter_limit: usize,
+    patience: Option<usize>,
     timeout: Option<Duration>,
     seed: u64,
     samples: usize,
@@ -212,6 +216,7 @@ impl<'p> Cegis<'p> {
         Cegis {
             p,
             iter_limit: 100,
+            patience: Some(DEFAULT_PATIENCE),
             timeout: None,
             seed: 0,
             samples: 0,
@@ -229,6 +234,13 @@ impl<'p> Cegis<'p> {
     /// At most `n` iterations per kind (default 100).
     pub fn with_iter_limit(mut self, n: usize) -> Self {
         self.iter_limit = n.max(1);
+        self
+    }
+    /// Stop once a plan is certified and `n` iterations in a row have improved neither
+    /// the best certified cost nor the relaxation's bound ([`Stop::Stalled`]; default
+    /// [`DEFAULT_PATIENCE`]); `None` runs to the iteration limit.
+    pub fn with_patience(mut self, n: Option<usize>) -> Self {
+        self.patience = n.filter(|&n| n > 0);
         self
     }
     /// Wall-clock limit for the whole run (default: none).
@@ -378,6 +390,8 @@ impl<'p> Cegis<'p> {
         let paths = (self.tracking && kind == Kind::Cooperative).then(|| robust::Paths::new(p));
         let maps = crate::dynamics::AffineMaps::new(p);
         let mut trackings: Vec<robust::Tracking> = Vec::new();
+        // The largest bound so far and its iteration (the patience's other clock).
+        let mut best_bound: Option<(Rat, usize)> = None;
         for c in &candidates {
             synth.add_candidate(c);
         }
@@ -449,6 +463,9 @@ impl<'p> Cegis<'p> {
                     bound,
                 } => (plan, margin, bound),
             };
+            if best_bound.as_ref().is_none_or(|(b, _)| &bound > b) {
+                best_bound = Some((bound.clone(), index));
+            }
             it.bound = Some(bound.clone());
             it.margin = Some(margin.clone());
             out.last_plan = Some(plan.clone());
@@ -497,8 +514,19 @@ impl<'p> Cegis<'p> {
                         out.history.push(it);
                         break;
                     }
+                    let stalled = self.stalled(
+                        &synth,
+                        &mut out,
+                        index,
+                        &best_bound,
+                        (&bound, &margin),
+                        deadline,
+                    );
                     self.report(kind, &it);
                     out.history.push(it);
+                    if stalled {
+                        break;
+                    }
                     continue;
                 }
             };
@@ -616,15 +644,7 @@ impl<'p> Cegis<'p> {
                                 }
                             }
                         }
-                        let proven = if !synth.lexicographic() {
-                            synth.prove_bound(&bound, deadline)
-                        } else {
-                            // bound = −w_r·r_max and effort ≥ 0: proving r ≤ r_max suffices.
-                            synth.prove_margin(&margin, deadline)
-                        };
-                        if proven == Proof::Proven {
-                            out.proven_bound = Some(bound.clone());
-                        }
+                        prove_gap(&synth, &mut out, &bound, &margin, deadline);
                         out.stop = Stop::Gap;
                         self.report(kind, &it);
                         out.history.push(it);
@@ -746,12 +766,50 @@ impl<'p> Cegis<'p> {
                     break;
                 }
             }
+            let stalled = self.stalled(
+                &synth,
+                &mut out,
+                index,
+                &best_bound,
+                (&bound, &margin),
+                deadline,
+            );
             self.report(kind, &it);
             out.history.push(it);
+            if stalled {
+                break;
+            }
         }
         out.candidates = candidates;
         out.elapsed = start.elapsed();
         (out, synth)
+    }
+
+    /// Whether the run has stalled ([`Cegis::with_patience`]): a certified plan, and
+    /// `patience` iterations since the best cost or the bound last improved. Then this
+    /// iteration's bound is proven as at a gap (the certificate's `cost_bound`; the
+    /// largest bound so far may belong to a stronger relaxation than the current one,
+    /// after [`Order::Untracked`]) and the stop is set.
+    fn stalled<B: Backend>(
+        &self,
+        synth: &B,
+        out: &mut Outcome,
+        index: usize,
+        best_bound: &Option<(Rat, usize)>,
+        (bound, margin): (&Rat, &Rat),
+        deadline: Option<Instant>,
+    ) -> bool {
+        let (Some(k), Some(last), Some((_, at))) =
+            (self.patience, out.best_iteration, best_bound.as_ref())
+        else {
+            return false;
+        };
+        if index < last.max(*at) + k {
+            return false;
+        }
+        prove_gap(synth, out, bound, margin, deadline);
+        out.stop = Stop::Stalled(k);
+        true
     }
 
     /// What an engine's counterexample breaks, by exact replay: the leader spec itself,
@@ -1040,6 +1098,26 @@ fn close<B: Backend>(
     }
 }
 
+/// Proves the last synthesis step's bound for a run that stops with a gap, and records
+/// it when proven: the cost bound, or (lexicographic steps) the margin, since with
+/// `bound = −w_r·r_max` and effort ≥ 0, proving `r ≤ r_max` suffices.
+fn prove_gap<B: Backend>(
+    synth: &B,
+    out: &mut Outcome,
+    bound: &Rat,
+    margin: &Rat,
+    deadline: Option<Instant>,
+) {
+    let proven = if !synth.lexicographic() {
+        synth.prove_bound(bound, deadline)
+    } else {
+        synth.prove_margin(margin, deadline)
+    };
+    if proven == Proof::Proven {
+        out.proven_bound = Some(bound.clone());
+    }
+}
+
 /// Whether an `unknown` answer is the deadline's: Z3's `timeout` is whole
 /// milliseconds, rounded down from the time left, so it can give up just before the
 /// deadline itself (then a timeout read as a solver failure, and the combined
@@ -1064,6 +1142,12 @@ fn proof(o: Option<bool>) -> Proof {
 /// 3.8 s) seeds a better robust step (−0.753 against −0.633). Deterministic, like every
 /// budget here.
 const MARGIN_BUDGET: u32 = 150_000_000;
+
+/// Default patience ([`Cegis::with_patience`]): iterations without a better certified
+/// cost or bound before a run with a certified plan stops. Case 1 cooperative improves
+/// on iteration 1 only (then 298 iterations for nothing, DECISIONS "Case 1's optimality,
+/// second round"); h50's best comes on iteration 6 of 17 in 60 s.
+pub const DEFAULT_PATIENCE: usize = 20;
 
 /// The robust step's first budget, relative to the margin step before it (Z3 resource
 /// units), with a floor. Measured: case 1 needs 0.8× (2.3·10⁶ units), horizon 50 0.3×

@@ -110,6 +110,11 @@ enum Command {
         /// Iteration limit per kind.
         #[arg(long, default_value_t = 100)]
         max_iters: usize,
+        /// Once a plan is certified, stop after this many iterations in a row that
+        /// improve neither its cost nor the bound (`stalled`, exit 0, the gap stated);
+        /// 0 runs to the iteration limit.
+        #[arg(long, default_value_t = stackstl::cegis::DEFAULT_PATIENCE)]
+        patience: usize,
         /// Wall-clock limit in seconds (then `unknown`, exit 3, best plan uncertified).
         #[arg(long)]
         timeout: Option<f64>,
@@ -256,6 +261,9 @@ enum Command {
         /// `--max-iters` of every run.
         #[arg(long)]
         max_iters: Option<usize>,
+        /// `--patience` of every run (default: synth's).
+        #[arg(long)]
+        patience: Option<usize>,
         /// Horizon sweep, e.g. `10,25,50,100`: each problem re-run with that horizon.
         #[arg(long, value_delimiter = ',')]
         horizon: Vec<usize>,
@@ -527,6 +535,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             seed,
             samples,
             max_iters,
+            patience,
             timeout: t,
             output,
             svg,
@@ -562,6 +571,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 .with_seed(seed)
                 .with_samples(samples)
                 .with_iter_limit(max_iters)
+                .with_patience(Some(patience))
                 .with_incremental(!no_incremental)
                 .with_robust_step(!no_robust_step)
                 .with_local_search(!no_local_search)
@@ -701,6 +711,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             solution,
             timeout,
             max_iters,
+            patience,
             horizon,
             json,
             markdown: _,
@@ -726,6 +737,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 solutions: solution,
                 timeout: Some(timeout),
                 max_iters,
+                patience,
                 horizons: horizon,
                 exe: std::env::current_exe().map_err(|e| format!("error: {e}"))?,
             };

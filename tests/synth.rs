@@ -339,3 +339,42 @@ fn paper_cooperative_case_is_certified_below_the_papers_cost() {
     let plain = stackstl::rational::parse_rational(&s(&plain["worst_case"]["cost"])).unwrap();
     assert!(plain > cost, "without the robust step: {plain}");
 }
+
+#[test]
+fn a_run_that_stops_improving_stops_with_its_bound_proven() {
+    // Case 1 cooperative improves on iteration 1 only (the robust step's 47/128; the
+    // relaxation's bound stays at 607/1600): with patience 1 it stops after iteration 2,
+    // the bound proven, the plan certified.
+    let (code, cert, _, out) = synth(
+        "problems/paper/double_integrator.toml",
+        &[
+            "--solution",
+            "cooperative",
+            "--max-iters",
+            "4",
+            "--patience",
+            "1",
+        ],
+    );
+    assert_eq!(code, 0);
+    assert_eq!(s(&cert["verdict"]), "cooperative");
+    assert_eq!(cert["history"].as_array().unwrap().len(), 2, "{out}");
+    assert!(out.contains("Stalled(1)"), "{out}");
+    assert_eq!(s(&cert["cost_bound"]), "-607/1600");
+    assert_eq!(cert["optimal"], Value::Bool(false));
+    // patience 0: to the iteration limit
+    let (code, cert, _, out) = synth(
+        "problems/paper/double_integrator.toml",
+        &[
+            "--solution",
+            "cooperative",
+            "--max-iters",
+            "3",
+            "--patience",
+            "0",
+        ],
+    );
+    assert_eq!(code, 0);
+    assert_eq!(cert["history"].as_array().unwrap().len(), 3, "{out}");
+    assert!(out.contains("IterationLimit"), "{out}");
+}
