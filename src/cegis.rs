@@ -404,6 +404,9 @@ impl<'p> Cegis<'p> {
                 out.stop = Stop::Interrupted;
                 break;
             }
+            if self.stalled(&synth, &mut out, index, &best_bound, deadline) {
+                break;
+            }
             if !self.incremental && index > 1 {
                 if let Some(fresh) = synth.rebuilt() {
                     synth = fresh;
@@ -514,19 +517,8 @@ impl<'p> Cegis<'p> {
                         out.history.push(it);
                         break;
                     }
-                    let stalled = self.stalled(
-                        &synth,
-                        &mut out,
-                        index,
-                        &best_bound,
-                        (&bound, &margin),
-                        deadline,
-                    );
                     self.report(kind, &it);
                     out.history.push(it);
-                    if stalled {
-                        break;
-                    }
                     continue;
                 }
             };
@@ -766,37 +758,25 @@ impl<'p> Cegis<'p> {
                     break;
                 }
             }
-            let stalled = self.stalled(
-                &synth,
-                &mut out,
-                index,
-                &best_bound,
-                (&bound, &margin),
-                deadline,
-            );
             self.report(kind, &it);
             out.history.push(it);
-            if stalled {
-                break;
-            }
         }
         out.candidates = candidates;
         out.elapsed = start.elapsed();
         (out, synth)
     }
 
-    /// Whether the run has stalled ([`Cegis::with_patience`]): a certified plan, and
-    /// `patience` iterations since the best cost or the bound last improved. Then this
-    /// iteration's bound is proven as at a gap (the certificate's `cost_bound`; the
-    /// largest bound so far may belong to a stronger relaxation than the current one,
-    /// after [`Order::Untracked`]) and the stop is set.
+    /// Whether the run has stalled before iteration `index` ([`Cegis::with_patience`]): a
+    /// certified plan, and `patience` iterations since the best cost or the bound last
+    /// improved. Then the last iteration's bound is proven as at a gap (the certificate's
+    /// `cost_bound`; the largest bound so far may belong to a stronger relaxation than the
+    /// current one, after [`Order::Untracked`]) and the stop is set.
     fn stalled<B: Backend>(
         &self,
         synth: &B,
         out: &mut Outcome,
         index: usize,
         best_bound: &Option<(Rat, usize)>,
-        (bound, margin): (&Rat, &Rat),
         deadline: Option<Instant>,
     ) -> bool {
         let (Some(k), Some(last), Some((_, at))) =
@@ -804,10 +784,17 @@ impl<'p> Cegis<'p> {
         else {
             return false;
         };
-        if index < last.max(*at) + k {
+        if index < last.max(*at) + k + 1 {
             return false;
         }
-        prove_gap(synth, out, bound, margin, deadline);
+        let Some((bound, margin)) = out
+            .history
+            .last()
+            .and_then(|it| Some((it.bound.clone()?, it.margin.clone()?)))
+        else {
+            return false;
+        };
+        prove_gap(synth, out, &bound, &margin, deadline);
         out.stop = Stop::Stalled(k);
         true
     }
