@@ -466,7 +466,15 @@ impl<'p> Cegis<'p> {
                     bound,
                 } => (plan, margin, bound),
             };
-            if best_bound.as_ref().is_none_or(|(b, _)| &bound > b) {
+            // The patience's bound clock: a bound larger by more than the engine's
+            // tolerance (the MILP's float noise is not progress) restarts it, and so does
+            // one that falls by as much (the step changed mode, to margin first or past
+            // `Order::Untracked`: a weaker relaxation, whose own bounds count from here).
+            let tol = synth.tolerance(&self.tolerance);
+            if best_bound
+                .as_ref()
+                .is_none_or(|(b, _)| &bound - b > tol || b - &bound > tol)
+            {
                 best_bound = Some((bound.clone(), index));
             }
             it.bound = Some(bound.clone());
@@ -761,6 +769,10 @@ impl<'p> Cegis<'p> {
             self.report(kind, &it);
             out.history.push(it);
         }
+        // a run that stalls on its last allowed iteration says so (and proves its bound)
+        if out.stop == Stop::IterationLimit {
+            self.stalled(&synth, &mut out, self.iter_limit + 1, &best_bound, deadline);
+        }
         out.candidates = candidates;
         out.elapsed = start.elapsed();
         (out, synth)
@@ -768,9 +780,9 @@ impl<'p> Cegis<'p> {
 
     /// Whether the run has stalled before iteration `index` ([`Cegis::with_patience`]): a
     /// certified plan, and `patience` iterations since the best cost or the bound last
-    /// improved. Then the last iteration's bound is proven as at a gap (the certificate's
-    /// `cost_bound`; the largest bound so far may belong to a stronger relaxation than the
-    /// current one, after [`Order::Untracked`]) and the stop is set.
+    /// improved. Then the last iteration's bound, the one the synthesis step's current
+    /// mode gives, is proven as at a gap (the certificate's `cost_bound`) and the stop is
+    /// set.
     fn stalled<B: Backend>(
         &self,
         synth: &B,
@@ -784,7 +796,8 @@ impl<'p> Cegis<'p> {
         else {
             return false;
         };
-        if index < last.max(*at) + k + 1 {
+        // `last` and `at` are earlier iterations than `index`
+        if index - last.max(*at) <= k {
             return false;
         }
         let Some((bound, margin)) = out

@@ -581,7 +581,7 @@ fn stop_text(s: &Stop) -> String {
         Stop::NoPlan => "no-plan".into(),
         Stop::Gap => "gap".into(),
         Stop::IterationLimit => "iteration-limit".into(),
-        Stop::Stalled(k) => format!("stalled: no better cost or bound in {k} iterations"),
+        Stop::Stalled(k) => format!("stalled: no better cost or bound in {k} iteration(s)"),
         Stop::Timeout => "timeout".into(),
         Stop::Interrupted => "interrupted".into(),
         Stop::SolverUnknown(w) => format!("solver-unknown: {w}"),

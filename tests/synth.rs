@@ -362,19 +362,36 @@ fn a_run_that_stops_improving_stops_with_its_bound_proven() {
     assert!(out.contains("Stalled(1)"), "{out}");
     assert_eq!(s(&cert["cost_bound"]), "-607/1600");
     assert_eq!(cert["optimal"], Value::Bool(false));
-    // patience 0: to the iteration limit
-    let (code, cert, _, out) = synth(
+    // the same stall on the last allowed iteration is a stall too, its bound proven
+    let (_, cert, _, out) = synth(
         "problems/paper/double_integrator.toml",
         &[
             "--solution",
             "cooperative",
             "--max-iters",
-            "3",
+            "2",
             "--patience",
-            "0",
+            "1",
         ],
     );
-    assert_eq!(code, 0);
-    assert_eq!(cert["history"].as_array().unwrap().len(), 3, "{out}");
-    assert!(out.contains("IterationLimit"), "{out}");
+    assert!(out.contains("Stalled(1)"), "{out}");
+    assert_eq!(s(&cert["cost_bound"]), "-607/1600");
+    // patience 0: to the iteration limit; and a patience at usize's top waits (no
+    // overflow into an early stop)
+    for patience in ["0".to_string(), usize::MAX.to_string()] {
+        let (code, cert, _, out) = synth(
+            "problems/paper/double_integrator.toml",
+            &[
+                "--solution",
+                "cooperative",
+                "--max-iters",
+                "2",
+                "--patience",
+                &patience,
+            ],
+        );
+        assert_eq!(code, 0);
+        assert_eq!(cert["history"].as_array().unwrap().len(), 2, "{out}");
+        assert!(out.contains("IterationLimit"), "{out}");
+    }
 }
