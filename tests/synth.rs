@@ -343,19 +343,20 @@ fn paper_cooperative_case_is_certified_below_the_papers_cost() {
 #[test]
 fn a_run_that_stops_improving_stops_with_its_bound_proven() {
     // Case 1 cooperative improves on iteration 1 only (the robust step's 47/128; the
-    // relaxation's bound stays at 607/1600): with patience 1 it stops after iteration 2,
-    // the bound proven, the plan certified.
-    let (code, cert, _, out) = synth(
-        "problems/paper/double_integrator.toml",
-        &[
+    // relaxation's bound stays at 607/1600).
+    let case1 = |max_iters: &str, patience: &str| {
+        let extra = [
             "--solution",
             "cooperative",
             "--max-iters",
-            "4",
+            max_iters,
             "--patience",
-            "1",
-        ],
-    );
+            patience,
+        ];
+        synth("problems/paper/double_integrator.toml", &extra)
+    };
+    // with patience 1 it stops after iteration 2, the bound proven, the plan certified
+    let (code, cert, _, out) = case1("4", "1");
     assert_eq!(code, 0);
     assert_eq!(s(&cert["verdict"]), "cooperative");
     assert_eq!(cert["history"].as_array().unwrap().len(), 2, "{out}");
@@ -363,33 +364,13 @@ fn a_run_that_stops_improving_stops_with_its_bound_proven() {
     assert_eq!(s(&cert["cost_bound"]), "-607/1600");
     assert_eq!(cert["optimal"], Value::Bool(false));
     // the same stall on the last allowed iteration is a stall too, its bound proven
-    let (_, cert, _, out) = synth(
-        "problems/paper/double_integrator.toml",
-        &[
-            "--solution",
-            "cooperative",
-            "--max-iters",
-            "2",
-            "--patience",
-            "1",
-        ],
-    );
+    let (_, cert, _, out) = case1("2", "1");
     assert!(out.contains("Stalled(1)"), "{out}");
     assert_eq!(s(&cert["cost_bound"]), "-607/1600");
     // patience 0: to the iteration limit; and a patience at usize's top waits (no
     // overflow into an early stop)
     for patience in ["0".to_string(), usize::MAX.to_string()] {
-        let (code, cert, _, out) = synth(
-            "problems/paper/double_integrator.toml",
-            &[
-                "--solution",
-                "cooperative",
-                "--max-iters",
-                "2",
-                "--patience",
-                &patience,
-            ],
-        );
+        let (code, cert, _, out) = case1("2", &patience);
         assert_eq!(code, 0);
         assert_eq!(cert["history"].as_array().unwrap().len(), 2, "{out}");
         assert!(out.contains("IterationLimit"), "{out}");
