@@ -392,6 +392,8 @@ impl<'p> Cegis<'p> {
         let mut trackings: Vec<robust::Tracking> = Vec::new();
         // The largest bound so far and its iteration (the patience's other clock).
         let mut best_bound: Option<(Rat, usize)> = None;
+        // Whether the stall's end-game (one KKT candidate, one more iteration) has begun.
+        let mut endgame = false;
         for c in &candidates {
             synth.add_candidate(c);
         }
@@ -404,7 +406,8 @@ impl<'p> Cegis<'p> {
                 out.stop = Stop::Interrupted;
                 break;
             }
-            if self.stalled(&synth, &mut out, index, &best_bound, deadline) {
+            let room = (&mut endgame, true);
+            if self.stalled(&mut synth, &mut out, index, &best_bound, room, deadline) {
                 break;
             }
             if !self.incremental && index > 1 {
@@ -771,7 +774,10 @@ impl<'p> Cegis<'p> {
         }
         // a run that stalls on its last allowed iteration says so (and proves its bound)
         if out.stop == Stop::IterationLimit {
-            self.stalled(&synth, &mut out, self.iter_limit + 1, &best_bound, deadline);
+            let last = self.iter_limit + 1;
+            // (no iteration is left for an end-game)
+            let room = (&mut endgame, false);
+            self.stalled(&mut synth, &mut out, last, &best_bound, room, deadline);
         }
         out.candidates = candidates;
         out.elapsed = start.elapsed();
@@ -780,15 +786,18 @@ impl<'p> Cegis<'p> {
 
     /// Whether the run has stalled before iteration `index` ([`Cegis::with_patience`]): a
     /// certified plan, and `patience` iterations since the best cost or the bound last
-    /// improved. Then the last iteration's bound, the one the synthesis step's current
-    /// mode gives, is proven as at a gap (the certificate's `cost_bound`) and the stop is
-    /// set.
+    /// improved. With `room` (an iteration left), the first stall is the end-game's start
+    /// instead: the KKT candidate of the best plan's worst response ([`Synth::add_kkt`]),
+    /// and one more iteration. Then the last iteration's bound, the one the synthesis
+    /// step's current mode gives, is proven as at a gap (the certificate's `cost_bound`)
+    /// and the stop is set.
     fn stalled<B: Backend>(
         &self,
-        synth: &B,
+        synth: &mut B,
         out: &mut Outcome,
         index: usize,
         best_bound: &Option<(Rat, usize)>,
+        (endgame, room): (&mut bool, bool),
         deadline: Option<Instant>,
     ) -> bool {
         let (Some(k), Some(last), Some((_, at))) =
@@ -797,8 +806,26 @@ impl<'p> Cegis<'p> {
             return false;
         };
         // `last` and `at` are earlier iterations than `index`
-        if index - last.max(*at) <= k {
+        if !*endgame && index - last.max(*at) <= k {
             return false;
+        }
+        if !*endgame && room {
+            // The end-game: the KKT candidate of the best plan's worst response, then one
+            // more iteration (its bound is the one proven below).
+            *endgame = true;
+            let worst = out.best.as_ref().and_then(|b| {
+                let w = b.worst_case.as_ref().filter(|w| w.attained)?;
+                Some((
+                    b.leader.clone(),
+                    w.response.clone()?,
+                    w.leader_robustness.clone(),
+                ))
+            });
+            if let Some((plan, response, rho)) = worst {
+                if synth.add_kkt(&plan, &response, &rho) {
+                    return false;
+                }
+            }
         }
         let Some((bound, margin)) = out
             .history
@@ -919,6 +946,11 @@ pub(crate) trait Backend: Sized {
     }
     /// Adds a counterexample that moves with the plan (a no-op where unsupported).
     fn add_tracking(&mut self, _tr: &robust::Tracking) {}
+    /// Adds the KKT candidate of a stalled run's worst response ([`Synth::add_kkt`]);
+    /// `false` when nothing was added.
+    fn add_kkt(&mut self, _plan: &Sequence, _response: &Sequence, _robustness: &Rat) -> bool {
+        false
+    }
     /// Whether [`Backend::add_tracking`] adds anything now (else the loop does not
     /// compute the moving counterexample).
     fn tracks(&self) -> bool {
@@ -1013,6 +1045,9 @@ impl Backend for Synth<'_> {
     }
     fn add_tracking(&mut self, tr: &robust::Tracking) {
         Synth::add_tracking(self, tr)
+    }
+    fn add_kkt(&mut self, plan: &Sequence, response: &Sequence, robustness: &Rat) -> bool {
+        Synth::add_kkt(self, plan, response, robustness)
     }
     fn tracks(&self) -> bool {
         self.kind == Kind::Cooperative && self.order != Order::Untracked
@@ -1142,6 +1177,10 @@ fn proof(o: Option<bool>) -> Proof {
 /// 3.8 s) seeds a better robust step (−0.753 against −0.633). Deterministic, like every
 /// budget here.
 const MARGIN_BUDGET: u32 = 150_000_000;
+
+/// KKT candidates a run may add ([`Synth::add_kkt`]): each is a few hundred disjunctions
+/// (case 1: 300 rows with the box), and one closed case 1's gap.
+const KKT_BLOCKS: usize = 1;
 
 /// Default patience ([`Cegis::with_patience`]): iterations without a better certified
 /// cost or bound before a run with a certified plan stops. Case 1 cooperative improves
@@ -1317,6 +1356,10 @@ pub(crate) struct Synth<'p> {
     robust_cache: Option<RobustCache>,
     /// Moving counterexamples added (for unique variable names).
     trackings: usize,
+    /// KKT candidates added ([`Synth::add_kkt`]).
+    kkts: usize,
+    /// The witness's play (cooperative): the KKT candidates' guards are read on it.
+    witness: Option<crate::encode::Play>,
     /// The play of `(uL, 0)`: the robust step's atoms and the moving counterexamples'
     /// rows are read on it.
     nominal: crate::encode::Play,
@@ -1371,6 +1414,7 @@ impl<'p> Synth<'p> {
                 enc.formula(play, &p.leader.nnf, 0, &Margin::Shift(rlin.clone(), false)),
             ])
         };
+        let mut witness = None;
         match kind {
             Kind::Cooperative => {
                 let w = enc.fresh_follower("w");
@@ -1380,6 +1424,7 @@ impl<'p> Synth<'p> {
                 facts.push(enc.admissible(&play));
                 facts.push(enc.formula(&play, &p.follower.nnf, 0, &Margin::None));
                 facts.push(leader_ok(&enc, &play));
+                witness = Some(play);
             }
             Kind::Antagonistic => facts.push(leader_ok(&enc, &fb)),
             Kind::Adversarial => {}
@@ -1477,6 +1522,8 @@ impl<'p> Synth<'p> {
             robust_calls: 0,
             robust_cache: None,
             trackings: 0,
+            kkts: 0,
+            witness,
             nominal,
             p,
             kind,
@@ -1503,7 +1550,7 @@ impl<'p> Synth<'p> {
 
     /// Adds a candidate follower sequence to the relaxation.
     pub(crate) fn add_candidate(&mut self, c: &Sequence) {
-        self.add_grid(Encoder::known(c), false);
+        self.add_grid(Encoder::known(c), false, false);
     }
 
     /// Adds a counterexample that moves with the plan ([`robust::Tracking`]): "if it is
@@ -1547,10 +1594,134 @@ impl<'p> Synth<'p> {
             self.margin_facts.push((f.clone(), true));
             self.facts.push(f.clone());
         }
-        self.add_grid(grid, true);
+        self.add_grid(grid, true, true);
     }
 
-    fn add_grid(&mut self, grid: Inputs, moving: bool) {
+    /// A KKT candidate, the end-game of a stalled run (DECISIONS "Case 1's optimality,
+    /// proven"): the follower sequence `v` that minimizes one leader atom over one path of
+    /// the follower spec (its rows, admissibility, `U_F`), tied to the plan by the LP's KKT
+    /// conditions (primal rows, multipliers ≥ 0, stationarity, `λ_i = 0 ∨ g_i = 0`), asserted
+    /// only when the witness follows that path. Then the path's polytope is non-empty and
+    /// compact, the minimizer exists, and it is a candidate like any other: if it is a best
+    /// response, φL holds on its play with margin r. So the bound stays a bound for any
+    /// path and atom; they are chosen from the best plan's worst response (the path it
+    /// follows, the atom its robustness comes from), which no fixed or moving
+    /// counterexample stands for on every plan. `false` when nothing was added.
+    pub(crate) fn add_kkt(
+        &mut self,
+        plan: &Sequence,
+        response: &Sequence,
+        robustness: &Rat,
+    ) -> bool {
+        let p = self.p;
+        if self.kind != Kind::Cooperative
+            || self.kkts >= KKT_BLOCKS
+            || !robust::supported(&p.follower_set)
+        {
+            return false;
+        }
+        let Some(witness) = self.witness.clone() else {
+            return false;
+        };
+        let Ok(states) = dynamics::simulate(p, plan, response) else {
+            return false;
+        };
+        let paths = robust::Paths::new(p);
+        let Some(rows) = paths
+            .paths
+            .iter()
+            .find(|rows| rows.iter().all(|r| r.mu.eval(&states[r.t]) >= Rat::zero()))
+        else {
+            return false;
+        };
+        let mut atoms = Vec::new();
+        robust::occurrences(p.leader.nnf.core(), 0, &mut atoms);
+        self.kkts += 1;
+        let tag = self.kkts;
+        let grid = self.enc.fresh_follower(&format!("kkt{tag}"));
+        let vs: Vec<usize> = grid
+            .iter()
+            .flatten()
+            .filter_map(|i| match i {
+                Input::Var(v) => Some(*v),
+                Input::Known(_) => None,
+            })
+            .collect();
+        let play = self.enc.play(self.ul.clone(), grid.clone());
+        // the atom the worst response's robustness comes from, with the follower's
+        // influence on it (its gradient in v)
+        let Some(objective) = atoms
+            .iter()
+            .filter(|(t, mu)| &mu.eval(&states[*t]) == robustness)
+            .map(|(t, mu)| self.enc.atom_lin(&play, mu, *t))
+            .find(|e| vs.iter().any(|v| e.terms.contains_key(v)))
+        else {
+            return false;
+        };
+        // the rows g ≥ 0: the path's (strict ones as ≥, their closure) and U_F's box
+        let mut gs: Vec<Lin> = rows
+            .iter()
+            .map(|r| self.enc.atom_lin(&play, &r.mu, r.t))
+            .collect();
+        for u in &grid {
+            for (j, input) in u.iter().enumerate() {
+                let x = input.lin();
+                if let Some(lo) = &p.follower_set.lower[j] {
+                    let mut e = x.clone();
+                    e.constant -= lo;
+                    gs.push(e);
+                }
+                if let Some(hi) = &p.follower_set.upper[j] {
+                    let mut e = Lin::constant(hi.clone());
+                    e.add_scaled(&x, &-Rat::one());
+                    gs.push(e);
+                }
+            }
+        }
+        let zero = z3::ast::Real::from_big_rational(&Rat::zero());
+        let mut block = play.facts.clone();
+        let mut gradient: Vec<Lin> = vs.iter().map(|_| Lin::default()).collect();
+        for (i, g) in gs.iter().enumerate() {
+            let l = self.enc.fresh(format!("kkt{tag}_l{i}"));
+            let lt = self.enc.var_term(l).clone();
+            let gt = self.enc.term(g);
+            block.push(gt.ge(&zero));
+            block.push(lt.ge(&zero));
+            block.push(Bool::or(&[lt.eq(&zero), gt.eq(&zero)]));
+            for (k, v) in vs.iter().enumerate() {
+                if let Some(c) = g.terms.get(v) {
+                    gradient[k].add_scaled(&Lin::var(l), c);
+                }
+            }
+        }
+        for (k, v) in vs.iter().enumerate() {
+            let c = objective.terms.get(v).cloned().unwrap_or_else(Rat::zero);
+            let mut e = gradient[k].clone();
+            e.constant -= c;
+            block.push(self.enc.term(&e).eq(&zero));
+        }
+        // the guard: the witness follows the path
+        let guard: Vec<Bool> = rows
+            .iter()
+            .map(|r| {
+                self.enc
+                    .compare(&self.enc.atom_lin(&witness, &r.mu, r.t), false)
+            })
+            .collect();
+        let f = Bool::and(&guard).implies(Bool::and(&block));
+        self.opt.assert(&f);
+        self.margin_opt.assert(&f);
+        self.margin_facts.push((f.clone(), false));
+        self.facts.push(f);
+        // kept past `Order::Untracked` (not a moving fact): the end-game's bound is its
+        self.add_grid(grid, true, false);
+        true
+    }
+
+    /// The candidate "if `grid` is a best response, φL holds on its play with margin r";
+    /// `free` when `grid` has variables (then "in `U_F`" is part of the premise), `moving`
+    /// when the fact is dropped past `Order::Untracked`.
+    fn add_grid(&mut self, grid: Inputs, free: bool, moving: bool) {
         let p = self.p;
         self.candidates += 1;
         let play = self.enc.play(self.ul.clone(), grid.clone());
@@ -1558,7 +1729,7 @@ impl<'p> Synth<'p> {
             self.enc.admissible(&play),
             self.enc.formula(&play, &p.follower.nnf, 0, &Margin::None),
         ];
-        if moving {
+        if free {
             premise.push(self.enc.inputs_in(&p.follower_set, &grid));
         }
         let succeeds = conjunction(premise);

@@ -343,7 +343,7 @@ fn paper_cooperative_case_is_certified_below_the_papers_cost() {
 #[test]
 fn a_run_that_stops_improving_stops_with_its_bound_proven() {
     // Case 1 cooperative improves on iteration 1 only (the robust step's 47/128; the
-    // relaxation's bound stays at 607/1600).
+    // relaxation's bound stays at 607/1600 until the stall's KKT candidate).
     let case1 = |max_iters: &str, patience: &str| {
         let extra = [
             "--solution",
@@ -355,15 +355,19 @@ fn a_run_that_stops_improving_stops_with_its_bound_proven() {
         ];
         synth("problems/paper/double_integrator.toml", &extra)
     };
-    // with patience 1 it stops after iteration 2, the bound proven, the plan certified
+    // with patience 1 it stalls after iteration 2; the end-game adds the KKT candidate of
+    // the worst response and runs iteration 3, whose bound is 47/128, the certified
+    // margin (the margin optimum; the effort term is the gap left): proven, plan certified
     let (code, cert, _, out) = case1("4", "1");
     assert_eq!(code, 0);
     assert_eq!(s(&cert["verdict"]), "cooperative");
-    assert_eq!(cert["history"].as_array().unwrap().len(), 2, "{out}");
+    assert_eq!(cert["history"].as_array().unwrap().len(), 3, "{out}");
     assert!(out.contains("Stalled(1)"), "{out}");
-    assert_eq!(s(&cert["cost_bound"]), "-607/1600");
+    assert_eq!(s(&cert["cost_bound"]), "-47/128");
+    assert_eq!(s(&cert["worst_case"]["leader_robustness"]), "47/128");
     assert_eq!(cert["optimal"], Value::Bool(false));
-    // the same stall on the last allowed iteration is a stall too, its bound proven
+    // the same stall on the last allowed iteration is a stall too, its bound proven (no
+    // iteration is left for the end-game)
     let (_, cert, _, out) = case1("2", "1");
     assert!(out.contains("Stalled(1)"), "{out}");
     assert_eq!(s(&cert["cost_bound"]), "-607/1600");
