@@ -172,6 +172,9 @@ impl Outcome {
 /// A per-iteration callback.
 type Progress<'p> = Box<dyn FnMut(Kind, &Iteration) + 'p>;
 
+/// A plan, its worst response and that response's leader robustness.
+type Worst = (Sequence, Sequence, Rat);
+
 /// The CEGIS engine (builder style; defaults in each method's docs).
 pub struct Cegis<'p> {
     p: &'p Problem,
@@ -392,8 +395,10 @@ impl<'p> Cegis<'p> {
         let mut trackings: Vec<robust::Tracking> = Vec::new();
         // The largest bound so far and its iteration (the patience's other clock).
         let mut best_bound: Option<(Rat, usize)> = None;
-        // Whether the stall's end-game (one KKT candidate, one more iteration) has begun.
-        let mut endgame = false;
+        // The stall's end-game (one KKT candidate, one more iteration): not begun (`None`),
+        // or begun, with the worst response whose KKT candidate it added (re-added after a
+        // `--no-incremental` rebuild).
+        let mut endgame: Option<Option<Worst>> = None;
         for c in &candidates {
             synth.add_candidate(c);
         }
@@ -421,6 +426,9 @@ impl<'p> Cegis<'p> {
                     }
                     for tr in &trackings {
                         synth.add_tracking(tr);
+                    }
+                    if let Some(Some((plan, response, rho))) = &endgame {
+                        synth.add_kkt(plan, response, rho);
                     }
                 }
             }
@@ -797,7 +805,7 @@ impl<'p> Cegis<'p> {
         out: &mut Outcome,
         index: usize,
         best_bound: &Option<(Rat, usize)>,
-        (endgame, room): (&mut bool, bool),
+        (endgame, room): (&mut Option<Option<Worst>>, bool),
         deadline: Option<Instant>,
     ) -> bool {
         let (Some(k), Some(last), Some((_, at))) =
@@ -806,13 +814,13 @@ impl<'p> Cegis<'p> {
             return false;
         };
         // `last` and `at` are earlier iterations than `index`
-        if !*endgame && index - last.max(*at) <= k {
+        if endgame.is_none() && index - last.max(*at) <= k {
             return false;
         }
-        if !*endgame && room {
+        if endgame.is_none() && room {
             // The end-game: the KKT candidate of the best plan's worst response, then one
             // more iteration (its bound is the one proven below).
-            *endgame = true;
+            *endgame = Some(None);
             let worst = out.best.as_ref().and_then(|b| {
                 let w = b.worst_case.as_ref().filter(|w| w.attained)?;
                 Some((
@@ -823,6 +831,7 @@ impl<'p> Cegis<'p> {
             });
             if let Some((plan, response, rho)) = worst {
                 if synth.add_kkt(&plan, &response, &rho) {
+                    *endgame = Some(Some((plan, response, rho)));
                     return false;
                 }
             }
@@ -1636,8 +1645,7 @@ impl<'p> Synth<'p> {
         };
         let mut atoms = Vec::new();
         robust::occurrences(p.leader.nnf.core(), 0, &mut atoms);
-        self.kkts += 1;
-        let tag = self.kkts;
+        let tag = self.kkts + 1;
         let grid = self.enc.fresh_follower(&format!("kkt{tag}"));
         let vs: Vec<usize> = grid
             .iter()
@@ -1658,6 +1666,7 @@ impl<'p> Synth<'p> {
         else {
             return false;
         };
+        self.kkts = tag;
         // the rows g ≥ 0: the path's (strict ones as ≥, their closure) and U_F's box
         let mut gs: Vec<Lin> = rows
             .iter()
