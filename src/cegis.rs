@@ -1598,10 +1598,7 @@ impl<'p> Synth<'p> {
             grid[*s][*j] = Input::Var(v);
         }
         for f in &ties {
-            self.opt.assert(f);
-            self.margin_opt.assert(f);
-            self.margin_facts.push((f.clone(), true));
-            self.facts.push(f.clone());
+            self.assert_fact(f, true);
         }
         self.add_grid(grid, true, true);
     }
@@ -1717,12 +1714,9 @@ impl<'p> Synth<'p> {
                     .compare(&self.enc.atom_lin(&witness, &r.mu, r.t), false)
             })
             .collect();
-        let f = Bool::and(&guard).implies(Bool::and(&block));
-        self.opt.assert(&f);
-        self.margin_opt.assert(&f);
-        self.margin_facts.push((f.clone(), false));
-        self.facts.push(f);
-        // kept past `Order::Untracked` (not a moving fact): the end-game's bound is its
+        // not moving facts: the end-game's bound rests on them, so they stay past
+        // `Order::Untracked`
+        self.assert_fact(&Bool::and(&guard).implies(Bool::and(&block)), false);
         self.add_grid(grid, true, false);
         true
     }
@@ -1754,11 +1748,17 @@ impl<'p> Synth<'p> {
             Kind::Adversarial => self.enc.admissible(&play).implies(&leader_ok),
         };
         for f in play.facts.iter().chain(std::iter::once(&fact)) {
-            self.opt.assert(f);
-            self.margin_opt.assert(f);
-            self.margin_facts.push((f.clone(), moving));
-            self.facts.push(f.clone());
+            self.assert_fact(f, moving);
         }
+    }
+
+    /// A fact of the relaxation, in both optimizers and the proofs' list; `moving` when it
+    /// is dropped past `Order::Untracked`.
+    fn assert_fact(&mut self, f: &Bool, moving: bool) {
+        self.opt.assert(f);
+        self.margin_opt.assert(f);
+        self.margin_facts.push((f.clone(), moving));
+        self.facts.push(f.clone());
     }
 
     fn refine_effort(&mut self, plan: &Sequence) {
