@@ -235,13 +235,9 @@ pub fn run(o: &BenchOptions, mut progress: impl FnMut(&Row)) -> Result<Vec<Row>,
             firsts.sort_by(f64::total_cmp);
             let first = firsts.get(firsts.len() / 2).copied();
             let c = &last.cert;
-            let bound = match engine.as_str() {
-                "qe" => {
-                    rat_of(&c["margin_bracket"]["hi"]).map(|hi| -(&p.cost.robustness_weight * hi))
-                }
-                "cegis" => rat_of(&c["cost_bound"]),
-                _ => None,
-            };
+            // the certificate's proven bound over every kind asked for (re-derived by
+            // `verify`; absent while a kind is open)
+            let bound = rat_of(&c["cost_bound"]);
             cells.push(Cell {
                 engine: engine.clone(),
                 solution: solution.clone(),

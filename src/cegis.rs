@@ -30,6 +30,7 @@ use crate::encode::{conjunction, Encoder, Input, Inputs, Lin, Margin};
 use crate::game::{CheckOptions, CheckResult, Checker, FollowerModel, Verdict};
 use crate::problem::{Norm, Problem};
 use crate::rational::Rat;
+use crate::relax::{self, Fact};
 use crate::robust;
 
 /// Which kind of solution to synthesize.
@@ -155,6 +156,9 @@ pub struct Outcome {
     pub engine: &'static str,
     /// The candidate set at the end (initial samples + counterexamples).
     pub candidates: Vec<Sequence>,
+    /// Every fact the relaxation holds, in the order added: the proof of `proven_bound`
+    /// and of a `NoPlan` stop ([`crate::relax`]).
+    pub facts: Vec<Fact>,
     /// Wall time.
     pub elapsed: Duration,
     /// Wall time until the first certified plan (an anytime measure: later plans may be
@@ -383,6 +387,7 @@ impl<'p> Cegis<'p> {
             disagreements: Vec::new(),
             engine: synth.engine(),
             candidates: Vec::new(),
+            facts: candidates.iter().cloned().map(Fact::Candidate).collect(),
             elapsed: Duration::ZERO,
             first_certified: None,
         };
@@ -429,6 +434,9 @@ impl<'p> Cegis<'p> {
                     }
                     if let Some(Some((plan, response, rho))) = &endgame {
                         synth.add_kkt(plan, response, rho);
+                    }
+                    for f in out.facts.iter().filter(|f| matches!(f, Fact::EmptyPath(_))) {
+                        synth.add_fact(f);
                     }
                 }
             }
@@ -630,6 +638,7 @@ impl<'p> Cegis<'p> {
                         // Only the effort approximation separates bound and value: refine it.
                         synth.refine_effort(&plan);
                         cuts.push(plan.clone());
+                        out.facts.push(Fact::TangentCut(plan.clone()));
                     } else {
                         // Nothing left to tighten. Try the least-effort plan of the
                         // same cell (kept only if its certified cost is lower), then
@@ -767,7 +776,20 @@ impl<'p> Cegis<'p> {
                 if let Some(paths) = paths.as_ref().filter(|_| synth.tracks()) {
                     if let Some(tr) = robust::tracking(p, &maps, paths, &plan, &c) {
                         synth.add_tracking(&tr);
+                        out.facts.push(moving_fact(&tr));
                         trackings.push(tr);
+                    }
+                }
+                // an antagonistic counterexample stands for its whole path: no follower
+                // sequence may meet it (DECISIONS "The antagonistic loop's paths")
+                let path = (broke == Broke::FollowerMustFail)
+                    .then(|| dynamics::simulate(p, &plan, &c).ok())
+                    .flatten()
+                    .and_then(|traj| relax::followed_path(p, &traj))
+                    .map(Fact::EmptyPath);
+                if let Some(f) = path {
+                    if !out.facts.contains(&f) && synth.add_fact(&f) {
+                        out.facts.push(f);
                     }
                 }
                 if !add_counterexample(&mut synth, &mut candidates, &mut out, &mut it, c, broke) {
@@ -830,7 +852,8 @@ impl<'p> Cegis<'p> {
                 ))
             });
             if let Some((plan, response, rho)) = worst {
-                if synth.add_kkt(&plan, &response, &rho) {
+                if let Some(fact) = synth.add_kkt(&plan, &response, &rho) {
+                    out.facts.push(fact);
                     *endgame = Some(Some((plan, response, rho)));
                     return false;
                 }
@@ -955,9 +978,19 @@ pub(crate) trait Backend: Sized {
     }
     /// Adds a counterexample that moves with the plan (a no-op where unsupported).
     fn add_tracking(&mut self, _tr: &robust::Tracking) {}
-    /// Adds the KKT candidate of a stalled run's worst response ([`Synth::add_kkt`]);
-    /// `false` when nothing was added.
-    fn add_kkt(&mut self, _plan: &Sequence, _response: &Sequence, _robustness: &Rat) -> bool {
+    /// Adds the KKT candidate of a stalled run's worst response ([`Synth::add_kkt`]):
+    /// the fact added, `None` when nothing was.
+    fn add_kkt(
+        &mut self,
+        _plan: &Sequence,
+        _response: &Sequence,
+        _robustness: &Rat,
+    ) -> Option<Fact> {
+        None
+    }
+    /// Adds a fact of another shape ([`Fact::EmptyPath`]); `false` where unsupported
+    /// (the fact is then not part of the relaxation, nor of its proof).
+    fn add_fact(&mut self, _f: &Fact) -> bool {
         false
     }
     /// Whether [`Backend::add_tracking`] adds anything now (else the loop does not
@@ -1055,8 +1088,14 @@ impl Backend for Synth<'_> {
     fn add_tracking(&mut self, tr: &robust::Tracking) {
         Synth::add_tracking(self, tr)
     }
-    fn add_kkt(&mut self, plan: &Sequence, response: &Sequence, robustness: &Rat) -> bool {
+    fn add_kkt(&mut self, plan: &Sequence, response: &Sequence, robustness: &Rat) -> Option<Fact> {
         Synth::add_kkt(self, plan, response, robustness)
+    }
+    fn add_fact(&mut self, f: &Fact) -> bool {
+        match f {
+            Fact::EmptyPath(rows) => Synth::add_empty_path(self, rows),
+            _ => false,
+        }
     }
     fn tracks(&self) -> bool {
         self.kind == Kind::Cooperative && self.order != Order::Untracked
@@ -1367,6 +1406,8 @@ pub(crate) struct Synth<'p> {
     trackings: usize,
     /// KKT candidates added ([`Synth::add_kkt`]).
     kkts: usize,
+    /// Empty-path facts added ([`Synth::add_empty_path`]), for unique variable names.
+    empty_paths: usize,
     /// The witness's play (cooperative): the KKT candidates' guards are read on it.
     witness: Option<crate::encode::Play>,
     /// The play of `(uL, 0)`: the robust step's atoms and the moving counterexamples'
@@ -1532,6 +1573,7 @@ impl<'p> Synth<'p> {
             robust_cache: None,
             trackings: 0,
             kkts: 0,
+            empty_paths: 0,
             witness,
             nominal,
             p,
@@ -1618,28 +1660,21 @@ impl<'p> Synth<'p> {
         plan: &Sequence,
         response: &Sequence,
         robustness: &Rat,
-    ) -> bool {
+    ) -> Option<Fact> {
         let p = self.p;
         if self.kind != Kind::Cooperative
             || self.kkts >= KKT_BLOCKS
             || !robust::supported(&p.follower_set)
         {
-            return false;
+            return None;
         }
-        let Some(witness) = self.witness.clone() else {
-            return false;
-        };
-        let Ok(states) = dynamics::simulate(p, plan, response) else {
-            return false;
-        };
+        let witness = self.witness.clone()?;
+        let states = dynamics::simulate(p, plan, response).ok()?;
         let paths = robust::Paths::new(p);
-        let Some(rows) = paths
+        let rows = paths
             .paths
             .iter()
-            .find(|rows| rows.iter().all(|r| r.mu.eval(&states[r.t]) >= Rat::zero()))
-        else {
-            return false;
-        };
+            .find(|rows| rows.iter().all(|r| r.mu.eval(&states[r.t]) >= Rat::zero()))?;
         let mut atoms = Vec::new();
         robust::occurrences(p.leader.nnf.core(), 0, &mut atoms);
         let tag = self.kkts + 1;
@@ -1655,14 +1690,11 @@ impl<'p> Synth<'p> {
         let play = self.enc.play(self.ul.clone(), grid.clone());
         // the atom the worst response's robustness comes from, with the follower's
         // influence on it (its gradient in v)
-        let Some(objective) = atoms
+        let (objective, chosen) = atoms
             .iter()
             .filter(|(t, mu)| &mu.eval(&states[*t]) == robustness)
-            .map(|(t, mu)| self.enc.atom_lin(&play, mu, *t))
-            .find(|e| vs.iter().any(|v| e.terms.contains_key(v)))
-        else {
-            return false;
-        };
+            .map(|(t, mu)| (self.enc.atom_lin(&play, mu, *t), (*t, mu.clone())))
+            .find(|(e, _)| vs.iter().any(|v| e.terms.contains_key(v)))?;
         self.kkts = tag;
         // the rows g ≥ 0: the path's (strict ones as ≥, their closure) and U_F's box
         let mut gs: Vec<Lin> = rows
@@ -1718,6 +1750,52 @@ impl<'p> Synth<'p> {
         // `Order::Untracked`
         self.assert_fact(&Bool::and(&guard).implies(Bool::and(&block)), false);
         self.add_grid(grid, true, false);
+        let row = |t: usize, mu: &crate::stl::Affine| relax::Row {
+            t,
+            mu: mu.clone(),
+            strict: false,
+        };
+        Some(Fact::Kkt {
+            rows: rows.iter().map(|r| row(r.t, &r.mu)).collect(),
+            objective: row(chosen.0, &chosen.1),
+        })
+    }
+
+    /// The fact "no follower sequence in `U_F` meets every row of `rows` on its play"
+    /// (antagonistic; [`Fact::EmptyPath`]): the rows' polytope projected onto the plan
+    /// by Z3's `qe` tactic (exact for linear real arithmetic), and its complement
+    /// asserted. `false` when the projection does not finish within its budget (the
+    /// point candidate then stands alone).
+    pub(crate) fn add_empty_path(&mut self, rows: &[relax::Row]) -> bool {
+        let p = self.p;
+        if self.kind != Kind::Antagonistic {
+            return false;
+        }
+        self.empty_paths += 1;
+        let grid = self
+            .enc
+            .fresh_follower(&format!("path{}", self.empty_paths));
+        let play = self.enc.play(self.ul.clone(), grid.clone());
+        let mut body = play.facts.clone();
+        body.push(self.enc.inputs_in(&p.follower_set, &grid));
+        for r in rows {
+            body.push(
+                self.enc
+                    .compare(&self.enc.atom_lin(&play, &r.mu, r.t), r.strict),
+            );
+        }
+        let bound: Vec<z3::ast::Real> = grid
+            .iter()
+            .flatten()
+            .filter_map(|i| match i {
+                Input::Var(v) => Some(self.enc.var_term(*v).clone()),
+                Input::Known(_) => None,
+            })
+            .collect();
+        let Some(projected) = project(&bound, &conjunction(body)) else {
+            return false;
+        };
+        self.assert_fact(&projected.not(), false);
         true
     }
 
@@ -2442,6 +2520,7 @@ fn add_counterexample<B: Backend>(
     }
     synth.add_candidate(&c);
     candidates.push(c.clone());
+    out.facts.push(Fact::Candidate(c.clone()));
     out.counterexamples.push((it.index, c.clone(), broke));
     it.counterexample = Some((c, broke));
     true
@@ -2466,6 +2545,62 @@ pub(crate) fn clamp(set: &crate::problem::LinearSet, seq: &Sequence) -> Sequence
                 .collect()
         })
         .collect()
+}
+
+/// A moving counterexample as a relaxation fact.
+fn moving_fact(tr: &robust::Tracking) -> Fact {
+    Fact::Moving {
+        base: tr.base.clone(),
+        rows: tr
+            .rows
+            .iter()
+            .map(|(row, n)| {
+                (
+                    relax::Row {
+                        t: row.t,
+                        mu: row.mu.clone(),
+                        strict: false,
+                    },
+                    n.clone(),
+                )
+            })
+            .collect(),
+        pivots: tr.pivots.clone(),
+    }
+}
+
+/// The time one projection may take ([`project`]).
+const PROJECTION_LIMIT: Duration = Duration::from_secs(5);
+
+/// `∃ bound: body` as a quantifier-free formula over the other constants, by Z3's `qe`
+/// tactic (complete for linear real arithmetic); `None` past [`PROJECTION_LIMIT`] or
+/// when a quantifier is left.
+pub(crate) fn project(bound: &[z3::ast::Real], body: &Bool) -> Option<Bool> {
+    use z3::ast::Ast;
+    let refs: Vec<&dyn Ast> = bound.iter().map(|v| v as &dyn Ast).collect();
+    let goal = z3::Goal::new(false, false, false);
+    goal.assert(&z3::ast::exists_const(&refs, &[], body));
+    let result = z3::Tactic::new("qe")
+        .try_for(PROJECTION_LIMIT)
+        .apply(&goal, None)
+        .ok()?;
+    let mut disjuncts = Vec::new();
+    for g in result.list_subgoals() {
+        let parts: Vec<Bool> = g.get_formulas();
+        if parts.iter().any(has_quantifier) {
+            return None;
+        }
+        disjuncts.push(conjunction(parts));
+    }
+    Some(crate::encode::disjunction(disjuncts))
+}
+
+fn has_quantifier(b: &Bool) -> bool {
+    use z3::ast::{Ast, AstKind, Dynamic};
+    fn go(d: &Dynamic) -> bool {
+        d.kind() == AstKind::Quantifier || (d.is_app() && d.children().iter().any(go))
+    }
+    go(&Dynamic::from_ast(b))
 }
 
 /// `a ≥ u` (`pos`) or `a ≥ −u`.

@@ -2,7 +2,7 @@
 //! apart from the internal ones. Rationals are canonical `"p/q"` strings; the field
 //! order is fixed by the struct order, so a snapshot changes only when meaning changes.
 
-use num_traits::Zero;
+use num_traits::Signed;
 use serde::{Deserialize, Serialize};
 
 use crate::cegis::{Kind, Outcome, Stop};
@@ -58,10 +58,13 @@ pub struct Certificate {
     /// interrupted run, *uncertified*).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub certified: Option<bool>,
-    /// Synthesis only: whether the plan is proven optimal for its kind.
+    /// Synthesis only: whether the plan is proven optimal over every kind asked for
+    /// (`solution`): its cost equals `cost_bound`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimal: Option<bool>,
-    /// Synthesis only: the proven lower bound on the cost of every plan of this kind.
+    /// Synthesis only: the proven lower bound on the cost of every plan of every kind
+    /// asked for (the least of the kinds' bounds; absent unless every kind is decided:
+    /// its bound proven, or "no plan" proven). Each kind's proof is in `proofs`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cost_bound: Option<String>,
     /// Synthesis only: the CEGIS history.
@@ -80,6 +83,184 @@ pub struct Certificate {
     /// `milp` engine: its settings, what HiGHS claimed, and the exact cross-check.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub milp: Option<MilpOut>,
+    /// Synthesis only: each kind's proven bound or "no plan", with what proves it
+    /// (`verify` re-derives each one).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub proofs: Vec<ProofOut>,
+}
+
+/// One kind's proven claim about every plan of that kind, with its proof.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProofOut {
+    /// `cooperative | antagonistic | adversarial`.
+    pub kind: String,
+    /// `cost-at-least` (every plan of the kind costs at least `bound`: UNSAT of the
+    /// relaxation of `facts` with a lower cost), `no-plan` (the relaxation of `facts`
+    /// is infeasible), `margin-at-most-quantified` (`qe`: no plan of the kind has a
+    /// worst-case margin `margin`; so every plan costs at least `bound`) or
+    /// `no-plan-quantified` (`qe`: the exists-forall formula is unsatisfiable).
+    pub claim: String,
+    /// The cost bound, for the `cost-at-least` and `margin-at-most-quantified` claims.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bound: Option<String>,
+    /// `margin-at-most-quantified`: the margin no plan reaches, `>=m` or `>m`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin: Option<String>,
+    /// The relaxation's facts (CEGIS and MILP engines), in the order added.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub facts: Vec<FactOut>,
+}
+
+/// One fact of a relaxation ([`crate::relax::Fact`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "fact", rename_all = "kebab-case")]
+pub enum FactOut {
+    /// A fixed follower sequence.
+    Candidate {
+        /// The sequence.
+        follower: Vec<Vec<String>>,
+    },
+    /// A follower sequence that moves with the plan.
+    Moving {
+        /// The counterexample it started from.
+        base: Vec<Vec<String>>,
+        /// The rows kept tight, with their values at the plan they were found for.
+        rows: Vec<MovingRowOut>,
+        /// The moving inputs, with their coefficient per row.
+        pivots: Vec<PivotOut>,
+    },
+    /// The KKT-defined minimizer of a leader atom over a follower path.
+    Kkt {
+        /// The path's rows (non-strict).
+        rows: Vec<RowOut>,
+        /// The leader atom minimized.
+        objective: RowOut,
+    },
+    /// No follower sequence in `U_F` meets these rows (antagonistic).
+    EmptyPath {
+        /// The rows: a path of the follower spec and the admissibility rows.
+        rows: Vec<RowOut>,
+    },
+    /// The `l2sq` effort's tangent cuts at a plan.
+    TangentCut {
+        /// The plan.
+        plan: Vec<Vec<String>>,
+    },
+}
+
+/// `μ(x[t]) ≥ 0` (`> 0` when strict), `μ = coefs·x + constant`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RowOut {
+    /// The time step.
+    pub t: usize,
+    /// One coefficient per state, in the problem's order.
+    pub coefs: Vec<String>,
+    /// The constant.
+    pub constant: String,
+    /// Strict comparison.
+    pub strict: bool,
+}
+
+/// A row kept tight by a moving follower sequence.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MovingRowOut {
+    /// The row.
+    pub row: RowOut,
+    /// Its value at the plan it was found for.
+    pub nominal: String,
+}
+
+/// A moving follower input `uF[t][input]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PivotOut {
+    /// The time step.
+    pub t: usize,
+    /// The follower input's index.
+    pub input: usize,
+    /// Its coefficient per row.
+    pub coefs: Vec<String>,
+}
+
+/// A relaxation row for the certificate.
+pub fn row_out(r: &crate::relax::Row) -> RowOut {
+    RowOut {
+        t: r.t,
+        coefs: r.mu.coefs.iter().map(format_rational).collect(),
+        constant: format_rational(&r.mu.constant),
+        strict: r.strict,
+    }
+}
+
+/// A relaxation fact for the certificate.
+pub fn fact_out(f: &crate::relax::Fact) -> FactOut {
+    use crate::relax::Fact;
+    match f {
+        Fact::Candidate(c) => FactOut::Candidate {
+            follower: seq_out(c),
+        },
+        Fact::Moving { base, rows, pivots } => FactOut::Moving {
+            base: seq_out(base),
+            rows: rows
+                .iter()
+                .map(|(r, n)| MovingRowOut {
+                    row: row_out(r),
+                    nominal: format_rational(n),
+                })
+                .collect(),
+            pivots: pivots
+                .iter()
+                .map(|((t, j), cs)| PivotOut {
+                    t: *t,
+                    input: *j,
+                    coefs: cs.iter().map(format_rational).collect(),
+                })
+                .collect(),
+        },
+        Fact::Kkt { rows, objective } => FactOut::Kkt {
+            rows: rows.iter().map(row_out).collect(),
+            objective: row_out(objective),
+        },
+        Fact::EmptyPath(rows) => FactOut::EmptyPath {
+            rows: rows.iter().map(row_out).collect(),
+        },
+        Fact::TangentCut(plan) => FactOut::TangentCut {
+            plan: seq_out(plan),
+        },
+    }
+}
+
+/// What one kind's run proved about the cost of its plans.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum KindBound {
+    /// No plan of the kind exists (proven).
+    NoPlan,
+    /// Every plan of the kind costs at least this (proven).
+    AtLeast(Rat),
+    /// Nothing proven: the kind is open.
+    Open,
+}
+
+/// The claims over every kind asked for: the cost bound (the least of the kinds' bounds,
+/// when every kind is decided and some has a plan) and whether the returned plan's cost
+/// meets it. A kind left open leaves both unproven, whatever the others proved.
+pub fn combined_claims(bounds: &[KindBound], chosen_cost: Option<&Rat>) -> (Option<Rat>, bool) {
+    if bounds.iter().any(|b| *b == KindBound::Open) {
+        return (None, false);
+    }
+    let least = bounds
+        .iter()
+        .filter_map(|b| match b {
+            KindBound::AtLeast(r) => Some(r),
+            _ => None,
+        })
+        .min()
+        .cloned();
+    let optimal = matches!((&least, chosen_cost), (Some(b), Some(c)) if b == c);
+    (least, optimal)
 }
 
 /// The MILP engine's record (DESIGN §3: its answers are candidates the exact checker
@@ -186,8 +367,11 @@ pub struct Alternative {
     pub verdict: String,
     /// Its certified worst case (cost, robustness), if any.
     pub worst_case: Option<WorstCaseOut>,
-    /// Whether proven optimal.
+    /// Whether proven optimal within its kind.
     pub optimal: bool,
+    /// The kind's proven cost bound, if any (absent: no plan proven, or the kind is open).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cost_bound: Option<String>,
     /// Iterations run.
     pub iterations: usize,
     /// Why it stopped.
@@ -375,6 +559,7 @@ pub fn from_check(
         bisection: Vec::new(),
         alternatives: None,
         milp: None,
+        proofs: Vec::new(),
     }
 }
 
@@ -454,13 +639,13 @@ pub fn from_qe(p: &Problem, all: &[&QeOutcome], auto: bool, elapsed_ms: u64) -> 
             let r = o.best.as_ref().expect("chosen outcomes have a plan");
             let mut c = from_check(p, r, follower, "qe", queries);
             c.certified = Some(true);
-            // The engine optimizes the margin; the plan is cost-optimal only when effort
-            // does not count.
-            c.optimal = Some(
-                matches!(o.stop, QeStop::Converged)
-                    && o.lo == o.hi
-                    && p.cost.effort_weight.is_zero(),
-            );
+            // The engine optimizes the margin; its cost bound `−w_r·m` meets a plan's
+            // cost only when effort does not count.
+            let bounds: Vec<KindBound> = all.iter().map(|o| qe_bound(p, o).0).collect();
+            let cost = r.worst_case.as_ref().map(|w| w.cost.clone());
+            let (bound, optimal) = combined_claims(&bounds, cost.as_ref());
+            c.optimal = Some(optimal);
+            c.cost_bound = bound.as_ref().map(format_rational);
             c.margin_bracket = o.lo.as_ref().map(|lo| Bracket {
                 lo: format_rational(lo),
                 hi: o.hi.as_ref().map(format_rational),
@@ -543,6 +728,26 @@ pub fn from_qe(p: &Problem, all: &[&QeOutcome], auto: bool, elapsed_ms: u64) -> 
             .collect::<Vec<_>>()
             .join(",")
     });
+    cert.proofs = all
+        .iter()
+        .filter_map(|o| {
+            let (b, query) = qe_bound(p, o);
+            let (claim, bound) = match b {
+                KindBound::NoPlan => ("no-plan-quantified", None),
+                KindBound::AtLeast(b) => ("margin-at-most-quantified", Some(format_rational(&b))),
+                KindBound::Open => return None,
+            };
+            Some(ProofOut {
+                kind: o.kind.as_str().into(),
+                claim: claim.into(),
+                bound,
+                margin: query.map(|(m, strict)| {
+                    format!("{}{}", if strict { ">" } else { ">=" }, format_rational(&m))
+                }),
+                facts: Vec::new(),
+            })
+        })
+        .collect();
     cert.bisection = all
         .iter()
         .flat_map(|o| {
@@ -575,6 +780,41 @@ fn worst_out(w: &crate::game::WorstCase) -> WorstCaseOut {
     }
 }
 
+/// What a CEGIS or MILP run proved about its kind.
+fn kind_bound(o: &Outcome) -> KindBound {
+    match (&o.stop, &o.proven_bound) {
+        (Stop::NoPlan, _) => KindBound::NoPlan,
+        (_, Some(b)) => KindBound::AtLeast(b.clone()),
+        _ => KindBound::Open,
+    }
+}
+
+/// What a `qe` run proved about its kind: "no plan", or the cost bound of its last
+/// unsat margin query (no plan reaches the margin `m`, so with effort ≥ 0 every plan
+/// costs at least `−w_r·m`), with that query.
+fn qe_bound(p: &Problem, o: &QeOutcome) -> (KindBound, Option<(Rat, bool)>) {
+    if o.stop == QeStop::NoPlan {
+        return (KindBound::NoPlan, None);
+    }
+    let last = o
+        .queries
+        .iter()
+        .rev()
+        .find(|q| q.answer == "unsat" && q.margin.is_some());
+    match last {
+        Some(q)
+            if p.cost.robustness_weight.is_positive() && !p.cost.effort_weight.is_negative() =>
+        {
+            let m = q.margin.clone().expect("a margin query");
+            (
+                KindBound::AtLeast(-(&p.cost.robustness_weight * &m)),
+                Some((m, q.strict)),
+            )
+        }
+        _ => (KindBound::Open, None),
+    }
+}
+
 fn stop_text(s: &Stop) -> String {
     match s {
         Stop::Optimal => "optimal".into(),
@@ -603,6 +843,7 @@ fn alternative(o: &Outcome) -> Alternative {
             .and_then(|b| b.worst_case.as_ref())
             .map(worst_out),
         optimal: o.optimal(),
+        cost_bound: o.proven_bound.as_ref().map(format_rational),
         iterations: o.history.len(),
         stop: stop_text(&o.stop),
     }
@@ -683,8 +924,11 @@ pub fn from_synthesis(
                 .expect("chosen outcomes have a certified plan");
             let mut c = from_check(p, r, follower, "cegis", iterations);
             c.certified = Some(true);
-            c.optimal = Some(o.optimal());
-            c.cost_bound = o.proven_bound.as_ref().map(format_rational);
+            let bounds: Vec<KindBound> = all.iter().map(|o| kind_bound(o)).collect();
+            let cost = r.worst_case.as_ref().map(|w| w.cost.clone());
+            let (bound, optimal) = combined_claims(&bounds, cost.as_ref());
+            c.optimal = Some(optimal);
+            c.cost_bound = bound.as_ref().map(format_rational);
             c
         }
         None => {
@@ -766,6 +1010,7 @@ pub fn from_synthesis(
                 bisection: Vec::new(),
                 alternatives: None,
                 milp: None,
+                proofs: Vec::new(),
             }
         }
     };
@@ -780,6 +1025,23 @@ pub fn from_synthesis(
     });
     cert.counterexamples = counterexamples;
     cert.history = history(all);
+    cert.proofs = all
+        .iter()
+        .filter_map(|o| {
+            let (claim, bound) = match kind_bound(o) {
+                KindBound::NoPlan => ("no-plan", None),
+                KindBound::AtLeast(b) => ("cost-at-least", Some(format_rational(&b))),
+                KindBound::Open => return None,
+            };
+            Some(ProofOut {
+                kind: o.kind.as_str().into(),
+                claim: claim.into(),
+                bound,
+                margin: None,
+                facts: o.facts.iter().map(fact_out).collect(),
+            })
+        })
+        .collect();
     cert.stats.iterations = iterations;
     cert.stats.elapsed_ms = elapsed_ms;
     // the kinds ran in this order, each from the end of the one before

@@ -67,6 +67,7 @@ pub mod plot;
 pub mod problem;
 pub mod qe;
 pub mod rational;
+pub mod relax;
 pub mod report;
 pub mod robust;
 pub mod stl;

@@ -360,36 +360,75 @@ pub fn synth_summary(
     outcomes: &[&crate::cegis::Outcome],
 ) -> String {
     let mut out = check_summary(p, c);
-    if let Some(o) = c.optimal {
-        out.push_str(&format!(
-            "optimal: {}{}\n",
-            if o { "yes (proven)" } else { "not proven" },
-            c.cost_bound
-                .as_ref()
-                .map_or(String::new(), |b| format!(", cost bound {b}"))
-        ));
-    }
+    let open: Vec<String> = outcomes
+        .iter()
+        .filter(|o| o.stop != crate::cegis::Stop::NoPlan && o.proven_bound.is_none())
+        .map(|o| o.kind.as_str().to_string())
+        .collect();
+    out.push_str(&optimality_line(c, &open));
     out.push_str(&format!(
-        "{:<13} {:>7} {:>6} {:>14} {:>14} {:>9} {:>9}  {}\n",
-        "kind", "verdict", "iters", "robustness", "cost", "synth s", "verify s", "stop"
+        "{:<13} {:>7} {:>6} {:>14} {:>14} {:>14} {:>9} {:>9}  {}\n",
+        "kind", "verdict", "iters", "robustness", "cost", "bound", "synth s", "verify s", "stop"
     ));
     for o in outcomes {
         let w = o.best.as_ref().and_then(|b| b.worst_case.as_ref());
         let synth: f64 = o.history.iter().map(|i| i.synth_time.as_secs_f64()).sum();
         let verify: f64 = o.history.iter().map(|i| i.verify_time.as_secs_f64()).sum();
         out.push_str(&format!(
-            "{:<13} {:>7} {:>6} {:>14} {:>14} {:>9.2} {:>9.2}  {:?}\n",
+            "{:<13} {:>7} {:>6} {:>14} {:>14} {:>14} {:>9.2} {:>9.2}  {:?}\n",
             o.kind.as_str(),
-            if o.best.is_some() { "found" } else { "none" },
+            match (&o.best, &o.stop) {
+                (Some(_), _) => "found",
+                (None, crate::cegis::Stop::NoPlan) => "no-plan",
+                (None, _) => "none",
+            },
             o.history.len(),
             w.map_or("-".into(), |w| approx_decimal(&w.leader_robustness, 6)),
             w.map_or("-".into(), |w| approx_decimal(&w.cost, 8)),
+            o.proven_bound
+                .as_ref()
+                .map_or("-".into(), |b| approx_decimal(b, 8)),
             synth,
             verify,
             o.stop
         ));
     }
     out
+}
+
+/// The summary's optimality line: proven, or the proven bound and the gap, or which
+/// kinds are open (then no bound holds over every kind).
+fn optimality_line(c: &crate::certificate::Certificate, open: &[String]) -> String {
+    let Some(optimal) = c.optimal else {
+        return String::new();
+    };
+    let kinds = match c.solution.as_deref() {
+        Some("auto") => "over both kinds",
+        _ => "",
+    };
+    if optimal {
+        return format!(
+            "optimal: yes (proven{}{kinds})\n",
+            if kinds.is_empty() { "" } else { " " }
+        );
+    }
+    let bound = c.cost_bound.as_deref().and_then(crate::certificate::rat_in);
+    let cost = c
+        .worst_case
+        .as_ref()
+        .and_then(|w| crate::certificate::rat_in(&w.cost));
+    match (bound, cost) {
+        (Some(b), Some(cost)) => format!(
+            "optimal: not proven; cost bound {} (proven), gap {}\n",
+            approx_decimal(&b, 8),
+            approx_decimal(&(cost - &b), 8)
+        ),
+        _ if !open.is_empty() => format!(
+            "optimal: not proven; no cost bound: {} open (neither its optimum nor \"no plan\" proven)\n",
+            open.join(" and ")
+        ),
+        _ => "optimal: not proven; no cost bound proven\n".to_string(),
+    }
 }
 
 /// The human summary of a `qe` run.
@@ -403,8 +442,10 @@ pub fn qe_summary(
         out.push_str(&format!(
             "worst-case margin: {}\n",
             match b.hi.as_deref() {
-                Some(hi) if hi == b.lo =>
-                    format!("{} (proven optimal: no plan's worst case exceeds it)", b.lo),
+                Some(hi) if hi == b.lo => format!(
+                    "{} (proven optimal for its kind: no plan of the kind exceeds it)",
+                    b.lo
+                ),
                 Some(hi) => format!(
                     "in [{}, {hi}) — lo achieved by the certified plan, hi proven unreachable",
                     b.lo
@@ -413,6 +454,18 @@ pub fn qe_summary(
             }
         ));
     }
+    let open: Vec<String> = outcomes
+        .iter()
+        .filter(|o| {
+            o.stop != crate::qe::QeStop::NoPlan
+                && !o
+                    .queries
+                    .iter()
+                    .any(|q| q.answer == "unsat" && q.margin.is_some())
+        })
+        .map(|o| o.kind.as_str().to_string())
+        .collect();
+    out.push_str(&optimality_line(c, &open));
     out.push_str(&format!(
         "{:<13} {:>8} {:>14} {:>12}  {}\n",
         "kind", "queries", "margin", "time s", "stop"

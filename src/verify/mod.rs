@@ -24,6 +24,8 @@ use crate::problem::{LinearSet, Problem};
 use crate::rational::{format_rational, Rat};
 use crate::stl::{self, Affine, Core, Ext};
 
+mod bounds;
+
 /// The outcome of one claim's re-check.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ClaimCheck {
@@ -47,7 +49,8 @@ pub struct Verification {
     /// The certificate's verdict.
     pub verdict: String,
     /// Engine annotations present in the certificate that `verify` does not re-derive
-    /// (`optimal`, `cost_bound`, `margin_bracket`, `history`, …): reported, not accepted.
+    /// (`margin_bracket`, `history`, …): reported, not accepted. (`optimal` and
+    /// `cost_bound` are re-derived from `proofs`, and rejected when not backed.)
     pub unchecked: Vec<String>,
 }
 
@@ -154,11 +157,24 @@ fn leader_terms(
 /// A play with state variables tied by the dynamics; the follower's inputs are fresh
 /// variables in `U_F` (or the given sequence). Admissibility is returned apart.
 fn encode_play(p: &Problem, leader: &[Vec<Real>], follower: Option<&Sequence>, tag: &str) -> Play {
+    encode_play_with(p, leader, follower, None, tag)
+}
+
+/// [`encode_play`], or with the follower's inputs given as terms (`terms`, no `U_F`
+/// facts: the caller states them where they belong).
+fn encode_play_with(
+    p: &Problem,
+    leader: &[Vec<Real>],
+    follower: Option<&Sequence>,
+    terms: Option<&[Vec<Real>]>,
+    tag: &str,
+) -> Play {
     let n = p.n();
     let mut facts = Vec::new();
-    let uf: Vec<Vec<Real>> = match follower {
-        Some(seq) => seq.iter().map(|u| u.iter().map(num).collect()).collect(),
-        None => (0..p.horizon)
+    let uf: Vec<Vec<Real>> = match (follower, terms) {
+        (_, Some(ts)) => ts.to_vec(),
+        (Some(seq), None) => seq.iter().map(|u| u.iter().map(num).collect()).collect(),
+        (None, None) => (0..p.horizon)
             .map(|t| {
                 let row: Vec<Real> = (0..p.follower_inputs.len())
                     .map(|j| Real::new_const(format!("v{tag}_w{t}_{j}")))
@@ -203,7 +219,7 @@ fn encode_play(p: &Problem, leader: &[Vec<Real>], follower: Option<&Sequence>, t
     for x in &states[1..] {
         set_facts(&p.state_set, x, &mut adm);
     }
-    let mut vars: Vec<Real> = if follower.is_none() {
+    let mut vars: Vec<Real> = if follower.is_none() && terms.is_none() {
         uf.iter().flatten().cloned().collect()
     } else {
         Vec::new()
@@ -223,7 +239,19 @@ struct Enc<'a> {
     memo: HashMap<(usize, usize, u8, Rat), Bool>,
 }
 
-impl Enc<'_> {
+impl<'a> Enc<'a> {
+    fn new(states: &'a [Vec<Real>]) -> Enc<'a> {
+        Enc {
+            states,
+            memo: HashMap::new(),
+        }
+    }
+
+    /// `(x, 0) ⊨ f`, with a memo of its own.
+    fn sat_ref(&self, f: &Core) -> Bool {
+        Enc::new(self.states).sat(f, 0)
+    }
+
     fn mu(&self, mu: &Affine, t: usize) -> Real {
         lin(&mu.coefs, &self.states[t], &mu.constant)
     }
@@ -330,6 +358,8 @@ struct Verifier<'a> {
     opts: &'a VerifyOptions,
     smt2_dir: PathBuf,
     count: usize,
+    /// The certificate's proofs (a no-plan claim is re-derived from its kind's facts).
+    proofs: &'a [crate::certificate::ProofOut],
 }
 
 impl Verifier<'_> {
@@ -376,6 +406,23 @@ impl Verifier<'_> {
     /// the recorded candidates is infeasible (every candidate must lie in `U_F`).
     fn no_plan(&mut self, kind: &str, candidates: &[Sequence]) -> (bool, String, Vec<String>) {
         let p = self.p;
+        if let Some(pr) = self
+            .proofs
+            .iter()
+            .find(|pr| pr.kind == kind && pr.claim == "no-plan")
+        {
+            // the relaxation of the kind's own facts (points, paths, …)
+            let pr = pr.clone();
+            let mut v = Verifier {
+                p,
+                plan: self.plan.clone(),
+                opts: self.opts,
+                smt2_dir: self.smt2_dir.clone(),
+                count: self.count + 1000,
+                proofs: &[],
+            };
+            return v.proof(&pr).0;
+        }
         for c in candidates {
             if dynamics::check_shape(p, c, "follower", &p.follower_inputs).is_err()
                 || dynamics::input_violation(&p.follower_set, c).is_some()
@@ -445,6 +492,25 @@ impl Verifier<'_> {
     /// here from scratch (state variables quantified with the follower's inputs) and
     /// decided by Z3's default solver (MBQI — a different procedure from the engine's).
     fn no_plan_quantified(&mut self, kind: &str) -> (bool, String, Vec<String>) {
+        self.quantified(kind, None)
+    }
+
+    /// Re-derives "no plan of this kind has a worst-case margin `≥ m`" (`> m` when
+    /// strict) from the exists-forall formula, as [`Verifier::no_plan_quantified`].
+    fn margin_quantified(
+        &mut self,
+        kind: &str,
+        m: &Rat,
+        strict: bool,
+    ) -> (bool, String, Vec<String>) {
+        self.quantified(kind, Some((m.clone(), strict)))
+    }
+
+    fn quantified(
+        &mut self,
+        kind: &str,
+        margin: Option<(Rat, bool)>,
+    ) -> (bool, String, Vec<String>) {
         let p = self.p;
         self.count += 1;
         let tag = self.count.to_string();
@@ -461,28 +527,30 @@ impl Verifier<'_> {
             memo: HashMap::new(),
         };
         let succ = Bool::and(&[inner.admissible.clone(), e.sat(fol, 0)]);
+        // φL, and with a margin, ρ(φL) ≥ m (> m when strict)
+        let ok = |e: &mut Enc| match &margin {
+            None => e.sat(lead, 0),
+            Some((m, strict)) => Bool::and(&[
+                e.sat(lead, 0),
+                e.go(lead, 0, if *strict { 2 } else { 1 }, m),
+            ]),
+        };
         let body = match kind {
             "cooperative" => {
                 let w = encode_play(p, &leader, None, &format!("{tag}w"));
-                let mut ew = Enc {
-                    states: &w.states,
-                    memo: HashMap::new(),
-                };
+                let mut ew = Enc::new(&w.states);
                 facts.extend(w.facts.iter().cloned());
                 facts.push(w.admissible.clone());
                 facts.push(ew.sat(fol, 0));
-                facts.push(ew.sat(lead, 0));
-                succ.implies(e.sat(lead, 0))
+                facts.push(ok(&mut ew));
+                succ.implies(ok(&mut e))
             }
             "antagonistic" => {
-                let mut ef = Enc {
-                    states: &fb.states,
-                    memo: HashMap::new(),
-                };
-                facts.push(ef.sat(lead, 0));
+                let mut ef = Enc::new(&fb.states);
+                facts.push(ok(&mut ef));
                 succ.not()
             }
-            "adversarial" => inner.admissible.implies(e.sat(lead, 0)),
+            "adversarial" => inner.admissible.implies(ok(&mut e)),
             other => return (false, format!("unknown plan kind `{other}`"), Vec::new()),
         };
         let bound: Vec<&dyn z3::ast::Ast> =
@@ -579,17 +647,33 @@ fn rho(f: &Core, traj: &dynamics::Trajectory) -> Option<Rat> {
     }
 }
 
+/// Where the SMT-LIB2 files of `--second-opinion` go.
+fn smt2_dir(opts: &VerifyOptions) -> PathBuf {
+    opts.smt2_dir.clone().unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("stackstl-verify-{}", std::process::id()))
+    })
+}
+
 /// Verifies a certificate against a problem.
 pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verification {
     let mut v = verify_claims(p, cert, opts);
+    let mut bv = Verifier {
+        p,
+        plan: vec![vec![Rat::zero(); p.leader_inputs.len()]; p.horizon],
+        opts,
+        smt2_dir: smt2_dir(opts),
+        count: 10_000,
+        proofs: &cert.proofs,
+    };
+    let (claims, problems) = bounds::check_bounds(&mut bv, cert);
+    v.claims.extend(claims);
+    v.problems.extend(problems);
     let mut unchecked = Vec::new();
     let mut note = |present: bool, name: &str| {
         if present {
             unchecked.push(name.to_string());
         }
     };
-    note(cert.optimal.is_some(), "optimal");
-    note(cert.cost_bound.is_some(), "cost_bound");
     note(cert.margin_bracket.is_some(), "margin_bracket");
     note(!cert.history.is_empty(), "history");
     note(!cert.bisection.is_empty(), "bisection");
@@ -637,9 +721,7 @@ fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verif
         problems.push("a recorded counterexample has a malformed number".into());
     }
     structure(p, cert, &candidates, &mut problems);
-    let dir = opts.smt2_dir.clone().unwrap_or_else(|| {
-        std::env::temp_dir().join(format!("stackstl-verify-{}", std::process::id()))
-    });
+    let dir = smt2_dir(opts);
     let Some(plan) = plan else {
         match cert.verdict.as_str() {
             "no-plan" => {
@@ -661,6 +743,7 @@ fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verif
         opts,
         smt2_dir: dir,
         count: 0,
+        proofs: &cert.proofs,
     };
     let seq = |s: &Option<Vec<Vec<String>>>| s.as_deref().and_then(seq_in);
     let witness = seq(&cert.follower_witness);
@@ -805,6 +888,7 @@ fn verify_no_plan(
         opts,
         smt2_dir: dir,
         count: 0,
+        proofs: &cert.proofs,
     };
     for c in &cert.claims {
         let quantified = c
