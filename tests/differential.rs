@@ -10,6 +10,11 @@
 //!   every certified plan of that kind (grid plans, CEGIS's, its own);
 //! - CEGIS: the same for its proven "no plan" and its proven cost lower bound.
 //!
+//! A second property ([`auto_optimality_claims_agree_with_qe`], issue 24) judges the
+//! `--solution auto` certificate built from both kinds' CEGIS runs: its `optimal` and
+//! `cost_bound` are claims over both kinds, judged by qe's optimum of each kind and by
+//! the kinds' own outcomes (`common::claims`).
+//!
 //! Zero disagreements allowed. The case count comes from `PROPTEST_CASES` (default 128,
 //! about a minute here; `make soak` runs 2,000). A failing case is shrunk by proptest and
 //! printed as a problem file: keep it under `tests/regressions/differential/`, which
@@ -22,13 +27,14 @@ use std::time::Duration;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
 
-use common::random;
-use stackstl::cegis::{Cegis, Kind, Stop};
+use common::{claims, random};
+use stackstl::cegis::{Cegis, Kind, Outcome, Stop};
+use stackstl::certificate;
 use stackstl::dynamics::{self, Sequence};
 use stackstl::game::{CheckOptions, CheckResult, Checker, FollowerModel, Verdict};
 use stackstl::problem::Problem;
-use stackstl::qe::{Qe, QeStop};
-use stackstl::rational::{format_rational, Rat};
+use stackstl::qe::{Qe, QeOutcome, QeStop};
+use stackstl::rational::{format_rational, parse_rational, Rat};
 use stackstl::stl;
 
 const LIMIT: Duration = Duration::from_secs(10);
@@ -448,4 +454,266 @@ fn regressions_still_agree() {
         }
     }
     assert!(n > 0 && stats.skipped == 0, "{stats:?}");
+}
+
+/// What the oracles found about the `auto` certificates' claims.
+#[derive(Default, Debug)]
+struct ClaimStats {
+    cases: usize,
+    skipped: usize,
+    certified: usize,
+    optimal_claims: usize,
+    optimal_claims_qe_decided: usize,
+    cost_bounds: usize,
+    qe_both_decided: usize,
+    cegis_undecided: usize,
+    optimal_claims_cegis_undecided: usize,
+}
+
+/// qe's verdict on one kind's optimum cost (effort weight 0: cost = −margin):
+/// `Some(Some(c))` the optimum `c` (converged: `lo = hi`, "margin > lo" proven
+/// infeasible), `Some(None)` no plan (+∞), `None` undecided.
+fn qe_optimum(o: &QeOutcome) -> Option<Option<Rat>> {
+    match o.stop {
+        QeStop::NoPlan => Some(None),
+        QeStop::Converged if o.lo.is_some() && o.lo == o.hi => Some(o.lo.clone().map(|m| -m)),
+        _ => None,
+    }
+}
+
+fn kind_named(s: &str) -> Option<Kind> {
+    [Kind::Cooperative, Kind::Antagonistic]
+        .into_iter()
+        .find(|k| k.as_str() == s)
+}
+
+/// The `--solution auto` certificate (issue 24) against `qe` on both kinds. With effort
+/// weight 0 the cost is −ρ, so qe's margin optimum is the cost optimum. Its `optimal`
+/// and `cost_bound` are claims over both kinds:
+/// (i) `optimal: true` ⇒ its cost is the minimum over kinds of qe's proven optimum (no
+///     plan = +∞) whenever qe decided both kinds, and no certified plan of either kind
+///     is cheaper in any case;
+/// (ii) a stated `cost_bound` is ≤ the cost of every certified plan of either kind
+///     (qe's, and CEGIS's own);
+/// (iii) a certified plan's cost is ≥ qe's proven optimum of its kind (and so of both);
+/// (iv) the claims are backed by CEGIS's own outcomes ([`claims::unbacked_claims`]:
+///     `optimal` only when both kinds are decided, `cost_bound` only from proven bounds).
+/// Each kind's iteration limit is drawn (1–10), so undecided kinds come up.
+fn auto_claims(text: &str, iters: [usize; 2], stats: &mut ClaimStats) -> Result<(), String> {
+    let p = match Problem::from_toml("random.toml", text) {
+        Ok(p) => p,
+        Err(_) => {
+            stats.skipped += 1;
+            return Ok(());
+        }
+    };
+    stats.cases += 1;
+    let kinds = [Kind::Cooperative, Kind::Antagonistic];
+    // as `synth --solution auto` runs them: one engine, the kinds in order; each kind's
+    // iteration limit is drawn, so that undecided kinds (the issue's case) come up
+    let mut engine = Cegis::new(&p).with_timeout(Some(LIMIT / 2));
+    let samples = engine.samples();
+    let mut outcomes: Vec<Outcome> = Vec::new();
+    for (k, n) in kinds.into_iter().zip(iters) {
+        engine = engine.with_iter_limit(n);
+        outcomes.push(engine.run(k));
+    }
+    let refs: Vec<&Outcome> = outcomes.iter().collect();
+    let cert = certificate::from_synthesis(&p, &refs, &samples, true, 0);
+    if outcomes
+        .iter()
+        .any(|o| !matches!(o.stop, Stop::Optimal | Stop::NoPlan))
+    {
+        stats.cegis_undecided += 1;
+        if cert.optimal == Some(true) {
+            stats.optimal_claims_cegis_undecided += 1;
+        }
+    }
+    let mut qe = Vec::new();
+    for k in kinds {
+        let o = Qe::new(&p).with_timeout(Some(LIMIT)).run(k);
+        if let QeStop::Refuted(why) | QeStop::Conflict(why) = &o.stop {
+            return Err(format!(
+                "qe {}: the solvers or the checker disagree: {why}",
+                k.as_str()
+            ));
+        }
+        qe.push(o);
+    }
+    let summary = || {
+        let cg = outcomes
+            .iter()
+            .map(|o| {
+                format!(
+                    "cegis {}: {:?}, cost {:?}, bound {:?}",
+                    o.kind.as_str(),
+                    o.stop,
+                    o.best
+                        .as_ref()
+                        .and_then(|b| b.worst_case.as_ref())
+                        .map(|w| format_rational(&w.cost)),
+                    o.proven_bound.as_ref().map(format_rational)
+                )
+            })
+            .chain(qe.iter().map(|o| {
+                format!(
+                    "qe {}: {:?}, lo {:?}, hi {:?}",
+                    o.kind.as_str(),
+                    o.stop,
+                    o.lo.as_ref().map(format_rational),
+                    o.hi.as_ref().map(format_rational)
+                )
+            }))
+            .collect::<Vec<_>>()
+            .join("; ");
+        format!(
+            "certificate: verdict {}, optimal {:?}, cost {:?}, cost_bound {:?}\n{cg}",
+            cert.verdict,
+            cert.optimal,
+            cert.worst_case.as_ref().map(|w| w.cost.clone()),
+            cert.cost_bound
+        )
+    };
+    let rat = |s: &str| parse_rational(s).map_err(|e| format!("certificate number {s}: {e}"));
+    // every certified plan of either kind, from both engines
+    let mut plans: Vec<(String, Rat)> = Vec::new();
+    for (src, best) in qe
+        .iter()
+        .map(|o| ("qe", o.kind, &o.best))
+        .chain(outcomes.iter().map(|o| ("cegis", o.kind, &o.best)))
+        .map(|(s, k, b)| (format!("{s} {}", k.as_str()), b))
+    {
+        if let Some(w) = best.as_ref().and_then(|b| b.worst_case.as_ref()) {
+            plans.push((src, w.cost.clone()));
+        }
+    }
+    let optima: Vec<Option<Option<Rat>>> = qe.iter().map(qe_optimum).collect();
+    if optima.iter().all(Option::is_some) {
+        stats.qe_both_decided += 1;
+    }
+    let certified = cert.certified == Some(true);
+    let cost = match (&cert.worst_case, certified) {
+        (Some(w), true) => Some(rat(&w.cost)?),
+        _ => None,
+    };
+    // (iii) a certified plan is no cheaper than qe proves possible for its kind
+    if let Some(c) = &cost {
+        stats.certified += 1;
+        let k = kind_named(&cert.verdict)
+            .ok_or_else(|| format!("a certified auto plan of verdict {}", cert.verdict))?;
+        let o = &qe[kinds.iter().position(|x| *x == k).unwrap()];
+        if o.stop == QeStop::NoPlan {
+            return Err(format!(
+                "qe proves no {} plan, but the certificate returns one\n{}",
+                k.as_str(),
+                summary()
+            ));
+        }
+        if let Some(hi) = &o.hi {
+            // cost = −margin; no plan has margin ≥ hi (> hi when lo = hi)
+            let m = -c.clone();
+            let exact = o.lo.as_ref() == Some(hi);
+            if (exact && &m > hi) || (!exact && &m >= hi) {
+                return Err(format!(
+                    "(iii) the certified {} cost {} is below qe's proven optimum (margin bound {}{})\n{}",
+                    k.as_str(),
+                    format_rational(c),
+                    if exact { "≤ " } else { "< " },
+                    format_rational(hi),
+                    summary()
+                ));
+            }
+        }
+    }
+    // (ii) a stated cost bound is below every certified plan of either kind
+    if let Some(b) = &cert.cost_bound {
+        stats.cost_bounds += 1;
+        let b = rat(b)?;
+        for (src, c) in &plans {
+            if c < &b {
+                return Err(format!(
+                    "(ii) cost_bound {} is above the certified {src} plan's cost {}\n{}",
+                    format_rational(&b),
+                    format_rational(c),
+                    summary()
+                ));
+            }
+        }
+    }
+    // (i) an optimal claim is the optimum over both kinds
+    if cert.optimal == Some(true) {
+        stats.optimal_claims += 1;
+        let c = cost
+            .clone()
+            .ok_or_else(|| format!("optimal: true without a certified plan\n{}", summary()))?;
+        for (src, other) in &plans {
+            if other < &c {
+                return Err(format!(
+                    "(i) optimal: true at cost {}, but the certified {src} plan costs {}\n{}",
+                    format_rational(&c),
+                    format_rational(other),
+                    summary()
+                ));
+            }
+        }
+        if optima.iter().all(Option::is_some) {
+            stats.optimal_claims_qe_decided += 1;
+            let best = optima.iter().flatten().flatten().min();
+            if best != Some(&c) {
+                return Err(format!(
+                    "(i) optimal: true at cost {}, but qe's optimum over both kinds is {}\n{}",
+                    format_rational(&c),
+                    best.map_or("+∞ (no plan)".into(), format_rational),
+                    summary()
+                ));
+            }
+        }
+    }
+    // (iv) every claim is backed by the kinds' own outcomes (decided, bounds proven)
+    let unbacked = claims::unbacked_claims(&cert, &outcomes);
+    if !unbacked.is_empty() {
+        return Err(format!("(iv) {}\n{}", unbacked.join("; "), summary()));
+    }
+    Ok(())
+}
+
+fn claim_cases() -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200)
+}
+
+/// Issue 24, item 4: the `auto` certificate's `optimal` and `cost_bound` against qe on
+/// random problems ([`auto_claims`]). The case count comes from `PROPTEST_CASES`
+/// (default 200, about 30 s here); a failing case is printed as a problem file, with the
+/// iteration limits drawn.
+#[test]
+fn auto_optimality_claims_agree_with_qe() {
+    let mut runner = TestRunner::new(Config {
+        cases: claim_cases(),
+        failure_persistence: None,
+        max_shrink_iters: 100,
+        ..Config::default()
+    });
+    let stats = std::cell::RefCell::new(ClaimStats::default());
+    // the problem, and each kind's CEGIS iteration limit
+    let strategy = (
+        proptest::collection::vec(any::<u8>(), 0..48),
+        1..=10usize,
+        1..=10usize,
+    );
+    let result = runner.run(&strategy, |(bytes, co, an)| {
+        let text = random::problem(&bytes).toml();
+        auto_claims(&text, [co, an], &mut stats.borrow_mut()).map_err(|e| {
+            TestCaseError::fail(format!(
+                "{e}\niteration limits: cooperative {co}, antagonistic {an}\n--- problem ---\n{text}"
+            ))
+        })
+    });
+    let s = stats.borrow();
+    eprintln!("auto claims: {s:?}");
+    if let Err(e) = result {
+        panic!("a wrong auto claim (minimized):\n{e}");
+    }
 }

@@ -1,6 +1,7 @@
 //! Helpers shared by the integration tests: run the built binary, read certificates.
 #![allow(dead_code)]
 
+pub mod claims;
 pub mod random;
 
 use std::path::{Path, PathBuf};
