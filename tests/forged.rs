@@ -680,9 +680,15 @@ fn annotation_only(base: &Value, mv: &Value) -> bool {
     };
     // `solution` names the kinds a no-plan answer is about; for a plan it is annotation
     let plan_solution = |k: &str| k == "solution" && b.get("verdict") != Some(&"no-plan".into());
+    // `proofs` back `cost_bound` and `optimal` (re-derived by `verify`); without those
+    // claims, what is left is backed by the claims alone
+    let claims_nothing = m.get("cost_bound").is_none_or(Value::is_null)
+        && m.get("optimal") != Some(&Value::Bool(true));
+    let free_proofs = |k: &str| k == "proofs" && claims_nothing;
     keys.iter().all(|k| {
         free.contains(&k.as_str()) && k.as_str() != "stats" // stats is required
             || plan_solution(k)
+            || free_proofs(k)
             || same(k)
             || (k.as_str() == "worst_case" && wc_null_removed)
     })
@@ -849,7 +855,13 @@ fn forged_certificates_through_the_cli() {
         );
         let mv: Option<Value> = serde_json::from_str(&m.text).ok();
         let base = &bases[m.base].cert;
-        let harmless = mv.as_ref().is_some_and(|mv| annotation_only(base, mv));
+        // harmless: an annotation, or (as the library test judges) a mutant still true
+        let problem = bases[m.base].problem();
+        let harmless = mv.as_ref().is_some_and(|mv| {
+            annotation_only(base, mv)
+                || serde_json::from_value::<Certificate>(mv.clone())
+                    .is_ok_and(|c| neutral(&problem, base, &c, mv))
+        });
         if harmless {
             continue;
         }
@@ -864,5 +876,124 @@ fn forged_certificates_through_the_cli() {
         if c == 3 {
             assert!(m.label.contains("unknown"), "exit 3 on `{}`", m.label);
         }
+    }
+}
+
+/// `cost_bound`, `optimal` and `proofs` are claims (issue 24): a bound above what the
+/// re-derived proofs give, an `optimal` they do not back, a proof whose bound was raised
+/// or whose facts were dropped, are each rejected; weakening a claim is not a forgery.
+#[test]
+fn forged_bounds_are_rejected() {
+    let base = cli_json(&["synth", "problems/small/chase_2d.toml", "--json", "-q"]);
+    let p = Problem::load(std::path::Path::new("problems/small/chase_2d.toml")).unwrap();
+    let judge = |v: &Value| {
+        let cert: Certificate = serde_json::from_value(v.clone()).unwrap();
+        verify::verify(&p, &cert, &VerifyOptions::default()).accepted()
+    };
+    assert!(judge(&base), "the base certificate is accepted");
+    assert_eq!(
+        base["optimal"],
+        Value::Bool(true),
+        "chase_2d is proven optimal"
+    );
+    let bound = parse_rational(base["cost_bound"].as_str().unwrap()).unwrap();
+    let eps = Rat::new(1.into(), 1000.into());
+    let edit = |f: &dyn Fn(&mut Value)| {
+        let mut m = base.clone();
+        f(&mut m);
+        m
+    };
+    let forged = [
+        (
+            "cost_bound raised",
+            edit(&|m| m["cost_bound"] = Value::from(format_rational(&(&bound + &eps)))),
+        ),
+        (
+            "proofs removed",
+            edit(&|m| m["proofs"] = Value::Array(Vec::new())),
+        ),
+        (
+            "the antagonistic no-plan proof removed",
+            edit(&|m| {
+                let kept: Vec<Value> = m["proofs"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .filter(|pr| pr["kind"] != "antagonistic")
+                    .cloned()
+                    .collect();
+                m["proofs"] = Value::Array(kept);
+            }),
+        ),
+        (
+            "a proof's bound raised with the certificate's",
+            edit(&|m| {
+                let raised = Value::from(format_rational(&(&bound + &eps)));
+                m["cost_bound"] = raised.clone();
+                for pr in m["proofs"].as_array_mut().unwrap() {
+                    if pr["claim"] == "cost-at-least" {
+                        pr["bound"] = raised.clone();
+                    }
+                }
+            }),
+        ),
+        (
+            "a candidate outside U_F in the cooperative proof",
+            edit(&|m| {
+                for pr in m["proofs"].as_array_mut().unwrap() {
+                    if pr["kind"] == "cooperative" {
+                        // chase_2d: two steps of one follower input in [0, 1]
+                        if !pr["facts"].is_array() {
+                            pr["facts"] = Value::Array(Vec::new());
+                        }
+                        pr["facts"].as_array_mut().unwrap().push(serde_json::json!({
+                            "fact": "candidate",
+                            "follower": [["7"], ["7"]],
+                        }));
+                    }
+                }
+            }),
+        ),
+        (
+            "a proof of the wrong kind",
+            edit(&|m| {
+                for pr in m["proofs"].as_array_mut().unwrap() {
+                    if pr["kind"] == "antagonistic" {
+                        pr["kind"] = Value::from("cooperative");
+                        pr["facts"] = Value::Array(Vec::new());
+                    }
+                }
+                // the antagonistic kind is then open
+            }),
+        ),
+    ];
+    for (what, m) in &forged {
+        assert!(!judge(m), "verify accepted a forgery: {what}");
+    }
+    // optimal claimed where the antagonistic kind is open
+    let hidden = cli_json(&[
+        "synth",
+        "problems/small/auto_antagonistic_hidden.toml",
+        "--json",
+        "-q",
+        "--max-iters",
+        "5",
+    ]);
+    let hp = Problem::load(std::path::Path::new(
+        "problems/small/auto_antagonistic_hidden.toml",
+    ))
+    .unwrap();
+    let mut m = hidden.clone();
+    m["optimal"] = Value::Bool(true);
+    m["cost_bound"] = m["worst_case"]["cost"].clone();
+    let cert: Certificate = serde_json::from_value(m).unwrap();
+    assert!(!verify::verify(&hp, &cert, &VerifyOptions::default()).accepted());
+    // weaker claims stand
+    let weaker = [
+        edit(&|m| m["cost_bound"] = Value::from(format_rational(&(&bound - &eps)))),
+        edit(&|m| m["optimal"] = Value::Bool(false)),
+    ];
+    for m in &weaker {
+        assert!(judge(m), "a weaker claim is still true");
     }
 }
