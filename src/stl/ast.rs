@@ -97,6 +97,43 @@ pub struct Formula {
     pub span: Span,
 }
 
+/// Dropped without recursion: a chain `a & b & …` parses left-nested, as deep as it is
+/// long, and the drop glue would recurse once per level (a stack overflow at some
+/// hundred thousand conjuncts). Sub-formulas with children of their own are moved to a
+/// work list and emptied there, so no drop goes deeper than one level.
+impl Drop for Formula {
+    fn drop(&mut self) {
+        let mut work = Vec::new();
+        take_deep_children(&mut self.kind, &mut work);
+        while let Some(mut f) = work.pop() {
+            take_deep_children(&mut f.kind, &mut work);
+        }
+    }
+}
+
+/// Moves the sub-formulas of `k` that have children themselves into `out` (leaving
+/// `true` in their place); leaves stay, they drop without recursion.
+fn take_deep_children(k: &mut Kind, out: &mut Vec<Formula>) {
+    let mut take = |b: &mut Box<Formula>| {
+        if !b.is_leaf() {
+            out.push(std::mem::replace(&mut **b, Formula::new(Kind::True)));
+        }
+    };
+    match k {
+        Kind::True | Kind::False | Kind::Atom { .. } | Kind::In { .. } | Kind::Region(_) => {}
+        Kind::Not(f) | Kind::Eventually(_, f) | Kind::Always(_, f) => take(f),
+        Kind::And(a, b)
+        | Kind::Or(a, b)
+        | Kind::Implies(a, b)
+        | Kind::Iff(a, b)
+        | Kind::Until(_, a, b)
+        | Kind::Release(_, a, b) => {
+            take(a);
+            take(b);
+        }
+    }
+}
+
 impl PartialEq for Formula {
     fn eq(&self, other: &Formula) -> bool {
         self.kind == other.kind
@@ -159,6 +196,14 @@ impl Formula {
             kind,
             span: Span::default(),
         }
+    }
+
+    /// Whether the formula has no sub-formulas.
+    pub fn is_leaf(&self) -> bool {
+        matches!(
+            self.kind,
+            Kind::True | Kind::False | Kind::Atom { .. } | Kind::In { .. } | Kind::Region(_)
+        )
     }
 
     /// The direct sub-formulas.

@@ -390,8 +390,12 @@ fn go(f: &Formula, scope: &Scope, stack: &mut Vec<String>) -> Result<Core, Resol
             r?
         }
         Kind::Not(g) => Core::Not(sub(g, stack)?),
-        Kind::And(a, b) => Core::And(vec![*sub(a, stack)?, *sub(b, stack)?]),
-        Kind::Or(a, b) => Core::Or(vec![*sub(a, stack)?, *sub(b, stack)?]),
+        // A chain `a & b & c & …` parses left-nested, as deep as it is long: walk its left
+        // spine in a loop into one n-ary node (conjunction is associative, so the meaning
+        // and the robustness are the same), which keeps every later pass (NNF, the
+        // semantics, the encoders) shallow on a 10,000-atom conjunction.
+        Kind::And(..) => Core::And(chain(f, true, scope, stack)?),
+        Kind::Or(..) => Core::Or(chain(f, false, scope, stack)?),
         Kind::Implies(a, b) => Core::Or(vec![Core::Not(sub(a, stack)?), *sub(b, stack)?]),
         Kind::Iff(a, b) => {
             let (a, b) = (sub(a, stack)?, sub(b, stack)?);
@@ -405,6 +409,28 @@ fn go(f: &Formula, scope: &Scope, stack: &mut Vec<String>) -> Result<Core, Resol
         Kind::Until(iv, a, b) => Core::Until(*iv, sub(a, stack)?, sub(b, stack)?),
         Kind::Release(iv, a, b) => Core::Release(*iv, sub(a, stack)?, sub(b, stack)?),
     })
+}
+
+/// The operands of the maximal left-nested chain of `&` (`and = true`) or `|` at `f`,
+/// resolved, in written order; found without recursion along the chain.
+fn chain(
+    f: &Formula,
+    and: bool,
+    scope: &Scope,
+    stack: &mut Vec<String>,
+) -> Result<Vec<Core>, ResolveError> {
+    let mut rights = Vec::new();
+    let mut at = f;
+    while let (Kind::And(a, b), true) | (Kind::Or(a, b), false) = (&at.kind, and) {
+        rights.push(&**b);
+        at = a;
+    }
+    let mut out = Vec::with_capacity(rights.len() + 1);
+    out.push(go(at, scope, stack)?);
+    for g in rights.into_iter().rev() {
+        out.push(go(g, scope, stack)?);
+    }
+    Ok(out)
 }
 
 fn affine(e: &LinExpr, scope: &Scope) -> Result<Affine, ResolveErrorKind> {

@@ -534,10 +534,10 @@ impl Parser {
                     Ok((f, close))
                 });
                 match as_formula {
-                    Ok((f, close)) if !self.continues_term() => Ok(Formula {
-                        kind: f.kind,
-                        span: start.join(close),
-                    }),
+                    Ok((mut f, close)) if !self.continues_term() => {
+                        f.span = start.join(close);
+                        Ok(f)
+                    }
                     Ok(_) => {
                         self.pos = save;
                         self.depth = depth;
@@ -827,6 +827,11 @@ mod tests {
         parse(s).unwrap_or_else(|e| panic!("{s}: {e} at {:?}", e.span))
     }
 
+    /// The parsed formula's kind, moved out (`Formula` has a `Drop`).
+    fn k(s: &str) -> Kind {
+        std::mem::replace(&mut p(s).kind, Kind::True)
+    }
+
     #[test]
     fn precedence() {
         // unary > & > | > U > -> > <->
@@ -843,12 +848,12 @@ mod tests {
         let f = p("!a & b");
         assert!(matches!(f.kind, Kind::And(..)));
         // -> is right-associative
-        let Kind::Implies(_, r) = p("a -> b -> c").kind else {
+        let Kind::Implies(_, r) = k("a -> b -> c") else {
             panic!()
         };
         assert!(matches!(r.kind, Kind::Implies(..)));
         // & is left-associative
-        let Kind::And(l, _) = p("a & b & c").kind else {
+        let Kind::And(l, _) = k("a & b & c") else {
             panic!()
         };
         assert!(matches!(l.kind, Kind::And(..)));
@@ -856,20 +861,20 @@ mod tests {
 
     #[test]
     fn atoms_are_normalized() {
-        let Kind::Atom { expr, strict } = p("x + 0.5*vx <= 3").kind else {
+        let Kind::Atom { expr, strict } = k("x + 0.5*vx <= 3") else {
             panic!()
         };
         assert!(!strict);
         assert_eq!(expr.constant, int(3));
         assert_eq!(expr.terms["x"], int(-1));
         assert_eq!(expr.terms["vx"], rat(-1, 2));
-        let Kind::Atom { expr, strict } = p("2*y - x > 1/3").kind else {
+        let Kind::Atom { expr, strict } = k("2*y - x > 1/3") else {
             panic!()
         };
         assert!(strict);
         assert_eq!(expr.constant, rat(-1, 3));
         assert_eq!(expr.terms["y"], int(2));
-        let Kind::Atom { expr, .. } = p("(x + y)/2 >= -(1 - y)").kind else {
+        let Kind::Atom { expr, .. } = k("(x + y)/2 >= -(1 - y)") else {
             panic!()
         };
         assert_eq!(expr.terms["x"], rat(1, 2));
@@ -879,7 +884,7 @@ mod tests {
 
     #[test]
     fn ranges_and_regions() {
-        let Kind::And(l, r) = p("x in [8, 10] & A1").kind else {
+        let Kind::And(l, r) = k("x in [8, 10] & A1") else {
             panic!()
         };
         assert!(matches!(

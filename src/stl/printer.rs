@@ -66,8 +66,8 @@ fn go(f: &Formula, need: u8, out: &mut String) {
         Kind::Eventually(iv, g) => unary("F", iv, g, out),
         Kind::Always(iv, g) => unary("G", iv, g, out),
         // left-associative: the right operand must bind tighter
-        Kind::And(a, b) => binary(a, " & ", b, AND, AND + 1, out),
-        Kind::Or(a, b) => binary(a, " | ", b, OR, OR + 1, out),
+        Kind::And(..) => chain(f, " & ", AND, out),
+        Kind::Or(..) => chain(f, " | ", OR, out),
         Kind::Iff(a, b) => binary(a, " <-> ", b, IFF, IFF + 1, out),
         // right-associative: the left operand must bind tighter
         Kind::Implies(a, b) => binary(a, " -> ", b, IMPLIES + 1, IMPLIES, out),
@@ -96,6 +96,25 @@ fn go(f: &Formula, need: u8, out: &mut String) {
 fn unary(op: &str, iv: &Interval, g: &Formula, out: &mut String) {
     out.push_str(&format!("{op}[{},{}] ", iv.a, iv.b));
     go(g, UNARY, out);
+}
+
+/// A left-nested chain of one associative operator (`&` or `|`, precedence `p`),
+/// printed along its left spine in a loop: a chain of 10,000 conjuncts is 10,000 deep.
+fn chain(f: &Formula, op: &str, p: u8, out: &mut String) {
+    let mut rights = Vec::new();
+    let mut at = f;
+    while let Kind::And(a, b) | Kind::Or(a, b) = &at.kind {
+        if prec(at) != p {
+            break;
+        }
+        rights.push(&**b);
+        at = a;
+    }
+    go(at, p, out);
+    for b in rights.into_iter().rev() {
+        out.push_str(op);
+        go(b, p + 1, out);
+    }
 }
 
 fn binary(a: &Formula, op: &str, b: &Formula, left: u8, right: u8, out: &mut String) {
