@@ -6,8 +6,23 @@
 //!   text, exactly) or strings (`"1/8"`, `"1.6e-7"`).
 //! * Trace: CSV with a header row naming every state variable (any order) and one row
 //!   per time step from 0; or JSON `{"states": [[...], ...]}` in the problem's state order.
+//!
+//! Every input file is read through [`read_input`]: at most [`input_limit`] bytes
+//! (default [`DEFAULT_INPUT_LIMIT`], 64 MiB; the command line sets it from the
+//! environment variable [`INPUT_LIMIT_ENV`]), so that `/dev/zero` or a runaway file is
+//! refused at once instead of filling memory. Every JSON input is checked for duplicate
+//! keys ([`check_unique_keys`]): JSON readers disagree on which copy wins (serde_json
+//! silently keeps the last), so a file with two `"leader"` keys means nothing definite.
+//!
+//! Every output file goes through [`write_atomic`]: written to a temporary file beside
+//! it and renamed into place, so a failed write (full disk, file-size limit) leaves the
+//! previous file as it was and no fragment behind. [`check_writable`] checks an output
+//! path before a run starts.
 
-use std::path::Path;
+use std::collections::HashSet;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde_json::Value;
 use thiserror::Error;
@@ -35,6 +50,12 @@ pub enum InputErrorKind {
     /// A CSV header or row that does not fit the problem.
     #[error("{0}")]
     Csv(String),
+    /// The file is larger than [`input_limit`].
+    #[error("the file is larger than the input limit of {}", show_size(*.0))]
+    TooLarge(u64),
+    /// A JSON object with the same key twice.
+    #[error("duplicate key `{0}`")]
+    DuplicateKey(String),
 }
 
 /// An error in a plan or trace file.
@@ -69,25 +90,308 @@ pub struct Plan {
     pub follower: Option<Sequence>,
 }
 
-fn read(path: &Path) -> Result<(String, String), InputError> {
+/// The default of [`input_limit`]: 64 MiB.
+pub const DEFAULT_INPUT_LIMIT: u64 = 64 << 20;
+
+/// The environment variable from which the command line takes [`input_limit`]: a number
+/// of bytes, optionally with a binary suffix `K`, `M` or `G` (`STACKSTL_MAX_INPUT=256M`).
+pub const INPUT_LIMIT_ENV: &str = "STACKSTL_MAX_INPUT";
+
+static INPUT_LIMIT: AtomicU64 = AtomicU64::new(DEFAULT_INPUT_LIMIT);
+
+/// The largest input file [`read_input`] accepts, in bytes (process-wide; default
+/// [`DEFAULT_INPUT_LIMIT`]).
+pub fn input_limit() -> u64 {
+    INPUT_LIMIT.load(Ordering::Relaxed)
+}
+
+/// Sets [`input_limit`] (process-wide).
+pub fn set_input_limit(bytes: u64) {
+    INPUT_LIMIT.store(bytes, Ordering::Relaxed);
+}
+
+/// Parses a size: a positive number of bytes, optionally followed by `K`, `M` or `G`
+/// (binary: KiB, MiB, GiB; an optional `iB` or `B` after it is accepted).
+pub fn parse_size(text: &str) -> Result<u64, String> {
+    let t = text.trim();
+    let digits = t.trim_end_matches(|c: char| c.is_ascii_alphabetic());
+    let unit = t[digits.len()..].to_ascii_uppercase();
+    let shift = match unit.as_str() {
+        "" | "B" => 0,
+        "K" | "KB" | "KIB" => 10,
+        "M" | "MB" | "MIB" => 20,
+        "G" | "GB" | "GIB" => 30,
+        _ => {
+            return Err(format!(
+                "unknown unit `{}` in `{text}` (expected K, M or G)",
+                &t[digits.len()..]
+            ))
+        }
+    };
+    let n: u64 = digits
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{text}` is not a size (expected e.g. 64M or 1048576)"))?;
+    match n.checked_mul(1 << shift) {
+        Some(0) => Err(format!("the size `{text}` must be positive")),
+        Some(b) => Ok(b),
+        None => Err(format!("the size `{text}` is too large")),
+    }
+}
+
+/// A size for messages: `64 MiB`, `1536 bytes`.
+fn show_size(b: u64) -> String {
+    for (shift, unit) in [(30, "GiB"), (20, "MiB"), (10, "KiB")] {
+        if b >= 1 << shift && b.is_multiple_of(1 << shift) {
+            return format!("{} {unit}", b >> shift);
+        }
+    }
+    format!("{b} bytes")
+}
+
+/// Reads an input file as UTF-8 text, refusing one larger than [`input_limit`] without
+/// reading more than one byte past the limit (`/dev/zero` is refused at once).
+pub fn read_input(path: &Path) -> Result<String, InputError> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| InputError {
-        kind: InputErrorKind::Io(e.to_string()),
+    let err = |kind| InputError {
+        kind,
         at: Location::file_only(&name),
         help: None,
-    })?;
+    };
+    let limit = input_limit();
+    let too_large = || {
+        InputError {
+        kind: InputErrorKind::TooLarge(limit),
+        at: Location::file_only(&name),
+        help: Some(format!(
+            "set the environment variable {INPUT_LIMIT_ENV} to raise the limit (e.g. {INPUT_LIMIT_ENV}=512M)"
+        )),
+    }
+    };
+    let file = std::fs::File::open(path).map_err(|e| err(InputErrorKind::Io(e.to_string())))?;
+    let meta = file
+        .metadata()
+        .map_err(|e| err(InputErrorKind::Io(e.to_string())))?;
+    if meta.is_dir() {
+        return Err(err(InputErrorKind::Io("it is a directory".into())));
+    }
+    if meta.is_file() && meta.len() > limit {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::new();
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| err(InputErrorKind::Io(e.to_string())))?;
+    if bytes.len() as u64 > limit {
+        return Err(too_large());
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        err(InputErrorKind::Io(format!(
+            "the file is not UTF-8 text ({e})"
+        )))
+    })
+}
+
+fn read(path: &Path) -> Result<(String, String), InputError> {
+    let name = path.display().to_string();
+    let text = read_input(path)?;
     Ok((name, text))
 }
 
 fn parse_json(name: &str, text: &str) -> Result<Value, InputError> {
-    serde_json::from_str(text).map_err(|e| {
+    let v = serde_json::from_str(text).map_err(|e| {
         let offset = offset_of(text, e.line(), e.column());
         InputError {
             kind: InputErrorKind::Json(strip_position(&e.to_string())),
             at: Location::of(name, text, Span::new(offset, offset + 1)),
             help: None,
         }
-    })
+    })?;
+    check_unique_keys(name, text)?;
+    Ok(v)
+}
+
+/// Rejects JSON text in which some object has the same key twice (after unescaping:
+/// `"leader"` and `"le\u0061der"` are the same key), located at the second copy.
+/// Text that is not JSON passes: its syntax error is the caller's JSON reader's to
+/// report. For every JSON input (plans, traces, follower sequences, certificates).
+pub fn check_unique_keys(name: &str, text: &str) -> Result<(), InputError> {
+    use serde::de::DeserializeSeed;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut de = serde_json::Deserializer::from_str(text);
+    match UniqueKeys.deserialize(&mut de) {
+        Ok(()) => Ok(()),
+        Err(e) if e.classify() == serde_json::error::Category::Data => {
+            let msg = strip_position(&e.to_string());
+            let key = msg
+                .strip_prefix(DUPLICATE)
+                .map(str::to_string)
+                .unwrap_or(msg);
+            // serde_json reports the position just after the key's closing quote
+            let end = offset_of(text, e.line(), e.column()) + 1;
+            let start = text[..end.min(text.len())]
+                .trim_end_matches('"')
+                .rfind('"')
+                .unwrap_or(end.saturating_sub(1));
+            Err(InputError {
+                kind: InputErrorKind::DuplicateKey(key),
+                at: Location::of(name, text, Span::new(start, end)),
+                help: Some("each key may appear only once in an object".into()),
+            })
+        }
+        Err(_) => Ok(()),
+    }
+}
+
+/// The prefix of [`UniqueKeys`]' error message (the key follows).
+const DUPLICATE: &str = "\u{0}duplicate key ";
+
+/// A serde visitor that walks any JSON value and fails at a repeated key.
+struct UniqueKeys;
+
+impl<'de> serde::de::DeserializeSeed<'de> for UniqueKeys {
+    type Value = ();
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for UniqueKeys {
+    type Value = ();
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("any JSON value")
+    }
+    fn visit_bool<E>(self, _: bool) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_i64<E>(self, _: i64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_u64<E>(self, _: u64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_f64<E>(self, _: f64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_str<E>(self, _: &str) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_unit<E>(self) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+        while seq.next_element_seed(UniqueKeys)?.is_some() {}
+        Ok(())
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+        let mut seen = HashSet::new();
+        while let Some(k) = map.next_key::<String>()? {
+            if seen.contains(&k) {
+                return Err(serde::de::Error::custom(format!("{DUPLICATE}{k}")));
+            }
+            map.next_value_seed(UniqueKeys)?;
+            seen.insert(k);
+        }
+        Ok(())
+    }
+}
+
+/// Checks, before a run, that `path` can be written as an output file: its folder
+/// exists and accepts a new file (tried by creating and removing one), and the path is
+/// not a folder or a read-only file. The message says what is wrong.
+pub fn check_writable(path: &Path) -> Result<(), String> {
+    let target = resolve_link(path);
+    if target.as_os_str().is_empty() || target.is_dir() {
+        return Err(format!("{} is a directory, not a file", path.display()));
+    }
+    if let Ok(m) = std::fs::metadata(&target) {
+        if m.permissions().readonly() {
+            return Err(format!("{} is read-only", path.display()));
+        }
+    }
+    let dir = folder_of(&target);
+    if !dir.is_dir() {
+        return Err(format!(
+            "the folder {} does not exist",
+            if dir.as_os_str() == "." {
+                ".".into()
+            } else {
+                dir.display().to_string()
+            }
+        ));
+    }
+    let probe = temp_beside(&target);
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+    {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(format!("cannot create a file in {}: {e}", dir.display())),
+    }
+}
+
+/// Writes `bytes` to `path` atomically: into a new temporary file in the same folder,
+/// flushed to disk, then renamed over `path`. On any failure the temporary file is
+/// removed and `path` is left as it was. A symbolic link is followed (its target is
+/// replaced, not the link); the permissions of a file replaced are kept.
+///
+/// A write beyond the process's file-size limit (`ulimit -f`) fails here with `EFBIG`
+/// only if `SIGXFSZ` is ignored, as the command line does; otherwise the signal ends
+/// the process (the previous file is still intact, the temporary one is left).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let target = resolve_link(path);
+    let tmp = temp_beside(&target);
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&tmp)?;
+    let written = (|| {
+        if let Ok(m) = std::fs::metadata(&target) {
+            f.set_permissions(m.permissions())?;
+        }
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, &target)
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
+}
+
+/// `path`, or the file a symbolic link at `path` points to.
+fn resolve_link(path: &Path) -> PathBuf {
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() => {
+            std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+        }
+        _ => path.to_path_buf(),
+    }
+}
+
+/// The folder a file path is in (`.` for a bare name).
+fn folder_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// A fresh temporary name beside `path`: `.NAME.PID-N.tmp` in the same folder, so that
+/// the rename into place never crosses file systems.
+fn temp_beside(path: &Path) -> PathBuf {
+    static N: AtomicU64 = AtomicU64::new(0);
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "output".into());
+    let n = N.fetch_add(1, Ordering::Relaxed);
+    folder_of(path).join(format!(".{name}.{}-{n}.tmp", std::process::id()))
 }
 
 fn strip_position(msg: &str) -> String {
@@ -359,4 +663,67 @@ fn csv_trace(name: &str, text: &str, p: &Problem) -> Result<Trajectory, InputErr
         out.push(x);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes() {
+        assert_eq!(parse_size("64M"), Ok(64 << 20));
+        assert_eq!(parse_size("512k"), Ok(512 << 10));
+        assert_eq!(parse_size("1GiB"), Ok(1 << 30));
+        assert_eq!(parse_size("1000"), Ok(1000));
+        assert!(parse_size("0").is_err());
+        assert!(parse_size("lots").is_err());
+        assert!(parse_size("5T").is_err());
+        assert!(parse_size("99999999999999999999G").is_err());
+        assert_eq!(show_size(64 << 20), "64 MiB");
+        assert_eq!(show_size(1536), "1536 bytes");
+    }
+
+    #[test]
+    fn duplicate_keys_are_found_at_any_depth() {
+        assert!(check_unique_keys("f", r#"{"a": 1, "b": {"a": 2}, "c": [{"a": 3}]}"#).is_ok());
+        let e = check_unique_keys("f", r#"{"a": 1, "b": [{"x": 1, "x": 2}]}"#).unwrap_err();
+        assert_eq!(e.kind, InputErrorKind::DuplicateKey("x".into()));
+        assert_eq!((e.at.line, e.at.column), (1, 25));
+        let e = check_unique_keys("f", "{\"a\": 1,\n \"\\u0061\": 2}").unwrap_err();
+        assert_eq!(e.kind, InputErrorKind::DuplicateKey("a".into()));
+        assert_eq!(e.at.line, 2);
+        // big and exact numbers pass through the walk (serde_json's arbitrary precision)
+        assert!(check_unique_keys(
+            "f",
+            r#"{"n": 1e400, "m": 0.1, "k": -12345678901234567890123}"#
+        )
+        .is_ok());
+        // not JSON: left to the caller's reader
+        assert!(check_unique_keys("f", "{oops").is_ok());
+        let e = plan_from_str("p", r#"{"leader": [[0]], "leader": [[1]]}"#).unwrap_err();
+        assert_eq!(e.kind, InputErrorKind::DuplicateKey("leader".into()));
+    }
+
+    #[test]
+    fn atomic_writes_replace_or_keep() {
+        let dir = std::env::temp_dir().join(format!("stackstl-io-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("out.json");
+        write_atomic(&f, b"one").unwrap();
+        write_atomic(&f, b"two").unwrap();
+        assert_eq!(std::fs::read_to_string(&f).unwrap(), "two");
+        assert!(check_writable(&f).is_ok());
+        assert!(check_writable(&dir).unwrap_err().contains("is a directory"));
+        let missing = dir.join("missing").join("x.json");
+        assert!(check_writable(&missing)
+            .unwrap_err()
+            .contains("does not exist"));
+        assert!(write_atomic(&missing, b"x").is_err());
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["out.json"], "no temporary file is left");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
