@@ -1,9 +1,20 @@
 //! The `stackstl` command line: parses arguments, calls the library, prints.
 //! Exit codes (DESIGN §5): 0 certified / check passed, 1 proven no plan / refuted,
 //! 2 bad input or usage, 3 unknown.
+//!
+//! Output hygiene (issues 22 and 25):
+//! * every output file is checked before the run ([`check_outputs`]) and written
+//!   atomically ([`io::write_atomic`]); when one cannot be written, what it would have
+//!   held goes to stdout instead (and what stdout would have shown, to stderr), exit 2;
+//! * a closed stdout or stderr (`stackstl … --json | head -c 10`) ends the output
+//!   quietly ([`say`], [`note`]); see [`say`] for the exit code;
+//! * the run happens on a thread with a large stack ([`STACK`]), a backstop for the
+//!   recursive passes over formulas;
+//! * input files are read with a size limit ([`io::read_input`], `STACKSTL_MAX_INPUT`).
 #![allow(clippy::result_large_err)]
 
-use std::path::PathBuf;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -17,11 +28,70 @@ use stackstl::problem::Problem;
 use stackstl::report::{self, Target};
 use stackstl::verify::{self, VerifyOptions};
 
+/// The `--help` text on exit codes and limits shared by every command (DESIGN §5).
+const LIMITS_HELP: &str = "\
+Input files (problems, plans, traces, certificates) are read up to 64 MiB each; set
+STACKSTL_MAX_INPUT (bytes, or with K, M, G: e.g. STACKSTL_MAX_INPUT=512M) to change it.
+Output files are checked before the run and written atomically (a temporary file
+renamed into place); one that cannot be written leaves the previous file unchanged,
+its content is printed on stdout instead, and the exit code is 2.";
+
+const TOP_HELP: &str = "\
+Exit codes: 0 certified / check passed, 1 proven no plan / plan refuted,
+2 bad input or usage, 3 unknown (timeout, iteration limit, interrupt).
+Each command's --help says what its codes mean for it.";
+
+const SYNTH_HELP: &str = "\
+Exit codes:
+  0  a plan is certified (also when --timeout, --patience or an interrupt stops the
+     search after a plan was certified: the summary states the proven bound and gap)
+  1  proven: no plan of the requested kind exists
+  2  bad input or usage (nothing is run), or an output file could not be written
+  3  unknown: no plan certified before the time limit, the iteration limit
+     (--max-iters) or an interrupt; the best plan found is reported uncertified";
+
+const CHECK_HELP: &str = "\
+Exit codes:
+  0  the plan passes (cooperative, antagonistic, or adversarial with --follower adversarial)
+  1  the plan is refuted (the counterexample is in the summary and the certificate)
+  2  bad input or usage, or an output file could not be written
+  3  unknown (--timeout, or a solver answered unknown)";
+
+const VERIFY_HELP: &str = "\
+Exit codes:
+  0  the certificate is accepted
+  1  the certificate is rejected (a claim does not re-check)
+  2  bad input or usage, or an output file could not be written
+  3  accepted, but the certificate's own verdict is `unknown`";
+
+const PLOT_HELP: &str = "\
+Exit codes:
+  0  the picture is written
+  2  bad input or usage, or the picture could not be written (it is printed on stdout)";
+
+const BENCH_HELP: &str = "\
+Exit codes:
+  0  the table is printed (each row's verdict is in the table)
+  2  bad input or usage, or a run failed";
+
+const ROBUSTNESS_HELP: &str = "\
+Exit codes:
+  0  the trace satisfies the formula
+  1  the trace violates the formula
+  2  bad input or usage (also a trace too short for the formula)";
+
+const SIMULATE_HELP: &str = "\
+Exit codes:
+  0  the trajectory is admissible (inputs and states within their bounds)
+  1  the trajectory leaves a bound
+  2  bad input or usage";
+
 #[derive(Parser)]
 #[command(
     name = "stackstl",
     version,
-    about = "Exact Stackelberg STL control synthesis with uncontrollable agents"
+    about = "Exact Stackelberg STL control synthesis with uncontrollable agents",
+    after_help = format!("{TOP_HELP}\n\n{LIMITS_HELP}")
 )]
 struct Cli {
     /// Z3 resource limit for every query (deterministic, machine-independent; a query
@@ -89,6 +159,7 @@ enum QeStrategy {
 #[derive(Subcommand)]
 enum Command {
     /// Synthesize a certified leader plan.
+    #[command(after_help = format!("{SYNTH_HELP}\n\n{LIMITS_HELP}"))]
     Synth {
         /// The problem file (TOML).
         problem: PathBuf,
@@ -107,15 +178,17 @@ enum Command {
         /// Number of random initial follower candidates.
         #[arg(long, default_value_t = 0)]
         samples: usize,
-        /// Iteration limit per kind.
-        #[arg(long, default_value_t = 100)]
+        /// Iteration limit per kind (at least 1; reaching it without a certified plan is
+        /// `unknown`, exit 3).
+        #[arg(long, default_value_t = 100, value_parser = at_least_one)]
         max_iters: usize,
         /// Once a plan is certified, stop after this many iterations in a row that
         /// improve neither its cost nor the bound (`stalled`, exit 0, the gap stated);
         /// 0 runs to the iteration limit.
         #[arg(long, default_value_t = stackstl::cegis::DEFAULT_PATIENCE)]
         patience: usize,
-        /// Wall-clock limit in seconds (then `unknown`, exit 3, best plan uncertified).
+        /// Wall-clock limit in seconds: the search stops then, with exit 0 if a plan was
+        /// certified by then, else `unknown`, exit 3 (the best plan reported uncertified).
         #[arg(long)]
         timeout: Option<f64>,
         /// Write the certificate here.
@@ -174,6 +247,7 @@ enum Command {
         repair: bool,
     },
     /// Exact verdict for a given leader plan: cooperative / antagonistic / refuted.
+    #[command(after_help = format!("{CHECK_HELP}\n\n{LIMITS_HELP}"))]
     Check {
         /// The problem file (TOML).
         problem: PathBuf,
@@ -200,6 +274,7 @@ enum Command {
         json: bool,
     },
     /// Independent re-check of a certificate against its problem.
+    #[command(after_help = format!("{VERIFY_HELP}\n\n{LIMITS_HELP}"))]
     Verify {
         /// The certificate (JSON).
         cert: PathBuf,
@@ -223,6 +298,7 @@ enum Command {
         json: bool,
     },
     /// Draw a certificate as SVG: regions, trajectories, counterexamples (or `--timeline`).
+    #[command(after_help = format!("{PLOT_HELP}\n\n{LIMITS_HELP}"))]
     Plot {
         /// The certificate (JSON).
         cert: PathBuf,
@@ -241,6 +317,7 @@ enum Command {
         timeline: bool,
     },
     /// Benchmark: problems × engines, each run N times (`synth` then `verify`).
+    #[command(after_help = format!("{BENCH_HELP}\n\n{LIMITS_HELP}"))]
     Bench {
         /// Problem files or folders (every `*.toml` inside).
         #[arg(required = true)]
@@ -258,8 +335,8 @@ enum Command {
         /// its best certified plan, like `synth --timeout`).
         #[arg(long, default_value_t = 30.0)]
         timeout: f64,
-        /// `--max-iters` of every run.
-        #[arg(long)]
+        /// `--max-iters` of every run (at least 1).
+        #[arg(long, value_parser = at_least_one)]
         max_iters: Option<usize>,
         /// `--patience` of every run (default: synth's).
         #[arg(long)]
@@ -275,6 +352,7 @@ enum Command {
         markdown: bool,
     },
     /// Exact satisfaction and robustness of a state trace.
+    #[command(after_help = format!("{ROBUSTNESS_HELP}\n\n{LIMITS_HELP}"))]
     Robustness {
         /// The problem file (TOML).
         problem: PathBuf,
@@ -295,6 +373,7 @@ enum Command {
         json: bool,
     },
     /// Exact trajectory of a plan.
+    #[command(after_help = format!("{SIMULATE_HELP}\n\n{LIMITS_HELP}"))]
     Simulate {
         /// The problem file (TOML).
         problem: PathBuf,
@@ -307,6 +386,15 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// A count of at least 1 (`--max-iters 0` would stop before the first iteration).
+fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("must be at least 1 (0 iterations would do nothing)".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("`{s}` is not a whole number: {e}")),
+    }
 }
 
 /// A failure to report on stderr with exit code 2.
@@ -324,8 +412,101 @@ fn located(path: &std::path::Path, e: impl std::fmt::Display) -> BadInput {
 }
 
 fn print_json<T: serde::Serialize>(v: &T) -> Result<(), BadInput> {
-    println!("{}", serde_json::to_string_pretty(v)?);
+    say(&format!("{}\n", serde_json::to_string_pretty(v)?))
+}
+
+/// Writes `text` to stdout. A reader that has gone away (`EPIPE`: `… --json | head -c
+/// 10`) ends the output quietly: the rest is dropped and the process exits with the
+/// code of its outcome, as if the whole text had been read. Rust ignores `SIGPIPE`, so
+/// without this `print!` would panic (exit 101); dying of the signal instead (exit
+/// 141 in a shell, like `cat`) would hide the verdict's exit code, which is what a
+/// script reads. Any other failure to write stdout (a full disk behind `>`) is an
+/// error, exit 2.
+fn say(text: &str) -> Result<(), BadInput> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(BadInput(format!("error: cannot write to stdout: {e}"))),
+    }
+}
+
+/// Writes `text` and a newline (if missing) to stderr; a closed stderr is ignored, so
+/// that progress lines never stop a run.
+fn note(text: &str) {
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_all(text.as_bytes());
+    if !text.ends_with('\n') {
+        let _ = err.write_all(b"\n");
+    }
+}
+
+/// Checks the output files of a command before anything is run (`(flag, path)`): a
+/// missing folder, a read-only one, a path that is a folder — exit 2 at once, so that
+/// a long run is not thrown away at its end.
+fn check_outputs(outputs: &[(&str, Option<&Path>)]) -> Result<(), BadInput> {
+    for (flag, path) in outputs {
+        if let Some(path) = path {
+            io::check_writable(path).map_err(|why| {
+                BadInput(format!(
+                    "error: {flag} {}: cannot write there: {why}\n  = note: checked before the run; nothing was run",
+                    path.display()
+                ))
+            })?;
+        }
+    }
     Ok(())
+}
+
+/// Checks an output folder (`--emit-mps`, `--emit-smt2`, `--smt2-dir`): an existing
+/// folder must accept new files; a missing one must be creatable (its parent exists).
+fn check_output_dir(flag: &str, dir: Option<&Path>) -> Result<(), BadInput> {
+    let Some(dir) = dir else { return Ok(()) };
+    let bad = |why: String| {
+        BadInput(format!(
+            "error: {flag} {}: {why}\n  = note: checked before the run; nothing was run",
+            dir.display()
+        ))
+    };
+    if dir.exists() && !dir.is_dir() {
+        return Err(bad("is a file, not a folder".into()));
+    }
+    if dir.is_dir() {
+        io::check_writable(&dir.join("probe")).map_err(bad)
+    } else {
+        match dir.parent() {
+            Some(p) if !p.as_os_str().is_empty() && !p.is_dir() => Err(bad(format!(
+                "its parent folder {} does not exist",
+                p.display()
+            ))),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Prints on stdout the content of an output file that could not be written (`why`);
+/// the error to report.
+fn instead(content: &str, why: String) -> BadInput {
+    match say(content) {
+        Ok(()) => BadInput(why),
+        Err(BadInput(e)) => BadInput(format!("{why}\n{e}")),
+    }
+}
+
+/// Writes an output file atomically; on failure the message, which says where its
+/// content went instead (`instead`).
+fn write_output(path: &Path, bytes: &[u8], instead: &str) -> Result<(), String> {
+    io::write_atomic(path, bytes).map_err(|e| {
+        let kept = if path.exists() {
+            " (the previous file is unchanged)"
+        } else {
+            ""
+        };
+        format!(
+            "error: cannot write {}: {e}{kept}; {instead}",
+            path.display()
+        )
+    })
 }
 
 fn timeout(t: Option<f64>) -> Result<Option<std::time::Duration>, BadInput> {
@@ -340,14 +521,15 @@ fn timeout(t: Option<f64>) -> Result<Option<std::time::Duration>, BadInput> {
     }
 }
 
-/// Writes a synthesis certificate (`-o`), prints it or the summary; the exit code.
+/// Writes a synthesis certificate (`-o`, `--svg`), prints it or the summary; the exit code.
 fn emit_synthesis(
     cert: &certificate::Certificate,
     output: Option<PathBuf>,
+    svg: Option<(PathBuf, &Problem)>,
     json: bool,
     summary: &str,
 ) -> Result<u8, BadInput> {
-    emit(cert, output, json, summary)?;
+    emit(cert, output, svg, json, summary)?;
     Ok(match cert.verdict.as_str() {
         "no-plan" => 1,
         "unknown" => 3,
@@ -355,23 +537,62 @@ fn emit_synthesis(
     })
 }
 
-/// Writes a certificate (`-o`), then prints it (`--json`) or the summary.
+/// Writes a certificate (`-o`) and its picture (`--svg`), then prints the certificate
+/// (`--json`) or the summary. When the certificate cannot be written it is printed on
+/// stdout instead (the summary then goes to stderr) and the result is exit 2; when the
+/// picture cannot be, the message says how to draw it again from the certificate.
 fn emit(
     cert: &certificate::Certificate,
     output: Option<PathBuf>,
+    svg: Option<(PathBuf, &Problem)>,
     json: bool,
     summary: &str,
 ) -> Result<(), BadInput> {
-    if let Some(out) = output {
-        std::fs::write(&out, cert.to_json())
-            .map_err(|e| format!("error: cannot write {}: {e}", out.display()))?;
+    let text = cert.to_json();
+    let mut failures = Vec::new();
+    let mut cert_on_stdout = json;
+    if let Some(out) = &output {
+        if let Err(m) = write_output(
+            out,
+            text.as_bytes(),
+            "the certificate is printed on stdout instead",
+        ) {
+            failures.push(m);
+            cert_on_stdout = true;
+        }
     }
-    if json {
-        print!("{}", cert.to_json());
+    if let Some((path, p)) = svg {
+        let again = match &output {
+            Some(o) if failures.is_empty() => {
+                format!("draw it again with `stackstl plot {} -o FILE`", o.display())
+            }
+            _ => "draw it again with `stackstl plot CERT -o FILE` from the certificate".into(),
+        };
+        match render_plot(p, cert, None, false) {
+            Ok(picture) => {
+                if let Err(m) = write_output(&path, picture.as_bytes(), &again) {
+                    failures.push(m);
+                }
+            }
+            Err(BadInput(m)) => failures.push(m),
+        }
+    }
+    let printed = if cert_on_stdout {
+        if !json {
+            note(summary);
+        }
+        say(&text)
     } else {
-        print!("{summary}");
+        say(summary)
+    };
+    if let Err(BadInput(m)) = printed {
+        failures.push(m);
     }
-    Ok(())
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(BadInput(failures.join("\n")))
+    }
 }
 
 fn milp_options(
@@ -419,27 +640,24 @@ fn problem_of(cert: &std::path::Path, given: Option<PathBuf>, recorded: &str) ->
     }
 }
 
-/// Writes the picture of a certificate (`plot`, `synth --svg`).
-fn write_plot(
+/// The picture of a certificate (`plot`, `synth --svg`), as SVG text.
+fn render_plot(
     p: &Problem,
     cert: &certificate::Certificate,
-    out: &std::path::Path,
     axes: Option<&str>,
     timeline: bool,
-) -> Result<(), BadInput> {
+) -> Result<String, BadInput> {
     let bad = |e: plot::PlotError| BadInput(format!("error: {e}"));
     let opts = plot::PlotOptions {
         axes: axes.map(plot::parse_axes).transpose().map_err(bad)?,
         ..plot::PlotOptions::default()
     };
-    let svg = if timeline {
+    if timeline {
         plot::timeline_svg(p, cert, &opts)
     } else {
         plot::trajectories_svg(p, cert, &opts)
     }
-    .map_err(bad)?;
-    std::fs::write(out, svg).map_err(|e| format!("error: cannot write {}: {e}", out.display()))?;
-    Ok(())
+    .map_err(bad)
 }
 
 /// The time limit of the `i`-th of `n` kinds: an equal share of what is left, so that
@@ -492,7 +710,8 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             precision,
             ..
         } => {
-            let p = Problem::load(&problem)?;
+            check_outputs(&[("-o", output.as_deref()), ("--svg", svg.as_deref())])?;
+            let p = load_problem(&problem)?;
             let start = std::time::Instant::now();
             let prec = stackstl::rational::parse_rational(&precision)
                 .ok()
@@ -522,10 +741,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             let auto = matches!(solution, Solution::Auto) && matches!(follower, Follower::Rational);
             let cert = certificate::from_qe(&p, &refs, auto, start.elapsed().as_millis() as u64);
             let summary = report::qe_summary(&p, &cert, &refs);
-            if let Some(svg) = svg {
-                write_plot(&p, &cert, &svg, None, false)?;
-            }
-            emit_synthesis(&cert, output, json, &summary)
+            emit_synthesis(&cert, output, svg.map(|s| (s, &p)), json, &summary)
         }
         Command::Synth {
             problem,
@@ -553,6 +769,8 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             repair,
             ..
         } => {
+            check_outputs(&[("-o", output.as_deref()), ("--svg", svg.as_deref())])?;
+            check_output_dir("--emit-mps", emit_mps.as_deref())?;
             let milp = match engine {
                 Engine::Milp => Some(milp_options(
                     big_m,
@@ -563,7 +781,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 )?),
                 _ => None,
             };
-            let p = Problem::load(&problem)?;
+            let p = load_problem(&problem)?;
             let start = std::time::Instant::now();
             let kinds = kinds_of(follower, solution);
             let limit = timeout(t)?;
@@ -579,7 +797,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 .with_repair(repair)
                 .with_progress(move |kind, it| {
                     if !quiet {
-                        eprintln!("{}", report::progress_line(kind, it));
+                        note(&report::progress_line(kind, it));
                     }
                 });
             let sample_set = engine.samples();
@@ -617,18 +835,15 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                     .collect();
                 let rec = certificate::milp_record(&cert, opts, repair, &runs);
                 for d in &rec.disagreements {
-                    eprintln!(
+                    note(&format!(
                         "SOUNDNESS: MILP and exact check disagree ({}, iteration {}): {}",
                         d.kind, d.iteration, d.what
-                    );
+                    ));
                 }
                 cert.milp = Some(rec);
             }
             let summary = report::synth_summary(&p, &cert, &refs);
-            if let Some(svg) = svg {
-                write_plot(&p, &cert, &svg, None, false)?;
-            }
-            emit_synthesis(&cert, output, json, &summary)
+            emit_synthesis(&cert, output, svg.map(|s| (s, &p)), json, &summary)
         }
         Command::Check {
             problem,
@@ -640,7 +855,9 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             encoding,
             json,
         } => {
-            let p = Problem::load(&problem)?;
+            check_outputs(&[("-o", output.as_deref())])?;
+            check_output_dir("--emit-smt2", emit_smt2.as_deref())?;
+            let p = load_problem(&problem)?;
             let plan_path = plan;
             let plan = io::load_plan(&plan_path)?;
             let model = match follower {
@@ -663,7 +880,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                     other => BadInput(format!("error: {other}")),
                 })?;
             let cert = certificate::from_check(&p, &r, model, "check", 0);
-            emit(&cert, output, json, &report::check_summary(&p, &cert))?;
+            emit(&cert, output, None, json, &report::check_summary(&p, &cert))?;
             Ok(exit_code(r.verdict))
         }
         Command::Verify {
@@ -675,27 +892,40 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             timeout: t,
             json,
         } => {
-            let mut c = verify::load_certificate(&cert)?;
+            check_outputs(&[("-o", output.as_deref())])?;
+            check_output_dir("--smt2-dir", smt2_dir.as_deref())?;
+            let mut c = load_certificate(&cert)?;
             let path = problem_of(&cert, problem, &c.problem.path);
-            let p = Problem::load(&path)?;
+            let p = load_problem(&path)?;
             let opts = VerifyOptions {
                 second_opinion,
                 smt2_dir,
                 timeout: timeout(t)?,
             };
             let v = verify::verify(&p, &c, &opts);
+            let report = if json {
+                format!(
+                    "{}\n",
+                    serde_json::to_string_pretty(&report::verification_json(&v))?
+                )
+            } else {
+                report::verification_summary(&v)
+            };
             if let Some(out) = output {
                 for (claim, check) in c.claims.iter_mut().zip(&v.claims) {
                     claim.confirmed_by.clone_from(&check.confirmed_by);
                 }
-                std::fs::write(&out, c.to_json())
-                    .map_err(|e| format!("error: cannot write {}: {e}", out.display()))?;
+                let text = c.to_json();
+                if let Err(m) = write_output(
+                    &out,
+                    text.as_bytes(),
+                    "the certificate is printed on stdout instead (the report on stderr)",
+                ) {
+                    note(&report);
+                    return Err(instead(&text, m));
+                }
             }
-            if json {
-                print_json(&report::verification_json(&v))?;
-            } else {
-                print!("{}", report::verification_summary(&v));
-            }
+            say(&report)?;
             Ok(if !v.accepted() {
                 1
             } else if v.verdict == "unknown" {
@@ -742,19 +972,16 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
                 exe: std::env::current_exe().map_err(|e| format!("error: {e}"))?,
             };
             let rows = stackstl::bench::run(&opts, |r| {
-                eprintln!(
+                note(&format!(
                     "{} / {} / {}: {} in {:.2} s (median of {})",
                     r.problem, r.solution, r.engine, r.verdict, r.median_s, r.runs
-                )
+                ))
             })
             .map_err(BadInput)?;
             if json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&rows).map_err(|e| format!("error: {e}"))?
-                );
+                print_json(&rows)?;
             } else {
-                print!("{}", stackstl::bench::markdown(&rows));
+                say(&stackstl::bench::markdown(&rows))?;
             }
             Ok(0)
         }
@@ -765,17 +992,25 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             axes,
             timeline,
         } => {
-            let c = verify::load_certificate(&cert)?;
+            check_outputs(&[("-o", Some(&output))])?;
+            let c = load_certificate(&cert)?;
             let path = problem_of(&cert, problem, &c.problem.path);
-            let p = Problem::load(&path)?;
+            let p = load_problem(&path)?;
             if p.source.sha256 != c.problem.sha256 {
-                eprintln!(
+                note(&format!(
                     "warning: {} is not the file the certificate was made for (SHA-256 differs)",
                     path.display()
-                );
+                ));
             }
-            write_plot(&p, &c, &output, axes.as_deref(), timeline)
+            let svg = render_plot(&p, &c, axes.as_deref(), timeline)
                 .map_err(|BadInput(m)| BadInput(format!("{m}\n  --> {}", cert.display())))?;
+            if let Err(m) = write_output(
+                &output,
+                svg.as_bytes(),
+                "the picture is printed on stdout instead",
+            ) {
+                return Err(instead(&svg, m));
+            }
             Ok(0)
         }
         Command::Robustness {
@@ -786,7 +1021,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             at,
             json,
         } => {
-            let p = Problem::load(&problem)?;
+            let p = load_problem(&problem)?;
             let trace_path = trace;
             let trace = io::load_trace(&trace_path, &p)?;
             let target = match (formula, spec) {
@@ -802,7 +1037,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             if json {
                 print_json(&r)?;
             } else {
-                print!("{}", r.human());
+                say(&r.human())?;
             }
             Ok(if r.satisfied { 0 } else { 1 })
         }
@@ -812,7 +1047,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             follower,
             json,
         } => {
-            let p = Problem::load(&problem)?;
+            let p = load_problem(&problem)?;
             let plan_path = plan;
             let plan = io::load_plan(&plan_path)?;
             let (uf, source) = match (follower, plan.follower) {
@@ -825,14 +1060,37 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             if json {
                 print_json(&r)?;
             } else {
-                print!("{}", r.human());
+                say(&r.human())?;
             }
             Ok(if r.admissible { 0 } else { 1 })
         }
     }
 }
 
+/// Reads and validates a problem file, with the input size limit ([`io::read_input`]).
+fn load_problem(path: &Path) -> Result<Problem, BadInput> {
+    let text = io::read_input(path)?;
+    Ok(Problem::from_toml(&path.display().to_string(), &text)?)
+}
+
+/// Reads a certificate: the size limit and the duplicate-key check of every JSON input
+/// ([`io::read_input`], [`io::check_unique_keys`]), then `verify::load_certificate`
+/// (which reads the file again; it could take the text instead).
+fn load_certificate(path: &Path) -> Result<certificate::Certificate, BadInput> {
+    let text = io::read_input(path)?;
+    io::check_unique_keys(&path.display().to_string(), &text)?;
+    Ok(verify::load_certificate(path)?)
+}
+
+/// The stack of the thread that runs the command: 256 MiB of address space, of which
+/// only what is touched is ever committed. The parser bounds nesting, and `&`/`|`
+/// chains become n-ary nodes, but recursive passes over formulas (resolution through
+/// nested regions, NNF, the encoders, the drop of a parsed chain) can still go deep on
+/// legal input; the main thread's 8 MiB would overflow (exit 134) where this does not.
+const STACK: usize = 256 << 20;
+
 fn main() -> ExitCode {
+    ignore_sigxfsz();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -841,14 +1099,50 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    match run(cli) {
+    let result = std::thread::Builder::new()
+        .name("stackstl".into())
+        .stack_size(STACK)
+        .spawn(move || input_limit().and_then(|()| run(cli)))
+        .map_err(|e| BadInput(format!("error: cannot start the worker thread: {e}")))
+        .and_then(|h| match h.join() {
+            Ok(r) => r,
+            Err(panic) => std::panic::resume_unwind(panic),
+        });
+    match result {
         Ok(code) => ExitCode::from(code),
         Err(BadInput(msg)) => {
-            eprint!("{msg}");
-            if !msg.ends_with('\n') {
-                eprintln!();
-            }
+            note(&msg);
             ExitCode::from(2)
         }
     }
 }
+
+/// Sets the input size limit from `STACKSTL_MAX_INPUT` (default 64 MiB).
+fn input_limit() -> Result<(), BadInput> {
+    match std::env::var(io::INPUT_LIMIT_ENV) {
+        Err(std::env::VarError::NotPresent) => Ok(()),
+        Err(e) => Err(BadInput(format!("error: {}: {e}", io::INPUT_LIMIT_ENV))),
+        Ok(v) => {
+            let b = io::parse_size(&v)
+                .map_err(|e| BadInput(format!("error: {}: {e}", io::INPUT_LIMIT_ENV)))?;
+            io::set_input_limit(b);
+            Ok(())
+        }
+    }
+}
+
+/// Ignores `SIGXFSZ`, so that a write past the file-size limit (`ulimit -f`) fails with
+/// `EFBIG` — which [`io::write_atomic`] turns into "the previous file is unchanged, the
+/// content is on stdout" — instead of killing the process with a half-written file.
+#[cfg(unix)]
+#[allow(unsafe_code)]
+fn ignore_sigxfsz() {
+    // SAFETY: `signal` with `SIG_IGN` installs no handler code; it is called once, at
+    // the start of `main`, before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
+}
+
+#[cfg(not(unix))]
+fn ignore_sigxfsz() {}

@@ -876,6 +876,27 @@ fn plan_that_is_a_list() {
 }
 
 #[test]
+fn plan_with_duplicate_key() {
+    // serde_json alone would keep the second `leader` silently (issue 25.4)
+    check(Case::plan(
+        "plan_with_duplicate_key",
+        "{\"leader\": [[0], [0]],\n \"leader\": [[1], [1]]}\n",
+        At::Exact(2, 2),
+        &["duplicate key `leader`"],
+    ));
+}
+
+#[test]
+fn json_trace_with_duplicate_key() {
+    check(Case::trace(
+        "json_trace_with_duplicate_key",
+        "{\"states\": [[0], [1], [2]],\n  \"states\": [[5], [5], [5]]}\n",
+        At::Exact(2, 3),
+        &["duplicate key `states`"],
+    ));
+}
+
+#[test]
 fn plan_with_wrong_number_of_steps() {
     check(Case::plan(
         "plan_with_wrong_number_of_steps",
