@@ -1069,7 +1069,16 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
 
 /// Reads and validates a problem file, with the input size limit ([`io::read_input`]).
 fn load_problem(path: &Path) -> Result<Problem, BadInput> {
-    let text = io::read_input(path)?;
+    use stackstl::problem::{ProblemError, ProblemErrorKind};
+    // worded as `Problem::load` words it: "cannot read the problem file: …"
+    let text = io::read_input(path).map_err(|e| ProblemError {
+        kind: ProblemErrorKind::Io(match e.kind {
+            io::InputErrorKind::Io(why) => why,
+            other => other.to_string(),
+        }),
+        at: e.at,
+        help: e.help,
+    })?;
     Ok(Problem::from_toml(&path.display().to_string(), &text)?)
 }
 
