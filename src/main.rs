@@ -1,5 +1,5 @@
 //! The `stackstl` command line: parses arguments, calls the library, prints.
-//! Exit codes (DESIGN §5): 0 certified / check passed, 1 proven no plan / refuted,
+//! Exit codes (docs/DESIGN.md §5): 0 certified / check passed, 1 proven no plan / refuted,
 //! 2 bad input or usage, 3 unknown.
 //!
 //! Output hygiene (issues 22 and 25):
@@ -28,7 +28,7 @@ use stackstl::problem::Problem;
 use stackstl::report::{self, Target};
 use stackstl::verify::{self, VerifyOptions};
 
-/// The `--help` text on exit codes and limits shared by every command (DESIGN §5).
+/// The `--help` text on exit codes and limits shared by every command (docs/DESIGN.md §5).
 const LIMITS_HELP: &str = "\
 Input files (problems, plans, traces, certificates) are read up to 64 MiB each; set
 STACKSTL_MAX_INPUT (bytes, or with K, M, G: e.g. STACKSTL_MAX_INPUT=512M) to change it.
@@ -210,19 +210,19 @@ enum Command {
         #[arg(long, default_value = "1/1000")]
         precision: String,
         /// Rebuild the synthesis solver every iteration instead of keeping it (for
-        /// measurement: README "Incremental solving").
+        /// measurement: docs/BENCHMARKS.md "Incremental solving or a rebuild per iteration?").
         #[arg(long)]
         no_incremental: bool,
         /// Skip the robust step (a restriction's plan, tried once, or again within growing
-        /// budgets; README "How CEGIS converges"), for measurement.
+        /// budgets; docs/GUIDE.md "How CEGIS converges"), for measurement.
         #[arg(long)]
         no_robust_step: bool,
         /// Start the robust step with its full optimization instead of its local search
-        /// (README "How CEGIS converges"), for measurement.
+        /// (docs/GUIDE.md "How CEGIS converges"), for measurement.
         #[arg(long)]
         no_local_search: bool,
         /// Add counterexamples as fixed follower sequences only, not as sequences that
-        /// move with the plan (README "How CEGIS converges"), for measurement.
+        /// move with the plan (docs/GUIDE.md "How CEGIS converges"), for measurement.
         #[arg(long)]
         no_tracking: bool,
         /// `--engine milp`: one global big-M (default: per row, the smallest value the
@@ -266,7 +266,7 @@ enum Command {
         #[arg(long)]
         emit_smt2: Option<PathBuf>,
         /// How states reach the solver: variables tied by the dynamics (default, measured
-        /// faster here) or affine functions of the inputs (README "Encodings").
+        /// faster here) or affine functions of the inputs (docs/BENCHMARKS.md "Affine substitution or state variables?").
         #[arg(long, value_enum, default_value = "state-vars")]
         encoding: Encoding,
         /// Print the certificate (JSON) instead of the summary.
@@ -1082,12 +1082,9 @@ fn load_problem(path: &Path) -> Result<Problem, BadInput> {
     Ok(Problem::from_toml(&path.display().to_string(), &text)?)
 }
 
-/// Reads a certificate: the size limit and the duplicate-key check of every JSON input
-/// ([`io::read_input`], [`io::check_unique_keys`]), then `verify::load_certificate`
-/// (which reads the file again; it could take the text instead).
+/// Reads a certificate (`verify::load_certificate`: the size limit and the duplicate-key
+/// check of every JSON input).
 fn load_certificate(path: &Path) -> Result<certificate::Certificate, BadInput> {
-    let text = io::read_input(path)?;
-    io::check_unique_keys(&path.display().to_string(), &text)?;
     Ok(verify::load_certificate(path)?)
 }
 

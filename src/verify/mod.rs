@@ -1217,10 +1217,12 @@ fn check_claim(
     }
 }
 
-/// Reads a certificate file. A JSON or shape error is located (line, column, caret).
+/// Reads a certificate file (within [`crate::io::read_input`]'s size limit, duplicate keys
+/// refused). A JSON or shape error is located (line, column, caret).
 pub fn load_certificate(path: &Path) -> Result<Certificate, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("error: cannot read {}: {e}", path.display()))?;
+    // the size limit and the duplicate-key check of every JSON input
+    let text = crate::io::read_input(path).map_err(|e| e.to_string())?;
+    crate::io::check_unique_keys(&path.display().to_string(), &text).map_err(|e| e.to_string())?;
     serde_json::from_str(&text).map_err(|e| {
         let name = path.display().to_string();
         let at = if e.line() == 0 {
