@@ -5,7 +5,7 @@
 //! engine's gap to the best lower bound on the cost that any engine *proved*.
 //!
 //! Wall times on a shared machine are noisy: compare engines within one run of the
-//! benchmark (README "Benchmarks"), not across runs.
+//! benchmark (docs/BENCHMARKS.md), not across runs.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,4 +1,4 @@
-//! Certificates (DESIGN §6): self-contained JSON documents, serialization types kept
+//! Certificates (docs/DESIGN.md §6): self-contained JSON documents, serialization types kept
 //! apart from the internal ones. Rationals are canonical `"p/q"` strings; the field
 //! order is fixed by the struct order, so a snapshot changes only when meaning changes.
 
@@ -248,7 +248,7 @@ pub enum KindBound {
 /// when every kind is decided and some has a plan) and whether the returned plan's cost
 /// meets it. A kind left open leaves both unproven, whatever the others proved.
 pub fn combined_claims(bounds: &[KindBound], chosen_cost: Option<&Rat>) -> (Option<Rat>, bool) {
-    if bounds.iter().any(|b| *b == KindBound::Open) {
+    if bounds.contains(&KindBound::Open) {
         return (None, false);
     }
     let least = bounds
@@ -263,7 +263,7 @@ pub fn combined_claims(bounds: &[KindBound], chosen_cost: Option<&Rat>) -> (Opti
     (least, optimal)
 }
 
-/// The MILP engine's record (DESIGN §3: its answers are candidates the exact checker
+/// The MILP engine's record (docs/DESIGN.md §3: its answers are candidates the exact checker
 /// judges). Not part of the verdict: `verify` re-derives the verdict from the claims.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MilpOut {

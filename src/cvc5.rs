@@ -1,4 +1,4 @@
-//! `cvc5` as the second solver (DESIGN §8: the Debian package, 1.0.3), run as a separate
+//! `cvc5` as the second solver (docs/DESIGN.md §8: the Debian package, 1.0.3), run as a separate
 //! process on SMT-LIB2 text. It shares no code with Z3, which is the point: the `qe`
 //! engine cross-checks its "no plan" answers with it ([`crate::qe::cross_check`]) and
 //! `verify --second-opinion` re-checks every UNSAT claim with it.

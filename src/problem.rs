@@ -1,4 +1,4 @@
-//! Problem files (DESIGN §4): TOML text → a validated [`Problem`].
+//! Problem files (docs/DESIGN.md §4): TOML text → a validated [`Problem`].
 //!
 //! A `Problem` can only be obtained through [`Problem::from_toml`] / [`Problem::load`],
 //! which check everything the later stages rely on: matrix shapes agree with the named
@@ -101,7 +101,7 @@ impl std::fmt::Display for ProblemError {
 
 impl std::error::Error for ProblemError {}
 
-/// The effort norm of the cost (DESIGN §1).
+/// The effort norm of the cost (docs/DESIGN.md §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Norm {

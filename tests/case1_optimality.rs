@@ -1,5 +1,5 @@
 //! Case 1's margin optimum is 47/128, the margin of the plan `synth` certifies
-//! (README "The paper's case studies"). The CEGIS loop itself stops with the bound
+//! (docs/BENCHMARKS.md "Is case 1's cooperative margin optimal?"). The CEGIS loop itself stops with the bound
 //! 607/1600; this proof is made outside it, in two steps, each checked here.
 //!
 //! 1. **Reduction to the x axis.** The axes of case 1 are decoupled, except that the

@@ -59,7 +59,7 @@ fn paper_plans_have_their_verdicts_and_snapshots() {
         assert_eq!(
             s(&cert, &["solver", "version"]),
             "5.4.1",
-            "the pinned Z3 (DESIGN §8)"
+            "the pinned Z3 (docs/DESIGN.md §8)"
         );
         insta::with_settings!({snapshot_path => "../snapshots", prepend_module_to_snapshot => false}, {
             insta::assert_snapshot!(format!("check-double-integrator-{name}"), without_timings(&text));

@@ -1,6 +1,6 @@
 //! Malformed problem files, formulas, plans and traces, fed to the built binary.
 //!
-//! Every case must end with exit code 2 (DESIGN §5: bad input), a stderr that starts
+//! Every case must end with exit code 2 (docs/DESIGN.md §5: bad input), a stderr that starts
 //! with `error:`, names the offending file (with `:line:col` where the position is
 //! known), says what was expected or found, and never shows a panic. Nothing goes to
 //! stdout.

@@ -220,7 +220,7 @@ fn show(trace: &[Vec<Rat>]) -> String {
 }
 
 // ---------------------------------------------------------------------------------
-// An independent reference evaluator on the surface syntax, written from DESIGN §1
+// An independent reference evaluator on the surface syntax, written from docs/DESIGN.md §1
 // (the paper's inclusive until, Donzé–Maler robustness) and the desugaring of `->`,
 // `<->` and `in` documented in stl/core.rs.
 

@@ -249,7 +249,7 @@ fn pursuit(dir: &std::path::Path, n: usize) -> String {
 fn moving_counterexamples_prove_the_pursuit_optimum() {
     // The follower's worst response moves with the plan (it stays level with the leader):
     // fixed candidates are dodged one at a time, a counterexample that keeps its tight rows
-    // tight is not. qe proves the optimum 1/8 (README "Benchmarks").
+    // tight is not. qe proves the optimum 1/8 (docs/BENCHMARKS.md).
     let dir = tmp();
     let problem = pursuit(dir.path(), 8);
     let (code, cert, _, _) = synth(

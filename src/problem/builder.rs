@@ -1,6 +1,6 @@
 //! Building a [`Problem`] in Rust code, without a problem file.
 //!
-//! A `Problem` is only ever produced by validation (CONVENTIONS §4), so the builder does
+//! A `Problem` is only ever produced by validation (docs/CONVENTIONS.md §4), so the builder does
 //! not fill the struct itself: it writes the problem file it describes (exact numbers as
 //! `"p/q"` strings, formulas as text) and hands it to [`Problem::from_toml`]. Every check
 //! a file gets, a built problem gets, with the same error messages (their line and

@@ -44,7 +44,7 @@ impl Affine {
             constant: -&self.constant,
         }
     }
-    /// `μ − r` (the margin shift of DESIGN §3).
+    /// `μ − r` (the margin shift of docs/DESIGN.md §3).
     pub fn shifted(&self, r: &Rat) -> Affine {
         Affine {
             coefs: self.coefs.clone(),
@@ -124,7 +124,7 @@ impl Nnf {
         matches!(self.0, Core::True | Core::False)
     }
     /// `ρ(φ) ≥ r` as a Boolean formula: every atom `μ ⋈ 0` becomes `μ − r ≥ 0` —
-    /// exact for NNF (DESIGN §3), whatever the atom's own strictness.
+    /// exact for NNF (docs/DESIGN.md §3), whatever the atom's own strictness.
     pub fn with_margin(&self, r: &Rat) -> Nnf {
         Nnf(shift(&self.0, r, false))
     }

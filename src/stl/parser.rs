@@ -1,4 +1,4 @@
-//! The STL text syntax (DESIGN §4): a tokenizer and a recursive-descent parser with
+//! The STL text syntax (docs/DESIGN.md §4): a tokenizer and a recursive-descent parser with
 //! one point of backtracking (a `(` may open a formula or an arithmetic term).
 //!
 //! Precedence, tightest first: unary (`!`, `F`, `G`) > `&` > `|` > `U`/`R` > `->` > `<->`.

@@ -194,8 +194,8 @@ impl Vars {
             let next: Vec<Form> = (0..n)
                 .map(|i| {
                     let mut f = Form::constant(p.c[i].clone());
-                    for j in 0..n {
-                        f.add(&forms[t][j], &p.a[(i, j)]);
+                    for (j, x) in forms[t].iter().enumerate() {
+                        f.add(x, &p.a[(i, j)]);
                     }
                     for (j, u) in leader[t].iter().enumerate() {
                         f.add(u, &p.b_leader[(i, j)]);
