@@ -1,4 +1,4 @@
-//! The exact CEGIS engine (DESIGN §3; the paper's Procedure 1 and its antagonistic
+//! The exact CEGIS engine (docs/DESIGN.md §3; the paper's Procedure 1 and its antagonistic
 //! variant), as a small state machine over one Z3 `Optimize` instance kept across
 //! iterations (new candidates are asserted incrementally).
 //!
@@ -27,33 +27,12 @@ use z3::{Optimize, Params, SatResult, Solver};
 
 use crate::dynamics::{self, Sequence};
 use crate::encode::{conjunction, Encoder, Input, Inputs, Lin, Margin};
+pub use crate::game::Kind;
 use crate::game::{CheckOptions, CheckResult, Checker, FollowerModel, Verdict};
 use crate::problem::{Norm, Problem};
 use crate::rational::Rat;
 use crate::relax::{self, Fact};
 use crate::robust;
-
-/// Which kind of solution to synthesize.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
-    /// `SR(uL) ≠ ∅` and every successful response keeps `φL`.
-    Cooperative,
-    /// `SR(uL) = ∅` and the fallback play keeps `φL`.
-    Antagonistic,
-    /// Every admissible follower sequence keeps `φL` (the robust baseline).
-    Adversarial,
-}
-
-impl Kind {
-    /// The certificate's spelling.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Kind::Cooperative => "cooperative",
-            Kind::Antagonistic => "antagonistic",
-            Kind::Adversarial => "adversarial",
-        }
-    }
-}
 
 /// What a counterexample broke.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -353,20 +332,13 @@ impl<'p> Cegis<'p> {
         self.drive(kind, backend).0
     }
 
-    /// Runs one kind with the MILP synthesis and verification steps (HiGHS), every
-    /// plan they accept judged by the exact checker; also returns every MILP solved.
-    pub fn run_milp(
-        &mut self,
-        kind: Kind,
-        opts: &crate::milp::MilpOptions,
-    ) -> Result<(Outcome, Vec<crate::milp::Solve>), crate::milp::MilpError> {
-        let backend = crate::milp::MilpSynth::new(self.p, kind, opts.clone())?;
-        let (out, b) = self.drive(kind, backend);
-        Ok((out, b.solves))
+    /// The problem.
+    pub(crate) fn problem(&self) -> &'p Problem {
+        self.p
     }
 
-    /// The one CEGIS loop, over any synthesis backend.
-    fn drive<B: Backend>(&mut self, kind: Kind, mut synth: B) -> (Outcome, B) {
+    /// The one CEGIS loop, over any synthesis backend (the MILP's: `milp.rs`).
+    pub(crate) fn drive<B: Backend>(&mut self, kind: Kind, mut synth: B) -> (Outcome, B) {
         let start = Instant::now();
         let deadline = self.timeout.map(|t| start + t);
         let p = self.p;
@@ -934,7 +906,7 @@ pub(crate) enum Proof {
     Unsupported,
 }
 
-/// A synthesis backend of the CEGIS loop (CONVENTIONS §8): the loop is written once.
+/// A synthesis backend of the CEGIS loop (docs/CONVENTIONS.md §8): the loop is written once.
 pub(crate) trait Backend: Sized {
     /// Adds a candidate follower sequence to the relaxation.
     fn add_candidate(&mut self, c: &Sequence);
@@ -2474,7 +2446,7 @@ fn check_options(kind: Kind, deadline: Option<Instant>) -> CheckOptions {
         },
         timeout: deadline.map(|d| d.saturating_duration_since(Instant::now())),
         emit_smt2: None,
-        // measured faster inside CEGIS (README "Encodings")
+        // measured faster inside CEGIS (docs/BENCHMARKS.md "Affine substitution or state variables?")
         states: crate::encode::StateEncoding::Affine,
     }
 }

@@ -13,13 +13,13 @@
 
 use std::collections::{BTreeMap, HashMap};
 
-use num_bigint::BigInt;
 use num_traits::{One, Zero};
 use z3::ast::{Bool, Real};
 use z3::Model;
 
 use crate::dynamics::{AffineMaps, Sequence};
 use crate::problem::{LinearSet, Problem};
+pub use crate::rational::numeral;
 use crate::rational::Rat;
 use crate::stl::{Affine, Core, Nnf};
 
@@ -104,11 +104,11 @@ pub struct Play {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum StateEncoding {
     /// States are affine functions of the inputs, substituted into every atom. CEGIS's
-    /// choice in both steps: measured faster there (README "Encodings").
+    /// choice in both steps: measured faster there (docs/BENCHMARKS.md "Affine substitution or state variables?").
     #[default]
     Affine,
     /// States are variables tied by `x[t+1] = A x[t] + B_L uL[t] + B_F uF[t] + c`. The
-    /// default of `stackstl check`: measured faster there (README "Encodings").
+    /// default of `stackstl check`: measured faster there (docs/BENCHMARKS.md "Affine substitution or state variables?").
     Variables,
 }
 
@@ -849,58 +849,6 @@ pub fn disjunction(mut bs: Vec<Bool>) -> Bool {
     }
 }
 
-/// Reads a Z3 real numeral as printed (`3.0`, `(- 3.0)`, `(/ 1.0 3.0)`,
-/// `(- (/ 1.0 3.0))`, `(/ (- 1.0) 3.0)`), exactly and without size limits.
-/// `None` for anything else (e.g. an algebraic number `(root-obj …)`).
-pub fn numeral(text: &str) -> Option<Rat> {
-    let toks: Vec<String> = text
-        .replace('(', " ( ")
-        .replace(')', " ) ")
-        .split_whitespace()
-        .map(str::to_string)
-        .collect();
-    let mut pos = 0;
-    let v = sexpr(&toks, &mut pos, 0)?;
-    (pos == toks.len()).then_some(v)
-}
-
-fn sexpr(toks: &[String], pos: &mut usize, depth: usize) -> Option<Rat> {
-    if depth > 64 {
-        return None;
-    }
-    let tok = toks.get(*pos)?;
-    *pos += 1;
-    if tok != "(" {
-        return decimal(tok);
-    }
-    let op = toks.get(*pos)?.clone();
-    *pos += 1;
-    let mut args = Vec::new();
-    while toks.get(*pos)? != ")" {
-        args.push(sexpr(toks, pos, depth + 1)?);
-    }
-    *pos += 1;
-    match (op.as_str(), args.as_slice()) {
-        ("-", [a]) => Some(-a.clone()),
-        ("-", [a, rest @ ..]) => Some(rest.iter().fold(a.clone(), |acc, b| acc - b)),
-        ("+", _) => Some(args.iter().fold(Rat::zero(), |acc, b| acc + b)),
-        ("*", _) => Some(args.iter().fold(Rat::one(), |acc, b| acc * b)),
-        ("/", [a, b]) if !b.is_zero() => Some(a / b),
-        _ => None,
-    }
-}
-
-fn decimal(tok: &str) -> Option<Rat> {
-    if !tok.bytes().all(|b| b.is_ascii_digit() || b == b'.') || tok.is_empty() {
-        return None;
-    }
-    let (int, frac) = tok.split_once('.').unwrap_or((tok, ""));
-    let digits = format!("{int}{frac}");
-    let n: BigInt = digits.parse().ok()?;
-    let d = num_traits::pow(BigInt::from(10u32), frac.len());
-    Some(Rat::new(n, d))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1006,7 +954,7 @@ mod tests {
         // and values Z3 computes itself: x = 1/3 * 10^30 / 7
         let x = Real::new_const("y");
         let s = Solver::new();
-        let k = Rat::from_integer(num_traits::pow(BigInt::from(10), 30));
+        let k = Rat::from_integer(num_traits::pow(num_bigint::BigInt::from(10), 30));
         s.assert(
             Real::mul(&[Real::from_big_rational(&int(21)), x.clone()])
                 .eq(Real::from_big_rational(&k)),

@@ -1,4 +1,4 @@
-//! The Stackelberg semantics (DESIGN §1–2) decided exactly for one leader plan: the
+//! The Stackelberg semantics (docs/DESIGN.md §1–2) decided exactly for one leader plan: the
 //! exact checker behind `stackstl check`, and the verification step of every engine.
 //!
 //! Order of the questions (each answer backed by exact replay or a Z3 UNSAT):
@@ -28,7 +28,7 @@ use crate::stl::{self, Core, Ext, Nnf};
 /// Which followers the leader's plan is judged against.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FollowerModel {
-    /// Rational followers: best responses (DESIGN §1).
+    /// Rational followers: best responses (docs/DESIGN.md §1).
     Rational,
     /// Every admissible follower sequence (classic robust synthesis).
     Adversarial,
@@ -306,7 +306,7 @@ pub enum CheckError {
     Io(String),
 }
 
-/// The effort of a leader plan (DESIGN §1), exactly.
+/// The effort of a leader plan (docs/DESIGN.md §1), exactly.
 pub fn effort(norm: Norm, plan: &Sequence) -> Rat {
     plan.iter()
         .map(|u| match norm {
@@ -960,4 +960,26 @@ fn unknown(r: &mut CheckResult, why: String, during: &str) -> Result<(), CheckEr
 
 fn worst_unknown(r: &mut CheckResult, why: String) -> Result<(), CheckError> {
     unknown(r, why, "the worst-case leader robustness")
+}
+
+/// Which kind of solution to synthesize.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// `SR(uL) ≠ ∅` and every successful response keeps `φL`.
+    Cooperative,
+    /// `SR(uL) = ∅` and the fallback play keeps `φL`.
+    Antagonistic,
+    /// Every admissible follower sequence keeps `φL` (the robust baseline).
+    Adversarial,
+}
+
+impl Kind {
+    /// The certificate's spelling.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Kind::Cooperative => "cooperative",
+            Kind::Antagonistic => "antagonistic",
+            Kind::Adversarial => "adversarial",
+        }
+    }
 }

@@ -5,11 +5,25 @@
 //! sequence meeting its own STL task (or a fallback when none exists), and the leader's
 //! task must hold under every such best response. All numbers are exact rationals.
 //!
-//! Pipeline, one module per stage, data flowing one way:
-//! [`rational`] → [`problem`] → [`stl`] → [`dynamics`] → [`encode`] → [`game`] (the exact
-//! checker) → [`cegis`] → [`certificate`] → [`verify`] (independent) / [`report`] /
-//! [`plot`] (SVG pictures of a certificate). [`cvc5`], the second solver, is run as a
-//! process by the `qe` engine's cross-check and by `verify`.
+//! Pipeline, one module per stage, data flowing one way. The layers, lowest first; a
+//! module imports only from its own layer's lower rows (`tests/layering.rs` reads
+//! `src/` and fails on any `crate::` import that points up):
+//!
+//! | layer | modules | what |
+//! |---|---|---|
+//! | 1 | rational, diag, interrupt | exact numbers, located diagnostics, SIGINT |
+//! | 2 | stl | syntax, parser, exact semantics |
+//! | 3 | problem | file → validated [`problem::Problem`] |
+//! | 4 | dynamics | exact simulation, affine maps |
+//! | 5 | relax, robust, io | relaxation facts as data, Lagrangian bounds, plans and traces |
+//! | 6 | encode | STL and dynamics → Z3 terms |
+//! | 7 | game | the Stackelberg semantics and the exact checker |
+//! | 8 | cvc5 | the second solver, run as a process |
+//! | 9 | cegis | the CEGIS loop, its backend trait and the Z3 relaxation |
+//! | 10 | milp, qe | the MILP backend, the exists-forall engine |
+//! | 11 | certificate | the JSON documents |
+//! | 12 | verify | the independent re-check |
+//! | 13 | report, plot, bench | what users read and measure |
 //!
 //! ```
 //! use stackstl::game::{CheckOptions, Checker, Verdict};

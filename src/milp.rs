@@ -1,4 +1,4 @@
-//! The MILP variant (DESIGN §3): the paper's big-M encoding (`../paper.tex` §IV,
+//! The MILP variant (docs/DESIGN.md §3): the paper's big-M encoding (docs/METHOD.md §7,
 //! after Raman et al.), solved by HiGHS, as a backend of the one CEGIS loop
 //! ([`crate::cegis`]). Its answers are *candidates*: the loop hands every plan it
 //! returns to the exact checker, and every "infeasible" to an exact Z3 relaxation.
@@ -32,9 +32,10 @@ use std::time::{Duration, Instant};
 use num_traits::{One, Signed, Zero};
 use thiserror::Error;
 
-use crate::cegis::{Backend, EngineCheck, Kind, Proof, Step};
+use crate::cegis::{Backend, EngineCheck, Proof, Step};
 use crate::dynamics::{AffineMaps, Sequence};
 use crate::encode::Lin;
+use crate::game::Kind;
 use crate::problem::{LinearSet, Norm, Problem};
 use crate::rational::{format_rational, Rat};
 use crate::stl::Core;
@@ -705,7 +706,7 @@ impl<'p> Encoder<'p> {
         m.and(parts)
     }
 
-    /// `(x, t) ⊨ f` with every atom shifted by `shift` (`μ − r ≥ 0`, DESIGN §3) —
+    /// `(x, t) ⊨ f` with every atom shifted by `shift` (`μ − r ≥ 0`, docs/DESIGN.md §3) —
     /// `play` tags the memo (one per call site's state grid).
     fn formula(
         &mut self,
@@ -1251,7 +1252,7 @@ impl Backend for MilpSynth<'_> {
     }
 
     fn prove_bound(&self, _bound: &Rat, _deadline: Option<Instant>) -> Proof {
-        // an MILP optimum is not a proof (DESIGN §2)
+        // an MILP optimum is not a proof (docs/DESIGN.md §2)
         Proof::Unsupported
     }
 
@@ -1285,6 +1286,20 @@ impl Backend for MilpSynth<'_> {
         loop_tolerance
             .clone()
             .max(Rat::new(1.into(), 1_000_000.into()))
+    }
+}
+
+impl crate::cegis::Cegis<'_> {
+    /// Runs one kind with the MILP synthesis and verification steps (HiGHS), every
+    /// plan they accept judged by the exact checker; also returns every MILP solved.
+    pub fn run_milp(
+        &mut self,
+        kind: Kind,
+        opts: &MilpOptions,
+    ) -> Result<(crate::cegis::Outcome, Vec<Solve>), MilpError> {
+        let backend = MilpSynth::new(self.problem(), kind, opts.clone())?;
+        let (out, b) = self.drive(kind, backend);
+        Ok((out, b.solves))
     }
 }
 

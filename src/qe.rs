@@ -1,4 +1,4 @@
-//! The exists-forall engine (`synth --engine qe`): the SSP-STL condition of DESIGN §3 as
+//! The exists-forall engine (`synth --engine qe`): the SSP-STL condition of docs/DESIGN.md §3 as
 //! one quantified formula of linear real arithmetic per kind, decided by Z3's quantifier
 //! procedures, with exact bisection on the worst-case margin.
 //!
@@ -26,9 +26,9 @@ use num_traits::{One, Zero};
 use z3::ast::{forall_const, Ast, Bool, Real};
 use z3::{Params, SatResult, Solver, Tactic};
 
-use crate::cegis::Kind;
 use crate::dynamics::Sequence;
 use crate::encode::{conjunction, Encoder, Inputs, Lin, Margin};
+use crate::game::Kind;
 use crate::game::{CheckOptions, CheckResult, Checker, FollowerModel, Verdict};
 use crate::problem::Problem;
 use crate::rational::Rat;

@@ -1,7 +1,7 @@
 //! Exact numbers: every constant of a problem, a plan, a trace or a certificate is a
 //! [`BigRational`](num_rational::BigRational), parsed straight from its text and printed canonically.
 //!
-//! Accepted text forms (DESIGN §4): integers (`-3`, `+7`), decimals with an optional
+//! Accepted text forms (docs/DESIGN.md §4): integers (`-3`, `+7`), decimals with an optional
 //! exponent (`0.125`, `1.6e-7`, `.5`, `2.`), and fractions of such numbers (`1/8`,
 //! `-3/0.5`). Underscores between digits are allowed as in TOML (`1_000`).
 //! Printing is canonical: `"n"` for integers, `"p/q"` (lowest terms, `q > 0`) otherwise.
@@ -216,6 +216,58 @@ pub fn rat(n: i64, d: i64) -> Rat {
 /// Builds the integer `n` as a rational.
 pub fn int(n: i64) -> Rat {
     Rat::from_integer(BigInt::from(n))
+}
+
+/// Reads a Z3 real numeral as printed (`3.0`, `(- 3.0)`, `(/ 1.0 3.0)`,
+/// `(- (/ 1.0 3.0))`, `(/ (- 1.0) 3.0)`), exactly and without size limits.
+/// `None` for anything else (e.g. an algebraic number `(root-obj …)`).
+pub fn numeral(text: &str) -> Option<Rat> {
+    let toks: Vec<String> = text
+        .replace('(', " ( ")
+        .replace(')', " ) ")
+        .split_whitespace()
+        .map(str::to_string)
+        .collect();
+    let mut pos = 0;
+    let v = sexpr(&toks, &mut pos, 0)?;
+    (pos == toks.len()).then_some(v)
+}
+
+fn sexpr(toks: &[String], pos: &mut usize, depth: usize) -> Option<Rat> {
+    if depth > 64 {
+        return None;
+    }
+    let tok = toks.get(*pos)?;
+    *pos += 1;
+    if tok != "(" {
+        return decimal(tok);
+    }
+    let op = toks.get(*pos)?.clone();
+    *pos += 1;
+    let mut args = Vec::new();
+    while toks.get(*pos)? != ")" {
+        args.push(sexpr(toks, pos, depth + 1)?);
+    }
+    *pos += 1;
+    match (op.as_str(), args.as_slice()) {
+        ("-", [a]) => Some(-a.clone()),
+        ("-", [a, rest @ ..]) => Some(rest.iter().fold(a.clone(), |acc, b| acc - b)),
+        ("+", _) => Some(args.iter().fold(Rat::zero(), |acc, b| acc + b)),
+        ("*", _) => Some(args.iter().fold(Rat::one(), |acc, b| acc * b)),
+        ("/", [a, b]) if !b.is_zero() => Some(a / b),
+        _ => None,
+    }
+}
+
+fn decimal(tok: &str) -> Option<Rat> {
+    if !tok.bytes().all(|b| b.is_ascii_digit() || b == b'.') || tok.is_empty() {
+        return None;
+    }
+    let (int, frac) = tok.split_once('.').unwrap_or((tok, ""));
+    let digits = format!("{int}{frac}");
+    let n: BigInt = digits.parse().ok()?;
+    let d = num_traits::pow(BigInt::from(10u32), frac.len());
+    Some(Rat::new(n, d))
 }
 
 #[cfg(test)]

@@ -35,8 +35,8 @@ use z3::ast::Real;
 use z3::{Optimize, SatResult};
 
 use crate::dynamics::{AffineMaps, Sequence};
-use crate::encode::numeral;
 use crate::problem::{LinearSet, Problem};
+use crate::rational::numeral;
 use crate::rational::Rat;
 use crate::stl::{Affine, Core};
 
