@@ -25,6 +25,7 @@ use num_traits::{One, Zero};
 use z3::ast::Bool;
 use z3::{Optimize, Params, SatResult, Solver};
 
+use crate::deadline::Deadline;
 use crate::dynamics::{self, Sequence};
 use crate::encode::{conjunction, Encoder, Input, Inputs, Lin, Margin};
 pub use crate::game::Kind;
@@ -660,7 +661,7 @@ impl<'p> Cegis<'p> {
                 }
                 next = match kind {
                     Kind::Antagonistic => {
-                        let left = deadline.map(|d| d.saturating_duration_since(Instant::now()));
+                        let left = crate::deadline::Deadline(deadline).left();
                         let strongest = checker.strongest_success(&plan, left).ok().flatten();
                         strongest
                             .or_else(|| r.witness.clone())
@@ -1106,9 +1107,8 @@ fn lp_max(
     model.make_quiet();
     model.set_sense(highs::Sense::Maximise);
     model.try_set_option("threads", 1).ok()?;
-    if let Some(d) = deadline {
-        let left = d.saturating_duration_since(Instant::now()).as_secs_f64();
-        model.try_set_option("time_limit", left.max(1e-3)).ok()?;
+    if let Some(left) = Deadline(deadline).highs_seconds() {
+        model.try_set_option("time_limit", left).ok()?;
     }
     let solved = model.try_solve().ok()?;
     if solved.status() != highs::HighsModelStatus::Optimal {
@@ -1173,12 +1173,9 @@ fn prove_gap<B: Backend>(
     }
 }
 
-/// Whether an `unknown` answer is the deadline's: Z3's `timeout` is whole
-/// milliseconds, rounded down from the time left, so it can give up just before the
-/// deadline itself (then a timeout read as a solver failure, and the combined
-/// objective given up for good, made runs end in "solver-unknown: canceled").
+/// Whether an `unknown` answer is the deadline's ([`Deadline::near`]).
 fn expired(deadline: Option<Instant>) -> bool {
-    deadline.is_some_and(|d| Instant::now() + Duration::from_millis(50) >= d)
+    Deadline(deadline).near()
 }
 
 fn proof(o: Option<bool>) -> Proof {
@@ -2215,12 +2212,8 @@ impl<'p> Synth<'p> {
 
     fn params(deadline: Option<Instant>, rlimit: Option<u32>) -> Params {
         let mut prm = Params::new();
-        if let Some(d) = deadline {
-            let left = d
-                .saturating_duration_since(Instant::now())
-                .as_millis()
-                .clamp(1, u32::MAX as u128);
-            prm.set_u32("timeout", left as u32);
+        if let Some(ms) = Deadline(deadline).z3_ms() {
+            prm.set_u32("timeout", ms);
         }
         if let Some(r) = rlimit {
             prm.set_u32("rlimit", r);
@@ -2413,15 +2406,7 @@ impl<'p> Synth<'p> {
     /// `Some(true)` when UNSAT(relaxation ∧ objective < bound) — the bound is proven.
     fn prove_bound(&self, bound: &Rat, deadline: Option<Instant>) -> Option<bool> {
         let s = Solver::new();
-        if let Some(d) = deadline {
-            let mut prm = Params::new();
-            let left = d
-                .saturating_duration_since(Instant::now())
-                .as_millis()
-                .clamp(1, u32::MAX as u128);
-            prm.set_u32("timeout", left as u32);
-            s.set_params(&prm);
-        }
+        s.set_params(&Self::params(deadline, None));
         for f in &self.facts {
             s.assert(f);
         }
@@ -2444,7 +2429,7 @@ fn check_options(kind: Kind, deadline: Option<Instant>) -> CheckOptions {
         } else {
             FollowerModel::Rational
         },
-        timeout: deadline.map(|d| d.saturating_duration_since(Instant::now())),
+        timeout: crate::deadline::Deadline(deadline).left(),
         emit_smt2: None,
         // measured faster inside CEGIS (docs/BENCHMARKS.md "Affine substitution or state variables?")
         states: crate::encode::StateEncoding::Affine,

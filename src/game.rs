@@ -338,12 +338,8 @@ struct Session {
 impl Session {
     fn params(&self) -> Option<Params> {
         let mut p = Params::new();
-        if let Some(d) = self.deadline {
-            let left = d
-                .saturating_duration_since(Instant::now())
-                .as_millis()
-                .max(1);
-            p.set_u32("timeout", left.min(u32::MAX as u128) as u32);
+        if let Some(ms) = crate::deadline::Deadline(self.deadline).z3_ms() {
+            p.set_u32("timeout", ms);
         }
         Some(p)
     }

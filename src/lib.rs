@@ -11,7 +11,7 @@
 //!
 //! | layer | modules | what |
 //! |---|---|---|
-//! | 1 | rational, diag, interrupt | exact numbers, located diagnostics, SIGINT |
+//! | 1 | rational, diag, interrupt, deadline | exact numbers, located diagnostics, SIGINT, time limits |
 //! | 2 | stl | syntax, parser, exact semantics |
 //! | 3 | problem | file → validated [`problem::Problem`] |
 //! | 4 | dynamics | exact simulation, affine maps |
@@ -70,6 +70,7 @@ pub mod bench;
 pub mod cegis;
 pub mod certificate;
 pub mod cvc5;
+pub mod deadline;
 pub mod diag;
 pub mod dynamics;
 pub mod encode;

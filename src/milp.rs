@@ -410,9 +410,8 @@ impl Model {
         model
             .try_set_option("threads", 1)
             .map_err(|e| MilpError::Highs(format!("option threads: {e:?}")))?;
-        if let Some(d) = deadline {
-            let left = d.saturating_duration_since(Instant::now()).as_secs_f64();
-            set(&mut model, "time_limit", left.max(1e-3))?;
+        if let Some(left) = crate::deadline::Deadline(deadline).highs_seconds() {
+            set(&mut model, "time_limit", left)?;
         }
         if let Some(dir) = &self.opts.emit_mps {
             write_mps(&mut model, &dir.join(format!("{name}.mps")))?;

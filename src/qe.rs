@@ -229,10 +229,7 @@ impl<'p> Qe<'p> {
     }
 
     fn solver(&self, deadline: Option<Instant>) -> Solver {
-        z3_solver(
-            self.strategy,
-            deadline.map(|d| d.saturating_duration_since(Instant::now())),
-        )
+        z3_solver(self.strategy, crate::deadline::Deadline(deadline).left())
     }
 
     /// Decides `kind`: feasibility, then exact bisection of the worst-case margin.
@@ -339,7 +336,7 @@ impl<'p> Qe<'p> {
                         } else {
                             FollowerModel::Rational
                         },
-                        timeout: deadline.map(|d| d.saturating_duration_since(Instant::now())),
+                        timeout: crate::deadline::Deadline(deadline).left(),
                         ..CheckOptions::default()
                     };
                     let wanted = match kind {
@@ -451,7 +448,7 @@ fn z3_solver(strategy: Strategy, limit: Option<Duration>) -> Solver {
     };
     if let Some(t) = limit {
         let mut prm = Params::new();
-        prm.set_u32("timeout", t.as_millis().clamp(1, u32::MAX as u128) as u32);
+        prm.set_u32("timeout", crate::deadline::z3_ms(t));
         s.set_params(&prm);
     }
     s

@@ -572,7 +572,7 @@ impl Verifier<'_> {
         let s = Solver::new();
         if let Some(t) = self.opts.timeout {
             let mut prm = z3::Params::new();
-            prm.set_u32("timeout", t.as_millis().clamp(1, u32::MAX as u128) as u32);
+            prm.set_u32("timeout", crate::deadline::z3_ms(t));
             s.set_params(&prm);
         }
         for f in facts {
