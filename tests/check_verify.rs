@@ -338,6 +338,34 @@ fn second_opinion_by_cvc5_is_recorded() {
     }
 }
 
+/// The proofs of a synthesis certificate's bounds (issue 24) go to cvc5 as well: each is
+/// a QF_LRA script it must parse and confirm (a unary `+` once made it reject them all).
+#[test]
+fn second_opinion_confirms_the_bound_proofs() {
+    for problem in [
+        "problems/small/chase_2d.toml",
+        "problems/small/antagonistic_1d.toml",
+        "problems/small/no_plan_1d.toml",
+        "problems/tiny/until_1d.toml",
+    ] {
+        let dir = tmp();
+        let cert = dir.path().join("c.json").display().to_string();
+        let o = run(&["synth", problem, "-q", "--max-iters", "10", "-o", &cert]);
+        assert!(matches!(code(&o), 0 | 1), "{problem}: {}", stderr(&o));
+        let o = run(&["verify", &cert, "--second-opinion"]);
+        assert_eq!(code(&o), 0, "{problem}: {}{}", stdout(&o), stderr(&o));
+        let text = stdout(&o);
+        let proofs: Vec<&str> = text
+            .lines()
+            .filter(|l| l.contains("-cost-at-least:") || l.contains("-no-plan:"))
+            .collect();
+        assert!(!proofs.is_empty(), "{problem}: {text}");
+        for l in proofs {
+            assert!(l.contains("[confirmed by cvc5"), "{problem}: {l}");
+        }
+    }
+}
+
 /// A valid certificate of `problem`/`plan`, as JSON.
 fn valid(problem: &str, plan: &str) -> Value {
     check(problem, plan, &[]).1

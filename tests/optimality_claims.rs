@@ -385,3 +385,48 @@ fn cli_check_and_synth_on_the_issue_problem() {
     assert_eq!(cert["verdict"], cheapest.1, "{why}");
     assert_verifies(&out);
 }
+
+/// `problems/tiny/antagonistic_paths_1d.toml` (issue 24's problem with the follower's
+/// target strict): the antagonistic optimum −149/40 at `uL = (2, 0, 3/4)`, derived by hand
+/// in the file, is found and proven optimal through the empty-path facts (a point-wise
+/// loop cannot prove it: every plan near the optimum has infinitely many successful
+/// responses to exclude), and `verify` re-derives the proof, cvc5 confirming it.
+#[test]
+fn the_antagonistic_optimum_is_proven_through_its_paths() {
+    let dir = tmp();
+    let out = dir.path().join("cert.json").display().to_string();
+    let file = "problems/tiny/antagonistic_paths_1d.toml";
+    let o = run(&[
+        "synth",
+        file,
+        "--solution",
+        "antagonistic",
+        "-q",
+        "-o",
+        &out,
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let cert = json(&out);
+    assert_eq!(cert["verdict"], "antagonistic");
+    assert_eq!(
+        cert["leader_plan"],
+        serde_json::json!([["2"], ["0"], ["3/4"]])
+    );
+    assert_eq!(cert["worst_case"]["cost"], "-149/40");
+    assert_eq!(cert["optimal"], true);
+    assert_eq!(cert["cost_bound"], "-149/40");
+    let facts = cert["proofs"][0]["facts"]
+        .as_array()
+        .expect("the proof's facts");
+    assert!(
+        facts.iter().any(|f| f["fact"] == "empty-path"),
+        "the bound rests on an empty path: {facts:?}"
+    );
+    let o = run(&["verify", &out, "--second-opinion"]);
+    assert_eq!(code(&o), 0, "{}{}", stdout(&o), stderr(&o));
+    assert!(
+        stdout(&o).contains("antagonistic-cost-at-least") && stdout(&o).contains("cvc5"),
+        "{}",
+        stdout(&o)
+    );
+}

@@ -14,7 +14,7 @@ use std::collections::{BTreeMap, HashMap};
 use num_traits::{One, Signed, Zero};
 use z3::ast::{Ast, Bool, Real};
 
-use super::{and, num, or, set_facts, Enc, Verifier};
+use super::{and, num, or, set_facts, sum, Enc, Verifier};
 use crate::certificate::{
     combined_claims, rat_in, seq_in, Certificate, FactOut, KindBound, ProofOut, RowOut,
 };
@@ -153,7 +153,7 @@ impl Vars {
             .map(|(v, c)| Real::mul(&[num(c), self.reals[*v].clone()]))
             .collect();
         parts.push(num(&f.k));
-        Real::add(&parts)
+        sum(parts)
     }
 
     /// A fresh sequence of `width` inputs per step, `prefix_t_j`.
@@ -340,9 +340,8 @@ impl Builder<'_> {
         }
         for (k, vid) in vids.iter().enumerate() {
             let c = obj.terms.get(vid).cloned().unwrap_or_else(Rat::zero);
-            let mut sum = std::mem::take(&mut stationarity[k]);
-            sum.push(zero.clone());
-            block.push(Real::add(&sum).eq(num(&c)));
+            let terms = std::mem::take(&mut stationarity[k]);
+            block.push(sum(terms).eq(num(&c)));
         }
         let witness = self
             .witness
@@ -727,7 +726,7 @@ fn effort_terms(
             }
         }
     }
-    Real::add(&parts)
+    sum(parts)
 }
 
 /// The kinds a certificate's `cost_bound` and `optimal` are about.

@@ -95,7 +95,16 @@ fn lin(coefs: &[Rat], xs: &[Real], constant: &Rat) -> Real {
         .map(|(c, x)| Real::mul(&[num(c), x.clone()]))
         .collect();
     parts.push(num(constant));
-    Real::add(&parts)
+    sum(parts)
+}
+
+/// `Σ parts` (one part alone as itself: SMT-LIB has no unary `+`, which cvc5 rejects).
+fn sum(mut parts: Vec<Real>) -> Real {
+    match parts.len() {
+        0 => num(&Rat::zero()),
+        1 => parts.pop().expect("one part"),
+        _ => Real::add(&parts),
+    }
 }
 
 fn and(v: Vec<Bool>) -> Bool {
@@ -212,7 +221,7 @@ fn encode_play_with(
                     parts.push(Real::mul(&[num(&p.b_follower[(i, j)]), w.clone()]));
                 }
             }
-            facts.push(next.eq(Real::add(&parts)));
+            facts.push(next.eq(sum(parts)));
         }
     }
     let mut adm = Vec::new();
