@@ -580,16 +580,21 @@ impl Verifier<'_> {
                 let mut facts = relax.facts;
                 if pr.claim == "no-plan" {
                     self.count += 1;
-                    let checked = self.decide(&facts, &format!("p{}", self.count));
-                    let ok = checked.0;
-                    return (
-                        checked,
-                        if ok {
-                            KindBound::NoPlan
-                        } else {
-                            KindBound::Open
-                        },
-                    );
+                    let (ok, note, confirmed) = self.decide(&facts, &format!("p{}", self.count));
+                    let note = if ok {
+                        format!(
+                            "re-derived: fresh Z3 solver, the verifier's encoding of {} facts, UNSAT",
+                            pr.facts.len()
+                        )
+                    } else {
+                        note
+                    };
+                    let proven = if ok {
+                        KindBound::NoPlan
+                    } else {
+                        KindBound::Open
+                    };
+                    return ((ok, note, confirmed), proven);
                 }
                 let Some(b) = bound else {
                     return fail("a cost-at-least proof needs its bound".into());
