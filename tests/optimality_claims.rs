@@ -388,9 +388,9 @@ fn cli_check_and_synth_on_the_issue_problem() {
 
 /// `problems/tiny/antagonistic_paths_1d.toml` (issue 24's problem with the follower's
 /// target strict): the antagonistic optimum −149/40 at `uL = (2, 0, 3/4)`, derived by hand
-/// in the file, is found and proven optimal through the empty-path facts (a point-wise
-/// loop cannot prove it: every plan near the optimum has infinitely many successful
-/// responses to exclude), and `verify` re-derives the proof, cvc5 confirming it.
+/// in the file, is found and proven optimal with an empty-path fact in its proof, and
+/// `verify` re-derives that proof (the path's soundness, its projection, the bound), cvc5
+/// confirming it.
 #[test]
 fn the_antagonistic_optimum_is_proven_through_its_paths() {
     let dir = tmp();
