@@ -218,8 +218,10 @@ fn auto_splits_the_time_limit_between_the_kinds() {
     let o = run(&[
         "synth",
         "problems/paper/double_integrator.toml",
+        // 6 s each: the cooperative kind's first certified plan takes about 2.4 s alone,
+        // and up to 5 s when the machine is busy (a 6 s limit, 3 s each, failed then)
         "--timeout",
-        "6",
+        "12",
         "-q",
         "-o",
         &cert,

@@ -1,0 +1,245 @@
+//! The synthesis backend trait (docs/CONVENTIONS.md §8) and the Z3 relaxation's
+//! implementation of it; the MILP backend is `milp.rs`.
+
+use super::*;
+
+/// The answer of a synthesis step.
+pub(crate) enum Step {
+    /// A plan of the relaxation, its margin and objective value (the engine's bound).
+    Plan {
+        plan: Sequence,
+        margin: Rat,
+        bound: Rat,
+    },
+    /// The relaxation is infeasible (proven by Z3).
+    Infeasible,
+    /// No answer.
+    Unknown(String),
+    /// The engine says infeasible, the exact relaxation disagrees.
+    Disputed(String),
+}
+
+/// An engine's own verification step, run before the exact checker.
+pub(crate) enum EngineCheck {
+    /// None: the exact checker is the verification step (the Z3 engine).
+    Exact,
+    /// The engine found no counterexample (a claim the exact checker then judges).
+    Valid,
+    /// The engine's counterexample.
+    Counterexample(Sequence),
+    /// No answer.
+    Unknown(String),
+}
+
+/// The answer to "prove this bound".
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Proof {
+    Proven,
+    Refuted,
+    Unknown,
+    /// The engine cannot prove bounds (an MILP optimum is not a proof).
+    Unsupported,
+}
+
+/// A synthesis backend of the CEGIS loop (docs/CONVENTIONS.md §8): the loop is written once.
+pub(crate) trait Backend: Sized {
+    /// Adds a candidate follower sequence to the relaxation.
+    fn add_candidate(&mut self, c: &Sequence);
+    /// One synthesis step.
+    fn solve(&mut self, deadline: Option<Instant>) -> Step;
+    /// The engine's own verification step, if any.
+    fn engine_check(
+        &mut self,
+        plan: &Sequence,
+        margin: &Rat,
+        deadline: Option<Instant>,
+    ) -> EngineCheck;
+    /// UNSAT(relaxation ∧ objective < bound).
+    fn prove_bound(&self, bound: &Rat, deadline: Option<Instant>) -> Proof;
+    /// UNSAT(relaxation ∧ r > margin).
+    fn prove_margin(&self, margin: &Rat, deadline: Option<Instant>) -> Proof;
+    /// The least-effort plan of the last step's cell at the margin.
+    fn polish(&self, margin: &Rat, deadline: Option<Instant>) -> Option<Sequence>;
+    /// Whether only the effort approximation separates bound and value.
+    fn refinable(&self) -> bool;
+    /// Tightens the effort approximation at a plan.
+    fn refine_effort(&mut self, plan: &Sequence);
+    /// Whether the steps are margin-first (the bound is then `−w_r·r`).
+    fn lexicographic(&self) -> bool;
+    /// A fresh backend (non-incremental runs), if rebuilding means anything.
+    fn rebuilt(&self) -> Option<Self> {
+        None
+    }
+    /// The certificate's engine name.
+    fn engine(&self) -> &'static str;
+    /// A plan from a restriction of the problem (a sufficient condition, so never a
+    /// bound), judged by the exact checker: the first try ([`Attempt`]), or the full
+    /// optimization within a given budget.
+    fn restricted(
+        &mut self,
+        _seeds: &[(Sequence, Rat)],
+        _deadline: Option<Instant>,
+        _attempt: Attempt,
+    ) -> Restricted {
+        Restricted::Nothing
+    }
+    /// Adds a counterexample that moves with the plan (a no-op where unsupported).
+    fn add_tracking(&mut self, _tr: &robust::Tracking) {}
+    /// Adds the KKT candidate of a stalled run's worst response ([`Synth::add_kkt`]):
+    /// the fact added, `None` when nothing was.
+    fn add_kkt(
+        &mut self,
+        _plan: &Sequence,
+        _response: &Sequence,
+        _robustness: &Rat,
+    ) -> Option<Fact> {
+        None
+    }
+    /// Adds a recorded fact (the loop's one list, replayed after a rebuild by this same
+    /// code): `false` where the backend does not take its kind (the fact is then not part
+    /// of the relaxation, nor of its proof). The KKT candidate is added through
+    /// [`Backend::add_kkt`], which chooses it.
+    fn add_fact(&mut self, f: &Fact) -> bool {
+        match f {
+            Fact::Candidate(c) => {
+                self.add_candidate(c);
+                true
+            }
+            Fact::TangentCut(plan) => {
+                self.refine_effort(plan);
+                true
+            }
+            _ => false,
+        }
+    }
+    /// Whether [`Backend::add_tracking`] adds anything now (else the loop does not
+    /// compute the moving counterexample).
+    fn tracks(&self) -> bool {
+        false
+    }
+    /// How close value and bound must be to stop refining (given the loop's own).
+    fn tolerance(&self, loop_tolerance: &Rat) -> Rat {
+        loop_tolerance.clone()
+    }
+}
+
+impl Backend for Synth<'_> {
+    fn add_candidate(&mut self, c: &Sequence) {
+        Synth::add_candidate(self, c)
+    }
+    fn solve(&mut self, deadline: Option<Instant>) -> Step {
+        Synth::solve(self, deadline)
+    }
+    fn engine_check(&mut self, _: &Sequence, _: &Rat, _: Option<Instant>) -> EngineCheck {
+        EngineCheck::Exact
+    }
+    fn prove_bound(&self, bound: &Rat, deadline: Option<Instant>) -> Proof {
+        proof(Synth::prove_bound(self, bound, deadline))
+    }
+    fn prove_margin(&self, margin: &Rat, deadline: Option<Instant>) -> Proof {
+        proof(Synth::prove_margin(self, margin, deadline))
+    }
+    fn polish(&self, margin: &Rat, deadline: Option<Instant>) -> Option<Sequence> {
+        Synth::polish(self, margin, deadline)
+    }
+    fn refinable(&self) -> bool {
+        self.combined && !self.squares.is_empty()
+    }
+    fn refine_effort(&mut self, plan: &Sequence) {
+        Synth::refine_effort(self, plan)
+    }
+    fn lexicographic(&self) -> bool {
+        !self.combined
+    }
+    fn rebuilt(&self) -> Option<Self> {
+        let mut fresh = Synth::new(self.p, self.kind, self.rlimit);
+        fresh.budgets = self.budgets;
+        if self.order == Order::Untracked {
+            // the way it was given up stays given up (`--no-incremental` measures the
+            // rebuild, not the budget)
+            fresh.untrack();
+        }
+        Some(fresh)
+    }
+    fn engine(&self) -> &'static str {
+        "cegis"
+    }
+    fn restricted(
+        &mut self,
+        seeds: &[(Sequence, Rat)],
+        deadline: Option<Instant>,
+        attempt: Attempt,
+    ) -> Restricted {
+        let (budget, local) = match attempt {
+            Attempt::First { local } => (self.robust_budget(), local),
+            Attempt::Full(b) => (b, false),
+        };
+        if local {
+            // past the LP budget, the skeleton's atoms only, and the full step later
+            match self.expanded(seeds, deadline, Some(budget), true) {
+                Err(OutOfBudget) => return Restricted::OutOfBudget(budget),
+                Ok(None) => return Restricted::Nothing,
+                Ok(Some((rc, skeleton))) => {
+                    let seed = &seeds[0].0;
+                    let found = self.isolated(&rc, |s, rc| {
+                        s.robust_local(rc, seed, deadline, budget.rlimit)
+                    });
+                    match (found, skeleton) {
+                        (Some((plan, _)), false) => {
+                            return Restricted::Plan(plan, Then::Full(budget))
+                        }
+                        (Some((plan, _)), true) => {
+                            return Restricted::Plan(plan, Then::Later(budget))
+                        }
+                        (None, true) => return Restricted::OutOfBudget(budget),
+                        // the full optimization at once, on the cached bounds
+                        (None, false) => {}
+                    }
+                }
+            }
+        }
+        match self.robust(seeds, deadline, Some(budget)) {
+            Ok(Some((plan, _))) => Restricted::Plan(plan, Then::Done),
+            Ok(None) => Restricted::Nothing,
+            Err(OutOfBudget) => Restricted::OutOfBudget(budget),
+        }
+    }
+    fn add_tracking(&mut self, tr: &robust::Tracking) {
+        Synth::add_tracking(self, tr)
+    }
+    fn add_kkt(&mut self, plan: &Sequence, response: &Sequence, robustness: &Rat) -> Option<Fact> {
+        Synth::add_kkt(self, plan, response, robustness)
+    }
+    fn add_fact(&mut self, f: &Fact) -> bool {
+        match f {
+            Fact::Candidate(c) => {
+                Synth::add_candidate(self, c);
+                true
+            }
+            Fact::TangentCut(plan) => {
+                Synth::refine_effort(self, plan);
+                true
+            }
+            Fact::Moving { .. } => match super::driver::tracking_of(f) {
+                Some(tr) => {
+                    Synth::add_tracking(self, &tr);
+                    true
+                }
+                None => false,
+            },
+            Fact::EmptyPath(rows) => Synth::add_empty_path(self, rows),
+            Fact::Kkt { .. } => false,
+        }
+    }
+    fn tracks(&self) -> bool {
+        self.kind == Kind::Cooperative && self.order != Order::Untracked
+    }
+}
+
+pub(super) fn proof(o: Option<bool>) -> Proof {
+    match o {
+        Some(true) => Proof::Proven,
+        Some(false) => Proof::Refuted,
+        None => Proof::Unknown,
+    }
+}

@@ -1,0 +1,234 @@
+//! The relaxation facts beyond fixed candidates: moving counterexamples, the KKT
+//! candidate and the antagonistic empty paths (`crate::relax::Fact`).
+
+use super::*;
+
+/// The time one projection may take ([`project`]).
+pub(super) const PROJECTION_LIMIT: Duration = Duration::from_secs(5);
+
+/// `∃ bound: body` as a quantifier-free formula over the other constants, by Z3's `qe`
+/// tactic (complete for linear real arithmetic); `None` past [`PROJECTION_LIMIT`] or
+/// when a quantifier is left.
+pub(crate) fn project(bound: &[z3::ast::Real], body: &Bool) -> Option<Bool> {
+    use z3::ast::Ast;
+    let refs: Vec<&dyn Ast> = bound.iter().map(|v| v as &dyn Ast).collect();
+    let goal = z3::Goal::new(false, false, false);
+    goal.assert(&z3::ast::exists_const(&refs, &[], body));
+    let result = z3::Tactic::new("qe")
+        .try_for(PROJECTION_LIMIT)
+        .apply(&goal, None)
+        .ok()?;
+    let mut disjuncts = Vec::new();
+    for g in result.list_subgoals() {
+        let parts: Vec<Bool> = g.get_formulas();
+        if parts.iter().any(has_quantifier) {
+            return None;
+        }
+        disjuncts.push(conjunction(parts));
+    }
+    Some(crate::encode::disjunction(disjuncts))
+}
+
+pub(super) fn has_quantifier(b: &Bool) -> bool {
+    use z3::ast::{Ast, AstKind, Dynamic};
+    fn go(d: &Dynamic) -> bool {
+        d.kind() == AstKind::Quantifier || (d.is_app() && d.children().iter().any(go))
+    }
+    go(&Dynamic::from_ast(b))
+}
+impl<'p> Synth<'p> {
+    /// Adds a counterexample that moves with the plan ([`robust::Tracking`]): "if it is
+    /// a best response, the leader spec holds with margin r on its play". Cooperative
+    /// only (elsewhere a no-op: the antagonistic relaxation needs fixed candidates).
+    pub(crate) fn add_tracking(&mut self, tr: &robust::Tracking) {
+        if self.kind != Kind::Cooperative || self.order == Order::Untracked {
+            return;
+        }
+        let deltas: Vec<Lin> = tr
+            .rows
+            .iter()
+            .map(|(row, n)| {
+                let mut e = self.enc.atom_lin(&self.nominal, &row.mu, row.t);
+                e.constant -= n;
+                e
+            })
+            .collect();
+        // each moving input is a fresh variable tied to its expression: the plays' atoms
+        // stay sparse (substituting the expressions made h50's synthesis steps 10× slower)
+        self.trackings += 1;
+        let mut grid = Encoder::known(&tr.base);
+        let mut ties = Vec::new();
+        for ((s, j), coefs) in &tr.pivots {
+            let mut e = Lin::constant(tr.base[*s][*j].clone());
+            for (d, k) in deltas.iter().zip(coefs) {
+                e.add_scaled(d, k);
+            }
+            let v = self.enc.fresh(format!("track{}_{s}_{j}", self.trackings));
+            e.add_scaled(&Lin::var(v), &-Rat::one());
+            ties.push(
+                self.enc
+                    .term(&e)
+                    .eq(z3::ast::Real::from_big_rational(&Rat::zero())),
+            );
+            grid[*s][*j] = Input::Var(v);
+        }
+        for f in &ties {
+            self.assert_fact(f, true);
+        }
+        self.add_grid(grid, true, true);
+    }
+
+    /// A KKT candidate, the end-game of a stalled run (DECISIONS "Case 1's optimality,
+    /// proven"): the follower sequence `v` that minimizes one leader atom over one path of
+    /// the follower spec (its rows, admissibility, `U_F`), tied to the plan by the LP's KKT
+    /// conditions (primal rows, multipliers ≥ 0, stationarity, `λ_i = 0 ∨ g_i = 0`), asserted
+    /// only when the witness follows that path. Then the path's polytope is non-empty and
+    /// compact, the minimizer exists, and it is a candidate like any other: if it is a best
+    /// response, φL holds on its play with margin r. So the bound stays a bound for any
+    /// path and atom; they are chosen from the best plan's worst response (the path it
+    /// follows, the atom its robustness comes from), which no fixed or moving
+    /// counterexample stands for on every plan. `false` when nothing was added.
+    pub(crate) fn add_kkt(
+        &mut self,
+        plan: &Sequence,
+        response: &Sequence,
+        robustness: &Rat,
+    ) -> Option<Fact> {
+        let p = self.p;
+        if self.kind != Kind::Cooperative
+            || self.kkts >= KKT_BLOCKS
+            || !robust::supported(&p.follower_set)
+        {
+            return None;
+        }
+        let witness = self.witness.clone()?;
+        let states = dynamics::simulate(p, plan, response).ok()?;
+        let paths = robust::Paths::new(p);
+        let rows = paths
+            .paths
+            .iter()
+            .find(|rows| rows.iter().all(|r| r.mu.eval(&states[r.t]) >= Rat::zero()))?;
+        let mut atoms = Vec::new();
+        robust::occurrences(p.leader.nnf.core(), 0, &mut atoms);
+        let tag = self.kkts + 1;
+        let grid = self.enc.fresh_follower(&format!("kkt{tag}"));
+        let vs: Vec<usize> = grid
+            .iter()
+            .flatten()
+            .filter_map(|i| match i {
+                Input::Var(v) => Some(*v),
+                Input::Known(_) => None,
+            })
+            .collect();
+        let play = self.enc.play(self.ul.clone(), grid.clone());
+        // the atom the worst response's robustness comes from, with the follower's
+        // influence on it (its gradient in v)
+        let (objective, chosen) = atoms
+            .iter()
+            .filter(|(t, mu)| &mu.eval(&states[*t]) == robustness)
+            .map(|(t, mu)| (self.enc.atom_lin(&play, mu, *t), (*t, mu.clone())))
+            .find(|(e, _)| vs.iter().any(|v| e.terms.contains_key(v)))?;
+        self.kkts = tag;
+        // the rows g ≥ 0: the path's (strict ones as ≥, their closure) and U_F's box
+        let mut gs: Vec<Lin> = rows
+            .iter()
+            .map(|r| self.enc.atom_lin(&play, &r.mu, r.t))
+            .collect();
+        for u in &grid {
+            for (j, input) in u.iter().enumerate() {
+                let x = input.lin();
+                if let Some(lo) = &p.follower_set.lower[j] {
+                    let mut e = x.clone();
+                    e.constant -= lo;
+                    gs.push(e);
+                }
+                if let Some(hi) = &p.follower_set.upper[j] {
+                    let mut e = Lin::constant(hi.clone());
+                    e.add_scaled(&x, &-Rat::one());
+                    gs.push(e);
+                }
+            }
+        }
+        let zero = z3::ast::Real::from_big_rational(&Rat::zero());
+        let mut block = play.facts.clone();
+        let mut gradient: Vec<Lin> = vs.iter().map(|_| Lin::default()).collect();
+        for (i, g) in gs.iter().enumerate() {
+            let l = self.enc.fresh(format!("kkt{tag}_l{i}"));
+            let lt = self.enc.var_term(l).clone();
+            let gt = self.enc.term(g);
+            block.push(gt.ge(&zero));
+            block.push(lt.ge(&zero));
+            block.push(Bool::or(&[lt.eq(&zero), gt.eq(&zero)]));
+            for (k, v) in vs.iter().enumerate() {
+                if let Some(c) = g.terms.get(v) {
+                    gradient[k].add_scaled(&Lin::var(l), c);
+                }
+            }
+        }
+        for (k, v) in vs.iter().enumerate() {
+            let c = objective.terms.get(v).cloned().unwrap_or_else(Rat::zero);
+            let mut e = gradient[k].clone();
+            e.constant -= c;
+            block.push(self.enc.term(&e).eq(&zero));
+        }
+        // the guard: the witness follows the path
+        let guard: Vec<Bool> = rows
+            .iter()
+            .map(|r| {
+                self.enc
+                    .compare(&self.enc.atom_lin(&witness, &r.mu, r.t), false)
+            })
+            .collect();
+        // not moving facts: the end-game's bound rests on them, so they stay past
+        // `Order::Untracked`
+        self.assert_fact(&Bool::and(&guard).implies(Bool::and(&block)), false);
+        self.add_grid(grid, true, false);
+        let row = |t: usize, mu: &crate::stl::Affine| relax::Row {
+            t,
+            mu: mu.clone(),
+            strict: false,
+        };
+        Some(Fact::Kkt {
+            rows: rows.iter().map(|r| row(r.t, &r.mu)).collect(),
+            objective: row(chosen.0, &chosen.1),
+        })
+    }
+
+    /// The fact "no follower sequence in `U_F` meets every row of `rows` on its play"
+    /// (antagonistic; [`Fact::EmptyPath`]): the rows' polytope projected onto the plan
+    /// by Z3's `qe` tactic (exact for linear real arithmetic), and its complement
+    /// asserted. `false` when the projection does not finish within its budget (the
+    /// point candidate then stands alone).
+    pub(crate) fn add_empty_path(&mut self, rows: &[relax::Row]) -> bool {
+        let p = self.p;
+        if self.kind != Kind::Antagonistic {
+            return false;
+        }
+        self.empty_paths += 1;
+        let grid = self
+            .enc
+            .fresh_follower(&format!("path{}", self.empty_paths));
+        let play = self.enc.play(self.ul.clone(), grid.clone());
+        let mut body = play.facts.clone();
+        body.push(self.enc.inputs_in(&p.follower_set, &grid));
+        for r in rows {
+            body.push(
+                self.enc
+                    .compare(&self.enc.atom_lin(&play, &r.mu, r.t), r.strict),
+            );
+        }
+        let bound: Vec<z3::ast::Real> = grid
+            .iter()
+            .flatten()
+            .filter_map(|i| match i {
+                Input::Var(v) => Some(self.enc.var_term(*v).clone()),
+                Input::Known(_) => None,
+            })
+            .collect();
+        let Some(projected) = project(&bound, &conjunction(body)) else {
+            return false;
+        };
+        self.assert_fact(&projected.not(), false);
+        true
+    }
+}

@@ -1,0 +1,189 @@
+use super::relaxation::units_between;
+use super::*;
+use crate::problem::tests::case1;
+use num_traits::Signed;
+
+fn margin(step: Step) -> Rat {
+    match step {
+        Step::Plan { margin, .. } => margin,
+        _ => panic!("no plan"),
+    }
+}
+
+fn zero_tracking(p: &Problem) -> robust::Tracking {
+    robust::Tracking {
+        base: vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon],
+        rows: Vec::new(),
+        pivots: Vec::new(),
+    }
+}
+
+#[test]
+fn a_margin_step_past_its_budget_goes_on_in_the_other_order() {
+    let p = case1();
+    let mut first = Synth::new(&p, Kind::Cooperative, 5_000_000);
+    let optimum = margin(first.solve(None));
+    assert_eq!(first.order, Order::Construction);
+    assert_eq!(optimum, Rat::new(607.into(), 1600.into()));
+    // one resource unit: construction order gives up at once, the other answers
+    let mut starved = Synth::new(&p, Kind::Cooperative, 5_000_000);
+    starved.budgets.margin = 1;
+    assert_eq!(margin(starved.solve(None)), optimum);
+    assert_eq!(starved.order, Order::Untracked);
+    assert!(starved.margin_usage > 0);
+    // a rebuild (`--no-incremental`) keeps the way it was given up
+    assert_eq!(Backend::rebuilt(&starved).unwrap().order, Order::Untracked);
+    // moving counterexamples: added before, not after
+    let tr = zero_tracking(&p);
+    let (n, held) = (
+        first.margin_facts.len(),
+        first.margin_opt.get_assertions().len(),
+    );
+    first.add_tracking(&tr);
+    assert!(first.margin_facts.len() > n);
+    assert!(first.margin_opt.get_assertions().len() > held);
+    let n = starved.margin_facts.len();
+    starved.add_tracking(&tr);
+    assert_eq!(starved.margin_facts.len(), n);
+    // and those added before the switch leave the rebuilt optimizer
+    first.untrack();
+    assert_eq!(first.margin_opt.get_assertions().len(), held);
+    assert_eq!(margin(first.solve(None)), optimum);
+}
+
+#[test]
+fn units_between_readings_survive_the_32_bit_wrap() {
+    assert_eq!(units_between(10, 25), 15);
+    assert_eq!(units_between(u64::from(u32::MAX) - 4, 5), 10);
+}
+
+/// A cooperative synthesis encoding of `p` and its first plan as the robust step's seed.
+fn seeded(p: &Problem) -> (Synth<'_>, [(Sequence, Rat); 1]) {
+    let mut s = Synth::new(p, Kind::Cooperative, 5_000_000);
+    let Step::Plan { plan, margin, .. } = s.solve(None) else {
+        panic!("no plan")
+    };
+    (s, [(plan, margin)])
+}
+
+/// Two cooperative iterations with this LP budget, in a Z3 context of their own (a
+/// run's search depends on what its context held before it).
+fn two_iterations(p: &Problem, expansion: usize, local: bool) -> Outcome {
+    z3::with_z3_config(&z3::Config::new(), || {
+        let mut c = Cegis::new(p).with_iter_limit(2).with_local_search(local);
+        c.budgets.expansion = expansion;
+        c.run(Kind::Cooperative)
+    })
+}
+
+/// Per iteration, the certified cost of the robust step's plan.
+fn robust(o: &Outcome) -> Vec<Option<Rat>> {
+    o.history.iter().map(|i| i.robust.clone()).collect()
+}
+
+#[test]
+fn a_robust_step_out_of_resources_keeps_its_multipliers_for_the_retry() {
+    let p = case1();
+    let (mut s, seeds) = seeded(&p);
+    let starved = RobustBudget {
+        rlimit: 1,
+        lps: EXPANSION_BUDGET,
+    };
+    assert_eq!(s.robust(&seeds, None, Some(starved)), Err(OutOfBudget));
+    assert!(s.robust_cache.is_some(), "the expansion ran and is kept");
+    let (plan, r) = s
+        .robust(&seeds, None, None)
+        .unwrap()
+        .expect("a robust plan");
+    assert_eq!(r, Rat::new(47.into(), 128.into()));
+    assert!(dynamics::input_violation(&p.leader_set, &plan).is_none());
+    // doubling stops where the budget cannot grow
+    let top = RobustBudget {
+        rlimit: u32::MAX,
+        lps: usize::MAX,
+    };
+    assert_eq!(top.doubled(), None);
+    assert_eq!(starved.doubled().map(|b| b.rlimit), Some(2));
+}
+
+#[test]
+fn a_robust_step_past_its_budget_waits_for_a_certified_plan() {
+    let p = case1();
+    let run = |expansion: usize| two_iterations(&p, expansion, false);
+    // case 1's expansion: 30 binding atoms × 6 paths = 180 LPs
+    let on_time = run(EXPANSION_BUDGET);
+    let deferred = run(100);
+    assert!(robust(&on_time)[0].is_some(), "{:?}", robust(&on_time));
+    assert_eq!(robust(&deferred)[0], None);
+    // iteration 1 certified a plan: iteration 2 tries again at twice the budget and
+    // finds the same robust plan (its effort polish may differ in the last digits)
+    let (late, first) = (
+        robust(&deferred)[1].clone().expect("tried again"),
+        robust(&on_time)[0].clone().unwrap(),
+    );
+    assert!((&late - &first).abs() < Rat::new(1.into(), 100_000.into()));
+    // a quarter of the LPs: the retry at twice the budget is still short
+    let short = run(45);
+    assert!(robust(&short).iter().all(Option::is_none));
+}
+
+#[test]
+fn the_local_search_plan_is_inside_the_restriction() {
+    let p = case1();
+    let (mut s, seeds) = seeded(&p);
+    let (rc, skeleton) = s
+        .expanded(&seeds, None, None, false)
+        .unwrap()
+        .expect("bounds");
+    assert!(!skeleton);
+    let (plan, r) = s
+        .isolated(&rc, |w, rc| w.robust_local(rc, &seeds[0].0, None, u32::MAX))
+        .expect("a local plan");
+    // the LP's margin, and the exact worst case of its plan at least that (its rows
+    // held at a slack): measured 0.3584 against the full optimization's 47/128
+    assert!(r > Rat::new(35.into(), 100.into()) && r < Rat::new(47.into(), 128.into()));
+    let c = Checker::new(&p)
+        .check(&plan, &CheckOptions::default())
+        .unwrap();
+    assert_eq!(c.verdict, Verdict::Cooperative, "{}", c.reason);
+    assert!(c.worst_case.unwrap().leader_robustness >= r);
+}
+
+#[test]
+fn a_local_search_runs_on_the_skeleton_past_the_lp_budget() {
+    let p = case1();
+    // case 1's full expansion is 180 LPs; its skeleton's, fewer
+    let run = |local: bool| two_iterations(&p, 100, local);
+    let (with, without) = (run(true), run(false));
+    assert_eq!(robust(&without)[0], None);
+    // a plan at once from the skeleton's bounds, then the full step at twice the
+    // budget on iteration 2, as without the local search
+    let first = robust(&with)[0].clone().expect("the local search's plan");
+    let late = robust(&with)[1].clone().expect("the full step, deferred");
+    assert!(late < first, "{late} vs {first}");
+    let alone = robust(&without)[1].clone().unwrap();
+    assert!((&late - &alone).abs() < Rat::new(1.into(), 100_000.into()));
+}
+
+#[test]
+fn lp_max_holds_its_rows_at_the_slack() {
+    // max x subject to 2 − x ≥ 0 and x − y ≥ 0, y free: x = 2 − slack
+    let row = |terms: &[(usize, i64)], k: i64| {
+        let mut e = Lin::constant(Rat::from_integer(k.into()));
+        for &(v, c) in terms {
+            e.add_scaled(&Lin::var(v), &Rat::from_integer(c.into()));
+        }
+        (e, false)
+    };
+    let rows = [row(&[(0, -1)], 2), row(&[(0, 1), (1, -1)], 0)];
+    let v = lp_max(&rows, 2, 0, None, false).expect("optimal");
+    assert!((v[0] - (2.0 - LOCAL_SLACK)).abs() < 1e-9, "{v:?}");
+    assert!(v[0] - v[1] >= LOCAL_SLACK - 1e-12);
+    // unbounded: no optimum
+    assert!(lp_max(&rows[1..], 2, 0, None, false).is_none());
+    // x = 2 as two rows: empty at the slack, x = 2 with the strict rows only at it
+    let eq = [row(&[(0, -1)], 2), row(&[(0, 1)], -2)];
+    assert!(lp_max(&eq, 1, 0, None, false).is_none());
+    let v = lp_max(&eq, 1, 0, None, true).expect("optimal");
+    assert!((v[0] - 2.0).abs() < 1e-9, "{v:?}");
+}
