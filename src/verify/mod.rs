@@ -24,6 +24,7 @@ use crate::problem::{LinearSet, Problem};
 use crate::rational::{format_rational, Rat};
 use crate::stl::{self, Affine, Core, Ext};
 
+mod affine;
 mod bounds;
 
 /// The outcome of one claim's re-check.
