@@ -360,12 +360,8 @@ pub fn synth_summary(
     outcomes: &[&crate::cegis::Outcome],
 ) -> String {
     let mut out = check_summary(p, c);
-    let open: Vec<String> = outcomes
-        .iter()
-        .filter(|o| o.stop != crate::cegis::Stop::NoPlan && o.proven_bound.is_none())
-        .map(|o| o.kind.as_str().to_string())
-        .collect();
-    out.push_str(&optimality_line(c, &open));
+    let kinds: Vec<&str> = outcomes.iter().map(|o| o.kind.as_str()).collect();
+    out.push_str(&optimality_line(c, &open_kinds(c, &kinds)));
     out.push_str(&format!(
         "{:<13} {:>7} {:>6} {:>14} {:>14} {:>14} {:>9} {:>9}  {}\n",
         "kind", "verdict", "iters", "robustness", "cost", "bound", "synth s", "verify s", "stop"
@@ -394,6 +390,17 @@ pub fn synth_summary(
         ));
     }
     out
+}
+
+/// The kinds the certificate proves nothing about: those of `kinds` without an entry in
+/// its `proofs` (a proven bound or "no plan"; `certificate::combined_claims` decides the
+/// claims from the same classification).
+fn open_kinds(c: &crate::certificate::Certificate, kinds: &[&str]) -> Vec<String> {
+    kinds
+        .iter()
+        .filter(|k| !c.proofs.iter().any(|p| p.kind == **k))
+        .map(|k| k.to_string())
+        .collect()
 }
 
 /// The summary's optimality line: proven, or the proven bound and the gap, or which
@@ -454,18 +461,8 @@ pub fn qe_summary(
             }
         ));
     }
-    let open: Vec<String> = outcomes
-        .iter()
-        .filter(|o| {
-            o.stop != crate::qe::QeStop::NoPlan
-                && !o
-                    .queries
-                    .iter()
-                    .any(|q| q.answer == "unsat" && q.margin.is_some())
-        })
-        .map(|o| o.kind.as_str().to_string())
-        .collect();
-    out.push_str(&optimality_line(c, &open));
+    let kinds: Vec<&str> = outcomes.iter().map(|o| o.kind.as_str()).collect();
+    out.push_str(&optimality_line(c, &open_kinds(c, &kinds)));
     out.push_str(&format!(
         "{:<13} {:>8} {:>14} {:>12}  {}\n",
         "kind", "queries", "margin", "time s", "stop"
