@@ -15,11 +15,11 @@
 
 use std::process::ExitCode;
 
-use stackstl::cegis::{Cegis, Kind};
 use stackstl::certificate;
 use stackstl::game::{CheckOptions, Checker};
 use stackstl::problem::{Norm, ProblemBuilder};
 use stackstl::rational::{format_rational, int, rat};
+use stackstl::synth::{self, LoopOptions, SynthOptions};
 use stackstl::verify::{self, VerifyOptions};
 use stackstl::{plot, report};
 
@@ -50,21 +50,29 @@ fn main() -> ExitCode {
         }
     };
 
-    // Synthesize both kinds (like `stackstl synth --solution auto`).
-    let mut engine = Cegis::new(&p).with_iter_limit(20);
-    let outcomes = [
-        engine.run(Kind::Cooperative),
-        engine.run(Kind::Antagonistic),
-    ];
-    let refs: Vec<_> = outcomes.iter().collect();
-    let cert = certificate::from_synthesis(&p, &refs, &[], true, 0);
-    print!("{}", report::synth_summary(&p, &cert, &refs));
+    // Synthesize both kinds (like `stackstl synth --solution auto --max-iters 20`).
+    let opts = SynthOptions {
+        loop_options: LoopOptions {
+            max_iters: 20,
+            ..LoopOptions::default()
+        },
+        ..SynthOptions::default()
+    };
+    let run = match synth::run(&p, &opts, |_, _| {}) {
+        Ok(run) => run,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let cert = certificate::from_run(&p, &run);
+    print!("{}", report::synth_summary(&p, &cert, &run));
 
     // Check the plan again with the exact checker, and re-check the certificate with the
     // independent verifier.
-    let Some(plan) = outcomes
-        .iter()
-        .find_map(|o| o.best.as_ref())
+    let Some(plan) = run
+        .chosen()
+        .and_then(|k| k.best())
         .map(|b| b.leader.clone())
     else {
         println!("no certified plan");

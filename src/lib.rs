@@ -11,7 +11,7 @@
 //!
 //! | layer | modules | what |
 //! |---|---|---|
-//! | 1 | rational, diag, interrupt, deadline | exact numbers, located diagnostics, SIGINT, time limits |
+//! | 1 | rational, diag, interrupt, deadline, stop | exact numbers, located diagnostics, SIGINT, time limits, why a run stopped |
 //! | 2 | stl | syntax, parser, exact semantics |
 //! | 3 | problem | file → validated [`problem::Problem`] |
 //! | 4 | dynamics | exact simulation, affine maps |
@@ -21,9 +21,10 @@
 //! | 8 | cvc5 | the second solver, run as a process |
 //! | 9 | cegis | the CEGIS loop, its backend trait and the Z3 relaxation |
 //! | 10 | milp, qe | the MILP backend, the exists-forall engine |
-//! | 11 | certificate | the JSON documents |
-//! | 12 | verify | the independent re-check |
-//! | 13 | report, plot, bench | what users read and measure |
+//! | 11 | synth | the library entry: one problem, one engine, the asked kinds |
+//! | 12 | certificate | the JSON documents |
+//! | 13 | verify | the independent re-check |
+//! | 14 | report, plot, bench | what users read and measure |
 //!
 //! ```
 //! use stackstl::game::{CheckOptions, Checker, Verdict};
@@ -86,6 +87,8 @@ pub mod relax;
 pub mod report;
 pub mod robust;
 pub mod stl;
+pub mod stop;
+pub mod synth;
 pub mod verify;
 
 /// The README's code blocks, compiled and run as doctests (its "Library" example).

@@ -19,13 +19,13 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use stackstl::cegis::{Cegis, Kind};
 use stackstl::certificate;
 use stackstl::game::{CheckOptions, Checker, FollowerModel, Verdict};
 use stackstl::io;
 use stackstl::plot;
 use stackstl::problem::Problem;
 use stackstl::report::{self, Target};
+use stackstl::synth;
 use stackstl::verify::{self, VerifyOptions};
 
 /// The `--help` text on exit codes and limits shared by every command (docs/DESIGN.md §5).
@@ -595,6 +595,18 @@ fn emit(
     }
 }
 
+/// A positive rational option (`--precision`).
+fn positive_rational(flag: &str, text: &str) -> Result<stackstl::rational::Rat, BadInput> {
+    stackstl::rational::parse_rational(text)
+        .ok()
+        .filter(|r| r > &stackstl::rational::int(0))
+        .ok_or_else(|| {
+            BadInput(format!(
+                "error: {flag} must be a positive number, found `{text}`"
+            ))
+        })
+}
+
 fn milp_options(
     big_m: Option<String>,
     epsilon: &str,
@@ -660,26 +672,6 @@ fn render_plot(
     .map_err(bad)
 }
 
-/// The time limit of the `i`-th of `n` kinds: an equal share of what is left, so that
-/// under `auto` the first kind cannot starve the second (what one leaves unused goes on).
-fn share(
-    limit: Option<std::time::Duration>,
-    start: std::time::Instant,
-    i: u32,
-    n: u32,
-) -> Option<std::time::Duration> {
-    limit.map(|l| l.saturating_sub(start.elapsed()) / (n - i).max(1))
-}
-
-fn kinds_of(follower: Follower, solution: Solution) -> Vec<Kind> {
-    match (follower, solution) {
-        (Follower::Adversarial, _) => vec![Kind::Adversarial],
-        (Follower::Rational, Solution::Auto) => vec![Kind::Cooperative, Kind::Antagonistic],
-        (Follower::Rational, Solution::Cooperative) => vec![Kind::Cooperative],
-        (Follower::Rational, Solution::Antagonistic) => vec![Kind::Antagonistic],
-    }
-}
-
 fn exit_code(v: Verdict) -> u8 {
     match v {
         Verdict::Cooperative | Verdict::Antagonistic | Verdict::Adversarial => 0,
@@ -700,53 +692,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
         Command::Synth {
             problem,
             solution,
-            engine: Engine::Qe,
-            follower,
-            timeout: t,
-            output,
-            svg,
-            json,
-            qe_strategy,
-            precision,
-            ..
-        } => {
-            check_outputs(&[("-o", output.as_deref()), ("--svg", svg.as_deref())])?;
-            let p = load_problem(&problem)?;
-            let start = std::time::Instant::now();
-            let prec = stackstl::rational::parse_rational(&precision)
-                .ok()
-                .filter(|r| r > &stackstl::rational::int(0))
-                .ok_or_else(|| {
-                    BadInput(format!(
-                        "error: --precision must be a positive number, found `{precision}`"
-                    ))
-                })?;
-            let limit = timeout(t)?;
-            let kinds = kinds_of(follower, solution);
-            let mut outcomes = Vec::new();
-            let n = kinds.len() as u32;
-            for (i, k) in kinds.into_iter().enumerate() {
-                let left = share(limit, start, i as u32, n);
-                let engine = stackstl::qe::Qe::new(&p)
-                    .with_precision(prec.clone())
-                    .with_timeout(left)
-                    .with_strategy(match qe_strategy {
-                        QeStrategy::Qsat => stackstl::qe::Strategy::Qsat,
-                        QeStrategy::Qe => stackstl::qe::Strategy::QeSmt,
-                        QeStrategy::Mbqi => stackstl::qe::Strategy::Mbqi,
-                    });
-                outcomes.push(engine.run(k));
-            }
-            let refs: Vec<_> = outcomes.iter().collect();
-            let auto = matches!(solution, Solution::Auto) && matches!(follower, Follower::Rational);
-            let cert = certificate::from_qe(&p, &refs, auto, start.elapsed().as_millis() as u64);
-            let summary = report::qe_summary(&p, &cert, &refs);
-            emit_synthesis(&cert, output, svg.map(|s| (s, &p)), json, &summary)
-        }
-        Command::Synth {
-            problem,
-            solution,
-            engine: engine @ (Engine::Cegis | Engine::Milp),
+            engine,
             follower,
             seed,
             samples,
@@ -757,6 +703,8 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             svg,
             json,
             quiet,
+            qe_strategy,
+            precision,
             no_incremental,
             no_robust_step,
             no_local_search,
@@ -767,82 +715,62 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
             mip_gap,
             emit_mps,
             repair,
-            ..
         } => {
             check_outputs(&[("-o", output.as_deref()), ("--svg", svg.as_deref())])?;
-            check_output_dir("--emit-mps", emit_mps.as_deref())?;
-            let milp = match engine {
-                Engine::Milp => Some(milp_options(
-                    big_m,
-                    &epsilon,
-                    feasibility_tol,
-                    mip_gap,
-                    emit_mps,
-                )?),
-                _ => None,
+            let engine = match engine {
+                Engine::Cegis => synth::Engine::Cegis,
+                Engine::Milp => {
+                    check_output_dir("--emit-mps", emit_mps.as_deref())?;
+                    let opts = milp_options(big_m, &epsilon, feasibility_tol, mip_gap, emit_mps)?;
+                    synth::Engine::Milp(opts)
+                }
+                Engine::Qe => synth::Engine::Qe {
+                    strategy: match qe_strategy {
+                        QeStrategy::Qsat => stackstl::qe::Strategy::Qsat,
+                        QeStrategy::Qe => stackstl::qe::Strategy::QeSmt,
+                        QeStrategy::Mbqi => stackstl::qe::Strategy::Mbqi,
+                    },
+                    precision: positive_rational("--precision", &precision)?,
+                },
             };
             let p = load_problem(&problem)?;
-            let start = std::time::Instant::now();
-            let kinds = kinds_of(follower, solution);
-            let limit = timeout(t)?;
-            let mut engine = Cegis::new(&p)
-                .with_seed(seed)
-                .with_samples(samples)
-                .with_iter_limit(max_iters)
-                .with_patience(Some(patience))
-                .with_incremental(!no_incremental)
-                .with_robust_step(!no_robust_step)
-                .with_local_search(!no_local_search)
-                .with_tracking(!no_tracking)
-                .with_repair(repair)
-                .with_progress(move |kind, it| {
-                    if !quiet {
-                        note(&report::progress_line(kind, it));
-                    }
-                });
-            let sample_set = engine.samples();
-            let mut outcomes = Vec::new();
-            let mut solves = Vec::new();
-            let n = kinds.len() as u32;
-            for (i, k) in kinds.into_iter().enumerate() {
-                let left = share(limit, start, i as u32, n);
-                engine = engine.with_timeout(left);
-                match &milp {
-                    None => outcomes.push(engine.run(k)),
-                    Some(opts) => {
-                        let (o, s) = engine
-                            .run_milp(k, opts)
-                            .map_err(|e| BadInput(format!("error: {e}")))?;
-                        outcomes.push(o);
-                        solves.push(s);
-                    }
+            let opts = synth::SynthOptions {
+                solution: match (follower, solution) {
+                    (Follower::Adversarial, _) => synth::Solution::Adversarial,
+                    (Follower::Rational, Solution::Auto) => synth::Solution::Auto,
+                    (Follower::Rational, Solution::Cooperative) => synth::Solution::Cooperative,
+                    (Follower::Rational, Solution::Antagonistic) => synth::Solution::Antagonistic,
+                },
+                engine,
+                timeout: timeout(t)?,
+                loop_options: synth::LoopOptions {
+                    seed,
+                    samples,
+                    max_iters,
+                    patience,
+                    incremental: !no_incremental,
+                    robust_step: !no_robust_step,
+                    local_search: !no_local_search,
+                    tracking: !no_tracking,
+                    repair,
+                },
+            };
+            let progress = |kind, it: &_| {
+                if !quiet {
+                    note(&report::progress_line(kind, it));
                 }
+            };
+            let run =
+                synth::run(&p, &opts, progress).map_err(|e| BadInput(format!("error: {e}")))?;
+            let mut cert = certificate::from_run(&p, &run);
+            cert.milp = certificate::milp_record(&cert, &run);
+            for d in cert.milp.iter().flat_map(|m| &m.disagreements) {
+                note(&format!(
+                    "SOUNDNESS: MILP and exact check disagree ({}, iteration {}): {}",
+                    d.kind, d.iteration, d.what
+                ));
             }
-            let refs: Vec<_> = outcomes.iter().collect();
-            let auto = matches!(solution, Solution::Auto) && matches!(follower, Follower::Rational);
-            let mut cert = certificate::from_synthesis(
-                &p,
-                &refs,
-                &sample_set,
-                auto,
-                start.elapsed().as_millis() as u64,
-            );
-            if let Some(opts) = &milp {
-                let runs: Vec<_> = outcomes
-                    .iter()
-                    .zip(&solves)
-                    .map(|(o, s)| (o, s.as_slice()))
-                    .collect();
-                let rec = certificate::milp_record(&cert, opts, repair, &runs);
-                for d in &rec.disagreements {
-                    note(&format!(
-                        "SOUNDNESS: MILP and exact check disagree ({}, iteration {}): {}",
-                        d.kind, d.iteration, d.what
-                    ));
-                }
-                cert.milp = Some(rec);
-            }
-            let summary = report::synth_summary(&p, &cert, &refs);
+            let summary = report::synth_summary(&p, &cert, &run);
             emit_synthesis(&cert, output, svg.map(|s| (s, &p)), json, &summary)
         }
         Command::Check {

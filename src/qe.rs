@@ -17,7 +17,7 @@
 //! "no plan" claim is never taken from one procedure alone: [`cross_check`] decides the
 //! same formula, as SMT-LIB2 text, by cvc5 and Z3's other fast procedures
 //! ([`CROSS_CHECK_ROUTES`]) and [`combine`]s the answers. A `sat` from any route vetoes the claim
-//! ([`QeStop::Conflict`]); the claim is *confirmed* only when cvc5, which shares no code
+//! ([`Stop::Disputed`]); the claim is *confirmed* only when cvc5, which shares no code
 //! with Z3, also answers `unsat`, and is marked unconfirmed in the certificate otherwise.
 
 use std::time::{Duration, Instant};
@@ -32,6 +32,7 @@ use crate::game::Kind;
 use crate::game::{CheckOptions, CheckResult, Checker, FollowerModel, Verdict};
 use crate::problem::Problem;
 use crate::rational::Rat;
+pub use crate::stop::Stop;
 
 /// Which Z3 procedure decides the quantified formula.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -70,29 +71,18 @@ pub struct Query {
     pub certified: Option<Rat>,
 }
 
-/// Why the engine stopped.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum QeStop {
-    /// The bracket `[lo, hi]` is narrower than the precision.
-    Converged,
-    /// No plan of this kind exists (the Boolean formula is unsat).
-    NoPlan,
-    /// Z3 answered `unknown` (reason) or the time ran out.
-    Unknown(String),
-    /// The exact checker refuted the plan of a `sat` answer (a solver bug; reported).
-    Refuted(String),
-    /// The Boolean formula got `unsat` from the engine's procedure but `sat` from another
-    /// route of [`cross_check`] (a solver bug; reported): no verdict.
-    Conflict(String),
-}
-
 /// The result of one kind.
 #[derive(Debug, Clone)]
 pub struct QeOutcome {
     /// The kind.
     pub kind: Kind,
-    /// Why it stopped.
-    pub stop: QeStop,
+    /// Why it stopped: [`Stop::Converged`] (the bracket `[lo, hi]` is narrower than the
+    /// precision), [`Stop::NoPlan`] (the Boolean formula is unsat), the deadline, the
+    /// interrupt or Z3's `unknown`, [`Stop::Refuted`] (the exact checker refuted the plan
+    /// of a `sat` answer: a solver bug, reported) or [`Stop::Disputed`] (the Boolean
+    /// formula got `unsat` from the engine's procedure but `sat` from another route of
+    /// [`cross_check`]: a solver bug, reported, no verdict).
+    pub stop: Stop,
     /// The best certified plan's check.
     pub best: Option<CheckResult>,
     /// Lower end of the margin bracket: achieved by `best` (certified).
@@ -240,7 +230,7 @@ impl<'p> Qe<'p> {
         let checker = Checker::new(p);
         let mut out = QeOutcome {
             kind,
-            stop: QeStop::Converged,
+            stop: Stop::Converged,
             best: None,
             lo: None,
             // strictly above every attainable value: "unsat at hi" is never needed
@@ -256,11 +246,11 @@ impl<'p> Qe<'p> {
         let mut strict = false;
         loop {
             if deadline.is_some_and(|d| Instant::now() >= d) {
-                out.stop = QeStop::Unknown("timeout".into());
+                out.stop = Stop::Timeout;
                 break;
             }
             if crate::interrupt::requested() {
-                out.stop = QeStop::Unknown("interrupted".into());
+                out.stop = Stop::Interrupted;
                 break;
             }
             let (f, enc, ul) = self.formula(kind, margin.as_ref(), strict);
@@ -282,8 +272,9 @@ impl<'p> Qe<'p> {
             };
             match res {
                 SatResult::Unknown => {
-                    out.stop =
-                        QeStop::Unknown(s.get_reason_unknown().unwrap_or_else(|| "unknown".into()));
+                    let why = s.get_reason_unknown().unwrap_or_else(|| "unknown".into());
+                    let expired = crate::deadline::Deadline(deadline).near();
+                    out.stop = Stop::of_unknown(crate::interrupt::requested(), expired, why);
                     out.queries.push(q);
                     break;
                 }
@@ -305,11 +296,11 @@ impl<'p> Qe<'p> {
                                 deadline,
                             );
                             out.stop = match cc.combined {
-                                Combined::Conflict => QeStop::Conflict(format!(
+                                Combined::Conflict => Stop::Disputed(format!(
                                     "the decision routes disagree on the formula without margin ({}): a solver bug, no verdict",
                                     cc.summary()
                                 )),
-                                _ => QeStop::NoPlan,
+                                _ => Stop::NoPlan,
                             };
                             out.cross_check = Some(cc);
                             out.hi = None;
@@ -318,7 +309,7 @@ impl<'p> Qe<'p> {
                         Some(r) => out.hi = Some(r.clone()),
                     }
                     if strict {
-                        out.stop = QeStop::Converged;
+                        out.stop = Stop::Converged;
                         break;
                     }
                 }
@@ -326,7 +317,7 @@ impl<'p> Qe<'p> {
                     let plan: Option<Sequence> =
                         s.get_model().and_then(|m| enc.values(&m, &ul).ok());
                     let Some(plan) = plan else {
-                        out.stop = QeStop::Unknown("the model has no plan".into());
+                        out.stop = Stop::SolverUnknown("the model has no plan".into());
                         out.queries.push(q);
                         break;
                     };
@@ -347,18 +338,18 @@ impl<'p> Qe<'p> {
                     let r = match checker.check(&plan, &opts) {
                         Ok(r) => r,
                         Err(e) => {
-                            out.stop = QeStop::Unknown(e.to_string());
+                            out.stop = Stop::SolverUnknown(e.to_string());
                             out.queries.push(q);
                             break;
                         }
                     };
                     if r.verdict == Verdict::Unknown {
-                        out.stop = QeStop::Unknown(r.reason.clone());
+                        out.stop = Stop::SolverUnknown(r.reason.clone());
                         out.queries.push(q);
                         break;
                     }
                     if r.verdict != wanted {
-                        out.stop = QeStop::Refuted(format!(
+                        out.stop = Stop::Refuted(format!(
                             "Z3 answered sat at margin {:?}, but the exact checker refutes its plan: {}",
                             margin.as_ref().map(crate::rational::format_rational),
                             r.reason
@@ -377,7 +368,7 @@ impl<'p> Qe<'p> {
                     if let Some(m) = &margin {
                         // (an unattained worst case equal to m still has every response > m)
                         if value < *m || (strict && value == *m && attained) {
-                            out.stop = QeStop::Refuted(format!(
+                            out.stop = Stop::Refuted(format!(
                                 "Z3 answered sat at margin {}{}, but the exact worst case of its plan is {}",
                                 if strict { ">" } else { ">=" },
                                 crate::rational::format_rational(m),
@@ -403,12 +394,12 @@ impl<'p> Qe<'p> {
             }
             // Next margin: bisect [lo, hi]; stop when narrow enough.
             let (Some(lo), Some(hi)) = (out.lo.clone(), out.hi.clone()) else {
-                out.stop = QeStop::Unknown("the margin is unbounded above (some state the leader's spec mentions has no bounds)".into());
+                out.stop = Stop::SolverUnknown("the margin is unbounded above (some state the leader's spec mentions has no bounds)".into());
                 break;
             };
             if strict || &hi - &lo <= self.precision {
                 if strict || hi == lo {
-                    out.stop = QeStop::Converged;
+                    out.stop = Stop::Converged;
                     break;
                 }
                 // Within precision: one last query, "worst-case margin > lo".

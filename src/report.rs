@@ -353,43 +353,85 @@ pub fn progress_line(kind: crate::cegis::Kind, it: &crate::cegis::Iteration) -> 
     )
 }
 
-/// The human summary of a synthesis run.
+/// The human summary of a synthesis run, whichever engine ran it: the check of the
+/// returned plan, the margin bracket (`qe`), the optimality claim, and one row per kind.
 pub fn synth_summary(
     p: &Problem,
     c: &crate::certificate::Certificate,
-    outcomes: &[&crate::cegis::Outcome],
+    run: &crate::synth::SynthRun,
 ) -> String {
     let mut out = check_summary(p, c);
-    let kinds: Vec<&str> = outcomes.iter().map(|o| o.kind.as_str()).collect();
+    if let Some(b) = &c.margin_bracket {
+        out.push_str(&margin_line(b));
+    }
+    let kinds: Vec<&str> = run.kinds.iter().map(|k| k.kind().as_str()).collect();
     out.push_str(&optimality_line(c, &open_kinds(c, &kinds)));
     out.push_str(&format!(
         "{:<13} {:>7} {:>6} {:>14} {:>14} {:>14} {:>9} {:>9}  {}\n",
         "kind", "verdict", "iters", "robustness", "cost", "bound", "synth s", "verify s", "stop"
     ));
-    for o in outcomes {
-        let w = o.best.as_ref().and_then(|b| b.worst_case.as_ref());
-        let synth: f64 = o.history.iter().map(|i| i.synth_time.as_secs_f64()).sum();
-        let verify: f64 = o.history.iter().map(|i| i.verify_time.as_secs_f64()).sum();
-        out.push_str(&format!(
-            "{:<13} {:>7} {:>6} {:>14} {:>14} {:>14} {:>9.2} {:>9.2}  {:?}\n",
-            o.kind.as_str(),
-            match (&o.best, &o.stop) {
-                (Some(_), _) => "found",
-                (None, crate::cegis::Stop::NoPlan) => "no-plan",
-                (None, _) => "none",
-            },
-            o.history.len(),
-            w.map_or("-".into(), |w| approx_decimal(&w.leader_robustness, 6)),
-            w.map_or("-".into(), |w| approx_decimal(&w.cost, 8)),
-            o.proven_bound
-                .as_ref()
-                .map_or("-".into(), |b| approx_decimal(b, 8)),
-            synth,
-            verify,
-            o.stop
-        ));
+    for k in &run.kinds {
+        out.push_str(&kind_row(p, k));
     }
     out
+}
+
+/// A kind's row of the summary table: its steps (the loop's iterations, the bisection's
+/// queries), its certified plan, its proven bound, the time in the synthesis and the
+/// verification steps (`qe`: in the quantified queries, and the rest), and its stop.
+fn kind_row(p: &Problem, k: &crate::synth::KindRun) -> String {
+    use crate::synth::{EngineRun, KindBound, Stop};
+    let w = k.best().and_then(|b| b.worst_case.as_ref());
+    let (steps, synth, verify) = match &k.0 {
+        EngineRun::Loop(o, _) => (
+            o.history.len(),
+            o.history.iter().map(|i| i.synth_time.as_secs_f64()).sum(),
+            o.history.iter().map(|i| i.verify_time.as_secs_f64()).sum(),
+        ),
+        EngineRun::Qe(o) => {
+            let queries: f64 = o.queries.iter().map(|q| q.time.as_secs_f64()).sum();
+            let rest = (o.elapsed.as_secs_f64() - queries).max(0.0);
+            (o.queries.len(), queries, rest)
+        }
+    };
+    let bound = match k.bound(p).0 {
+        KindBound::AtLeast(b) => approx_decimal(&b, 8),
+        _ => "-".into(),
+    };
+    format!(
+        "{:<13} {:>7} {:>6} {:>14} {:>14} {:>14} {:>9.2} {:>9.2}  {}\n",
+        k.kind().as_str(),
+        match (k.best(), k.stop()) {
+            (Some(_), _) => "found",
+            (None, Stop::NoPlan) => "no-plan",
+            (None, _) => "none",
+        },
+        steps,
+        w.map_or("-".into(), |w| approx_decimal(&w.leader_robustness, 6)),
+        w.map_or("-".into(), |w| approx_decimal(&w.cost, 8)),
+        bound,
+        synth,
+        verify,
+        k.stop().text()
+    )
+}
+
+/// The `qe` run's margin bracket, in words.
+fn margin_line(b: &crate::certificate::Bracket) -> String {
+    format!(
+        "worst-case margin: {}\n",
+        match b.hi.as_deref() {
+            Some(hi) if hi == b.lo => format!(
+                "{} (proven optimal for its kind: no plan of the kind exceeds it)",
+                b.lo
+            ),
+            Some(hi) => format!(
+                "in [{}, {hi}) — lo achieved by the certified plan, hi proven unreachable",
+                b.lo
+            ),
+            None => format!(">= {} (achieved); no upper bound proven", b.lo),
+        }
+    )
 }
 
 /// The kinds the certificate proves nothing about: those of `kinds` without an entry in
@@ -436,46 +478,4 @@ fn optimality_line(c: &crate::certificate::Certificate, open: &[String]) -> Stri
         ),
         _ => "optimal: not proven; no cost bound proven\n".to_string(),
     }
-}
-
-/// The human summary of a `qe` run.
-pub fn qe_summary(
-    p: &Problem,
-    c: &crate::certificate::Certificate,
-    outcomes: &[&crate::qe::QeOutcome],
-) -> String {
-    let mut out = check_summary(p, c);
-    if let Some(b) = &c.margin_bracket {
-        out.push_str(&format!(
-            "worst-case margin: {}\n",
-            match b.hi.as_deref() {
-                Some(hi) if hi == b.lo => format!(
-                    "{} (proven optimal for its kind: no plan of the kind exceeds it)",
-                    b.lo
-                ),
-                Some(hi) => format!(
-                    "in [{}, {hi}) — lo achieved by the certified plan, hi proven unreachable",
-                    b.lo
-                ),
-                None => format!(">= {} (achieved); no upper bound proven", b.lo),
-            }
-        ));
-    }
-    let kinds: Vec<&str> = outcomes.iter().map(|o| o.kind.as_str()).collect();
-    out.push_str(&optimality_line(c, &open_kinds(c, &kinds)));
-    out.push_str(&format!(
-        "{:<13} {:>8} {:>14} {:>12}  {}\n",
-        "kind", "queries", "margin", "time s", "stop"
-    ));
-    for o in outcomes {
-        out.push_str(&format!(
-            "{:<13} {:>8} {:>14} {:>12.2}  {:?}\n",
-            o.kind.as_str(),
-            o.queries.len(),
-            o.lo.as_ref().map_or("-".into(), |r| approx_decimal(r, 6)),
-            o.elapsed.as_secs_f64(),
-            o.stop
-        ));
-    }
-    out
 }

@@ -33,7 +33,7 @@ use stackstl::certificate;
 use stackstl::dynamics::{self, Sequence};
 use stackstl::game::{CheckOptions, CheckResult, Checker, FollowerModel, Verdict};
 use stackstl::problem::Problem;
-use stackstl::qe::{Qe, QeOutcome, QeStop};
+use stackstl::qe::{Qe, QeOutcome};
 use stackstl::rational::{format_rational, parse_rational, Rat};
 use stackstl::stl;
 
@@ -298,7 +298,7 @@ fn agree(text: &str, picks: &[usize], stats: &mut Stats) -> Result<(), String> {
             FollowerModel::Rational
         };
         let qe = Qe::new(&p).with_timeout(Some(LIMIT)).run(k);
-        if let QeStop::Refuted(why) | QeStop::Conflict(why) = &qe.stop {
+        if let Stop::Refuted(why) | Stop::Disputed(why) = &qe.stop {
             return Err(format!(
                 "qe {}: the solvers or the checker disagree: {why}",
                 k.as_str()
@@ -337,7 +337,7 @@ fn agree(text: &str, picks: &[usize], stats: &mut Stats) -> Result<(), String> {
         }
         stats.certified += mine.len();
         let margin = |r: &CheckResult| r.worst_case.as_ref().map(|w| w.leader_robustness.clone());
-        if qe.stop == QeStop::NoPlan {
+        if qe.stop == Stop::NoPlan {
             stats.qe_no_plan += 1;
             if let Some((src, _)) = mine.first() {
                 return Err(format!(
@@ -355,7 +355,7 @@ fn agree(text: &str, picks: &[usize], stats: &mut Stats) -> Result<(), String> {
                 ));
             }
         }
-        if matches!(qe.stop, QeStop::Unknown(_)) {
+        if qe.stop.unanswered() {
             stats.unknown += 1;
         }
         if let (Some(hi), Some(lo)) = (&qe.hi, &qe.lo) {
@@ -475,8 +475,8 @@ struct ClaimStats {
 /// infeasible), `Some(None)` no plan (+∞), `None` undecided.
 fn qe_optimum(o: &QeOutcome) -> Option<Option<Rat>> {
     match o.stop {
-        QeStop::NoPlan => Some(None),
-        QeStop::Converged if o.lo.is_some() && o.lo == o.hi => Some(o.lo.clone().map(|m| -m)),
+        Stop::NoPlan => Some(None),
+        Stop::Converged if o.lo.is_some() && o.lo == o.hi => Some(o.lo.clone().map(|m| -m)),
         _ => None,
     }
 }
@@ -518,8 +518,13 @@ fn auto_claims(text: &str, iters: [usize; 2], stats: &mut ClaimStats) -> Result<
         engine = engine.with_iter_limit(n);
         outcomes.push(engine.run(k));
     }
-    let refs: Vec<&Outcome> = outcomes.iter().collect();
-    let cert = certificate::from_synthesis(&p, &refs, &samples, true, 0);
+    let run = stackstl::synth::SynthRun::from_outcomes(
+        stackstl::synth::Solution::Auto,
+        outcomes.clone(),
+        samples,
+        Duration::ZERO,
+    );
+    let cert = certificate::from_run(&p, &run);
     if outcomes
         .iter()
         .any(|o| !matches!(o.stop, Stop::Optimal | Stop::NoPlan))
@@ -532,7 +537,7 @@ fn auto_claims(text: &str, iters: [usize; 2], stats: &mut ClaimStats) -> Result<
     let mut qe = Vec::new();
     for k in kinds {
         let o = Qe::new(&p).with_timeout(Some(LIMIT)).run(k);
-        if let QeStop::Refuted(why) | QeStop::Conflict(why) = &o.stop {
+        if let Stop::Refuted(why) | Stop::Disputed(why) = &o.stop {
             return Err(format!(
                 "qe {}: the solvers or the checker disagree: {why}",
                 k.as_str()
@@ -602,7 +607,7 @@ fn auto_claims(text: &str, iters: [usize; 2], stats: &mut ClaimStats) -> Result<
         let k = kind_named(&cert.verdict)
             .ok_or_else(|| format!("a certified auto plan of verdict {}", cert.verdict))?;
         let o = &qe[kinds.iter().position(|x| *x == k).unwrap()];
-        if o.stop == QeStop::NoPlan {
+        if o.stop == Stop::NoPlan {
             return Err(format!(
                 "qe proves no {} plan, but the certificate returns one\n{}",
                 k.as_str(),

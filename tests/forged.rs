@@ -22,7 +22,7 @@ use stackstl::certificate::Certificate;
 use stackstl::dynamics::{self, Sequence};
 use stackstl::game::{CheckOptions, Checker, FollowerModel};
 use stackstl::problem::Problem;
-use stackstl::qe::{Qe, QeStop};
+use stackstl::qe::{Qe, Stop};
 use stackstl::rational::{format_rational, parse_rational, Rat};
 use stackstl::stl;
 use stackstl::verify::{self, VerifyOptions};
@@ -708,7 +708,7 @@ fn no_plan_holds(p: &Problem, cert: &Certificate) -> bool {
             .with_timeout(Some(std::time::Duration::from_secs(20)))
             .run(*k)
             .stop
-            == QeStop::NoPlan
+            == Stop::NoPlan
     })
 }
 

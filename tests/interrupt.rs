@@ -55,7 +55,7 @@ fn sigint_stops_synth_cleanly_with_the_plan() {
         t.elapsed()
     );
     assert!(stderr.contains("interrupted"), "{stderr}");
-    assert!(stdout.contains("Interrupted"), "{stdout}");
+    assert!(stdout.contains("interrupted"), "{stdout}");
     let c = json(&cert);
     match code {
         3 => {

@@ -303,8 +303,8 @@ fn same(pair: &Pair, picks: &[usize]) -> Result<bool, String> {
         let qa = Qe::new(&pa).with_timeout(Some(LIMIT)).run(kind);
         let qb = Qe::new(&pb).with_timeout(Some(LIMIT)).run(kind);
         let proven = |q: &stackstl::qe::QeOutcome| match (&q.stop, &q.lo, &q.hi) {
-            (stackstl::qe::QeStop::NoPlan, _, _) => Some(None),
-            (stackstl::qe::QeStop::Converged, Some(l), Some(h)) if l == h => Some(Some(l.clone())),
+            (stackstl::qe::Stop::NoPlan, _, _) => Some(None),
+            (stackstl::qe::Stop::Converged, Some(l), Some(h)) if l == h => Some(Some(l.clone())),
             _ => None,
         };
         if let (Some(a), Some(b)) = (proven(&qa), proven(&qb)) {

@@ -12,7 +12,7 @@
 //! here by the exact checker). On this file at commit 3ab0a70 the antagonistic run does
 //! stop at its iteration limit without a plan, but the cooperative run is not decided
 //! either, so the wrong claim itself needs the outcomes set by hand:
-//! [`from_synthesis_claims_over_both_kinds`] does that.
+//! [`from_run_claims_over_both_kinds`] does that.
 
 mod common;
 use common::claims::{cost_of, unbacked_claims};
@@ -26,6 +26,7 @@ use stackstl::certificate::{self, Certificate};
 use stackstl::game::{CheckOptions, CheckResult, Checker, Verdict};
 use stackstl::problem::Problem;
 use stackstl::rational::{format_rational, parse_rational, Rat};
+use stackstl::synth::{Solution, SynthRun};
 use stackstl::verify::{self, VerifyOptions};
 
 const FILE: &str = "problems/small/auto_antagonistic_hidden.toml";
@@ -70,10 +71,8 @@ fn synth_auto(p: &Problem, iters: [usize; 2], limit: Duration) -> (Certificate, 
         engine = engine.with_iter_limit(iters[i]).with_timeout(Some(left));
         outcomes.push(engine.run(k));
     }
-    let refs: Vec<&Outcome> = outcomes.iter().collect();
-    let cert =
-        certificate::from_synthesis(p, &refs, &samples, true, start.elapsed().as_millis() as u64);
-    (cert, outcomes)
+    let run = SynthRun::from_outcomes(Solution::Auto, outcomes.clone(), samples, start.elapsed());
+    (certificate::from_run(p, &run), outcomes)
 }
 
 fn describe(outcomes: &[Outcome]) -> String {
@@ -161,7 +160,7 @@ fn checked(p: &Problem, plan: &[&str], want: Verdict) -> CheckResult {
     r
 }
 
-/// A kind's outcome as `from_synthesis` reads it: how it stopped, its plan, its bound.
+/// A kind's outcome as `from_run` reads it: how it stopped, its plan, its bound.
 fn outcome(kind: Kind, stop: Stop, best: Option<&CheckResult>, bound: Option<&str>) -> Outcome {
     Outcome {
         kind,
@@ -181,14 +180,14 @@ fn outcome(kind: Kind, stop: Stop, best: Option<&CheckResult>, bound: Option<&st
     }
 }
 
-/// The contract on `from_synthesis` itself, fed both kinds' outcomes directly (so the
+/// The contract on `from_run` itself, fed both kinds' outcomes directly (so the
 /// engines' luck plays no part): the cooperative plan `(2, 1/4, 7/4)` (cost −31/10) and
 /// the antagonistic `(3/2, −1/2, −3/2)` (cost −63/20), with stops and proven bounds set
 /// per row. Row 1 is the certificate: a decided cooperative kind beside an
 /// antagonistic run at its iteration limit. Rows 1, 4 and 6 fail at commit 3ab0a70
 /// (there `optimal` and `cost_bound` are the returned kind's alone).
 #[test]
-fn from_synthesis_claims_over_both_kinds() {
+fn from_run_claims_over_both_kinds() {
     let p = problem();
     let co = checked(&p, &["2", "1/4", "7/4"], Verdict::Cooperative);
     let an = checked(&p, &["3/2", "-1/2", "-3/2"], Verdict::Antagonistic);
@@ -244,8 +243,9 @@ fn from_synthesis_claims_over_both_kinds() {
     let mut wrong = Vec::new();
     for (i, (c, a, verdict, optimal, bounds)) in rows.into_iter().enumerate() {
         let outcomes = [c, a];
-        let refs: Vec<&Outcome> = outcomes.iter().collect();
-        let cert = certificate::from_synthesis(&p, &refs, &[], true, 0);
+        let run =
+            SynthRun::from_outcomes(Solution::Auto, outcomes.to_vec(), vec![], Duration::ZERO);
+        let cert = certificate::from_run(&p, &run);
         let row = format!("row {} ({})", i + 1, describe(&outcomes));
         if cert.verdict != verdict || cert.certified != Some(true) {
             wrong.push(format!(

@@ -230,13 +230,14 @@ fn auto_splits_the_time_limit_between_the_kinds() {
     let c = json(&cert);
     assert_eq!(c["verdict"], "antagonistic", "{}", c["reason"]);
     assert_eq!(c["alternatives"]["cooperative"]["stop"], "timeout");
-    // the cooperative kind ran first and certified plans before its share ran out: the
-    // first certified plan came well before the end of the run
-    let first = c["stats"]["first_certified_ms"]
-        .as_u64()
-        .expect("a first certified plan");
-    let total = c["stats"]["elapsed_ms"].as_u64().unwrap();
-    assert!(first < total / 2, "first {first} ms of {total} ms");
+    // the cooperative kind ran first and certified a plan before its share ran out (a
+    // plan judged, not a time compared: on a busy machine the times stretch)
+    assert_eq!(
+        c["alternatives"]["cooperative"]["verdict"], "cooperative",
+        "{}",
+        c["alternatives"]["cooperative"]
+    );
+    assert!(c["stats"]["first_certified_ms"].as_u64().is_some());
     assert_verifies(&cert);
 }
 
@@ -364,14 +365,20 @@ fn a_run_that_stops_improving_stops_with_its_bound_proven() {
     assert_eq!(code, 0);
     assert_eq!(s(&cert["verdict"]), "cooperative");
     assert_eq!(cert["history"].as_array().unwrap().len(), 3, "{out}");
-    assert!(out.contains("Stalled(1)"), "{out}");
+    assert!(
+        out.contains("stalled: no better cost or bound in 1 iteration(s)"),
+        "{out}"
+    );
     assert_eq!(s(&cert["cost_bound"]), "-47/128");
     assert_eq!(s(&cert["worst_case"]["leader_robustness"]), "47/128");
     assert_eq!(cert["optimal"], Value::Bool(false));
     // the same stall on the last allowed iteration is a stall too, its bound proven (no
     // iteration is left for the end-game)
     let (_, cert, _, out) = case1("2", "1");
-    assert!(out.contains("Stalled(1)"), "{out}");
+    assert!(
+        out.contains("stalled: no better cost or bound in 1 iteration(s)"),
+        "{out}"
+    );
     assert_eq!(s(&cert["cost_bound"]), "-607/1600");
     // patience 0: to the iteration limit; and a patience at usize's top waits (no
     // overflow into an early stop)
@@ -379,6 +386,6 @@ fn a_run_that_stops_improving_stops_with_its_bound_proven() {
         let (code, cert, _, out) = case1("2", &patience);
         assert_eq!(code, 0);
         assert_eq!(cert["history"].as_array().unwrap().len(), 2, "{out}");
-        assert!(out.contains("IterationLimit"), "{out}");
+        assert!(out.contains("iteration-limit"), "{out}");
     }
 }

@@ -35,7 +35,7 @@ use std::time::Duration;
 use z3::ast::{Ast, Bool, Int, Real};
 use z3::{SatResult, Solver, Tactic};
 
-use stackstl::qe::{self, Answer, Combined, CrossCheck, Qe, QeStop, Route, RouteAnswer, Strategy};
+use stackstl::qe::{self, Answer, Combined, CrossCheck, Qe, Route, RouteAnswer, Stop, Strategy};
 
 /// Per-route time limit: each formula is tiny; a route that does not answer in time
 /// answers `unknown`, which the assertions allow.
@@ -346,7 +346,7 @@ fn a_no_plan_claim_is_cross_checked_or_marked_unconfirmed() {
         .with_timeout(Some(Duration::from_secs(20)))
         .with_cross_check_limit(LIMIT)
         .run(stackstl::cegis::Kind::Antagonistic);
-    assert_eq!(out.stop, QeStop::NoPlan);
+    assert_eq!(out.stop, Stop::NoPlan);
     let cc = out.cross_check.expect("a no-plan answer is cross-checked");
     record("no_plan_1d", "engine", &cc);
     let routes: Vec<Route> = cc.answers.iter().map(|a| a.route).collect();

@@ -19,7 +19,7 @@
 //! Effort: `l1`/`linf` exactly (auxiliary variables); `l2sq` by an outer approximation
 //! with tangent cuts, refined at the current plan until the gap is below the tolerance.
 //!
-//! One concept per file: the types and the builder here; `driver.rs` the loop;
+//! One concept per file: the types and the builder here; `run.rs` the loop (state plus one step); `driver.rs` what it records, stops and proves;
 //! `backend.rs` the backend trait (the MILP's is `milp.rs`); `relaxation.rs` the Z3
 //! relaxation and its proofs; `facts.rs` the moving, KKT and empty-path facts;
 //! `effort.rs` the effort term; `robust_step.rs` the robust step (a plan proposer);
@@ -40,6 +40,7 @@ use crate::problem::{Norm, Problem};
 use crate::rational::Rat;
 use crate::relax::{self, Fact};
 use crate::robust;
+pub use crate::stop::Stop;
 
 /// What a counterexample broke.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -86,35 +87,6 @@ pub struct Iteration {
     /// The certified worst-case cost of the robust step's plan, when that step ran in
     /// this iteration and its plan was certified ([`Backend::restricted`]).
     pub robust: Option<Rat>,
-}
-
-/// Why a run stopped.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Stop {
-    /// A certified plan whose cost meets the proven bound (within the tolerance).
-    Optimal,
-    /// A certified plan; the proven bound leaves a gap the engine cannot close (the
-    /// lexicographic fallback, or the effort approximation at its limit).
-    Gap,
-    /// The relaxation is infeasible: no plan of this kind exists (proven).
-    NoPlan,
-    /// The iteration limit was reached.
-    IterationLimit,
-    /// A plan is certified, and neither its cost nor the relaxation's bound improved in
-    /// this many iterations ([`Cegis::with_patience`]).
-    Stalled(usize),
-    /// The wall-clock limit was reached.
-    Timeout,
-    /// Interrupted (SIGINT; [`crate::interrupt`]).
-    Interrupted,
-    /// A solver answered `unknown`.
-    SolverUnknown(String),
-    /// The engine claimed a plan valid and the exact checker refuted it (MILP engine
-    /// without `--repair`): a soundness disagreement, reported, never hidden.
-    Refuted(String),
-    /// The engine claimed its synthesis step infeasible and the exact relaxation over
-    /// the same candidates has a plan (MILP engine): a disagreement.
-    Disputed(String),
 }
 
 /// The result of one kind's run.
@@ -397,6 +369,7 @@ mod effort;
 mod facts;
 mod relaxation;
 mod robust_step;
+mod run;
 mod samples;
 #[cfg(test)]
 mod tests;

@@ -1,0 +1,638 @@
+//! The CEGIS loop as state plus one step: [`Run`] holds what the loop carries from one
+//! iteration to the next, [`Run::next_iter`] is one iteration, and [`Cegis::drive`] is
+//! the one short outer loop that records each iteration, reports progress and stops.
+//!
+//! Every exit of an iteration is an `Err(Stop)` from one of its named steps (propose,
+//! judge, the robust step, learn); the outer loop is the only place that acts on it.
+
+use super::driver::*;
+use super::*;
+use crate::dynamics::AffineMaps;
+
+/// An iteration's step: its value, or the run's stop.
+type Flow<T> = Result<T, Stop>;
+
+/// An `unknown` answer read by [`Stop::of_unknown`].
+fn triage(deadline: Option<Instant>, why: impl Into<String>) -> Stop {
+    Stop::of_unknown(crate::interrupt::requested(), expired(deadline), why)
+}
+
+/// What a synthesis step proposes: a plan, its synthesis margin and the step's bound.
+struct Proposal {
+    plan: Sequence,
+    margin: Rat,
+    bound: Rat,
+}
+
+/// The state of one kind's CEGIS run between iterations.
+pub(super) struct Run<'p, B: Backend> {
+    p: &'p Problem,
+    kind: Kind,
+    synth: B,
+    checker: Checker<'p>,
+    /// The candidate follower sequences (initial samples, then counterexamples).
+    candidates: Vec<Sequence>,
+    /// The outcome as recorded so far (its `stop` is set when the run stops).
+    out: Outcome,
+    /// The robust step: not yet tried, or (out of its budget) waiting for a certified
+    /// plan, with the seed it was tried at.
+    restricted: RobustStep,
+    /// The follower's paths, for moving counterexamples (cooperative, `--tracking`).
+    paths: Option<robust::Paths>,
+    maps: AffineMaps,
+    /// The largest bound so far and its iteration (the patience's other clock).
+    best_bound: Option<(Rat, usize)>,
+    /// The stall's end-game (one KKT candidate, one more iteration): not begun (`None`),
+    /// or begun, with the worst response whose KKT candidate it added (re-added after a
+    /// `--no-incremental` rebuild).
+    endgame: Option<Option<Worst>>,
+    start: Instant,
+    deadline: Option<Instant>,
+}
+
+impl<'p> Cegis<'p> {
+    /// The one CEGIS loop, over any synthesis backend (the MILP's: `milp.rs`): each
+    /// iteration is recorded and reported here, and here the run stops.
+    pub(crate) fn drive<B: Backend>(&mut self, kind: Kind, synth: B) -> (Outcome, B) {
+        let mut run = Run::new(self, kind, synth);
+        for index in 1..=self.iter_limit {
+            match run.next_iter(self, index) {
+                Ok(it) => {
+                    self.report(kind, &it);
+                    run.out.history.push(it);
+                }
+                Err((stop, it)) => {
+                    if let Some(it) = it {
+                        // an iteration that ended without an answer is not progress
+                        if !stop.unanswered() {
+                            self.report(kind, &it);
+                        }
+                        run.out.history.push(it);
+                    }
+                    run.out.stop = stop;
+                    break;
+                }
+            }
+        }
+        run.finish(self)
+    }
+}
+
+impl<'p, B: Backend> Run<'p, B> {
+    /// A run of `kind` over `synth`, its samples added (and, for the adversarial kind,
+    /// the fallback first).
+    fn new(cegis: &Cegis<'p>, kind: Kind, mut synth: B) -> Self {
+        let start = Instant::now();
+        let p = cegis.p;
+        let mut candidates = cegis.samples();
+        if kind == Kind::Adversarial {
+            candidates.insert(0, p.fallback.clone());
+        }
+        for c in &candidates {
+            synth.add_candidate(c);
+        }
+        let out = Outcome {
+            kind,
+            stop: Stop::IterationLimit,
+            best: None,
+            best_iteration: None,
+            last_plan: None,
+            proven_bound: None,
+            history: Vec::new(),
+            counterexamples: Vec::new(),
+            disagreements: Vec::new(),
+            engine: synth.engine(),
+            candidates: Vec::new(),
+            facts: candidates.iter().cloned().map(Fact::Candidate).collect(),
+            elapsed: Duration::ZERO,
+            first_certified: None,
+        };
+        Run {
+            p,
+            kind,
+            synth,
+            checker: Checker::new(p),
+            candidates,
+            out,
+            restricted: RobustStep::Pending,
+            paths: (cegis.tracking && kind == Kind::Cooperative).then(|| robust::Paths::new(p)),
+            maps: AffineMaps::new(p),
+            best_bound: None,
+            endgame: None,
+            start,
+            deadline: cegis.timeout.map(|t| start + t),
+        }
+    }
+
+    /// One iteration: its record, or the stop (with the record, when the iteration had
+    /// begun).
+    fn next_iter(
+        &mut self,
+        cegis: &Cegis<'p>,
+        index: usize,
+    ) -> Result<Iteration, (Stop, Option<Iteration>)> {
+        self.begin(cegis, index).map_err(|stop| (stop, None))?;
+        let mut it = Iteration {
+            index,
+            candidates: self.candidates.len(),
+            bound: None,
+            margin: None,
+            certified: None,
+            counterexample: None,
+            synth_time: Duration::ZERO,
+            verify_time: Duration::ZERO,
+            robust: None,
+        };
+        match self.iterate(cegis, &mut it) {
+            Ok(()) => Ok(it),
+            Err(stop) => Err((stop, Some(it))),
+        }
+    }
+
+    /// Before an iteration: the deadline, the interrupt, the patience, and (with
+    /// `--no-incremental`) the rebuild.
+    fn begin(&mut self, cegis: &Cegis<'p>, index: usize) -> Flow<()> {
+        if self.deadline.is_some_and(|d| Instant::now() >= d) {
+            return Err(Stop::Timeout);
+        }
+        if crate::interrupt::requested() {
+            return Err(Stop::Interrupted);
+        }
+        let room = (&mut self.endgame, true);
+        let best = &self.best_bound;
+        if cegis.stalled(
+            &mut self.synth,
+            &mut self.out,
+            index,
+            best,
+            room,
+            self.deadline,
+        ) {
+            return Err(self.out.stop.clone());
+        }
+        if !cegis.incremental && index > 1 {
+            self.rebuild();
+        }
+        Ok(())
+    }
+
+    /// A fresh backend with the one list of facts replayed by the same code that added
+    /// them, in the order a rebuild has always asserted them: the candidates, the
+    /// effort's cuts, the moving candidates, the KKT candidate (re-chosen from its worst
+    /// response, as when it was added), the empty paths.
+    fn rebuild(&mut self) {
+        let Some(fresh) = self.synth.rebuilt() else {
+            return;
+        };
+        self.synth = fresh;
+        for group in 0..5 {
+            if group == 3 {
+                if let Some(Some((plan, response, rho))) = &self.endgame {
+                    self.synth.add_kkt(plan, response, rho);
+                }
+                continue;
+            }
+            for f in self.out.facts.iter().filter(|f| replay_group(f) == group) {
+                self.synth.add_fact(f);
+            }
+        }
+    }
+
+    /// The iteration's steps: a plan proposed, judged by the engine and exactly, the
+    /// robust step, and what the relaxation learns from the counterexample.
+    fn iterate(&mut self, cegis: &Cegis<'p>, it: &mut Iteration) -> Flow<()> {
+        let mut proposal = self.propose(cegis, it)?;
+        let t1 = Instant::now();
+        let Some(claimed_valid) = self.engine_judgment(cegis, &proposal, it, t1)? else {
+            // the engine's own counterexample is learnt; the iteration is over
+            return Ok(());
+        };
+        if claimed_valid && cegis.repair {
+            self.repair(&mut proposal.plan, it.index);
+        }
+        let r = self
+            .checker
+            .check(&proposal.plan, &check_options(self.kind, self.deadline))
+            .map_err(|e| Stop::SolverUnknown(e.to_string()))?;
+        it.verify_time = t1.elapsed();
+        if r.verdict == Verdict::Unknown {
+            return Err(triage(self.deadline, r.reason.clone()));
+        }
+        let next = if r.verdict == wanted(self.kind) {
+            self.on_certified(cegis, &proposal, r, claimed_valid, it)?
+        } else {
+            Some(self.on_refuted(cegis, &proposal.plan, &r, claimed_valid, it.index)?)
+        };
+        self.robust_step(cegis, &proposal, next.is_some(), it)?;
+        if let Some((c, broke)) = next {
+            self.learn(&proposal.plan, c, broke, it)?;
+        }
+        Ok(())
+    }
+
+    /// The synthesis step: its plan, margin and bound (the patience's bound clock
+    /// restarted when the bound moves); a stop when there is no plan, the engine
+    /// disputes, the solver gives up, or the best certified plan already meets the bound.
+    fn propose(&mut self, cegis: &Cegis<'p>, it: &mut Iteration) -> Flow<Proposal> {
+        let t0 = Instant::now();
+        let step = self.synth.solve(self.deadline);
+        it.synth_time = t0.elapsed();
+        let (plan, margin, bound) = match step {
+            Step::Infeasible => return Err(Stop::NoPlan),
+            Step::Disputed(why) => {
+                self.out.disagreements.push((it.index, why.clone()));
+                return Err(Stop::Disputed(why));
+            }
+            Step::Unknown(why) => return Err(triage(self.deadline, why)),
+            Step::Plan {
+                plan,
+                margin,
+                bound,
+            } => (plan, margin, bound),
+        };
+        // A bound larger by more than the engine's tolerance (the MILP's float noise is
+        // not progress) restarts the clock, and so does one that falls by as much (the
+        // step changed mode, to margin first or past `Order::Untracked`: a weaker
+        // relaxation, whose own bounds count from here).
+        let tol = self.synth.tolerance(&cegis.tolerance);
+        if self
+            .best_bound
+            .as_ref()
+            .is_none_or(|(b, _)| &bound - b > tol || b - &bound > tol)
+        {
+            self.best_bound = Some((bound.clone(), it.index));
+        }
+        it.bound = Some(bound.clone());
+        it.margin = Some(margin.clone());
+        self.out.last_plan = Some(plan.clone());
+        // The best certified plan so far may already meet this iteration's bound.
+        self.close(cegis, &bound)?;
+        Ok(Proposal {
+            plan,
+            margin,
+            bound,
+        })
+    }
+
+    /// A stop when the best certified plan meets `bound` ([`close`]).
+    fn close(&mut self, cegis: &Cegis<'p>, bound: &Rat) -> Flow<()> {
+        match close(
+            &self.synth,
+            &mut self.out,
+            bound,
+            &cegis.tolerance,
+            self.deadline,
+        ) {
+            Some(stop) => Err(stop),
+            None => Ok(()),
+        }
+    }
+
+    /// The engine's own verification step, if it has one (the MILP's counterexample
+    /// query): whether it claims the plan valid, or `None` when its counterexample was
+    /// learnt (the plan, certified exactly, is still kept).
+    fn engine_judgment(
+        &mut self,
+        cegis: &Cegis<'p>,
+        proposal: &Proposal,
+        it: &mut Iteration,
+        t1: Instant,
+    ) -> Flow<Option<bool>> {
+        let plan = &proposal.plan;
+        match self
+            .synth
+            .engine_check(plan, &proposal.margin, self.deadline)
+        {
+            EngineCheck::Exact => Ok(Some(false)),
+            EngineCheck::Valid => Ok(Some(true)),
+            EngineCheck::Unknown(why) => {
+                it.verify_time = t1.elapsed();
+                Err(triage(self.deadline, why))
+            }
+            EngineCheck::Counterexample(c) => {
+                // The engine's step goes on, but its plan may still be certified
+                // exactly (a worst case just below the synthesis margin): keep it.
+                let opts = check_options(self.kind, self.deadline);
+                if let Ok(r) = self.checker.check(plan, &opts) {
+                    if r.verdict == wanted(self.kind) {
+                        it.certified = r.worst_case.as_ref().map(|w| w.cost.clone());
+                        keep_if_better(&mut self.out, r, it.index, self.start);
+                    }
+                }
+                it.verify_time = t1.elapsed();
+                let broke = cegis.classify(self.kind, plan, &c);
+                self.add_counterexample(it, c, broke).map_err(|()| {
+                    Stop::SolverUnknown("the engine's counterexample repeated a candidate".into())
+                })?;
+                Ok(None)
+            }
+        }
+    }
+
+    /// A floating-point plan may overshoot U_L's box by the solver's tolerance: recorded
+    /// as a disagreement, repaired by clamping.
+    fn repair(&mut self, plan: &mut Sequence, index: usize) {
+        let set = &self.p.leader_set;
+        if let Some(v) = dynamics::input_violation(set, plan) {
+            self.out.disagreements.push((
+                index,
+                format!(
+                    "the {} engine's plan of iteration {index} leaves U_L ({v}); clamped into its box",
+                    self.synth.engine()
+                ),
+            ));
+            *plan = clamp(set, plan);
+            self.out.last_plan = Some(plan.clone());
+        }
+    }
+
+    /// A certified plan: kept if best; a best response below the synthesis margin is the
+    /// next counterexample. Without one, the relaxation is at its fixpoint
+    /// ([`Run::at_fixpoint`]).
+    fn on_certified(
+        &mut self,
+        cegis: &Cegis<'p>,
+        proposal: &Proposal,
+        r: CheckResult,
+        claimed_valid: bool,
+        it: &mut Iteration,
+    ) -> Flow<Option<(Sequence, Broke)>> {
+        let w = r.worst_case.clone();
+        it.certified = w.as_ref().map(|w| w.cost.clone());
+        keep_if_better(&mut self.out, r, it.index, self.start);
+        let mut next = None;
+        if let Some(w) = &w {
+            // The worst best response, or (unattained infimum) the bracketing one, by
+            // its own value.
+            let own = if w.attained {
+                Some(&w.leader_robustness)
+            } else {
+                w.upper.as_ref()
+            };
+            if let (Some(v), Some(resp)) = (own, &w.response) {
+                if v < &proposal.margin && self.kind != Kind::Antagonistic {
+                    next = Some((resp.clone(), Broke::CostBound));
+                }
+            }
+        }
+        if claimed_valid && next.is_some() {
+            let why = format!(
+                "the {} engine found no response below margin {} for the plan of iteration {}; the exact worst case is {}",
+                self.synth.engine(),
+                crate::rational::format_rational(&proposal.margin),
+                it.index,
+                w.as_ref().map_or("-".into(), |w| crate::rational::format_rational(&w.leader_robustness))
+            );
+            self.out.disagreements.push((it.index, why));
+            if !cegis.repair {
+                // the plan stands, at its exact (lower) worst case
+                return Err(Stop::Gap);
+            }
+        }
+        if next.is_none() {
+            self.at_fixpoint(cegis, proposal, it)?;
+        }
+        Ok(next)
+    }
+
+    /// No counterexample: the plan meets the bound (a stop), or the effort's
+    /// approximation is refined at it, or nothing is left to tighten: the least-effort
+    /// plan of the same cell is tried (kept only if its certified cost is lower), the
+    /// bound is proven and the run stops at a gap.
+    fn at_fixpoint(
+        &mut self,
+        cegis: &Cegis<'p>,
+        proposal: &Proposal,
+        it: &mut Iteration,
+    ) -> Flow<()> {
+        self.close(cegis, &proposal.bound)?;
+        if self.synth.refinable() {
+            // Only the effort approximation separates bound and value: refine it.
+            self.synth.refine_effort(&proposal.plan);
+            self.out.facts.push(Fact::TangentCut(proposal.plan.clone()));
+            return Ok(());
+        }
+        if self.synth.lexicographic() {
+            self.polish(&proposal.margin, it);
+        }
+        let (bound, margin) = (&proposal.bound, &proposal.margin);
+        prove_gap(&self.synth, &mut self.out, bound, margin, self.deadline);
+        Err(Stop::Gap)
+    }
+
+    /// The least-effort plan at `margin`, kept when its certified cost is lower.
+    fn polish(&mut self, margin: &Rat, it: &mut Iteration) {
+        let Some(polished) = self.synth.polish(margin, self.deadline) else {
+            return;
+        };
+        let opts = check_options(self.kind, self.deadline);
+        let Ok(r2) = self.checker.check(&polished, &opts) else {
+            return;
+        };
+        let c2 = (r2.verdict == wanted(self.kind))
+            .then(|| r2.worst_case.as_ref().map(|w| w.cost.clone()))
+            .flatten();
+        let cur = self
+            .out
+            .best
+            .as_ref()
+            .and_then(|b| b.worst_case.as_ref())
+            .map(|w| w.cost.clone());
+        if let (Some(c2), Some(cur)) = (c2, cur) {
+            if c2 < cur {
+                it.certified = Some(c2);
+                self.out.best = Some(r2);
+                self.out.best_iteration = Some(it.index);
+            }
+        }
+    }
+
+    /// A refuted plan: a disagreement when the engine claimed it valid (a stop without
+    /// `--repair`), and the counterexample to learn.
+    fn on_refuted(
+        &mut self,
+        cegis: &Cegis<'p>,
+        plan: &Sequence,
+        r: &CheckResult,
+        claimed_valid: bool,
+        index: usize,
+    ) -> Flow<(Sequence, Broke)> {
+        if claimed_valid {
+            let why = format!(
+                "the {} engine accepted the plan of iteration {index}; the exact checker refutes it: {}",
+                self.synth.engine(),
+                r.reason
+            );
+            self.out.disagreements.push((index, why.clone()));
+            if !cegis.repair {
+                return Err(Stop::Refuted(why));
+            }
+        }
+        let next = match self.kind {
+            Kind::Antagonistic => {
+                let left = Deadline(self.deadline).left();
+                let strongest = self.checker.strongest_success(plan, left).ok().flatten();
+                strongest
+                    .or_else(|| r.witness.clone())
+                    .map(|w| (w, Broke::FollowerMustFail))
+            }
+            _ => r.counterexample.clone().map(|c| (c, Broke::LeaderSpec)),
+        };
+        next.ok_or_else(|| {
+            Stop::SolverUnknown(format!(
+                "the plan was refuted without a counterexample: {}",
+                r.reason
+            ))
+        })
+    }
+
+    /// Once, when the relaxation's first plan is not the answer: a restriction's plan
+    /// (sufficient, not a bound), judged exactly. Out of its budget, it is tried again
+    /// with twice the budget on each later iteration that has a certified plan (anytime:
+    /// a first certified plan before the costly improvement, and the iterations go on
+    /// between the tries).
+    fn robust_step(
+        &mut self,
+        cegis: &Cegis<'p>,
+        proposal: &Proposal,
+        has_next: bool,
+        it: &mut Iteration,
+    ) -> Flow<()> {
+        let attempt = match &self.restricted {
+            RobustStep::Pending if cegis.robust_step && has_next => Some((
+                (proposal.plan.clone(), proposal.margin.clone()),
+                Attempt::First {
+                    local: cegis.local_search,
+                },
+            )),
+            RobustStep::Deferred(seed, next) if self.out.best.is_some() => {
+                Some((seed.clone(), Attempt::Full(*next)))
+            }
+            _ => None,
+        };
+        let Some((seed, attempt)) = attempt else {
+            return Ok(());
+        };
+        let t = Instant::now();
+        let mut attempt = Some(attempt);
+        while let Some(a) = attempt.take() {
+            let result = self
+                .synth
+                .restricted(std::slice::from_ref(&seed), self.deadline, a);
+            self.restricted = match &result {
+                Restricted::OutOfBudget(used) => RobustStep::after(seed.clone(), *used),
+                _ => RobustStep::Done,
+            };
+            if let Restricted::Plan(rp, then) = result {
+                self.judge_restricted(&rp, then == Then::Done, it);
+                // the local search's plan is kept (and counted) before the full
+                // optimization runs
+                match then {
+                    Then::Done => {}
+                    Then::Full(b) => attempt = Some(Attempt::Full(b)),
+                    Then::Later(used) => self.restricted = RobustStep::after(seed.clone(), used),
+                }
+            }
+        }
+        it.synth_time += t.elapsed();
+        self.close(cegis, &proposal.bound)
+    }
+
+    /// The robust step's plan, checked exactly and kept if best. The local search's plan
+    /// (`!in_loop_context`) is checked in a context of its own like the search
+    /// (`Synth::isolated`): the loop's context, and so the full optimization after it,
+    /// stay as they were.
+    fn judge_restricted(&mut self, plan: &Sequence, in_loop_context: bool, it: &mut Iteration) {
+        let opts = check_options(self.kind, self.deadline);
+        let checked = if in_loop_context {
+            self.checker.check(plan, &opts)
+        } else {
+            let p = self.p;
+            z3::with_z3_config(&z3::Config::new(), || Checker::new(p).check(plan, &opts))
+        };
+        let Ok(r) = checked else {
+            return;
+        };
+        if r.verdict == wanted(self.kind) {
+            if let Some(w) = &r.worst_case {
+                if it.robust.as_ref().is_none_or(|b| &w.cost < b) {
+                    it.robust = Some(w.cost.clone());
+                }
+            }
+            keep_if_better(&mut self.out, r, it.index, self.start);
+        }
+    }
+
+    /// What the relaxation learns from the counterexample `c` to `plan`: its moving
+    /// version (tracking), its empty path (antagonistic), and `c` itself.
+    fn learn(
+        &mut self,
+        plan: &Sequence,
+        c: Sequence,
+        broke: Broke,
+        it: &mut Iteration,
+    ) -> Flow<()> {
+        let p = self.p;
+        if let Some(paths) = self.paths.as_ref().filter(|_| self.synth.tracks()) {
+            if let Some(tr) = robust::tracking(p, &self.maps, paths, plan, &c) {
+                self.synth.add_tracking(&tr);
+                self.out.facts.push(moving_fact(&tr));
+            }
+        }
+        // an antagonistic counterexample stands for its whole path: no follower
+        // sequence may meet it (DECISIONS "The antagonistic loop's paths")
+        let path = (broke == Broke::FollowerMustFail)
+            .then(|| dynamics::simulate(p, plan, &c).ok())
+            .flatten()
+            .and_then(|traj| relax::followed_path(p, &traj))
+            .map(Fact::EmptyPath);
+        if let Some(f) = path {
+            if !self.out.facts.contains(&f) && self.synth.add_fact(&f) {
+                self.out.facts.push(f);
+            }
+        }
+        // Cannot fail for an exact synthesis step; never loop on it.
+        self.add_counterexample(it, c, broke)
+            .map_err(|()| Stop::SolverUnknown("a counterexample repeated".into()))
+    }
+
+    /// Adds a counterexample to the candidates and the records; `Err` (nothing added)
+    /// when it repeats a candidate.
+    fn add_counterexample(
+        &mut self,
+        it: &mut Iteration,
+        c: Sequence,
+        broke: Broke,
+    ) -> Result<(), ()> {
+        let added = add_counterexample(
+            &mut self.synth,
+            &mut self.candidates,
+            &mut self.out,
+            it,
+            c,
+            broke,
+        );
+        added.then_some(()).ok_or(())
+    }
+
+    /// The outcome: a run that stalls on its last allowed iteration says so (and proves
+    /// its bound; no iteration is left for an end-game).
+    fn finish(mut self, cegis: &Cegis<'p>) -> (Outcome, B) {
+        if self.out.stop == Stop::IterationLimit {
+            let last = cegis.iter_limit + 1;
+            let room = (&mut self.endgame, false);
+            let best = &self.best_bound;
+            cegis.stalled(
+                &mut self.synth,
+                &mut self.out,
+                last,
+                best,
+                room,
+                self.deadline,
+            );
+        }
+        self.out.candidates = self.candidates;
+        self.out.elapsed = self.start.elapsed();
+        (self.out, self.synth)
+    }
+}

@@ -1,0 +1,76 @@
+//! Why a synthesis run of one kind stopped, whichever engine ran it (the CEGIS loop over
+//! Z3 or HiGHS, or the exists-forall engine): one set of words for the certificate, the
+//! summary and the exit code.
+
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Stop {
+    /// A certified plan whose cost meets the proven bound (within the tolerance).
+    Optimal,
+    /// A certified plan; the proven bound leaves a gap the engine cannot close (the
+    /// lexicographic fallback, or the effort approximation at its limit).
+    Gap,
+    /// The exists-forall engine's margin bracket is narrower than its precision.
+    Converged,
+    /// No plan of this kind exists (proven).
+    NoPlan,
+    /// The iteration limit was reached.
+    IterationLimit,
+    /// A plan is certified, and neither its cost nor the relaxation's bound improved in
+    /// this many iterations (`Cegis::with_patience`).
+    Stalled(usize),
+    /// The wall-clock limit was reached.
+    Timeout,
+    /// Interrupted (SIGINT; [`crate::interrupt`]).
+    Interrupted,
+    /// A solver answered `unknown`.
+    SolverUnknown(String),
+    /// The engine claimed a plan valid and the exact checker refuted it (MILP engine
+    /// without `--repair`, or a `sat` answer of the exists-forall engine): a soundness
+    /// disagreement, reported, never hidden.
+    Refuted(String),
+    /// The engine's "no plan" is disputed: the MILP claimed its synthesis step infeasible
+    /// and the exact relaxation over the same candidates has a plan, or another solver
+    /// route answered `sat` to the exists-forall formula a procedure called unsat.
+    Disputed(String),
+}
+
+impl Stop {
+    /// The certificate's spelling (`alternatives.<kind>.stop`, the reasons).
+    pub fn text(&self) -> String {
+        match self {
+            Stop::Optimal => "optimal".into(),
+            Stop::NoPlan => "no-plan".into(),
+            Stop::Gap => "gap".into(),
+            Stop::Converged => "converged".into(),
+            Stop::IterationLimit => "iteration-limit".into(),
+            Stop::Stalled(k) => format!("stalled: no better cost or bound in {k} iteration(s)"),
+            Stop::Timeout => "timeout".into(),
+            Stop::Interrupted => "interrupted".into(),
+            Stop::SolverUnknown(w) => format!("solver-unknown: {w}"),
+            Stop::Refuted(w) => format!("refuted-by-exact-check: {w}"),
+            Stop::Disputed(w) => format!("infeasibility-disputed: {w}"),
+        }
+    }
+
+    /// The one reading of a solver's `unknown`: the user's interrupt (`interrupted`), the
+    /// deadline's (`expired`: at or near it, `Deadline::near`), or the solver's own `why`.
+    pub fn of_unknown(interrupted: bool, expired: bool, why: impl Into<String>) -> Stop {
+        if interrupted {
+            Stop::Interrupted
+        } else if expired {
+            Stop::Timeout
+        } else {
+            Stop::SolverUnknown(why.into())
+        }
+    }
+
+    /// Whether the run ended without an answer of its own: the deadline, the interrupt,
+    /// or a solver's `unknown`.
+    pub fn unanswered(&self) -> bool {
+        matches!(
+            self,
+            Stop::Timeout | Stop::Interrupted | Stop::SolverUnknown(_)
+        )
+    }
+}

@@ -1,0 +1,439 @@
+//! The library entry point of synthesis: [`run`] takes a [`Problem`] and
+//! [`SynthOptions`] (which engine, which kinds, the limits) and gives a [`SynthRun`]: one
+//! engine-neutral record per kind ([`KindRun`]), from which `certificate::from_run`
+//! writes the certificate and `report::synth_summary` the summary. `stackstl synth` is
+//! this function and a printer; tests and users call it with types.
+//!
+//! ```no_run
+//! use stackstl::problem::Problem;
+//! use stackstl::synth::{self, SynthOptions};
+//!
+//! let text = std::fs::read_to_string("problems/paper/double_integrator.toml").unwrap();
+//! let p = Problem::from_toml("double_integrator.toml", &text).unwrap();
+//! let run = synth::run(&p, &SynthOptions::default(), |_, _| {}).unwrap();
+//! let cert = stackstl::certificate::from_run(&p, &run);
+//! println!("{}", cert.verdict);
+//! ```
+
+use std::time::{Duration, Instant};
+
+use crate::cegis::{Cegis, Iteration, Outcome, DEFAULT_PATIENCE};
+use crate::dynamics::Sequence;
+pub use crate::game::Kind;
+use crate::game::{CheckResult, Verdict};
+use crate::milp::{MilpError, MilpOptions, Solve};
+use crate::problem::Problem;
+use crate::qe::{Qe, QeOutcome, Strategy};
+use crate::rational::Rat;
+pub use crate::stop::Stop;
+
+/// Which plans are asked for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Solution {
+    /// Both kinds against a rational follower, the cheaper certified plan returned.
+    Auto,
+    /// A plan with a successful follower response (docs/DESIGN.md §1).
+    Cooperative,
+    /// A plan under which no successful response exists (the fallback is played).
+    Antagonistic,
+    /// A plan against any admissible follower input (the adversarial follower model).
+    Adversarial,
+}
+
+impl Solution {
+    /// The kinds run, in order.
+    pub fn kinds(self) -> Vec<Kind> {
+        match self {
+            Solution::Auto => vec![Kind::Cooperative, Kind::Antagonistic],
+            Solution::Cooperative => vec![Kind::Cooperative],
+            Solution::Antagonistic => vec![Kind::Antagonistic],
+            Solution::Adversarial => vec![Kind::Adversarial],
+        }
+    }
+}
+
+/// Which engine synthesizes.
+#[derive(Debug, Clone)]
+pub enum Engine {
+    /// The CEGIS loop over Z3's relaxation.
+    Cegis,
+    /// The same loop over the paper's big-M MILP (HiGHS); every answer re-checked exactly.
+    Milp(MilpOptions),
+    /// The exists-forall engine: the quantified formula decided by Z3, exact bisection
+    /// on the margin to `precision`.
+    Qe {
+        /// Z3's quantifier procedure.
+        strategy: Strategy,
+        /// The bisection's precision (positive).
+        precision: Rat,
+    },
+}
+
+/// The loop engines' settings (`cegis`, `milp`); each field's default is the CLI's.
+#[derive(Debug, Clone)]
+pub struct LoopOptions {
+    /// The seed of the initial samples (default 0).
+    pub seed: u64,
+    /// The number of random initial samples (default 0).
+    pub samples: usize,
+    /// The iteration limit per kind (default 100).
+    pub max_iters: usize,
+    /// Stop after this many iterations without a better cost or bound (default
+    /// [`DEFAULT_PATIENCE`]).
+    pub patience: usize,
+    /// Keep one solver across iterations (default `true`; `false` rebuilds each one).
+    pub incremental: bool,
+    /// The robust step (default `true`).
+    pub robust_step: bool,
+    /// The robust step's local search (default `true`).
+    pub local_search: bool,
+    /// Moving counterexamples (default `true`).
+    pub tracking: bool,
+    /// MILP: clamp plans that overshoot U_L and go on after a disagreement (default `false`).
+    pub repair: bool,
+}
+
+impl Default for LoopOptions {
+    fn default() -> Self {
+        LoopOptions {
+            seed: 0,
+            samples: 0,
+            max_iters: 100,
+            patience: DEFAULT_PATIENCE,
+            incremental: true,
+            robust_step: true,
+            local_search: true,
+            tracking: true,
+            repair: false,
+        }
+    }
+}
+
+/// What to synthesize and how.
+#[derive(Debug, Clone)]
+pub struct SynthOptions {
+    /// The kinds asked for (default [`Solution::Auto`]).
+    pub solution: Solution,
+    /// The engine (default [`Engine::Cegis`]).
+    pub engine: Engine,
+    /// The wall-clock limit of the whole run, shared among the kinds (default none).
+    pub timeout: Option<Duration>,
+    /// The loop engines' settings.
+    pub loop_options: LoopOptions,
+}
+
+impl Default for SynthOptions {
+    fn default() -> Self {
+        SynthOptions {
+            solution: Solution::Auto,
+            engine: Engine::Cegis,
+            timeout: None,
+            loop_options: LoopOptions::default(),
+        }
+    }
+}
+
+/// What one engine recorded for one kind.
+#[derive(Debug, Clone)]
+pub enum EngineRun {
+    /// A CEGIS loop run (Z3 or HiGHS), with the MILPs it solved (HiGHS only).
+    Loop(Outcome, Vec<Solve>),
+    /// An exists-forall run.
+    Qe(QeOutcome),
+}
+
+/// One kind's run, whichever engine ran it.
+#[derive(Debug, Clone)]
+pub struct KindRun(pub EngineRun);
+
+impl KindRun {
+    /// The kind.
+    pub fn kind(&self) -> Kind {
+        match &self.0 {
+            EngineRun::Loop(o, _) => o.kind,
+            EngineRun::Qe(o) => o.kind,
+        }
+    }
+
+    /// Why it stopped.
+    pub fn stop(&self) -> &Stop {
+        match &self.0 {
+            EngineRun::Loop(o, _) => &o.stop,
+            EngineRun::Qe(o) => &o.stop,
+        }
+    }
+
+    /// The best certified plan's check.
+    pub fn best(&self) -> Option<&CheckResult> {
+        match &self.0 {
+            EngineRun::Loop(o, _) => o.best.as_ref(),
+            EngineRun::Qe(o) => o.best.as_ref(),
+        }
+    }
+
+    /// The certified worst-case cost of the best plan.
+    pub fn cost(&self) -> Option<&Rat> {
+        self.best()
+            .and_then(|r| r.worst_case.as_ref())
+            .map(|w| &w.cost)
+    }
+
+    /// The engine's name in the certificate (`cegis`, `milp`, `qe`).
+    pub fn engine(&self) -> &'static str {
+        match &self.0 {
+            EngineRun::Loop(o, _) => o.engine,
+            EngineRun::Qe(_) => "qe",
+        }
+    }
+
+    /// The loop's outcome, for a loop engine.
+    pub fn loop_outcome(&self) -> Option<&Outcome> {
+        match &self.0 {
+            EngineRun::Loop(o, _) => Some(o),
+            EngineRun::Qe(_) => None,
+        }
+    }
+
+    /// The exists-forall outcome, for `qe`.
+    pub fn qe_outcome(&self) -> Option<&QeOutcome> {
+        match &self.0 {
+            EngineRun::Qe(o) => Some(o),
+            EngineRun::Loop(..) => None,
+        }
+    }
+
+    /// What the run proved about its kind: "no plan", a lower bound on the cost of
+    /// every plan of the kind, or nothing; with, for `qe`, the unsat margin query the
+    /// bound comes from.
+    pub fn bound(&self, p: &Problem) -> (KindBound, Option<(Rat, bool)>) {
+        match &self.0 {
+            EngineRun::Loop(o, _) => (loop_bound(o), None),
+            EngineRun::Qe(o) => qe_bound(p, o),
+        }
+    }
+
+    /// The certified verdict of this kind (`None`: no plan certified).
+    pub fn verdict(&self) -> Option<Verdict> {
+        self.best().map(|r| r.verdict)
+    }
+
+    /// Wall time.
+    pub fn elapsed(&self) -> Duration {
+        match &self.0 {
+            EngineRun::Loop(o, _) => o.elapsed,
+            EngineRun::Qe(o) => o.elapsed,
+        }
+    }
+}
+
+/// What a CEGIS or MILP run proved about its kind.
+fn loop_bound(o: &Outcome) -> KindBound {
+    match (&o.stop, &o.proven_bound) {
+        (Stop::NoPlan, _) => KindBound::NoPlan,
+        (_, Some(b)) => KindBound::AtLeast(b.clone()),
+        _ => KindBound::Open,
+    }
+}
+
+/// What a `qe` run proved about its kind: "no plan", or the cost bound of its last
+/// unsat margin query (no plan reaches the margin `m`, so with effort ≥ 0 every plan
+/// costs at least `−w_r·m`), with that query.
+fn qe_bound(p: &Problem, o: &QeOutcome) -> (KindBound, Option<(Rat, bool)>) {
+    if o.stop == Stop::NoPlan {
+        return (KindBound::NoPlan, None);
+    }
+    let last = o
+        .queries
+        .iter()
+        .rev()
+        .find(|q| q.answer == "unsat" && q.margin.is_some());
+    let weights_fit = p.cost.robustness_weight > Rat::from_integer(0.into())
+        && p.cost.effort_weight >= Rat::from_integer(0.into());
+    match last {
+        Some(q) if weights_fit => {
+            let m = q.margin.clone().expect("a margin query");
+            (
+                KindBound::AtLeast(-(&p.cost.robustness_weight * &m)),
+                Some((m, q.strict)),
+            )
+        }
+        _ => (KindBound::Open, None),
+    }
+}
+
+/// What one kind's run proved about the cost of its plans.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum KindBound {
+    /// No plan of the kind exists (proven).
+    NoPlan,
+    /// Every plan of the kind costs at least this (proven).
+    AtLeast(Rat),
+    /// Nothing proven: the kind is open.
+    Open,
+}
+
+/// The claims over every kind asked for: the cost bound (the least of the kinds' bounds,
+/// when every kind is decided and some has a plan) and whether the returned plan's cost
+/// meets it. A kind left open leaves both unproven, whatever the others proved.
+pub fn combined_claims(bounds: &[KindBound], chosen_cost: Option<&Rat>) -> (Option<Rat>, bool) {
+    if bounds.contains(&KindBound::Open) {
+        return (None, false);
+    }
+    let least = bounds
+        .iter()
+        .filter_map(|b| match b {
+            KindBound::AtLeast(r) => Some(r),
+            _ => None,
+        })
+        .min()
+        .cloned();
+    let optimal = matches!((&least, chosen_cost), (Some(b), Some(c)) if b == c);
+    (least, optimal)
+}
+
+/// A synthesis run: every asked kind's record, in the order run.
+#[derive(Debug, Clone)]
+pub struct SynthRun {
+    /// What was asked.
+    pub options: SynthOptions,
+    /// Each kind's run.
+    pub kinds: Vec<KindRun>,
+    /// The loop engines' initial samples (empty for `qe`).
+    pub samples: Vec<Sequence>,
+    /// Wall time of the whole run.
+    pub elapsed: Duration,
+}
+
+impl SynthRun {
+    /// The kind whose plan is returned: the cheapest certified one (the first among
+    /// equals).
+    pub fn chosen(&self) -> Option<&KindRun> {
+        self.kinds
+            .iter()
+            .filter(|k| k.best().is_some())
+            .min_by(|a, b| a.cost().cmp(&b.cost()))
+    }
+
+    /// A loop (`cegis`) run from outcomes its caller produced by driving [`Cegis`]
+    /// itself, in the order run: what `certificate::from_run` and the summary read.
+    pub fn from_outcomes(
+        solution: Solution,
+        outcomes: Vec<Outcome>,
+        samples: Vec<Sequence>,
+        elapsed: Duration,
+    ) -> SynthRun {
+        SynthRun {
+            options: SynthOptions {
+                solution,
+                ..SynthOptions::default()
+            },
+            kinds: outcomes
+                .into_iter()
+                .map(|o| KindRun(EngineRun::Loop(o, Vec::new())))
+                .collect(),
+            samples,
+            elapsed,
+        }
+    }
+
+    /// Whether every kind is proven to have no plan.
+    pub fn no_plan(&self) -> bool {
+        self.kinds.iter().all(|k| k.stop() == &Stop::NoPlan)
+    }
+
+    /// The MILP settings, when the MILP engine ran.
+    pub fn milp(&self) -> Option<&MilpOptions> {
+        match &self.options.engine {
+            Engine::Milp(o) => Some(o),
+            _ => None,
+        }
+    }
+
+    /// Whether MILP plans were repaired (`--repair`).
+    pub fn repair(&self) -> bool {
+        self.options.loop_options.repair
+    }
+}
+
+/// Why synthesis could not start.
+#[derive(Debug)]
+pub enum SynthError {
+    /// The MILP encoding cannot be built (an unbounded big-M, an option out of range).
+    Milp(MilpError),
+}
+
+impl std::fmt::Display for SynthError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SynthError::Milp(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for SynthError {}
+
+/// The time limit of the `i`-th of `n` kinds: an equal share of what is left, so that
+/// under `auto` the first kind cannot starve the second (what one leaves unused goes on).
+fn share(limit: Option<Duration>, start: Instant, i: usize, n: usize) -> Option<Duration> {
+    limit.map(|l| l.saturating_sub(start.elapsed()) / (n - i).max(1) as u32)
+}
+
+/// Synthesizes `p` as `opts` asks: each kind in turn, with its share of the time limit;
+/// `progress` hears every loop iteration.
+pub fn run(
+    p: &Problem,
+    opts: &SynthOptions,
+    progress: impl FnMut(Kind, &Iteration),
+) -> Result<SynthRun, SynthError> {
+    let start = Instant::now();
+    let kinds = opts.solution.kinds();
+    let n = kinds.len();
+    let mut runs = Vec::new();
+    let mut samples = Vec::new();
+    match &opts.engine {
+        Engine::Qe {
+            strategy,
+            precision,
+        } => {
+            for (i, k) in kinds.into_iter().enumerate() {
+                let engine = Qe::new(p)
+                    .with_precision(precision.clone())
+                    .with_timeout(share(opts.timeout, start, i, n))
+                    .with_strategy(*strategy);
+                runs.push(KindRun(EngineRun::Qe(engine.run(k))));
+            }
+        }
+        Engine::Cegis | Engine::Milp(_) => {
+            let l = &opts.loop_options;
+            let mut engine = Cegis::new(p)
+                .with_seed(l.seed)
+                .with_samples(l.samples)
+                .with_iter_limit(l.max_iters)
+                .with_patience(Some(l.patience))
+                .with_incremental(l.incremental)
+                .with_robust_step(l.robust_step)
+                .with_local_search(l.local_search)
+                .with_tracking(l.tracking)
+                .with_repair(l.repair)
+                .with_progress(progress);
+            samples = engine.samples();
+            for (i, k) in kinds.into_iter().enumerate() {
+                engine = engine.with_timeout(share(opts.timeout, start, i, n));
+                let run = match &opts.engine {
+                    Engine::Milp(m) => {
+                        let (o, s) = engine.run_milp(k, m).map_err(SynthError::Milp)?;
+                        EngineRun::Loop(o, s)
+                    }
+                    _ => EngineRun::Loop(engine.run(k), Vec::new()),
+                };
+                runs.push(KindRun(run));
+            }
+        }
+    }
+    Ok(SynthRun {
+        options: opts.clone(),
+        kinds: runs,
+        samples,
+        elapsed: start.elapsed(),
+    })
+}
