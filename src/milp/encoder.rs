@@ -1,0 +1,372 @@
+//! The big-M encoding of the problem: input columns, plays affine in the inputs,
+//! admissibility, STL formulas as indicators and robustness as MILP expressions.
+
+use std::collections::HashMap;
+
+use num_traits::{One, Zero};
+
+use super::{Ind, MilpError, Model};
+use crate::dynamics::{AffineMaps, Sequence};
+use crate::encode::Lin;
+use crate::problem::{LinearSet, Problem};
+use crate::rational::Rat;
+use crate::stl::Core;
+
+/// A robustness value: infinite, or a linear expression with its exact range.
+#[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)] // short-lived, built once per node
+pub(super) enum Rob {
+    PosInf,
+    NegInf,
+    Lin(Lin, Rat, Rat),
+}
+
+/// The problem-level encoder: plays, formulas, admissibility, effort.
+pub(super) struct Encoder<'p> {
+    p: &'p Problem,
+    maps: AffineMaps,
+    memo: HashMap<(usize, usize, usize, usize), Ind>,
+    rmemo: HashMap<(usize, usize, usize), Rob>,
+}
+
+impl<'p> Encoder<'p> {
+    pub(super) fn new(p: &'p Problem) -> Encoder<'p> {
+        Encoder {
+            p,
+            maps: AffineMaps::new(p),
+            memo: HashMap::new(),
+            rmemo: HashMap::new(),
+        }
+    }
+
+    /// `ρ = min(parts)` (`max` when `!min`), with a binary per part picking the one it
+    /// equals (the paper's min/max encoding, big-M from the exact ranges).
+    fn extremum(m: &mut Model, parts: Vec<Rob>, min: bool) -> Rob {
+        let (absorb, neutral) = if min {
+            (Rob::NegInf, Rob::PosInf)
+        } else {
+            (Rob::PosInf, Rob::NegInf)
+        };
+        let mut lins = Vec::new();
+        for p in parts {
+            match p {
+                Rob::Lin(e, lo, hi) => lins.push((e, lo, hi)),
+                x if std::mem::discriminant(&x) == std::mem::discriminant(&absorb) => {
+                    return absorb
+                }
+                _ => {}
+            }
+        }
+        if lins.is_empty() {
+            return neutral;
+        }
+        if lins.len() == 1 {
+            let (e, lo, hi) = lins.pop().expect("one part");
+            return Rob::Lin(e, lo, hi);
+        }
+        let pick = |a: &Rat, b: &Rat| {
+            if min {
+                a.min(b).clone()
+            } else {
+                a.max(b).clone()
+            }
+        };
+        let lo = lins
+            .iter()
+            .skip(1)
+            .fold(lins[0].1.clone(), |a, x| pick(&a, &x.1));
+        let hi = lins
+            .iter()
+            .skip(1)
+            .fold(lins[0].2.clone(), |a, x| pick(&a, &x.2));
+        let rho = m.column(Some(lo.clone()), Some(hi.clone()));
+        let mut sum = Lin::default();
+        for (e, elo, ehi) in &lins {
+            let b = m.binary();
+            sum.add_scaled(&Lin::var(b), &Rat::one());
+            // min: ρ ≤ e and ρ ≥ e − M(1 − b), M = ehi − lo
+            // max: ρ ≥ e and ρ ≤ e + M(1 − b), M = hi − elo
+            let mut d = e.clone();
+            d.add_scaled(&Lin::var(rho), &-Rat::one()); // e − ρ
+            if min {
+                m.row(&d, Some(Rat::zero()), None);
+                let big = ehi - &lo;
+                // e − ρ − M·b ≤ ... : ρ ≥ e − M + M·b  ⇔  e − ρ + M·b ≤ M
+                let mut c = d.clone();
+                c.add_scaled(&Lin::var(b), &big);
+                m.row(&c, None, Some(big));
+            } else {
+                m.row(&d, None, Some(Rat::zero()));
+                let big = &hi - elo;
+                // ρ ≤ e + M − M·b  ⇔  e − ρ − M·b ≥ −M
+                let mut c = d.clone();
+                c.add_scaled(&Lin::var(b), &-big.clone());
+                m.row(&c, Some(-big), None);
+            }
+        }
+        m.row(&sum, Some(Rat::one()), Some(Rat::one()));
+        Rob::Lin(Lin::var(rho), lo, hi)
+    }
+
+    /// The robustness `ρ(f, x, t)` as an MILP expression (NNF formulas).
+    pub(super) fn robustness(
+        &mut self,
+        m: &mut Model,
+        play: usize,
+        states: &[Vec<Lin>],
+        f: &Core,
+        t: usize,
+    ) -> Rob {
+        let key = (play, f as *const Core as usize, t);
+        if let Some(r) = self.rmemo.get(&key) {
+            return r.clone();
+        }
+        let r = match f {
+            Core::True => Rob::PosInf,
+            Core::False => Rob::NegInf,
+            Core::Atom { mu, .. } => {
+                let mut e = Lin::constant(mu.constant.clone());
+                for (k, c) in mu.coefs.iter().enumerate() {
+                    e.add_scaled(&states[t][k], c);
+                }
+                match m.range(&e) {
+                    (Some(lo), Some(hi)) => Rob::Lin(e, lo, hi),
+                    // unbounded (only with --big-m): clamp to ±M
+                    _ => {
+                        let big = m.opts.big_m.clone().unwrap_or_else(Rat::one);
+                        Rob::Lin(e, -big.clone(), big)
+                    }
+                }
+            }
+            Core::Not(g) => match self.robustness(m, play, states, g, t) {
+                Rob::PosInf => Rob::NegInf,
+                Rob::NegInf => Rob::PosInf,
+                Rob::Lin(e, lo, hi) => {
+                    let mut n = Lin::default();
+                    n.add_scaled(&e, &-Rat::one());
+                    Rob::Lin(n, -hi, -lo)
+                }
+            },
+            Core::And(gs) | Core::Or(gs) => {
+                let parts = gs
+                    .iter()
+                    .map(|g| self.robustness(m, play, states, g, t))
+                    .collect();
+                Self::extremum(m, parts, matches!(f, Core::And(_)))
+            }
+            Core::Eventually(iv, g) | Core::Always(iv, g) => {
+                let parts = (t + iv.a..=t + iv.b)
+                    .map(|u| self.robustness(m, play, states, g, u))
+                    .collect();
+                Self::extremum(m, parts, matches!(f, Core::Always(..)))
+            }
+            Core::Until(iv, a, g) | Core::Release(iv, a, g) => {
+                let until = matches!(f, Core::Until(..));
+                let mut opts = Vec::new();
+                for u in t + iv.a..=t + iv.b {
+                    let mut inner = vec![self.robustness(m, play, states, g, u)];
+                    for v in t..=u {
+                        inner.push(self.robustness(m, play, states, a, v));
+                    }
+                    opts.push(Self::extremum(m, inner, until));
+                }
+                Self::extremum(m, opts, !until)
+            }
+        };
+        self.rmemo.insert(key, r.clone());
+        r
+    }
+
+    /// Input columns in a box (bounds required), linear constraints as hard rows.
+    pub(super) fn inputs(
+        &self,
+        m: &mut Model,
+        set: &LinearSet,
+        who: &str,
+    ) -> Result<Vec<Vec<Lin>>, MilpError> {
+        let mut out = Vec::new();
+        for _ in 0..self.p.horizon {
+            let mut row = Vec::new();
+            for j in 0..set.names.len() {
+                let (lo, hi) = (set.lower[j].clone(), set.upper[j].clone());
+                if (lo.is_none() || hi.is_none()) && m.opts.big_m.is_none() {
+                    return Err(MilpError::Unbounded(format!(
+                        "the {who} input `{}`",
+                        set.names[j]
+                    )));
+                }
+                row.push(Lin::var(m.column(lo, hi)));
+            }
+            self.hard_in(m, set, &row);
+            out.push(row);
+        }
+        Ok(out)
+    }
+
+    /// The set's linear constraints on `v`, as hard rows (strict: `≥ ε`).
+    fn hard_in(&self, m: &mut Model, set: &LinearSet, v: &[Lin]) {
+        for c in &set.constraints {
+            let mut e = Lin::constant(c.constant.clone());
+            for (a, x) in c.coefs.iter().zip(v) {
+                e.add_scaled(x, a);
+            }
+            let lo = if c.strict {
+                m.opts.epsilon.clone()
+            } else {
+                Rat::zero()
+            };
+            m.row(&e, Some(lo), None);
+        }
+    }
+
+    pub(super) fn known(seq: &Sequence) -> Vec<Vec<Lin>> {
+        seq.iter()
+            .map(|row| row.iter().map(|v| Lin::constant(v.clone())).collect())
+            .collect()
+    }
+
+    /// States `x[0..=N]`, affine in the inputs.
+    pub(super) fn play(&self, leader: &[Vec<Lin>], follower: &[Vec<Lin>]) -> Vec<Vec<Lin>> {
+        let n = self.p.n();
+        (0..=self.p.horizon)
+            .map(|t| {
+                let mut x: Vec<Lin> = (0..n)
+                    .map(|i| Lin::constant(self.maps.free[t][i].clone()))
+                    .collect();
+                for s in 0..t {
+                    let gl = self.maps.gamma_leader(t, s);
+                    let gf = self.maps.gamma_follower(t, s);
+                    for (i, xi) in x.iter_mut().enumerate() {
+                        for (j, u) in leader[s].iter().enumerate() {
+                            xi.add_scaled(u, &gl[(i, j)]);
+                        }
+                        for (j, u) in follower[s].iter().enumerate() {
+                            xi.add_scaled(u, &gf[(i, j)]);
+                        }
+                    }
+                }
+                x
+            })
+            .collect()
+    }
+
+    /// States `1..=N` in X.
+    pub(super) fn admissible(&mut self, m: &mut Model, states: &[Vec<Lin>]) -> Ind {
+        let parts = states
+            .iter()
+            .skip(1)
+            .flat_map(|x| crate::encode::set_rows(&self.p.state_set, x))
+            .map(|(e, strict)| m.atom(&e, strict))
+            .collect();
+        m.and(parts)
+    }
+
+    /// `(x, t) ⊨ f` with every atom shifted by `shift` (`μ − r ≥ 0`, docs/DESIGN.md §3) —
+    /// `play` tags the memo (one per call site's state grid).
+    pub(super) fn formula(
+        &mut self,
+        m: &mut Model,
+        play: usize,
+        states: &[Vec<Lin>],
+        f: &Core,
+        t: usize,
+        shift: Option<&Lin>,
+    ) -> Ind {
+        let key = (
+            play,
+            f as *const Core as usize,
+            t,
+            shift.map_or(0, |s| s as *const Lin as usize),
+        );
+        if let Some(i) = self.memo.get(&key) {
+            return *i;
+        }
+        let i = match f {
+            Core::True => Ind::Const(true),
+            Core::False => Ind::Const(false),
+            Core::Atom { mu, strict } => {
+                let mut e = Lin::constant(mu.constant.clone());
+                for (k, c) in mu.coefs.iter().enumerate() {
+                    e.add_scaled(&states[t][k], c);
+                }
+                match shift {
+                    None => m.atom(&e, *strict),
+                    Some(r) => {
+                        e.add_scaled(r, &-Rat::one());
+                        m.atom(&e, false)
+                    }
+                }
+            }
+            // NNF: no negation below the top
+            Core::Not(g) => {
+                let inner = self.formula(m, play, states, g, t, shift);
+                match inner {
+                    Ind::Const(b) => Ind::Const(!b),
+                    Ind::Col(c) => {
+                        let z = m.column(Some(Rat::zero()), Some(Rat::one()));
+                        let mut e = Lin::var(z);
+                        e.add_scaled(&Lin::var(c), &Rat::one());
+                        m.row(&e, Some(Rat::one()), Some(Rat::one()));
+                        Ind::Col(z)
+                    }
+                }
+            }
+            Core::And(gs) | Core::Or(gs) => {
+                let parts = gs
+                    .iter()
+                    .map(|g| self.formula(m, play, states, g, t, shift))
+                    .collect();
+                m.junction(parts, matches!(f, Core::And(_)))
+            }
+            Core::Eventually(iv, g) | Core::Always(iv, g) => {
+                let parts = (t + iv.a..=t + iv.b)
+                    .map(|u| self.formula(m, play, states, g, u, shift))
+                    .collect();
+                m.junction(parts, matches!(f, Core::Always(..)))
+            }
+            // a U b: some u with b at u and a on [t, u]; a R b, its dual
+            Core::Until(iv, a, g) | Core::Release(iv, a, g) => {
+                let until = matches!(f, Core::Until(..));
+                let mut outer = Vec::new();
+                for u in t + iv.a..=t + iv.b {
+                    let mut inner = vec![self.formula(m, play, states, g, u, shift)];
+                    for v in t..=u {
+                        inner.push(self.formula(m, play, states, a, v, shift));
+                    }
+                    outer.push(m.junction(inner, until));
+                }
+                m.junction(outer, !until)
+            }
+        };
+        self.memo.insert(key, i);
+        i
+    }
+}
+
+/// Whether `f` has a strict atom (then `ρ ≥ 0` does not imply `f`).
+pub(super) fn needs_boolean_copy(f: &Core) -> bool {
+    match f {
+        Core::Atom { strict, .. } => *strict,
+        Core::True | Core::False => false,
+        Core::Not(g) | Core::Eventually(_, g) | Core::Always(_, g) => needs_boolean_copy(g),
+        Core::And(gs) | Core::Or(gs) => gs.iter().any(needs_boolean_copy),
+        Core::Until(_, a, b) | Core::Release(_, a, b) => {
+            needs_boolean_copy(a) || needs_boolean_copy(b)
+        }
+    }
+}
+
+/// `φL` itself, where the margin copy does not already imply it (`r ≥ 0`, no strict atom).
+pub(super) fn boolean(
+    enc: &mut Encoder,
+    m: &mut Model,
+    play: usize,
+    states: &[Vec<Lin>],
+    leader: &Core,
+) -> Ind {
+    if needs_boolean_copy(leader) {
+        enc.formula(m, play, states, leader, 0, None)
+    } else {
+        Ind::Const(true)
+    }
+}

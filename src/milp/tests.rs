@@ -1,0 +1,84 @@
+//! Unit tests of the model builder and the HiGHS hand-off.
+
+use num_traits::One;
+
+use super::*;
+use crate::encode::Lin;
+use crate::rational::{int, Rat};
+
+#[test]
+fn atom_bounds_decide_constants_and_derive_m() {
+    let opts = MilpOptions::default();
+    let mut m = Model::new(&opts);
+    let x = m.column(Some(int(-2)), Some(int(3)));
+    // x + 5 ≥ 0 always: no binary
+    let mut e = Lin::var(x);
+    e.constant = int(5);
+    assert_eq!(m.atom(&e, false), Ind::Const(true));
+    // x − 4 ≥ 0 never
+    let mut e = Lin::var(x);
+    e.constant = int(-4);
+    assert_eq!(m.atom(&e, false), Ind::Const(false));
+    // x ≥ 0: a binary with M1 = 2, M0 = 3 + ε
+    let z = m.atom(&Lin::var(x), false);
+    assert!(matches!(z, Ind::Col(_)));
+    assert_eq!(m.binaries(), 1);
+    assert_eq!(m.rows.len(), 2);
+    assert_eq!(m.rows[0].lo, Some(int(-2)));
+}
+
+#[test]
+fn solves_a_small_milp_and_respects_strictness() {
+    // maximize x s.t. z = [x ≥ 1] must be false: x ≤ 1 − ε
+    let opts = MilpOptions::default();
+    let mut m = Model::new(&opts);
+    let x = m.column(Some(int(0)), Some(int(5)));
+    let mut e = Lin::var(x);
+    e.constant = int(-1);
+    let z = m.atom(&e, false);
+    m.require(z, false);
+    let mut obj = Lin::default();
+    obj.add_scaled(&Lin::var(x), &-Rat::one());
+    let s = m.solve(&obj, None, "t").unwrap();
+    assert_eq!(s.status, MilpStatus::Optimal);
+    assert!((s.values[x] - (1.0 - 1e-6)).abs() < 1e-8, "{:?}", s.values);
+}
+
+#[test]
+fn infeasible_is_reported_as_such() {
+    let opts = MilpOptions::default();
+    let mut m = Model::new(&opts);
+    let x = m.column(Some(int(0)), Some(int(1)));
+    let a = m.atom(&Lin::var(x), true); // x > 0
+    let mut e = Lin::var(x);
+    e.add_scaled(&Lin::constant(int(0)), &Rat::one());
+    m.require(a, true);
+    let mut neg = Lin::var(x);
+    neg.add_scaled(&Lin::var(x), &-Rat::from_integer(2.into())); // −x ≥ 0
+    let b = m.atom(&neg, false);
+    m.require(b, true);
+    let s = m.solve(&Lin::default(), None, "t").unwrap();
+    assert_eq!(s.status, MilpStatus::Infeasible);
+}
+
+#[test]
+fn and_or_follow_their_children() {
+    let opts = MilpOptions::default();
+    let mut m = Model::new(&opts);
+    let x = m.column(Some(int(-1)), Some(int(1)));
+    let y = m.column(Some(int(-1)), Some(int(1)));
+    let a = m.atom(&Lin::var(x), false);
+    let b = m.atom(&Lin::var(y), false);
+    let both = m.and(vec![a, b]);
+    let either = m.or(vec![a, b]);
+    m.require(either, true);
+    m.require(both, false);
+    // maximize x + y: one of them ≥ 0 (up to 1), the other ≤ −ε
+    let mut obj = Lin::var(x);
+    obj.add_scaled(&Lin::var(y), &Rat::one());
+    let mut neg = Lin::default();
+    neg.add_scaled(&obj, &-Rat::one());
+    let s = m.solve(&neg, None, "t").unwrap();
+    assert_eq!(s.status, MilpStatus::Optimal);
+    assert!((s.objective + (1.0 - 1e-6)).abs() < 1e-7, "{}", s.objective);
+}
