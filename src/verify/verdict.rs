@@ -1,0 +1,296 @@
+//! The re-check of a certificate as a whole: its parts, every claim, whether the claims
+//! support its verdict, and its worst case.
+
+use num_traits::Signed;
+
+use super::claim::check_claim;
+use super::no_plan::verify_no_plan;
+use super::{smt2_dir, ClaimCheck, Verification, Verifier, VerifyOptions};
+use crate::certificate::{rat_in, seq_in, Certificate, FORMAT};
+use crate::dynamics::{self, Sequence};
+use crate::game::{cost, effort};
+use crate::problem::Problem;
+use crate::rational::{format_rational, Rat};
+
+/// The certificate's parts and every claim it makes, re-checked (the bound proofs apart:
+/// [`super::verify`] adds those).
+pub(super) fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verification {
+    let mut problems = Vec::new();
+    let mut claims = Vec::new();
+    if cert.format != FORMAT {
+        problems.push(format!(
+            "unknown format `{}` (expected `{FORMAT}`)",
+            cert.format
+        ));
+    }
+    if cert.problem.sha256 != p.source.sha256 {
+        problems.push(format!(
+            "the problem file's SHA-256 is {}, the certificate was made for {}",
+            p.source.sha256, cert.problem.sha256
+        ));
+    }
+    let plan = match cert.leader_plan.as_deref().map(seq_in) {
+        Some(Some(s)) if dynamics::check_shape(p, &s, "leader", &p.leader_inputs).is_ok() => {
+            Some(s)
+        }
+        Some(_) => {
+            problems.push("the leader plan is malformed (shape or numbers)".into());
+            None
+        }
+        None => None,
+    };
+    let fallback_ok = seq_in(&cert.fallback).is_some_and(|f| f == p.fallback);
+    if !fallback_ok {
+        problems.push("the certificate's fallback is not the problem's".into());
+    }
+    let candidates: Vec<Sequence> = cert
+        .counterexamples
+        .iter()
+        .filter_map(|c| seq_in(&c.follower))
+        .collect();
+    if candidates.len() != cert.counterexamples.len() {
+        problems.push("a recorded counterexample has a malformed number".into());
+    }
+    structure(p, cert, &candidates, &mut problems);
+    let dir = smt2_dir(opts);
+    let Some(plan) = plan else {
+        match cert.verdict.as_str() {
+            "no-plan" => {
+                verify_no_plan(p, cert, opts, dir, &candidates, &mut claims, &mut problems)
+            }
+            "unknown" => {}
+            other => problems.push(format!("a `{other}` certificate needs a leader plan")),
+        }
+        return Verification {
+            claims,
+            problems,
+            verdict: cert.verdict.clone(),
+            unchecked: Vec::new(),
+        };
+    };
+    let mut v = Verifier {
+        p,
+        plan: plan.clone(),
+        opts,
+        smt2_dir: dir,
+        count: 0,
+        proofs: &cert.proofs,
+    };
+    let seq = |s: &Option<Vec<Vec<String>>>| s.as_deref().and_then(seq_in);
+    let witness = seq(&cert.follower_witness);
+    let cx = seq(&cert.counterexample);
+    let worst_resp = cert.worst_case.as_ref().and_then(|w| seq(&w.response));
+    let fallback_traj = dynamics::simulate(p, &plan, &p.fallback).ok();
+
+    for c in &cert.claims {
+        let value = c.value.as_deref().and_then(rat_in);
+        let (ok, note, confirmed) = check_claim(
+            &mut v,
+            c,
+            value,
+            &plan,
+            &witness,
+            &cx,
+            &worst_resp,
+            &fallback_traj,
+            &candidates,
+        );
+        let agrees = ok == c.holds;
+        claims.push(ClaimCheck {
+            claim: c.claim.clone(),
+            ok: agrees,
+            note,
+            confirmed_by: confirmed,
+        });
+    }
+    let supported = supports_verdict(cert, &witness, &cx, &mut problems);
+    if !supported {
+        problems.push(format!(
+            "the claims do not support the verdict `{}`",
+            cert.verdict
+        ));
+    }
+    if matches!(
+        cert.verdict.as_str(),
+        "cooperative" | "antagonistic" | "adversarial"
+    ) {
+        check_worst_case(p, cert, &plan, &mut problems);
+    } else if cert.verdict == "refuted" && cert.worst_case.is_some() {
+        problems.push("a refuted plan has no worst case".into());
+    }
+    Verification {
+        claims,
+        problems,
+        verdict: cert.verdict.clone(),
+        unchecked: Vec::new(),
+    }
+}
+
+/// Whether the claims that hold (and fail) support the certificate's verdict, with the
+/// witness or counterexample it needs; an unknown verdict is a problem of its own.
+fn supports_verdict(
+    cert: &Certificate,
+    witness: &Option<Sequence>,
+    cx: &Option<Sequence>,
+    problems: &mut Vec<String>,
+) -> bool {
+    let has = |id: &str| cert.claims.iter().any(|c| c.claim == id && c.holds);
+    let fails = |id: &str| cert.claims.iter().any(|c| c.claim == id && !c.holds);
+    match cert.verdict.as_str() {
+        "cooperative" => {
+            cert.follower_model == "rational"
+                && has("plan-in-bounds")
+                && has("fallback-admissible")
+                && has("witness-successful")
+                && witness.is_some()
+                && has("no-successful-response-breaks-leader")
+        }
+        "antagonistic" => {
+            cert.follower_model == "rational"
+                && has("plan-in-bounds")
+                && has("fallback-admissible")
+                && has("no-successful-response")
+                && has("fallback-satisfies-leader")
+        }
+        "adversarial" => {
+            cert.follower_model == "adversarial"
+                && has("plan-in-bounds")
+                && has("fallback-admissible")
+                && has("no-admissible-response-breaks-leader")
+        }
+        "refuted" => {
+            let rational = cert.follower_model == "rational";
+            fails("plan-in-bounds")
+                || fails("fallback-admissible")
+                || (rational && has("counterexample-breaks-leader") && cx.is_some())
+                || (!rational && has("counterexample-admissible-breaks-leader") && cx.is_some())
+                || (rational && has("no-successful-response") && has("fallback-breaks-leader"))
+        }
+        "unknown" => true,
+        other => {
+            problems.push(format!("unknown verdict `{other}`"));
+            true
+        }
+    }
+}
+
+/// Consistency of the certificate's parts, whatever its claims: a known follower model;
+/// a witness only in cooperative (or refuted) certificates, a counterexample only in
+/// refuted ones; every recorded counterexample a follower sequence in `U_F`; an
+/// antagonistic worst case is the fallback play's, attained.
+fn structure(p: &Problem, cert: &Certificate, candidates: &[Sequence], problems: &mut Vec<String>) {
+    if !matches!(cert.follower_model.as_str(), "rational" | "adversarial") {
+        problems.push(format!("unknown follower model `{}`", cert.follower_model));
+    }
+    if !matches!(cert.verdict.as_str(), "cooperative" | "refuted" | "unknown")
+        && cert.follower_witness.is_some()
+    {
+        problems.push("only cooperative (or refuted) certificates carry a follower witness".into());
+    }
+    if !matches!(cert.verdict.as_str(), "refuted" | "unknown") && cert.counterexample.is_some() {
+        problems.push("only refuted certificates carry a counterexample".into());
+    }
+    for s in candidates {
+        let bad = dynamics::check_shape(p, s, "follower", &p.follower_inputs)
+            .err()
+            .map(|e| e.to_string())
+            .or_else(|| dynamics::input_violation(&p.follower_set, s).map(|v| format!("{v}")));
+        if let Some(why) = bad {
+            problems.push(format!(
+                "a recorded counterexample is not a follower sequence in U_F: {why}"
+            ));
+            break;
+        }
+    }
+    if cert.verdict == "antagonistic" {
+        if let Some(w) = &cert.worst_case {
+            let fallback = w.response.as_deref().and_then(seq_in);
+            if !w.attained || fallback.as_ref() != Some(&p.fallback) || w.upper.is_some() {
+                problems.push(
+                    "an antagonistic worst case is the fallback play's: attained, with the fallback as its response"
+                        .into(),
+                );
+            }
+        }
+    }
+}
+
+fn check_worst_case(p: &Problem, cert: &Certificate, plan: &Sequence, problems: &mut Vec<String>) {
+    let Some(w) = &cert.worst_case else {
+        problems.push("a certified plan needs its worst case".into());
+        return;
+    };
+    let (Some(r), Some(c), Some(e)) = (
+        rat_in(&w.leader_robustness),
+        rat_in(&w.cost),
+        rat_in(&w.effort),
+    ) else {
+        problems.push("the worst case has a malformed number".into());
+        return;
+    };
+    if e != effort(p.cost.norm, plan) {
+        problems.push(format!(
+            "the effort is {}, not {}",
+            format_rational(&effort(p.cost.norm, plan)),
+            w.effort
+        ));
+    }
+    if c != cost(p, plan, &r) {
+        problems.push(format!(
+            "the cost of robustness {} is {}, not {}",
+            w.leader_robustness,
+            format_rational(&cost(p, plan, &r)),
+            w.cost
+        ));
+    }
+    let value_claim = |ids: &[&str]| {
+        cert.claims.iter().any(|cl| {
+            ids.contains(&cl.claim.as_str())
+                && cl.holds
+                && cl.value.as_deref().and_then(rat_in) == Some(r.clone())
+        })
+    };
+    // An unattained worst case must come with its bracket: a replayed best response
+    // (the response claim's value) strictly above r and within 10⁻⁶·(1 + |r|) of it.
+    let bracketed = |id: &str| {
+        let Some(upper) = w.upper.as_deref().and_then(rat_in) else {
+            return false;
+        };
+        let delta = Rat::new(1.into(), 1_000_000.into()) * (Rat::from_integer(1.into()) + r.abs());
+        upper > r
+            && upper < &r + delta
+            && w.response.is_some()
+            && cert.claims.iter().any(|cl| {
+                cl.claim == id
+                    && cl.holds
+                    && cl.value.as_deref().and_then(rat_in) == Some(upper.clone())
+            })
+    };
+    let backed = match cert.verdict.as_str() {
+        "antagonistic" => value_claim(&["fallback-satisfies-leader"]),
+        "cooperative" => {
+            value_claim(&["successful-robustness-at-least"])
+                && if w.attained {
+                    value_claim(&["worst-response-robustness"])
+                } else {
+                    value_claim(&["successful-robustness-above"])
+                        && bracketed("worst-response-robustness")
+                }
+        }
+        _ => {
+            value_claim(&["admissible-robustness-at-least"])
+                && if w.attained {
+                    value_claim(&["worst-admissible-response-robustness"])
+                } else {
+                    value_claim(&["admissible-robustness-above"])
+                        && bracketed("worst-admissible-response-robustness")
+                }
+        }
+    };
+    if !backed {
+        problems.push(format!(
+            "the worst-case robustness {} is not backed by matching claims",
+            w.leader_robustness
+        ));
+    }
+}
