@@ -1,5 +1,5 @@
 //! The synthesis backend trait (docs/CONVENTIONS.md §8) and the Z3 relaxation's
-//! implementation of it; the MILP backend is `milp.rs`.
+//! implementation of it; the MILP backend is `milp/backend.rs`.
 
 use super::*;
 

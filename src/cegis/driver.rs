@@ -203,7 +203,7 @@ pub(super) fn moving_fact(tr: &robust::Tracking) -> Fact {
     }
 }
 impl<'p> Cegis<'p> {
-    /// The one CEGIS loop, over any synthesis backend (the MILP's: `milp.rs`).
+    /// The one CEGIS loop, over any synthesis backend (the MILP's: `milp/backend.rs`).
     pub(crate) fn drive<B: Backend>(&mut self, kind: Kind, mut synth: B) -> (Outcome, B) {
         let start = Instant::now();
         let deadline = self.timeout.map(|t| start + t);

@@ -20,8 +20,8 @@
 //! with tangent cuts, refined at the current plan until the gap is below the tolerance.
 //!
 //! One concept per file: the types and the builder here; `driver.rs` the loop;
-//! `backend.rs` the backend trait (the MILP's is `milp.rs`); `relaxation.rs` the Z3
-//! relaxation and its proofs; `facts.rs` the moving, KKT and empty-path facts;
+//! `backend.rs` the backend trait (the MILP's is `milp/backend.rs`); `relaxation.rs`
+//! the Z3 relaxation and its proofs; `facts.rs` the moving, KKT and empty-path facts;
 //! `effort.rs` the effort term; `robust_step.rs` the robust step (a plan proposer);
 //! `samples.rs` the random initial candidates.
 
