@@ -19,9 +19,10 @@
 //! Effort: `l1`/`linf` exactly (auxiliary variables); `l2sq` by an outer approximation
 //! with tangent cuts, refined at the current plan until the gap is below the tolerance.
 //!
-//! One concept per file: the types and the builder here; `run.rs` the loop (state plus one step); `driver.rs` what it records, stops and proves;
-//! `backend.rs` the backend trait (the MILP's is `milp.rs`); `relaxation.rs` the Z3
-//! relaxation and its proofs; `facts.rs` the moving, KKT and empty-path facts;
+//! One concept per file: the types and the builder here; `run.rs` the loop (state plus
+//! one step); `driver.rs` what it records, stops and proves; `backend.rs` the backend
+//! trait (the MILP's is `milp/backend.rs`); `relaxation.rs` the Z3 relaxation and its
+//! proofs; `facts.rs` the moving, KKT and empty-path facts;
 //! `effort.rs` the effort term; `robust_step.rs` the robust step (a plan proposer);
 //! `samples.rs` the random initial candidates.
 

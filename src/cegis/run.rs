@@ -51,7 +51,7 @@ pub(super) struct Run<'p, B: Backend> {
 }
 
 impl<'p> Cegis<'p> {
-    /// The one CEGIS loop, over any synthesis backend (the MILP's: `milp.rs`): each
+    /// The one CEGIS loop, over any synthesis backend (the MILP's: `milp/backend.rs`): each
     /// iteration is recorded and reported here, and here the run stops.
     pub(crate) fn drive<B: Backend>(&mut self, kind: Kind, synth: B) -> (Outcome, B) {
         let mut run = Run::new(self, kind, synth);
