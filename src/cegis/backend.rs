@@ -41,37 +41,59 @@ pub(crate) enum Proof {
     Unsupported,
 }
 
-/// A synthesis backend of the CEGIS loop (docs/CONVENTIONS.md §8): the loop is written once.
+/// A claim about the relaxation that a backend is asked to prove (by UNSAT).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Claim<'a> {
+    /// UNSAT(relaxation ∧ objective < bound): every plan of the kind costs at least this.
+    CostAtLeast(&'a Rat),
+    /// UNSAT(relaxation ∧ r > margin): no plan of the kind has a larger margin.
+    MarginAtMost(&'a Rat),
+}
+
+/// Where a backend's relaxation stands now (the loop asks before it acts).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Mode {
+    /// Only the effort approximation separates bound and value: a
+    /// [`Fact::TangentCut`] at the plan tightens it.
+    pub refinable: bool,
+    /// The steps are margin-first (the bound is then `−w_r·r`).
+    pub lexicographic: bool,
+    /// The backend takes [`Fact::Moving`] now (else the loop does not compute them).
+    pub tracks: bool,
+}
+
+/// A synthesis backend of the CEGIS loop (docs/CONVENTIONS.md §8): the loop is written
+/// once. Five methods make a backend: a relaxation that takes facts, solves, proves
+/// claims about itself and says its mode. The rest are abilities a backend may have
+/// (each default is its absence): its own verification step, a least-effort polish, a
+/// rebuild, the robust step's plans, the end-game's KKT candidate, a looser tolerance.
 pub(crate) trait Backend: Sized {
-    /// Adds a candidate follower sequence to the relaxation.
-    fn add_candidate(&mut self, c: &Sequence);
+    /// The certificate's engine name.
+    fn engine(&self) -> &'static str;
+    /// Adds a fact of the loop's one list ([`Outcome::facts`]; after a rebuild, the
+    /// same list replayed by this same code): `false` where the backend does not take
+    /// its kind (the fact is then not part of the relaxation, nor of its proof).
+    fn add_fact(&mut self, f: &Fact) -> bool;
     /// One synthesis step.
     fn solve(&mut self, deadline: Option<Instant>) -> Step;
-    /// The engine's own verification step, if any.
-    fn engine_check(
-        &mut self,
-        plan: &Sequence,
-        margin: &Rat,
-        deadline: Option<Instant>,
-    ) -> EngineCheck;
-    /// UNSAT(relaxation ∧ objective < bound).
-    fn prove_bound(&self, bound: &Rat, deadline: Option<Instant>) -> Proof;
-    /// UNSAT(relaxation ∧ r > margin).
-    fn prove_margin(&self, margin: &Rat, deadline: Option<Instant>) -> Proof;
-    /// The least-effort plan of the last step's cell at the margin.
-    fn polish(&self, margin: &Rat, deadline: Option<Instant>) -> Option<Sequence>;
-    /// Whether only the effort approximation separates bound and value.
-    fn refinable(&self) -> bool;
-    /// Tightens the effort approximation at a plan.
-    fn refine_effort(&mut self, plan: &Sequence);
-    /// Whether the steps are margin-first (the bound is then `−w_r·r`).
-    fn lexicographic(&self) -> bool;
+    /// Proves a claim about the relaxation.
+    fn prove(&self, claim: Claim<'_>, deadline: Option<Instant>) -> Proof;
+    /// The relaxation's mode now.
+    fn mode(&self) -> Mode;
+
+    /// The engine's own verification step, run before the exact checker (default: none,
+    /// the exact checker is the verification step).
+    fn engine_check(&mut self, _plan: &Sequence, _margin: &Rat, _: Option<Instant>) -> EngineCheck {
+        EngineCheck::Exact
+    }
+    /// The least-effort plan of the last step's cell at the margin (lexicographic steps).
+    fn polish(&self, _margin: &Rat, _deadline: Option<Instant>) -> Option<Sequence> {
+        None
+    }
     /// A fresh backend (non-incremental runs), if rebuilding means anything.
     fn rebuilt(&self) -> Option<Self> {
         None
     }
-    /// The certificate's engine name.
-    fn engine(&self) -> &'static str;
     /// A plan from a restriction of the problem (a sufficient condition, so never a
     /// bound), judged by the exact checker: the first try ([`Attempt`]), or the full
     /// optimization within a given budget.
@@ -83,10 +105,8 @@ pub(crate) trait Backend: Sized {
     ) -> Restricted {
         Restricted::Nothing
     }
-    /// Adds a counterexample that moves with the plan (a no-op where unsupported).
-    fn add_tracking(&mut self, _tr: &robust::Tracking) {}
-    /// Adds the KKT candidate of a stalled run's worst response ([`Synth::add_kkt`]):
-    /// the fact added, `None` when nothing was.
+    /// Adds the KKT candidate of a stalled run's worst response ([`Synth::add_kkt`]),
+    /// which this method chooses: the fact added, `None` when nothing was.
     fn add_kkt(
         &mut self,
         _plan: &Sequence,
@@ -95,28 +115,6 @@ pub(crate) trait Backend: Sized {
     ) -> Option<Fact> {
         None
     }
-    /// Adds a recorded fact (the loop's one list, replayed after a rebuild by this same
-    /// code): `false` where the backend does not take its kind (the fact is then not part
-    /// of the relaxation, nor of its proof). The KKT candidate is added through
-    /// [`Backend::add_kkt`], which chooses it.
-    fn add_fact(&mut self, f: &Fact) -> bool {
-        match f {
-            Fact::Candidate(c) => {
-                self.add_candidate(c);
-                true
-            }
-            Fact::TangentCut(plan) => {
-                self.refine_effort(plan);
-                true
-            }
-            _ => false,
-        }
-    }
-    /// Whether [`Backend::add_tracking`] adds anything now (else the loop does not
-    /// compute the moving counterexample).
-    fn tracks(&self) -> bool {
-        false
-    }
     /// How close value and bound must be to stop refining (given the loop's own).
     fn tolerance(&self, loop_tolerance: &Rat) -> Rat {
         loop_tolerance.clone()
@@ -124,32 +122,48 @@ pub(crate) trait Backend: Sized {
 }
 
 impl Backend for Synth<'_> {
-    fn add_candidate(&mut self, c: &Sequence) {
-        Synth::add_candidate(self, c)
+    fn engine(&self) -> &'static str {
+        "cegis"
+    }
+    fn add_fact(&mut self, f: &Fact) -> bool {
+        match f {
+            Fact::Candidate(c) => {
+                Synth::add_candidate(self, c);
+                true
+            }
+            Fact::TangentCut(plan) => {
+                Synth::refine_effort(self, plan);
+                true
+            }
+            Fact::Moving { .. } => match super::driver::tracking_of(f) {
+                Some(tr) => {
+                    Synth::add_tracking(self, &tr);
+                    true
+                }
+                None => false,
+            },
+            Fact::EmptyPath(rows) => Synth::add_empty_path(self, rows),
+            Fact::Kkt { .. } => false,
+        }
     }
     fn solve(&mut self, deadline: Option<Instant>) -> Step {
         Synth::solve(self, deadline)
     }
-    fn engine_check(&mut self, _: &Sequence, _: &Rat, _: Option<Instant>) -> EngineCheck {
-        EngineCheck::Exact
+    fn prove(&self, claim: Claim<'_>, deadline: Option<Instant>) -> Proof {
+        proof(match claim {
+            Claim::CostAtLeast(b) => Synth::prove_bound(self, b, deadline),
+            Claim::MarginAtMost(m) => Synth::prove_margin(self, m, deadline),
+        })
     }
-    fn prove_bound(&self, bound: &Rat, deadline: Option<Instant>) -> Proof {
-        proof(Synth::prove_bound(self, bound, deadline))
-    }
-    fn prove_margin(&self, margin: &Rat, deadline: Option<Instant>) -> Proof {
-        proof(Synth::prove_margin(self, margin, deadline))
+    fn mode(&self) -> Mode {
+        Mode {
+            refinable: self.combined && !self.squares.is_empty(),
+            lexicographic: !self.combined,
+            tracks: self.kind == Kind::Cooperative && self.order != Order::Untracked,
+        }
     }
     fn polish(&self, margin: &Rat, deadline: Option<Instant>) -> Option<Sequence> {
         Synth::polish(self, margin, deadline)
-    }
-    fn refinable(&self) -> bool {
-        self.combined && !self.squares.is_empty()
-    }
-    fn refine_effort(&mut self, plan: &Sequence) {
-        Synth::refine_effort(self, plan)
-    }
-    fn lexicographic(&self) -> bool {
-        !self.combined
     }
     fn rebuilt(&self) -> Option<Self> {
         let mut fresh = Synth::new(self.p, self.kind, self.rlimit);
@@ -160,9 +174,6 @@ impl Backend for Synth<'_> {
             fresh.untrack();
         }
         Some(fresh)
-    }
-    fn engine(&self) -> &'static str {
-        "cegis"
     }
     fn restricted(
         &mut self,
@@ -204,35 +215,8 @@ impl Backend for Synth<'_> {
             Err(OutOfBudget) => Restricted::OutOfBudget(budget),
         }
     }
-    fn add_tracking(&mut self, tr: &robust::Tracking) {
-        Synth::add_tracking(self, tr)
-    }
     fn add_kkt(&mut self, plan: &Sequence, response: &Sequence, robustness: &Rat) -> Option<Fact> {
         Synth::add_kkt(self, plan, response, robustness)
-    }
-    fn add_fact(&mut self, f: &Fact) -> bool {
-        match f {
-            Fact::Candidate(c) => {
-                Synth::add_candidate(self, c);
-                true
-            }
-            Fact::TangentCut(plan) => {
-                Synth::refine_effort(self, plan);
-                true
-            }
-            Fact::Moving { .. } => match super::driver::tracking_of(f) {
-                Some(tr) => {
-                    Synth::add_tracking(self, &tr);
-                    true
-                }
-                None => false,
-            },
-            Fact::EmptyPath(rows) => Synth::add_empty_path(self, rows),
-            Fact::Kkt { .. } => false,
-        }
-    }
-    fn tracks(&self) -> bool {
-        self.kind == Kind::Cooperative && self.order != Order::Untracked
     }
 }
 

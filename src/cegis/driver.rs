@@ -22,7 +22,7 @@ pub(super) fn close<B: Backend>(
     if &bc - bound > synth.tolerance(tolerance) {
         return None;
     }
-    match synth.prove_bound(bound, deadline) {
+    match synth.prove(Claim::CostAtLeast(bound), deadline) {
         // certified, but the bound is only the engine's claim
         Proof::Unsupported => Some(Stop::Gap),
         Proof::Proven => {
@@ -50,11 +50,12 @@ pub(super) fn prove_gap<B: Backend>(
     margin: &Rat,
     deadline: Option<Instant>,
 ) {
-    let proven = if !synth.lexicographic() {
-        synth.prove_bound(bound, deadline)
+    let claim = if synth.mode().lexicographic {
+        Claim::MarginAtMost(margin)
     } else {
-        synth.prove_margin(margin, deadline)
+        Claim::CostAtLeast(bound)
     };
+    let proven = synth.prove(claim, deadline);
     if proven == Proof::Proven {
         out.proven_bound = Some(bound.clone());
     }
@@ -119,9 +120,10 @@ pub(super) fn add_counterexample<B: Backend>(
     if candidates.contains(&c) {
         return false;
     }
-    synth.add_candidate(&c);
+    let fact = Fact::Candidate(c.clone());
+    synth.add_fact(&fact);
     candidates.push(c.clone());
-    out.facts.push(Fact::Candidate(c.clone()));
+    out.facts.push(fact);
     out.counterexamples.push((it.index, c.clone(), broke));
     it.counterexample = Some((c, broke));
     true

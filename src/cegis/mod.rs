@@ -375,7 +375,7 @@ mod samples;
 #[cfg(test)]
 mod tests;
 
-pub(crate) use backend::{Backend, EngineCheck, Proof, Step};
+pub(crate) use backend::{Backend, Claim, EngineCheck, Mode, Proof, Step};
 pub(crate) use driver::clamp;
 use driver::*;
 use effort::*;

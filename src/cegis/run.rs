@@ -88,8 +88,9 @@ impl<'p, B: Backend> Run<'p, B> {
         if kind == Kind::Adversarial {
             candidates.insert(0, p.fallback.clone());
         }
-        for c in &candidates {
-            synth.add_candidate(c);
+        let facts: Vec<Fact> = candidates.iter().cloned().map(Fact::Candidate).collect();
+        for f in &facts {
+            synth.add_fact(f);
         }
         let out = Outcome {
             kind,
@@ -103,7 +104,7 @@ impl<'p, B: Backend> Run<'p, B> {
             disagreements: Vec::new(),
             engine: synth.engine(),
             candidates: Vec::new(),
-            facts: candidates.iter().cloned().map(Fact::Candidate).collect(),
+            facts,
             elapsed: Duration::ZERO,
             first_certified: None,
         };
@@ -406,13 +407,15 @@ impl<'p, B: Backend> Run<'p, B> {
         it: &mut Iteration,
     ) -> Flow<()> {
         self.close(cegis, &proposal.bound)?;
-        if self.synth.refinable() {
+        let mode = self.synth.mode();
+        if mode.refinable {
             // Only the effort approximation separates bound and value: refine it.
-            self.synth.refine_effort(&proposal.plan);
-            self.out.facts.push(Fact::TangentCut(proposal.plan.clone()));
+            let cut = Fact::TangentCut(proposal.plan.clone());
+            self.synth.add_fact(&cut);
+            self.out.facts.push(cut);
             return Ok(());
         }
-        if self.synth.lexicographic() {
+        if mode.lexicographic {
             self.polish(&proposal.margin, it);
         }
         let (bound, margin) = (&proposal.bound, &proposal.margin);
@@ -573,10 +576,11 @@ impl<'p, B: Backend> Run<'p, B> {
         it: &mut Iteration,
     ) -> Flow<()> {
         let p = self.p;
-        if let Some(paths) = self.paths.as_ref().filter(|_| self.synth.tracks()) {
+        if let Some(paths) = self.paths.as_ref().filter(|_| self.synth.mode().tracks) {
             if let Some(tr) = robust::tracking(p, &self.maps, paths, plan, &c) {
-                self.synth.add_tracking(&tr);
-                self.out.facts.push(moving_fact(&tr));
+                let moving = moving_fact(&tr);
+                self.synth.add_fact(&moving);
+                self.out.facts.push(moving);
             }
         }
         // an antagonistic counterexample stands for its whole path: no follower

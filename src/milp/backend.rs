@@ -7,12 +7,13 @@ use num_traits::Signed;
 
 use super::encoder::Encoder;
 use super::{MilpError, MilpOptions, MilpStatus, Model, Solved};
-use crate::cegis::{Backend, EngineCheck, Proof, Step};
+use crate::cegis::{Backend, Claim, EngineCheck, Mode, Proof, Step};
 use crate::dynamics::Sequence;
 use crate::encode::Lin;
 use crate::game::Kind;
 use crate::problem::{Norm, Problem};
 use crate::rational::{format_rational, Rat};
+use crate::relax::Fact;
 
 /// The record of one MILP solved in the loop (for the certificate).
 #[derive(Debug, Clone)]
@@ -121,15 +122,43 @@ impl<'p> MilpSynth<'p> {
 }
 
 impl Backend for MilpSynth<'_> {
-    fn add_candidate(&mut self, c: &Sequence) {
-        self.exact.add_candidate(c);
-        self.candidates.push(c.clone());
+    fn engine(&self) -> &'static str {
+        "milp"
+    }
+
+    fn add_fact(&mut self, f: &Fact) -> bool {
+        match f {
+            Fact::Candidate(c) => {
+                self.exact.add_candidate(c);
+                self.candidates.push(c.clone());
+                true
+            }
+            Fact::TangentCut(plan) => {
+                self.cuts.push(plan.clone());
+                true
+            }
+            // no moving, KKT or empty-path facts: its loop is point-wise
+            _ => false,
+        }
     }
 
     fn solve(&mut self, deadline: Option<Instant>) -> Step {
         match self.synthesis(deadline) {
             Ok(s) => s,
             Err(e) => Step::Unknown(e.to_string()),
+        }
+    }
+
+    fn prove(&self, _claim: Claim<'_>, _deadline: Option<Instant>) -> Proof {
+        // an MILP optimum is not a proof (docs/DESIGN.md §2)
+        Proof::Unsupported
+    }
+
+    fn mode(&self) -> Mode {
+        Mode {
+            refinable: self.p.cost.norm == Norm::L2sq,
+            lexicographic: false,
+            tracks: false,
         }
     }
 
@@ -143,35 +172,6 @@ impl Backend for MilpSynth<'_> {
             Ok(c) => c,
             Err(e) => EngineCheck::Unknown(e.to_string()),
         }
-    }
-
-    fn prove_bound(&self, _bound: &Rat, _deadline: Option<Instant>) -> Proof {
-        // an MILP optimum is not a proof (docs/DESIGN.md §2)
-        Proof::Unsupported
-    }
-
-    fn prove_margin(&self, _margin: &Rat, _deadline: Option<Instant>) -> Proof {
-        Proof::Unsupported
-    }
-
-    fn polish(&self, _margin: &Rat, _deadline: Option<Instant>) -> Option<Sequence> {
-        None
-    }
-
-    fn refinable(&self) -> bool {
-        self.p.cost.norm == Norm::L2sq
-    }
-
-    fn refine_effort(&mut self, plan: &Sequence) {
-        self.cuts.push(plan.clone());
-    }
-
-    fn lexicographic(&self) -> bool {
-        false
-    }
-
-    fn engine(&self) -> &'static str {
-        "milp"
     }
 
     fn tolerance(&self, loop_tolerance: &Rat) -> Rat {
