@@ -1,7 +1,7 @@
 //! The layer order documented in `src/lib.rs` holds: no module imports (`crate::…` in
 //! code, not in comments or its unit tests) from a higher layer, nor from another module
 //! of its own layer. Submodules (`stl/parser.rs`, `verify/bounds.rs`, …) belong to their
-//! top module; `main.rs` is the binary and sits above every layer.
+//! top module; `cli/` is the binary and sits above every layer.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -94,7 +94,7 @@ fn violations(layers: &BTreeMap<String, usize>) -> Vec<String> {
     let mut out = Vec::new();
     for f in files {
         let module = module_of(&f);
-        if module == "main" || module == "lib" {
+        if module == "main" || module == "lib" || module == "cli" {
             continue;
         }
         let Some(&own) = layers.get(&module) else {

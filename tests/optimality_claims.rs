@@ -52,7 +52,7 @@ fn hidden_plan() -> Vec<Vec<Rat>> {
     vec![vec![q("3/2")], vec![q("-1/2")], vec![q("-3/2")]]
 }
 
-/// `synth --solution auto` through the library, as `src/main.rs` runs it: one engine,
+/// `synth --solution auto` through the library, as `stackstl synth` runs it: one engine,
 /// the kinds in order (cooperative, antagonistic), each with an equal share of what is
 /// left of `limit`; `iters[i]` is kind i's iteration limit.
 fn synth_auto(p: &Problem, iters: [usize; 2], limit: Duration) -> (Certificate, Vec<Outcome>) {

@@ -1,0 +1,402 @@
+//! The command line's grammar (clap): the commands, their arguments and their help.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// The `--help` text on exit codes and limits shared by every command (docs/DESIGN.md §5).
+pub(crate) const LIMITS_HELP: &str = "\
+Input files (problems, plans, traces, certificates) are read up to 64 MiB each; set
+STACKSTL_MAX_INPUT (bytes, or with K, M, G: e.g. STACKSTL_MAX_INPUT=512M) to change it.
+Output files are checked before the run and written atomically (a temporary file
+renamed into place); one that cannot be written leaves the previous file unchanged,
+its content is printed on stdout instead, and the exit code is 2.";
+
+pub(crate) const TOP_HELP: &str = "\
+Exit codes: 0 certified / check passed, 1 proven no plan / plan refuted,
+2 bad input or usage, 3 unknown (timeout, iteration limit, interrupt).
+Each command's --help says what its codes mean for it.";
+
+pub(crate) const SYNTH_HELP: &str = "\
+Exit codes:
+  0  a plan is certified (also when --timeout, --patience or an interrupt stops the
+     search after a plan was certified: the summary states the proven bound and gap)
+  1  proven: no plan of the requested kind exists
+  2  bad input or usage (nothing is run), or an output file could not be written
+  3  unknown: no plan certified before the time limit, the iteration limit
+     (--max-iters) or an interrupt; the best plan found is reported uncertified";
+
+pub(crate) const CHECK_HELP: &str = "\
+Exit codes:
+  0  the plan passes (cooperative, antagonistic, or adversarial with --follower adversarial)
+  1  the plan is refuted (the counterexample is in the summary and the certificate)
+  2  bad input or usage, or an output file could not be written
+  3  unknown (--timeout, or a solver answered unknown)";
+
+pub(crate) const VERIFY_HELP: &str = "\
+Exit codes:
+  0  the certificate is accepted
+  1  the certificate is rejected (a claim does not re-check)
+  2  bad input or usage, or an output file could not be written
+  3  accepted, but the certificate's own verdict is `unknown`";
+
+pub(crate) const PLOT_HELP: &str = "\
+Exit codes:
+  0  the picture is written
+  2  bad input or usage, or the picture could not be written (it is printed on stdout)";
+
+pub(crate) const BENCH_HELP: &str = "\
+Exit codes:
+  0  the table is printed (each row's verdict is in the table)
+  2  bad input or usage, or a run failed";
+
+pub(crate) const ROBUSTNESS_HELP: &str = "\
+Exit codes:
+  0  the trace satisfies the formula
+  1  the trace violates the formula
+  2  bad input or usage (also a trace too short for the formula)";
+
+pub(crate) const SIMULATE_HELP: &str = "\
+Exit codes:
+  0  the trajectory is admissible (inputs and states within their bounds)
+  1  the trajectory leaves a bound
+  2  bad input or usage";
+
+#[derive(Parser)]
+#[command(
+    name = "stackstl",
+    version,
+    about = "Exact Stackelberg STL control synthesis with uncontrollable agents",
+    after_help = format!("{TOP_HELP}\n\n{LIMITS_HELP}")
+)]
+pub(crate) struct Cli {
+    /// Z3 resource limit for every query (deterministic, machine-independent; a query
+    /// that exhausts it answers `unknown`, exit 3). Default: none (`--timeout` is the
+    /// wall-clock backstop). CEGIS's combined-objective step keeps its own budget.
+    #[arg(long, global = true)]
+    pub(crate) rlimit: Option<u32>,
+    #[command(subcommand)]
+    pub(crate) command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum Which {
+    Leader,
+    Follower,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum Follower {
+    /// Rational followers: best responses (the Stackelberg semantics).
+    Rational,
+    /// Every admissible follower sequence (classic robust synthesis).
+    Adversarial,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum Encoding {
+    /// States as affine functions of the inputs.
+    Affine,
+    /// States as variables tied by the dynamics.
+    StateVars,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum Solution {
+    /// Both kinds; the cheaper certified one is returned, both are reported.
+    Auto,
+    /// The follower succeeds, and every success keeps the leader's spec.
+    Cooperative,
+    /// The follower cannot succeed, and the fallback play keeps the leader's spec.
+    Antagonistic,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum Engine {
+    /// Exact counterexample-guided synthesis with Z3.
+    Cegis,
+    /// The exists-forall formula decided by Z3's quantifier procedures (small instances).
+    Qe,
+    /// The paper's big-M MILP encoding solved by HiGHS in the same CEGIS loop; every
+    /// plan it accepts is judged by the exact checker (the soundness cross-check).
+    Milp,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum QeStrategy {
+    /// Z3's `qsat` tactic.
+    Qsat,
+    /// Z3's `qe` tactic, then `smt`.
+    Qe,
+    /// The default solver (MBQI).
+    Mbqi,
+}
+
+#[derive(Subcommand)]
+pub(crate) enum Command {
+    /// Synthesize a certified leader plan.
+    #[command(after_help = format!("{SYNTH_HELP}\n\n{LIMITS_HELP}"))]
+    Synth(SynthArgs),
+    /// Exact verdict for a given leader plan: cooperative / antagonistic / refuted.
+    #[command(after_help = format!("{CHECK_HELP}\n\n{LIMITS_HELP}"))]
+    Check(CheckArgs),
+    /// Independent re-check of a certificate against its problem.
+    #[command(after_help = format!("{VERIFY_HELP}\n\n{LIMITS_HELP}"))]
+    Verify(VerifyArgs),
+    /// Draw a certificate as SVG: regions, trajectories, counterexamples (or `--timeline`).
+    #[command(after_help = format!("{PLOT_HELP}\n\n{LIMITS_HELP}"))]
+    Plot(PlotArgs),
+    /// Benchmark: problems × engines, each run N times (`synth` then `verify`).
+    #[command(after_help = format!("{BENCH_HELP}\n\n{LIMITS_HELP}"))]
+    Bench(BenchArgs),
+    /// Exact satisfaction and robustness of a state trace.
+    #[command(after_help = format!("{ROBUSTNESS_HELP}\n\n{LIMITS_HELP}"))]
+    Robustness(RobustnessArgs),
+    /// Exact trajectory of a plan.
+    #[command(after_help = format!("{SIMULATE_HELP}\n\n{LIMITS_HELP}"))]
+    Simulate(SimulateArgs),
+}
+
+/// The arguments of `stackstl synth`.
+#[derive(Args)]
+pub(crate) struct SynthArgs {
+    /// The problem file (TOML).
+    pub(crate) problem: PathBuf,
+    /// Which kind of solution.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub(crate) solution: Solution,
+    /// The engine.
+    #[arg(long, value_enum, default_value = "cegis")]
+    pub(crate) engine: Engine,
+    /// Rational followers (Stackelberg, default) or adversarial (robust baseline).
+    #[arg(long, value_enum, default_value = "rational")]
+    pub(crate) follower: Follower,
+    /// Seed of the random initial follower candidates.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) seed: u64,
+    /// Number of random initial follower candidates.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) samples: usize,
+    /// Iteration limit per kind (at least 1; reaching it without a certified plan is
+    /// `unknown`, exit 3).
+    #[arg(long, default_value_t = 100, value_parser = at_least_one)]
+    pub(crate) max_iters: usize,
+    /// Once a plan is certified, stop after this many iterations in a row that
+    /// improve neither its cost nor the bound (`stalled`, exit 0, the gap stated);
+    /// 0 runs to the iteration limit.
+    #[arg(long, default_value_t = stackstl::cegis::DEFAULT_PATIENCE)]
+    pub(crate) patience: usize,
+    /// Wall-clock limit in seconds: the search stops then, with exit 0 if a plan was
+    /// certified by then, else `unknown`, exit 3 (the best plan reported uncertified).
+    #[arg(long)]
+    pub(crate) timeout: Option<f64>,
+    /// Write the certificate here.
+    #[arg(short = 'o', long = "output")]
+    pub(crate) output: Option<PathBuf>,
+    /// Also draw the certificate (as `stackstl plot` does) into this SVG file.
+    #[arg(long)]
+    pub(crate) svg: Option<PathBuf>,
+    /// Print the certificate (JSON) instead of the summary.
+    #[arg(long)]
+    pub(crate) json: bool,
+    /// No per-iteration progress on stderr.
+    #[arg(long, short = 'q')]
+    pub(crate) quiet: bool,
+    /// The quantifier procedure of `--engine qe`.
+    #[arg(long, value_enum, default_value = "qsat")]
+    pub(crate) qe_strategy: QeStrategy,
+    /// `--engine qe`: bisect the margin until the bracket is this narrow.
+    #[arg(long, default_value = "1/1000")]
+    pub(crate) precision: String,
+    /// Rebuild the synthesis solver every iteration instead of keeping it (for
+    /// measurement: docs/BENCHMARKS.md "Incremental solving or a rebuild per iteration?").
+    #[arg(long)]
+    pub(crate) no_incremental: bool,
+    /// Skip the robust step (a restriction's plan, tried once, or again within growing
+    /// budgets; docs/GUIDE.md "How CEGIS converges"), for measurement.
+    #[arg(long)]
+    pub(crate) no_robust_step: bool,
+    /// Start the robust step with its full optimization instead of its local search
+    /// (docs/GUIDE.md "How CEGIS converges"), for measurement.
+    #[arg(long)]
+    pub(crate) no_local_search: bool,
+    /// Add counterexamples as fixed follower sequences only, not as sequences that
+    /// move with the plan (docs/GUIDE.md "How CEGIS converges"), for measurement.
+    #[arg(long)]
+    pub(crate) no_tracking: bool,
+    /// `--engine milp`: one global big-M (default: per row, the smallest value the
+    /// variables' bounds allow).
+    #[arg(long)]
+    pub(crate) big_m: Option<String>,
+    /// `--engine milp`: the strictness gap ε of the atoms' binaries.
+    #[arg(long, default_value = "1e-6")]
+    pub(crate) epsilon: String,
+    /// `--engine milp`: HiGHS' primal and MIP feasibility tolerance.
+    #[arg(long, default_value_t = 1e-9)]
+    pub(crate) feasibility_tol: f64,
+    /// `--engine milp`: HiGHS' relative MIP gap.
+    #[arg(long, default_value_t = 1e-9)]
+    pub(crate) mip_gap: f64,
+    /// `--engine milp`: write every MILP solved as an MPS file into this folder.
+    #[arg(long)]
+    pub(crate) emit_mps: Option<PathBuf>,
+    /// `--engine milp`: when the exact checker refutes a plan the MILP accepted, add
+    /// its counterexample to the candidates and go on (default: stop and report).
+    #[arg(long)]
+    pub(crate) repair: bool,
+}
+
+/// The arguments of `stackstl check`.
+#[derive(Args)]
+pub(crate) struct CheckArgs {
+    /// The problem file (TOML).
+    pub(crate) problem: PathBuf,
+    /// The plan: JSON {"leader": [[...], ...]}.
+    pub(crate) plan: PathBuf,
+    /// Judge against rational (default) or adversarial followers.
+    #[arg(long, value_enum, default_value = "rational")]
+    pub(crate) follower: Follower,
+    /// Write the certificate here.
+    #[arg(short = 'o', long = "output")]
+    pub(crate) output: Option<PathBuf>,
+    /// Wall-clock limit in seconds (the verdict is then `unknown`, exit 3).
+    #[arg(long)]
+    pub(crate) timeout: Option<f64>,
+    /// Write every solver query as an SMT-LIB2 file into this folder.
+    #[arg(long)]
+    pub(crate) emit_smt2: Option<PathBuf>,
+    /// How states reach the solver: variables tied by the dynamics (default, measured
+    /// faster here) or affine functions of the inputs (docs/BENCHMARKS.md "Affine substitution or state variables?").
+    #[arg(long, value_enum, default_value = "state-vars")]
+    pub(crate) encoding: Encoding,
+    /// Print the certificate (JSON) instead of the summary.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// The arguments of `stackstl verify`.
+#[derive(Args)]
+pub(crate) struct VerifyArgs {
+    /// The certificate (JSON).
+    pub(crate) cert: PathBuf,
+    /// The problem file (default: the path recorded in the certificate).
+    #[arg(long)]
+    pub(crate) problem: Option<PathBuf>,
+    /// Also run cvc5 on every UNSAT claim (SMT-LIB2 files in --smt2-dir).
+    #[arg(long)]
+    pub(crate) second_opinion: bool,
+    /// Where to write the SMT-LIB2 files of the UNSAT claims.
+    #[arg(long)]
+    pub(crate) smt2_dir: Option<PathBuf>,
+    /// Write the certificate with the second opinions recorded (`confirmed_by`).
+    #[arg(short = 'o', long = "output")]
+    pub(crate) output: Option<PathBuf>,
+    /// Per-query time limit in seconds.
+    #[arg(long)]
+    pub(crate) timeout: Option<f64>,
+    /// Print JSON.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// The arguments of `stackstl plot`.
+#[derive(Args)]
+pub(crate) struct PlotArgs {
+    /// The certificate (JSON).
+    pub(crate) cert: PathBuf,
+    /// The SVG file to write.
+    #[arg(short = 'o', long = "output")]
+    pub(crate) output: PathBuf,
+    /// The problem file (default: the path recorded in the certificate).
+    #[arg(long)]
+    pub(crate) problem: Option<PathBuf>,
+    /// The two coordinates to draw, e.g. `x,y` (state names, or `t` for time).
+    /// Default: the first two position-like state names, else the first two states.
+    #[arg(long)]
+    pub(crate) axes: Option<String>,
+    /// Draw each spec's robustness over time instead of the trajectories.
+    #[arg(long)]
+    pub(crate) timeline: bool,
+}
+
+/// The arguments of `stackstl bench`.
+#[derive(Args)]
+pub(crate) struct BenchArgs {
+    /// Problem files or folders (every `*.toml` inside).
+    #[arg(required = true)]
+    pub(crate) problems: Vec<PathBuf>,
+    /// Engines, comma-separated: cegis, milp, qe.
+    #[arg(long, default_value = "cegis,milp", value_delimiter = ',')]
+    pub(crate) engines: Vec<String>,
+    /// Runs per problem and engine.
+    #[arg(long, default_value_t = 5)]
+    pub(crate) runs: usize,
+    /// `--solution` values, comma-separated: a row for each.
+    #[arg(long, default_value = "auto", value_delimiter = ',')]
+    pub(crate) solution: Vec<String>,
+    /// `--timeout` of every run, seconds (a run that hits it reports `unknown`, or
+    /// its best certified plan, like `synth --timeout`).
+    #[arg(long, default_value_t = 30.0)]
+    pub(crate) timeout: f64,
+    /// `--max-iters` of every run (at least 1).
+    #[arg(long, value_parser = at_least_one)]
+    pub(crate) max_iters: Option<usize>,
+    /// `--patience` of every run (default: synth's).
+    #[arg(long)]
+    pub(crate) patience: Option<usize>,
+    /// Horizon sweep, e.g. `10,25,50,100`: each problem re-run with that horizon.
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) horizon: Vec<usize>,
+    /// Print the rows as JSON.
+    #[arg(long, conflicts_with = "markdown")]
+    pub(crate) json: bool,
+    /// Print a Markdown table (default).
+    #[arg(long)]
+    pub(crate) markdown: bool,
+}
+
+/// The arguments of `stackstl robustness`.
+#[derive(Args)]
+pub(crate) struct RobustnessArgs {
+    /// The problem file (TOML).
+    pub(crate) problem: PathBuf,
+    /// The trace: CSV with a header of state names, or JSON {"states": [[...], ...]}.
+    #[arg(long)]
+    pub(crate) trace: PathBuf,
+    /// A formula over the problem's state variables and regions.
+    #[arg(long, conflicts_with = "spec")]
+    pub(crate) formula: Option<String>,
+    /// Which of the problem's specs to evaluate (default: leader).
+    #[arg(long, value_enum)]
+    pub(crate) spec: Option<Which>,
+    /// The time to evaluate at.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) at: usize,
+    /// Print JSON.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// The arguments of `stackstl simulate`.
+#[derive(Args)]
+pub(crate) struct SimulateArgs {
+    /// The problem file (TOML).
+    pub(crate) problem: PathBuf,
+    /// The plan: JSON {"leader": [[...], ...]} (optionally with "follower").
+    pub(crate) plan: PathBuf,
+    /// A follower sequence file {"follower": [[...], ...]} (default: the plan's, else the fallback).
+    #[arg(long)]
+    pub(crate) follower: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// A count of at least 1 (`--max-iters 0` would stop before the first iteration).
+pub(crate) fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("must be at least 1 (0 iterations would do nothing)".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("`{s}` is not a whole number: {e}")),
+    }
+}

@@ -1,0 +1,420 @@
+//! One function per command: each takes its parsed arguments, calls the library and
+//! prints; the exit code is its result.
+
+use stackstl::certificate;
+use stackstl::game::{CheckOptions, Checker, FollowerModel, Verdict};
+use stackstl::io;
+use stackstl::report::{self, Target};
+use stackstl::synth;
+use stackstl::verify::{self, VerifyOptions};
+use std::path::PathBuf;
+
+use crate::args::*;
+use crate::output::*;
+use crate::{load_certificate, load_problem};
+
+/// `--timeout SECS`: positive and finite.
+pub(crate) fn timeout(t: Option<f64>) -> Result<Option<std::time::Duration>, BadInput> {
+    match t {
+        None => Ok(None),
+        Some(s) if s.is_finite() && s > 0.0 && s < 1e9 => {
+            Ok(Some(std::time::Duration::from_secs_f64(s)))
+        }
+        Some(s) => Err(BadInput(format!(
+            "error: --timeout must be a positive number of seconds, found {s}"
+        ))),
+    }
+}
+
+/// A positive rational option (`--precision`).
+pub(crate) fn positive_rational(
+    flag: &str,
+    text: &str,
+) -> Result<stackstl::rational::Rat, BadInput> {
+    stackstl::rational::parse_rational(text)
+        .ok()
+        .filter(|r| r > &stackstl::rational::int(0))
+        .ok_or_else(|| {
+            BadInput(format!(
+                "error: {flag} must be a positive number, found `{text}`"
+            ))
+        })
+}
+
+pub(crate) fn milp_options(
+    big_m: Option<String>,
+    epsilon: &str,
+    feasibility_tol: f64,
+    mip_gap: f64,
+    emit_mps: Option<PathBuf>,
+) -> Result<stackstl::milp::MilpOptions, BadInput> {
+    let num = |flag: &str, v: &str| {
+        stackstl::rational::parse_rational(v)
+            .map_err(|e| BadInput(format!("error: {flag} `{v}`: {e}")))
+    };
+    let positive = |flag: &str, x: f64| {
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(BadInput(format!(
+                "error: {flag} must be a positive number (got {x})"
+            )))
+        }
+    };
+    Ok(stackstl::milp::MilpOptions {
+        big_m: big_m.map(|m| num("--big-m", &m)).transpose()?,
+        epsilon: num("--epsilon", epsilon)?,
+        feasibility_tolerance: positive("--feasibility-tol", feasibility_tol)?,
+        mip_rel_gap: positive("--mip-gap", mip_gap)?,
+        emit_mps,
+    })
+}
+
+/// The problem of a certificate: `--problem`, else the recorded path, else that path
+/// relative to the certificate's folder.
+pub(crate) fn problem_of(
+    cert: &std::path::Path,
+    given: Option<PathBuf>,
+    recorded: &str,
+) -> PathBuf {
+    match given {
+        Some(p) => p,
+        None => {
+            let recorded = PathBuf::from(recorded);
+            let beside = cert.parent().map(|d| d.join(&recorded));
+            match beside {
+                Some(b) if !recorded.exists() && b.exists() => b,
+                _ => recorded,
+            }
+        }
+    }
+}
+
+pub(crate) fn exit_code(v: Verdict) -> u8 {
+    match v {
+        Verdict::Cooperative | Verdict::Antagonistic | Verdict::Adversarial => 0,
+        Verdict::Refuted => 1,
+        Verdict::Unknown => 3,
+    }
+}
+
+/// `stackstl synth`.
+pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
+    let SynthArgs {
+        problem,
+        solution,
+        engine,
+        follower,
+        seed,
+        samples,
+        max_iters,
+        patience,
+        timeout: t,
+        output,
+        svg,
+        json,
+        quiet,
+        qe_strategy,
+        precision,
+        no_incremental,
+        no_robust_step,
+        no_local_search,
+        no_tracking,
+        big_m,
+        epsilon,
+        feasibility_tol,
+        mip_gap,
+        emit_mps,
+        repair,
+    } = args;
+    check_outputs(&[("-o", output.as_deref()), ("--svg", svg.as_deref())])?;
+    let engine = match engine {
+        Engine::Cegis => synth::Engine::Cegis,
+        Engine::Milp => {
+            check_output_dir("--emit-mps", emit_mps.as_deref())?;
+            let opts = milp_options(big_m, &epsilon, feasibility_tol, mip_gap, emit_mps)?;
+            synth::Engine::Milp(opts)
+        }
+        Engine::Qe => synth::Engine::Qe {
+            strategy: match qe_strategy {
+                QeStrategy::Qsat => stackstl::qe::Strategy::Qsat,
+                QeStrategy::Qe => stackstl::qe::Strategy::QeSmt,
+                QeStrategy::Mbqi => stackstl::qe::Strategy::Mbqi,
+            },
+            precision: positive_rational("--precision", &precision)?,
+        },
+    };
+    let p = load_problem(&problem)?;
+    let opts = synth::SynthOptions {
+        solution: match (follower, solution) {
+            (Follower::Adversarial, _) => synth::Solution::Adversarial,
+            (Follower::Rational, Solution::Auto) => synth::Solution::Auto,
+            (Follower::Rational, Solution::Cooperative) => synth::Solution::Cooperative,
+            (Follower::Rational, Solution::Antagonistic) => synth::Solution::Antagonistic,
+        },
+        engine,
+        timeout: timeout(t)?,
+        loop_options: synth::LoopOptions {
+            seed,
+            samples,
+            max_iters,
+            patience,
+            incremental: !no_incremental,
+            robust_step: !no_robust_step,
+            local_search: !no_local_search,
+            tracking: !no_tracking,
+            repair,
+        },
+    };
+    let progress = |kind, it: &_| {
+        if !quiet {
+            note(&report::progress_line(kind, it));
+        }
+    };
+    let run = synth::run(&p, &opts, progress).map_err(|e| BadInput(format!("error: {e}")))?;
+    let mut cert = certificate::from_run(&p, &run);
+    cert.milp = certificate::milp_record(&cert, &run);
+    for d in cert.milp.iter().flat_map(|m| &m.disagreements) {
+        note(&format!(
+            "SOUNDNESS: MILP and exact check disagree ({}, iteration {}): {}",
+            d.kind, d.iteration, d.what
+        ));
+    }
+    let summary = report::synth_summary(&p, &cert, &run);
+    emit_synthesis(&cert, output, svg.map(|s| (s, &p)), json, &summary)
+}
+
+/// `stackstl check`.
+pub(crate) fn check(args: CheckArgs) -> Result<u8, BadInput> {
+    let CheckArgs {
+        problem,
+        plan,
+        follower,
+        output,
+        timeout: t,
+        emit_smt2,
+        encoding,
+        json,
+    } = args;
+    check_outputs(&[("-o", output.as_deref())])?;
+    check_output_dir("--emit-smt2", emit_smt2.as_deref())?;
+    let p = load_problem(&problem)?;
+    let plan_path = plan;
+    let plan = io::load_plan(&plan_path)?;
+    let model = match follower {
+        Follower::Rational => FollowerModel::Rational,
+        Follower::Adversarial => FollowerModel::Adversarial,
+    };
+    let opts = CheckOptions {
+        follower: model,
+        timeout: timeout(t)?,
+        emit_smt2,
+        states: match encoding {
+            Encoding::Affine => stackstl::encode::StateEncoding::Affine,
+            Encoding::StateVars => stackstl::encode::StateEncoding::Variables,
+        },
+    };
+    let r = Checker::new(&p)
+        .check(&plan.leader, &opts)
+        .map_err(|e| match e {
+            stackstl::game::CheckError::Shape(s) => located(&plan_path, s),
+            other => BadInput(format!("error: {other}")),
+        })?;
+    let cert = certificate::from_check(&p, &r, model, "check", 0);
+    emit(&cert, output, None, json, &report::check_summary(&p, &cert))?;
+    Ok(exit_code(r.verdict))
+}
+
+/// `stackstl verify`.
+pub(crate) fn verify(args: VerifyArgs) -> Result<u8, BadInput> {
+    let VerifyArgs {
+        cert,
+        problem,
+        second_opinion,
+        smt2_dir,
+        output,
+        timeout: t,
+        json,
+    } = args;
+    check_outputs(&[("-o", output.as_deref())])?;
+    check_output_dir("--smt2-dir", smt2_dir.as_deref())?;
+    let mut c = load_certificate(&cert)?;
+    let path = problem_of(&cert, problem, &c.problem.path);
+    let p = load_problem(&path)?;
+    let opts = VerifyOptions {
+        second_opinion,
+        smt2_dir,
+        timeout: timeout(t)?,
+    };
+    let v = verify::verify(&p, &c, &opts);
+    let report = if json {
+        format!(
+            "{}\n",
+            serde_json::to_string_pretty(&report::verification_json(&v))?
+        )
+    } else {
+        report::verification_summary(&v)
+    };
+    if let Some(out) = output {
+        for (claim, check) in c.claims.iter_mut().zip(&v.claims) {
+            claim.confirmed_by.clone_from(&check.confirmed_by);
+        }
+        let text = c.to_json();
+        if let Err(m) = write_output(
+            &out,
+            text.as_bytes(),
+            "the certificate is printed on stdout instead (the report on stderr)",
+        ) {
+            note(&report);
+            return Err(instead(&text, m));
+        }
+    }
+    say(&report)?;
+    Ok(if !v.accepted() {
+        1
+    } else if v.verdict == "unknown" {
+        3
+    } else {
+        0
+    })
+}
+
+/// `stackstl bench`.
+pub(crate) fn bench(args: BenchArgs) -> Result<u8, BadInput> {
+    let BenchArgs {
+        problems,
+        engines,
+        runs,
+        solution,
+        timeout,
+        max_iters,
+        patience,
+        horizon,
+        json,
+        markdown: _,
+    } = args;
+    for e in &engines {
+        if !matches!(e.as_str(), "cegis" | "milp" | "qe") {
+            return Err(BadInput(format!(
+                "error: unknown engine `{e}` (expected cegis, milp or qe)"
+            )));
+        }
+    }
+    for s in &solution {
+        if !matches!(s.as_str(), "auto" | "cooperative" | "antagonistic") {
+            return Err(BadInput(format!(
+                "error: --solution `{s}` (expected auto, cooperative or antagonistic)"
+            )));
+        }
+    }
+    let opts = stackstl::bench::BenchOptions {
+        problems,
+        engines,
+        runs,
+        solutions: solution,
+        timeout: Some(timeout),
+        max_iters,
+        patience,
+        horizons: horizon,
+        exe: std::env::current_exe().map_err(|e| format!("error: {e}"))?,
+    };
+    let rows = stackstl::bench::run(&opts, |r| {
+        note(&format!(
+            "{} / {} / {}: {} in {:.2} s (median of {})",
+            r.problem, r.solution, r.engine, r.verdict, r.median_s, r.runs
+        ))
+    })
+    .map_err(BadInput)?;
+    if json {
+        print_json(&rows)?;
+    } else {
+        say(&stackstl::bench::markdown(&rows))?;
+    }
+    Ok(0)
+}
+
+/// `stackstl plot`.
+pub(crate) fn plot(args: PlotArgs) -> Result<u8, BadInput> {
+    let PlotArgs {
+        cert,
+        output,
+        problem,
+        axes,
+        timeline,
+    } = args;
+    check_outputs(&[("-o", Some(&output))])?;
+    let c = load_certificate(&cert)?;
+    let path = problem_of(&cert, problem, &c.problem.path);
+    let p = load_problem(&path)?;
+    if p.source.sha256 != c.problem.sha256 {
+        note(&format!(
+            "warning: {} is not the file the certificate was made for (SHA-256 differs)",
+            path.display()
+        ));
+    }
+    let svg = render_plot(&p, &c, axes.as_deref(), timeline)
+        .map_err(|BadInput(m)| BadInput(format!("{m}\n  --> {}", cert.display())))?;
+    if let Err(m) = write_output(
+        &output,
+        svg.as_bytes(),
+        "the picture is printed on stdout instead",
+    ) {
+        return Err(instead(&svg, m));
+    }
+    Ok(0)
+}
+
+/// `stackstl robustness`.
+pub(crate) fn robustness(args: RobustnessArgs) -> Result<u8, BadInput> {
+    let RobustnessArgs {
+        problem,
+        trace,
+        formula,
+        spec,
+        at,
+        json,
+    } = args;
+    let p = load_problem(&problem)?;
+    let trace_path = trace;
+    let trace = io::load_trace(&trace_path, &p)?;
+    let target = match (formula, spec) {
+        (Some(text), _) => {
+            let core = p.formula(&text)?;
+            Target::Formula(text, core)
+        }
+        (None, Some(Which::Follower)) => Target::Follower,
+        (None, _) => Target::Leader,
+    };
+    let r = report::robustness(&p, &trace, &target, at).map_err(|e| located(&trace_path, e))?;
+    if json {
+        print_json(&r)?;
+    } else {
+        say(&r.human())?;
+    }
+    Ok(if r.satisfied { 0 } else { 1 })
+}
+
+/// `stackstl simulate`.
+pub(crate) fn simulate(args: SimulateArgs) -> Result<u8, BadInput> {
+    let SimulateArgs {
+        problem,
+        plan,
+        follower,
+        json,
+    } = args;
+    let p = load_problem(&problem)?;
+    let plan_path = plan;
+    let plan = io::load_plan(&plan_path)?;
+    let (uf, source) = match (follower, plan.follower) {
+        (Some(f), _) => (io::load_follower(&f)?, "file"),
+        (None, Some(f)) => (f, "plan"),
+        (None, None) => (p.fallback.clone(), "fallback"),
+    };
+    let r = report::simulate(&p, &plan.leader, &uf, source).map_err(|e| located(&plan_path, e))?;
+    if json {
+        print_json(&r)?;
+    } else {
+        say(&r.human())?;
+    }
+    Ok(if r.admissible { 0 } else { 1 })
+}
