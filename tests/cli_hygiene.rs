@@ -425,7 +425,7 @@ fn check_takes_a_ten_thousand_conjunct_spec() {
 #[test]
 fn synth_takes_a_ten_thousand_disjunct_spec() {
     // (synth on the 10,000-conjunct spec also runs, but for ~85 s: the robustness cap of
-    // a conjunction in problem.rs looks at every pair of its atoms)
+    // a conjunction in problem/cap.rs looks at every pair of its atoms)
     let dir = tmp();
     let p = with_leader_spec(dir.path(), &format!("G[0,2] ({})", chain(" | ", 10_000)));
     let o = run(&["synth", &p, "-q", "--solution", "cooperative"]);

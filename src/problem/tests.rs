@@ -1,0 +1,41 @@
+//! Unit tests of the problem model (the robustness cap), and case 1, the problem other
+//! modules' unit tests load.
+
+use std::path::Path;
+
+use super::*;
+use crate::rational::rat;
+use crate::stl::nnf;
+
+/// The paper's case 1 (`problems/paper/double_integrator.toml`), for unit tests.
+pub(crate) fn case1() -> Problem {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/paper/double_integrator.toml"
+    );
+    Problem::load(Path::new(path)).expect("case 1 loads")
+}
+
+#[test]
+fn robustness_cap_reads_intervals_as_half_widths() {
+    let p = case1();
+    // A1..A3 are 2 wide on both axes: ρ ≤ 1 (the atoms' own largest value on the
+    // state box [0, 10] would allow 10)
+    assert_eq!(p.robustness_cap(p.leader.nnf.core()), Some(rat(1, 1)));
+    // B1's y range [6.5, 8] is the narrowest interval: 3/4
+    assert_eq!(p.robustness_cap(p.follower.nnf.core()), Some(rat(3, 4)));
+    // an atom alone, a disjunction (its widest branch), and an unbounded-above `True`
+    let f = |s: &str| nnf(&p.formula(s).expect("parses"));
+    assert_eq!(p.robustness_cap(f("x >= 4").core()), Some(rat(6, 1)));
+    assert_eq!(
+        p.robustness_cap(f("x in [1, 2] | G[0,3] y in [0, 4]").core()),
+        Some(rat(2, 1))
+    );
+    assert_eq!(
+        p.robustness_cap(f("x >= 4 & y <= 1").core()),
+        Some(rat(1, 1))
+    );
+    assert_eq!(p.robustness_cap(f("true").core()), None);
+    // the floor at 0: no trajectory in the box gets above −1, the cap says 0
+    assert_eq!(p.robustness_cap(f("x >= 11").core()), Some(rat(0, 1)));
+}
