@@ -1,0 +1,179 @@
+//! The STL text syntax (docs/DESIGN.md §4): a tokenizer and a recursive-descent parser with
+//! one point of backtracking (a `(` may open a formula or an arithmetic term).
+//!
+//! Precedence, tightest first: unary (`!`, `F`, `G`) > `&` > `|` > `U`/`R` > `->` > `<->`.
+//! `&`, `|`, `<->` associate to the left; `U`, `R`, `->` to the right.
+//! Aliases: `always`/`alw_`/`[]_` for `G`, `eventually`/`ev_`/`<>_` for `F`, `until`,
+//! `release`, `and`/`&&`, `or`/`||`, `not`/`~`, `implies`/`=>`, `iff`; intervals may be
+//! written `[a,b]` or `[a:b]`.
+
+use thiserror::Error;
+
+use super::ast::Formula;
+use crate::diag::Span;
+use crate::rational::Rat;
+
+mod atoms;
+mod formula;
+mod lexer;
+
+use lexer::{describe, tokenize, Tok};
+
+/// What went wrong while parsing a formula.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum ParseErrorKind {
+    /// A character that starts no token.
+    #[error("unexpected character `{0}`")]
+    BadChar(char),
+    /// A token other than the ones the grammar allows here.
+    #[error("expected {expected}, found {found}")]
+    Unexpected {
+        /// What the grammar allows here.
+        expected: String,
+        /// What the text has.
+        found: String,
+    },
+    /// Text after a complete formula.
+    #[error("unexpected {0} after the end of the formula")]
+    Trailing(String),
+    /// A number token that is not a number.
+    #[error("{0}")]
+    Number(String),
+    /// A temporal operator's bounds are not naturals with `a ≤ b`.
+    #[error("invalid time interval: {0}")]
+    Interval(String),
+    /// A product of two variables, division by a variable, and the like.
+    #[error("not linear: {0}")]
+    Nonlinear(String),
+    /// Nesting deeper than the parser's limit.
+    #[error("formula nested too deeply (more than {0} levels)")]
+    TooDeep(usize),
+}
+
+/// A parse error with the span (into the formula text) it is about.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("{kind}")]
+pub struct ParseError {
+    /// What went wrong.
+    pub kind: ParseErrorKind,
+    /// Where, in the formula text.
+    pub span: Span,
+}
+
+/// Nesting limit (parentheses and operators); keeps the recursion bounded.
+const MAX_DEPTH: usize = 256;
+
+/// Parses a formula. Region names and variables are not checked here (see
+/// [`super::resolve`]): an identifier standing alone is a region, one inside a
+/// comparison is a variable.
+pub fn parse(text: &str) -> Result<Formula, ParseError> {
+    let toks = tokenize(text)?;
+    let mut p = Parser {
+        toks,
+        pos: 0,
+        depth: 0,
+        numbers: std::collections::HashMap::new(),
+    };
+    let f = p.formula()?;
+    match p.peek() {
+        Tok::Eof => Ok(f),
+        t => Err(ParseError {
+            kind: ParseErrorKind::Trailing(describe(t)),
+            span: p.span(),
+        }),
+    }
+}
+
+struct Parser {
+    toks: Vec<(Tok, Span)>,
+    pos: usize,
+    depth: usize,
+    /// Numbers already read, by token index: the one point of backtracking re-reads the
+    /// inside of a `(` as arithmetic (found by fuzzing: nested parentheses around large
+    /// literals took seconds).
+    numbers: std::collections::HashMap<usize, Rat>,
+}
+
+type PResult<T> = Result<T, ParseError>;
+
+impl Parser {
+    fn peek(&self) -> &Tok {
+        &self.toks[self.pos].0
+    }
+    fn peek_at(&self, k: usize) -> &Tok {
+        &self.toks[(self.pos + k).min(self.toks.len() - 1)].0
+    }
+    fn span(&self) -> Span {
+        self.toks[self.pos].1
+    }
+    fn prev_end(&self) -> usize {
+        if self.pos == 0 {
+            0
+        } else {
+            self.toks[self.pos - 1].1.end
+        }
+    }
+    fn bump(&mut self) -> (Tok, Span) {
+        let t = self.toks[self.pos].clone();
+        if self.pos + 1 < self.toks.len() {
+            self.pos += 1;
+        }
+        t
+    }
+    fn err<T>(&self, expected: &str) -> PResult<T> {
+        Err(ParseError {
+            kind: ParseErrorKind::Unexpected {
+                expected: expected.to_string(),
+                found: describe(self.peek()),
+            },
+            span: self.span(),
+        })
+    }
+    fn expect(&mut self, t: Tok, expected: &str) -> PResult<Span> {
+        if *self.peek() == t {
+            Ok(self.bump().1)
+        } else {
+            self.err(expected)
+        }
+    }
+    fn is_kw(&self, words: &[&str]) -> bool {
+        matches!(self.peek(), Tok::Ident(w) if words.contains(&w.as_str()))
+    }
+    fn enter(&mut self) -> PResult<()> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(ParseError {
+                kind: ParseErrorKind::TooDeep(MAX_DEPTH),
+                span: self.span(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Whether `name` cannot name a variable or region: a keyword, or an operator name
+/// (`F`, `G`, `U`, `R` and the aliases) that would make formulas ambiguous.
+pub fn is_reserved(name: &str) -> bool {
+    is_keyword(name) || matches!(name, "F" | "G" | "U" | "R" | "alw_" | "ev_" | "alw" | "ev")
+}
+
+fn is_keyword(w: &str) -> bool {
+    matches!(
+        w,
+        "true"
+            | "false"
+            | "and"
+            | "or"
+            | "not"
+            | "implies"
+            | "iff"
+            | "in"
+            | "until"
+            | "release"
+            | "always"
+            | "eventually"
+    )
+}
+
+#[cfg(test)]
+mod tests;
