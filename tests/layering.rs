@@ -1,7 +1,8 @@
 //! The layer order documented in `src/lib.rs` holds: no module imports (`crate::…` in
 //! code, not in comments or its unit tests) from a higher layer, nor from another module
-//! of its own layer. Submodules (`stl/parser.rs`, `verify/bounds.rs`, …) belong to their
-//! top module; `main.rs` is the binary and sits above every layer.
+//! of its own layer. Submodules (`stl/parser/mod.rs`, `verify/bounds.rs`, …) belong to
+//! their top module; a `tests.rs` file is a module's unit tests; `main.rs` is the binary
+//! and sits above every layer.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -75,7 +76,7 @@ fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
     }
 }
 
-/// The top module a file belongs to: `src/stl/parser.rs` → `stl`.
+/// The top module a file belongs to: `src/stl/parser/mod.rs` → `stl`.
 fn module_of(path: &Path) -> String {
     let rel = path.strip_prefix("src").unwrap();
     let first = rel
@@ -95,6 +96,11 @@ fn violations(layers: &BTreeMap<String, usize>) -> Vec<String> {
     for f in files {
         let module = module_of(&f);
         if module == "main" || module == "lib" {
+            continue;
+        }
+        // unit tests in a file of their own (`#[cfg(test)] mod tests;`), like an inline
+        // `#[cfg(test)]` module
+        if f.file_name().is_some_and(|n| n == "tests.rs") {
             continue;
         }
         let Some(&own) = layers.get(&module) else {

@@ -1,0 +1,279 @@
+//! Lagrangian bounds and emptiness (Farkas) certificates over one path's polytope, with
+//! the multipliers chosen so far.
+
+use std::collections::HashMap;
+
+use num_traits::{One, Zero};
+use z3::ast::Real;
+use z3::{Optimize, SatResult};
+
+use super::at_plan::{box_min, supported, Live};
+use super::Row;
+use crate::dynamics::{AffineMaps, Sequence};
+use crate::problem::Problem;
+use crate::rational::numeral;
+use crate::rational::Rat;
+use crate::stl::Affine;
+
+/// A bound linear in the leader's plan: `constant − Σ λ_i · μ_i(x̄[t_i])`, with `x̄` the
+/// play of `(uL, 0)`. As a Lagrangian bound it bounds the follower's part `cᵀuF` of
+/// one atom from below on one path; as an emptiness certificate, `> 0` proves that no
+/// best response follows the path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lagrange {
+    /// `min_{uF∈U_F} (c − Σλ_i f_i)ᵀuF`.
+    pub constant: Rat,
+    /// `(row, λ_i)`, `λ_i > 0`.
+    pub multipliers: Vec<(Row, Rat)>,
+}
+
+impl Lagrange {
+    /// Its value at a plan.
+    pub fn at(&self, maps: &AffineMaps, plan: &Sequence, m: usize) -> Rat {
+        let zeros = vec![vec![Rat::zero(); m]; plan.len()];
+        let mut v = self.constant.clone();
+        for (row, l) in &self.multipliers {
+            v -= l * row.mu.eval(&maps.state(row.t, plan, &zeros));
+        }
+        v
+    }
+}
+
+/// The multipliers chosen so far.
+#[derive(Debug, Clone, Default)]
+pub struct Tightening {
+    /// Per path, its emptiness certificates.
+    pub empty: Vec<Vec<Lagrange>>,
+    /// Per leader atom occurrence `(μ, t)`, per path, its Lagrangian bounds.
+    pub bounds: HashMap<(Affine, usize), Vec<Vec<Lagrange>>>,
+}
+
+impl Tightening {
+    /// No multipliers yet, for `paths` paths.
+    pub fn new(paths: usize) -> Tightening {
+        Tightening {
+            empty: vec![Vec::new(); paths],
+            bounds: HashMap::new(),
+        }
+    }
+    /// Adds a bound for `(μ, t)` on path `k` (once).
+    pub fn add_bound(&mut self, mu: &Affine, t: usize, k: usize, l: Lagrange) {
+        let n = self.empty.len();
+        let per = self
+            .bounds
+            .entry((mu.clone(), t))
+            .or_insert_with(|| vec![Vec::new(); n]);
+        if !per[k].contains(&l) {
+            per[k].push(l);
+        }
+    }
+    /// Adds an emptiness certificate for path `k` (once).
+    pub fn add_empty(&mut self, k: usize, l: Lagrange) {
+        if !self.empty[k].contains(&l) {
+            self.empty[k].push(l);
+        }
+    }
+}
+/// A Lagrangian bound on `cᵀuF` (the follower's part of an atom) over one path's
+/// polytope, with multipliers from the LP dual at the plan the `rows` were made live
+/// at ([`live`](super::live)). `None` when `U_F` is not a finite box ([`supported`]), no row is
+/// live, or the LP has no optimum (the path is empty at this plan: see [`emptiness`]).
+pub fn bound(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>]) -> Option<Lagrange> {
+    if !supported(&p.follower_set) || rows.is_empty() {
+        return None;
+    }
+    let lambdas = primal_duals(p, rows, c)?;
+    Some(exact_bound(p, rows, c, &lambdas))
+}
+
+/// A Farkas certificate that no follower input in `U_F` follows the path at `plan`
+/// (and, being linear in the plan, near it): `Some` only when its value at `plan` is
+/// positive. `rows`: the path's rows made live at `plan`.
+pub fn emptiness(
+    p: &Problem,
+    maps: &AffineMaps,
+    rows: &[Live<'_>],
+    plan: &Sequence,
+) -> Option<Lagrange> {
+    if !supported(&p.follower_set) {
+        return None;
+    }
+    let l = farkas(p, rows)?;
+    let m = p.follower_inputs.len();
+    (l.at(maps, plan, m) > Rat::zero()).then_some(l)
+}
+
+/// The row duals of `min cᵀuF s.t. uF ∈ U_F, f_iᵀuF ≥ −n_i` from HiGHS, rounded to
+/// rationals and clamped at 0. Floating point only *chooses* the multipliers: the
+/// bound built from them ([`exact_bound`]) is exact and valid for any `λ ≥ 0`. `None`
+/// when HiGHS does not find the optimum (e.g. the path is empty here). A fresh model
+/// per call: re-solving one model per path from its last basis was 5× faster at
+/// horizon 100, but its (degenerate) duals made the robust step at horizon 50 4× slower
+/// (DECISIONS).
+fn primal_duals(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>]) -> Option<Vec<Rat>> {
+    let set = &p.follower_set;
+    let m = p.follower_inputs.len();
+    let steps = c
+        .len()
+        .max(rows.iter().map(|(r, _, _)| r.t).max().unwrap_or(0));
+    let f = crate::rational::to_f64;
+    let mut pb = highs::RowProblem::default();
+    let mut cols = Vec::with_capacity(steps * m);
+    for s in 0..steps {
+        for j in 0..m {
+            let cost = c.get(s).map_or(0.0, |r| f(&r[j]));
+            let lo = set.lower[j].as_ref().map_or(f64::NEG_INFINITY, f);
+            let hi = set.upper[j].as_ref().map_or(f64::INFINITY, f);
+            cols.push(pb.add_column(cost, lo..=hi));
+        }
+    }
+    for (_, nominal, fi) in rows {
+        let coefs: Vec<(highs::Col, f64)> = fi
+            .iter()
+            .enumerate()
+            .flat_map(|(s, r)| r.iter().enumerate().map(move |(j, k)| (s, j, k)))
+            .filter(|(_, _, k)| !k.is_zero())
+            .map(|(s, j, k)| (cols[s * m + j], f(k)))
+            .collect();
+        pb.add_row(-f(nominal)..=f64::INFINITY, &coefs);
+    }
+    let mut model = highs::Model::try_new(pb).ok()?;
+    model.make_quiet();
+    model.try_set_option("threads", 1).ok()?;
+    let solved = model.try_solve().ok()?;
+    if solved.status() != highs::HighsModelStatus::Optimal {
+        return None;
+    }
+    let sol = solved.get_solution();
+    Some(
+        sol.dual_rows()
+            .iter()
+            .map(|&y| {
+                // 2⁻³⁰ grid: small numbers for Z3, and λ ≥ 0 by construction
+                let scaled = (y.max(0.0) * 1_073_741_824.0).round();
+                if scaled.is_finite() {
+                    Rat::new(
+                        num_bigint::BigInt::from(scaled as i64),
+                        num_bigint::BigInt::from(1_073_741_824i64),
+                    )
+                } else {
+                    Rat::zero()
+                }
+            })
+            .collect(),
+    )
+}
+
+/// The exact Lagrangian bound for given multipliers `λ ≥ 0`.
+fn exact_bound(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>], lambdas: &[Rat]) -> Lagrange {
+    let m = p.follower_inputs.len();
+    let steps = c
+        .len()
+        .max(rows.iter().map(|(r, _, _)| r.t).max().unwrap_or(0));
+    let mut combined: Vec<Vec<Rat>> = (0..steps)
+        .map(|s| c.get(s).cloned().unwrap_or_else(|| vec![Rat::zero(); m]))
+        .collect();
+    let mut multipliers = Vec::new();
+    for ((row, _, f), l) in rows.iter().zip(lambdas) {
+        if l <= &Rat::zero() {
+            continue;
+        }
+        for (s, r) in f.iter().enumerate() {
+            for (j, k) in r.iter().enumerate() {
+                combined[s][j] -= l * k;
+            }
+        }
+        multipliers.push(((*row).clone(), l.clone()));
+    }
+    Lagrange {
+        constant: box_min(&p.follower_set, &combined),
+        multipliers,
+    }
+}
+
+/// `max_{λ≥0, Σλ_i=1} min_{U_F}(−Σλ_i f_i)ᵀuF − Σλ_i n_i`, exactly by Z3 over the
+/// box's separable inner minimum (positive: no input in `U_F` meets every row); the
+/// constant is recomputed exactly from the multipliers read back.
+fn farkas(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
+    let c: &[Vec<Rat>] = &[];
+    let normalize = true;
+    if rows.is_empty() {
+        return None;
+    }
+    let set = &p.follower_set;
+    let m = p.follower_inputs.len();
+    let steps = c
+        .len()
+        .max(rows.iter().map(|(r, _, _)| r.t).max().unwrap_or(0));
+    let q = |r: &Rat| Real::from_big_rational(r);
+    let zero = q(&Rat::zero());
+    let lambdas: Vec<Real> = (0..rows.len())
+        .map(|i| Real::new_const(format!("lagrange_l{i}")))
+        .collect();
+    let opt = Optimize::new();
+    let mut objective: Vec<Real> = Vec::new();
+    for (i, (_, nominal, _)) in rows.iter().enumerate() {
+        opt.assert(lambdas[i].ge(&zero));
+        objective.push(Real::mul(&[q(&-nominal.clone()), lambdas[i].clone()]));
+    }
+    if normalize {
+        opt.assert(Real::add(&lambdas).eq(q(&Rat::one())));
+    }
+    for s in 0..steps {
+        for j in 0..m {
+            let mut parts = vec![q(&c.get(s).map_or_else(Rat::zero, |r| r[j].clone()))];
+            for (i, (_, _, f)) in rows.iter().enumerate() {
+                if let Some(k) = f.get(s).map(|r| &r[j]) {
+                    if !k.is_zero() {
+                        parts.push(Real::mul(&[q(&-k.clone()), lambdas[i].clone()]));
+                    }
+                }
+            }
+            if parts.len() == 1 && c.get(s).is_none_or(|r| r[j].is_zero()) {
+                continue;
+            }
+            let coef = Real::add(&parts);
+            let w = Real::new_const(format!("lagrange_w{s}_{j}"));
+            for end in [&set.lower[j], &set.upper[j]].into_iter().flatten() {
+                opt.assert(w.le(Real::mul(&[coef.clone(), q(end)])));
+            }
+            objective.push(w);
+        }
+    }
+    opt.maximize(&Real::add(&objective));
+    let mut prm = z3::Params::new();
+    prm.set_u32("timeout", 10_000);
+    opt.set_params(&prm);
+    if opt.check(&[]) != SatResult::Sat {
+        return None;
+    }
+    // a finite optimum only (unbounded: no input follows the rows here)
+    numeral(&opt.get_upper(0)?.to_string())?;
+    let model = opt.get_model()?;
+    let mut multipliers = Vec::new();
+    let mut combined: Vec<Vec<Rat>> = (0..steps)
+        .map(|s| c.get(s).cloned().unwrap_or_else(|| vec![Rat::zero(); m]))
+        .collect();
+    for (i, (row, _, f)) in rows.iter().enumerate() {
+        let l = numeral(&model.eval(&lambdas[i], true)?.to_string())?;
+        if l < Rat::zero() {
+            return None;
+        }
+        if l.is_zero() {
+            continue;
+        }
+        for (s, r) in f.iter().enumerate() {
+            for (j, k) in r.iter().enumerate() {
+                combined[s][j] -= &l * k;
+            }
+        }
+        multipliers.push(((*row).clone(), l));
+    }
+    if normalize && multipliers.is_empty() {
+        return None;
+    }
+    Some(Lagrange {
+        constant: box_min(set, &combined),
+        multipliers,
+    })
+}
