@@ -67,14 +67,16 @@
 // size does not matter and boxing them would only add noise.
 #![allow(clippy::result_large_err)]
 
+// The public API: the pipeline's stages, each module re-exporting what its users need
+// (the way `stl` does). The internals below are private: the time-limit arithmetic, the
+// Z3 encoding, the relaxation's facts and the Lagrangian bounds; what of them appears in a
+// public type is re-exported where it appears (`game::StateEncoding`, `cegis::Fact`).
 pub mod bench;
 pub mod cegis;
 pub mod certificate;
 pub mod cvc5;
-pub mod deadline;
 pub mod diag;
 pub mod dynamics;
-pub mod encode;
 pub mod game;
 pub mod interrupt;
 pub mod io;
@@ -83,13 +85,16 @@ pub mod plot;
 pub mod problem;
 pub mod qe;
 pub mod rational;
-pub mod relax;
 pub mod report;
-pub mod robust;
 pub mod stl;
 pub mod stop;
 pub mod synth;
 pub mod verify;
+
+mod deadline;
+mod encode;
+mod relax;
+mod robust;
 
 /// The README's code blocks, compiled and run as doctests (its "Library" example).
 #[cfg(doctest)]

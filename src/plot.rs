@@ -38,7 +38,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use thiserror::Error;
 
-use crate::certificate::{seq_in, Certificate};
+use crate::certificate::{seq_in, CertVerdict, Certificate};
 use crate::dynamics::{self, Sequence, Trajectory};
 use crate::problem::Problem;
 use crate::rational::Rat;
@@ -116,11 +116,11 @@ impl Role {
             Role::Counterexample => "counterexample",
         }
     }
-    fn label(self, verdict: &str) -> &'static str {
+    fn label(self, verdict: CertVerdict) -> &'static str {
         match self {
             Role::Witness => "plan + follower witness (successful response)",
             Role::Refuting => "plan + refuting follower response",
-            Role::Fallback if verdict == "antagonistic" => {
+            Role::Fallback if verdict == CertVerdict::Antagonistic => {
                 "the play: plan + follower fallback (the follower cannot succeed)"
             }
             Role::Fallback => "plan + follower fallback",
@@ -497,7 +497,7 @@ pub fn trajectories_svg(
             }
             let title = match &play.tag {
                 Some(t) => format!("counterexample {t}"),
-                None => play.role.label(&c.verdict).to_string(),
+                None => play.role.label(c.verdict).to_string(),
             };
             g.open(&root, &attrs, &title)?;
             let pts: Vec<(f64, f64)> = play
@@ -583,7 +583,7 @@ pub fn trajectories_svg(
             y: 24,
             width: (panel as usize).saturating_sub(24) / 7,
         };
-        lg.heading(&c.verdict.to_uppercase())?;
+        lg.heading(&c.verdict.as_str().to_uppercase())?;
         if let Some(wc) = &wc {
             lg.text(wc, 0)?;
         }
@@ -605,7 +605,7 @@ pub fn trajectories_svg(
             } else {
                 (width, opacity)
             };
-            lg.line(&mut g, colour, width, dash, opacity, role.label(&c.verdict))?;
+            lg.line(&mut g, colour, width, dash, opacity, role.label(c.verdict))?;
         }
         if multi {
             lg.heading("Agents")?;

@@ -254,7 +254,7 @@ pub struct VerificationOut {
     /// Whether the certificate is accepted.
     pub accepted: bool,
     /// Its verdict.
-    pub verdict: String,
+    pub verdict: crate::certificate::CertVerdict,
     /// Per claim: id, agrees, note, confirmations.
     pub claims: Vec<VerifiedClaim>,
     /// Problems with the certificate as a whole.
@@ -280,7 +280,7 @@ pub struct VerifiedClaim {
 pub fn verification_json(v: &crate::verify::Verification) -> VerificationOut {
     VerificationOut {
         accepted: v.accepted(),
-        verdict: v.verdict.clone(),
+        verdict: v.verdict,
         claims: v
             .claims
             .iter()

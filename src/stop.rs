@@ -1,6 +1,41 @@
-//! Why a synthesis run of one kind stopped, whichever engine ran it (the CEGIS loop over
-//! Z3 or HiGHS, or the exists-forall engine): one set of words for the certificate, the
+//! The words every engine shares: its name ([`EngineName`]) and why a synthesis run of
+//! one kind stopped ([`Stop`]), whichever engine ran it (the CEGIS loop over Z3 or
+//! HiGHS, or the exists-forall engine): one set of words for the certificate, the
 //! summary and the exit code.
+
+use serde::{Deserialize, Serialize};
+
+/// Which engine produced a certificate (its `engine` field).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EngineName {
+    /// The CEGIS loop over Z3's relaxation.
+    Cegis,
+    /// The CEGIS loop over the big-M MILP (HiGHS).
+    Milp,
+    /// The exists-forall engine.
+    Qe,
+    /// No synthesis: `stackstl check` judged a given plan.
+    Check,
+}
+
+impl EngineName {
+    /// The certificate's spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EngineName::Cegis => "cegis",
+            EngineName::Milp => "milp",
+            EngineName::Qe => "qe",
+            EngineName::Check => "check",
+        }
+    }
+}
+
+impl std::fmt::Display for EngineName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
 
 /// Why a run stopped.
 #[derive(Debug, Clone, PartialEq, Eq)]

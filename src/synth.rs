@@ -25,7 +25,7 @@ use crate::milp::{MilpError, MilpOptions, Solve};
 use crate::problem::Problem;
 use crate::qe::{Qe, QeOutcome, Strategy};
 use crate::rational::Rat;
-pub use crate::stop::Stop;
+pub use crate::stop::{EngineName, Stop};
 
 /// Which plans are asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -179,10 +179,10 @@ impl KindRun {
     }
 
     /// The engine's name in the certificate (`cegis`, `milp`, `qe`).
-    pub fn engine(&self) -> &'static str {
+    pub fn engine(&self) -> EngineName {
         match &self.0 {
             EngineRun::Loop(o, _) => o.engine,
-            EngineRun::Qe(_) => "qe",
+            EngineRun::Qe(_) => EngineName::Qe,
         }
     }
 

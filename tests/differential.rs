@@ -604,7 +604,7 @@ fn auto_claims(text: &str, iters: [usize; 2], stats: &mut ClaimStats) -> Result<
     // (iii) a certified plan is no cheaper than qe proves possible for its kind
     if let Some(c) = &cost {
         stats.certified += 1;
-        let k = kind_named(&cert.verdict)
+        let k = kind_named(cert.verdict.as_str())
             .ok_or_else(|| format!("a certified auto plan of verdict {}", cert.verdict))?;
         let o = &qe[kinds.iter().position(|x| *x == k).unwrap()];
         if o.stop == Stop::NoPlan {

@@ -569,7 +569,7 @@ fn neutral(p: &Problem, base: &Value, m: &Certificate, mv: &Value) -> bool {
         }
     }
     // A refutation keeps its verdict when the claim that carries it is left.
-    if m.verdict == "refuted" && base["verdict"] == "refuted" {
+    if m.verdict.as_str() == "refuted" && base["verdict"] == "refuted" {
         let kept: Vec<&str> = m
             .claims
             .iter()
@@ -589,7 +589,7 @@ fn neutral(p: &Problem, base: &Value, m: &Certificate, mv: &Value) -> bool {
         }
     }
     // A refutation of a nudged plan that still holds: replay every claim on the new plan.
-    if m.verdict == "refuted" && base["verdict"] == "refuted" {
+    if m.verdict.as_str() == "refuted" && base["verdict"] == "refuted" {
         let mut rest = mv.clone();
         rest["leader_plan"] = base["leader_plan"].clone();
         if rest == *base && mv["leader_plan"] != base["leader_plan"] {
@@ -627,11 +627,14 @@ fn neutral(p: &Problem, base: &Value, m: &Certificate, mv: &Value) -> bool {
         }
     }
     // A no-plan answer about both kinds is also one about each, or about both unnamed.
-    if m.verdict == "no-plan" && (base["solution"] == "auto" || m.follower_model == "adversarial") {
+    if m.verdict.as_str() == "no-plan"
+        && (base["solution"] == "auto"
+            || m.follower_model == stackstl::game::FollowerModel::Adversarial)
+    {
         let mut rest = mv.clone();
         rest["solution"] = base["solution"].clone();
         if rest == *base
-            && (m.follower_model == "adversarial"
+            && (m.follower_model == stackstl::game::FollowerModel::Adversarial
                 || matches!(
                     m.solution.as_deref(),
                     Some("cooperative") | Some("antagonistic") | None
@@ -697,8 +700,9 @@ fn annotation_only(base: &Value, mv: &Value) -> bool {
 /// Whether the qe engine (complete on these sizes) proves "no plan" of every kind the
 /// certificate is about — the oracle for a no-plan certificate of an edited problem.
 fn no_plan_holds(p: &Problem, cert: &Certificate) -> bool {
-    let kinds: &[Kind] = match (cert.follower_model.as_str(), cert.solution.as_deref()) {
-        ("adversarial", _) => &[Kind::Adversarial],
+    use stackstl::game::FollowerModel;
+    let kinds: &[Kind] = match (cert.follower_model, cert.solution.as_deref()) {
+        (FollowerModel::Adversarial, _) => &[Kind::Adversarial],
         (_, Some("cooperative")) => &[Kind::Cooperative],
         (_, Some("antagonistic")) => &[Kind::Antagonistic],
         _ => &[Kind::Cooperative, Kind::Antagonistic],
@@ -763,7 +767,7 @@ fn forged_certificates_are_rejected() {
                 .as_deref()
                 .and_then(stackstl::certificate::seq_in)
             {
-                let model = if cert.follower_model == "adversarial" {
+                let model = if cert.follower_model == stackstl::game::FollowerModel::Adversarial {
                     FollowerModel::Adversarial
                 } else {
                     FollowerModel::Rational
@@ -785,19 +789,19 @@ fn forged_certificates_are_rejected() {
                         .worst_case
                         .as_ref()
                         .map(|w| w.leader_robustness.clone());
-                if r.verdict.as_str() == cert.verdict && same_worst {
+                if r.verdict.as_str() == cert.verdict.as_str() && same_worst {
                     neutral_count += 1;
                     continue;
                 }
             }
-            if cert.verdict == "no-plan" && no_plan_holds(p, &cert) {
+            if cert.verdict.as_str() == "no-plan" && no_plan_holds(p, &cert) {
                 neutral_count += 1;
                 continue;
             }
             accepted.push(format!("{} — {}", bases[m.base].name, m.label));
             continue;
         }
-        if v.verdict == "unknown" {
+        if v.verdict.as_str() == "unknown" {
             // accepted as `unknown` (exit 3): it certifies nothing
             unknown_ok += 1;
             continue;

@@ -103,7 +103,7 @@ fn fuzz_findings_stay_fixed() {
             run(text);
             let took = start.elapsed();
             assert!(
-                took < Duration::from_secs(3),
+                took < Duration::from_secs(10),
                 "{}: {took:?}",
                 path.display()
             );
@@ -124,8 +124,10 @@ fn nested_parentheses_around_large_literals_are_fast() {
     let text = format!("{}x + {lits} >= 0 +", "(".repeat(250));
     let start = Instant::now();
     assert!(stl::parse(&text).is_err());
+    // the hang this guards against took minutes; 10 s leaves room for a busy machine
+    // (3 s failed at 3.02 s while two builds and a benchmark shared the two cores)
     assert!(
-        start.elapsed() < Duration::from_secs(3),
+        start.elapsed() < Duration::from_secs(10),
         "{:?}",
         start.elapsed()
     );

@@ -172,7 +172,7 @@ fn outcome(kind: Kind, stop: Stop, best: Option<&CheckResult>, bound: Option<&st
         history: Vec::new(),
         counterexamples: Vec::new(),
         disagreements: Vec::new(),
-        engine: "cegis",
+        engine: stackstl::cegis::EngineName::Cegis,
         candidates: Vec::new(),
         facts: Vec::new(),
         elapsed: Duration::ZERO,
@@ -247,7 +247,7 @@ fn from_run_claims_over_both_kinds() {
             SynthRun::from_outcomes(Solution::Auto, outcomes.to_vec(), vec![], Duration::ZERO);
         let cert = certificate::from_run(&p, &run);
         let row = format!("row {} ({})", i + 1, describe(&outcomes));
-        if cert.verdict != verdict || cert.certified != Some(true) {
+        if cert.verdict.as_str() != verdict || cert.certified != Some(true) {
             wrong.push(format!(
                 "{row}: returns {}, expected {verdict}",
                 cert.verdict
@@ -313,7 +313,7 @@ fn auto_finds_the_antagonistic_plan_and_returns_the_cheaper() {
         .expect("a certified plan");
     let cost = q(&cert.worst_case.as_ref().expect("a worst case").cost);
     assert_eq!(cost, cheapest.0, "not the cheaper plan: {why}");
-    assert_eq!(cert.verdict, cheapest.1.as_str(), "{why}");
+    assert_eq!(cert.verdict.as_str(), cheapest.1.as_str(), "{why}");
     assert!(cost <= hidden_cost(), "{why}");
     assert_accepted(&p, &cert);
 }

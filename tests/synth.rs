@@ -218,10 +218,11 @@ fn auto_splits_the_time_limit_between_the_kinds() {
     let o = run(&[
         "synth",
         "problems/paper/double_integrator.toml",
-        // 6 s each: the cooperative kind's first certified plan takes about 2.4 s alone,
-        // and up to 5 s when the machine is busy (a 6 s limit, 3 s each, failed then)
+        // 10 s each: the cooperative kind's first certified plan takes about 2.4 s alone
+        // and the antagonistic run about 1.5 s; with 6 s each, both ran out when a load
+        // of 5 shared the two cores
         "--timeout",
-        "12",
+        "20",
         "-q",
         "-o",
         &cert,

@@ -44,9 +44,9 @@ fuzz_target!(|data: &[u8]| {
             v.verdict
         );
         // a no-plan answer is true only of the antagonistic and adversarial kinds
-        if v.verdict == "no-plan" {
+        if v.verdict.as_str() == "no-plan" {
             assert!(
-                cert.follower_model == "adversarial"
+                cert.follower_model == stackstl::game::FollowerModel::Adversarial
                     || cert.solution.as_deref() == Some("antagonistic"),
                 "verify accepted a false no-plan certificate"
             );

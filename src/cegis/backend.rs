@@ -69,7 +69,7 @@ pub(crate) struct Mode {
 /// rebuild, the robust step's plans, the end-game's KKT candidate, a looser tolerance.
 pub(crate) trait Backend: Sized {
     /// The certificate's engine name.
-    fn engine(&self) -> &'static str;
+    fn engine(&self) -> EngineName;
     /// Adds a fact of the loop's one list ([`Outcome::facts`]; after a rebuild, the
     /// same list replayed by this same code): `false` where the backend does not take
     /// its kind (the fact is then not part of the relaxation, nor of its proof).
@@ -122,8 +122,8 @@ pub(crate) trait Backend: Sized {
 }
 
 impl Backend for Synth<'_> {
-    fn engine(&self) -> &'static str {
-        "cegis"
+    fn engine(&self) -> EngineName {
+        EngineName::Cegis
     }
     fn add_fact(&mut self, f: &Fact) -> bool {
         match f {

@@ -39,9 +39,10 @@ pub use crate::game::Kind;
 use crate::game::{CheckOptions, CheckResult, Checker, FollowerModel, Verdict};
 use crate::problem::{Norm, Problem};
 use crate::rational::Rat;
-use crate::relax::{self, Fact};
+use crate::relax;
+pub use crate::relax::Fact;
 use crate::robust;
-pub use crate::stop::Stop;
+pub use crate::stop::{EngineName, Stop};
 
 /// What a counterexample broke.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -112,7 +113,7 @@ pub struct Outcome {
     /// Disagreements between the engine and the exact checker, by iteration.
     pub disagreements: Vec<(usize, String)>,
     /// Which backend ran the synthesis step (`cegis`: Z3, `milp`: HiGHS).
-    pub engine: &'static str,
+    pub engine: EngineName,
     /// The candidate set at the end (initial samples + counterexamples).
     pub candidates: Vec<Sequence>,
     /// Every fact the relaxation holds, in the order added: the proof of `proven_bound`

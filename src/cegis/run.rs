@@ -153,7 +153,7 @@ impl<'p, B: Backend> Run<'p, B> {
     /// Before an iteration: the deadline, the interrupt, the patience, and (with
     /// `--no-incremental`) the rebuild.
     fn begin(&mut self, cegis: &Cegis<'p>, index: usize) -> Flow<()> {
-        if self.deadline.is_some_and(|d| Instant::now() >= d) {
+        if Deadline(self.deadline).passed() {
             return Err(Stop::Timeout);
         }
         if crate::interrupt::requested() {

@@ -5,13 +5,89 @@
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::Sequence;
-use crate::game::{CheckResult, FollowerModel};
+use crate::game::{CheckResult, FollowerModel, Kind, Verdict};
 use crate::problem::Problem;
 use crate::rational::{format_rational, parse_rational, Rat};
+pub use crate::stop::EngineName;
 pub use crate::synth::{combined_claims, KindBound};
 
 mod synthesis;
 pub use synthesis::{from_run, milp_record};
+
+/// A certificate's verdict: the exact checker's ([`Verdict`]), or `no-plan` (proven).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CertVerdict {
+    /// A cooperative plan (certified).
+    Cooperative,
+    /// An antagonistic plan (certified).
+    Antagonistic,
+    /// A plan against every admissible follower input (certified).
+    Adversarial,
+    /// The plan fails.
+    Refuted,
+    /// No plan of the asked kinds exists (proven).
+    NoPlan,
+    /// No answer (a solver gave up, the time ran out).
+    Unknown,
+}
+
+impl CertVerdict {
+    /// The certificate's spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            CertVerdict::Cooperative => "cooperative",
+            CertVerdict::Antagonistic => "antagonistic",
+            CertVerdict::Adversarial => "adversarial",
+            CertVerdict::Refuted => "refuted",
+            CertVerdict::NoPlan => "no-plan",
+            CertVerdict::Unknown => "unknown",
+        }
+    }
+
+    /// The kind of a certified plan's verdict.
+    pub fn kind(self) -> Option<Kind> {
+        match self {
+            CertVerdict::Cooperative => Some(Kind::Cooperative),
+            CertVerdict::Antagonistic => Some(Kind::Antagonistic),
+            CertVerdict::Adversarial => Some(Kind::Adversarial),
+            _ => None,
+        }
+    }
+
+    /// Whether the verdict certifies a plan (cooperative, antagonistic, adversarial).
+    pub fn certifies(self) -> bool {
+        self.kind().is_some()
+    }
+}
+
+impl From<Verdict> for CertVerdict {
+    fn from(v: Verdict) -> CertVerdict {
+        match v {
+            Verdict::Cooperative => CertVerdict::Cooperative,
+            Verdict::Antagonistic => CertVerdict::Antagonistic,
+            Verdict::Adversarial => CertVerdict::Adversarial,
+            Verdict::Refuted => CertVerdict::Refuted,
+            Verdict::Unknown => CertVerdict::Unknown,
+        }
+    }
+}
+
+impl From<Kind> for CertVerdict {
+    fn from(k: Kind) -> CertVerdict {
+        match k {
+            Kind::Cooperative => CertVerdict::Cooperative,
+            Kind::Antagonistic => CertVerdict::Antagonistic,
+            Kind::Adversarial => CertVerdict::Adversarial,
+        }
+    }
+}
+
+impl std::fmt::Display for CertVerdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
 
 /// The format tag every certificate carries.
 pub const FORMAT: &str = "stackstl-certificate/1";
@@ -23,15 +99,15 @@ pub struct Certificate {
     /// Always [`FORMAT`].
     pub format: String,
     /// `cooperative | antagonistic | adversarial | refuted | no-plan | unknown`.
-    pub verdict: String,
+    pub verdict: CertVerdict,
     /// One sentence: why.
     pub reason: String,
     /// Which problem.
     pub problem: ProblemRef,
     /// `cegis | qe | milp | check`.
-    pub engine: String,
+    pub engine: EngineName,
     /// `rational` (Stackelberg best responses) or `adversarial`.
-    pub follower_model: String,
+    pub follower_model: FollowerModel,
     /// `uL[0..N]`.
     pub leader_plan: Option<Vec<Vec<String>>>,
     /// A successful follower response (cooperative verdicts), else null.
@@ -334,7 +410,7 @@ pub struct Alternatives {
 #[serde(deny_unknown_fields)]
 pub struct Alternative {
     /// `cooperative | antagonistic | no-plan | unknown`.
-    pub verdict: String,
+    pub verdict: CertVerdict,
     /// Its certified worst case (cost, robustness), if any.
     pub worst_case: Option<WorstCaseOut>,
     /// Whether proven optimal within its kind.
@@ -474,24 +550,20 @@ pub fn from_check(
     p: &Problem,
     r: &CheckResult,
     follower: FollowerModel,
-    engine: &str,
+    engine: EngineName,
     iterations: usize,
 ) -> Certificate {
     Certificate {
         format: FORMAT.to_string(),
-        verdict: r.verdict.as_str().to_string(),
+        verdict: r.verdict.into(),
         reason: r.reason.clone(),
         problem: ProblemRef {
             name: p.name.clone(),
             path: p.source.path.clone(),
             sha256: p.source.sha256.clone(),
         },
-        engine: engine.to_string(),
-        follower_model: match follower {
-            FollowerModel::Rational => "rational",
-            FollowerModel::Adversarial => "adversarial",
-        }
-        .to_string(),
+        engine,
+        follower_model: follower,
         leader_plan: Some(seq_out(&r.leader)),
         follower_witness: r.witness.as_ref().map(seq_out),
         fallback: seq_out(&p.fallback),
@@ -546,8 +618,8 @@ pub(crate) fn worst_out(w: &crate::game::WorstCase) -> WorstCaseOut {
 
 impl Certificate {
     /// The kind of the returned plan, when one is certified.
-    pub fn solution_kind(&self) -> Option<String> {
-        (self.certified == Some(true)).then(|| self.verdict.clone())
+    pub fn solution_kind(&self) -> Option<Kind> {
+        self.verdict.kind().filter(|_| self.certified == Some(true))
     }
 
     /// Pretty JSON with a trailing newline.

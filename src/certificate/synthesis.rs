@@ -18,7 +18,7 @@ pub fn from_run(p: &Problem, run: &SynthRun) -> Certificate {
     } else {
         FollowerModel::Rational
     };
-    let engine = all.first().map_or("cegis", KindRun::engine);
+    let engine = all.first().map_or(EngineName::Cegis, KindRun::engine);
     // a loop counts its iterations; the exists-forall engine its queries
     let steps: usize = all.iter().map(steps).sum();
     let mut cert = match run.chosen() {
@@ -76,7 +76,7 @@ fn uncertified(
     p: &Problem,
     run: &SynthRun,
     follower: FollowerModel,
-    engine: &str,
+    engine: EngineName,
     steps: usize,
 ) -> Certificate {
     let all = &run.kinds;
@@ -106,7 +106,7 @@ fn uncertified(
         .find_map(|k| k.loop_outcome().and_then(|o| o.last_plan.clone()));
     c.leader_plan = None;
     if run.no_plan() {
-        c.verdict = "no-plan".into();
+        c.verdict = CertVerdict::NoPlan;
         let why = match all.first().map(|k| &k.0) {
             Some(EngineRun::Qe(_)) => "the exists-forall formula is unsatisfiable",
             _ => "each synthesis relaxation is infeasible",
@@ -114,7 +114,7 @@ fn uncertified(
         c.reason = format!("no {} plan exists: {why}", kinds.join(" or "));
         c.claims = all.iter().map(no_plan_claim).collect();
     } else {
-        c.verdict = "unknown".into();
+        c.verdict = CertVerdict::Unknown;
         let stops: Vec<String> = all
             .iter()
             .map(|k| format!("{}: {}", k.kind().as_str(), k.stop().text()))
@@ -252,9 +252,9 @@ fn loop_record(cert: &mut Certificate, run: &SynthRun) {
 fn alternative(o: &Outcome) -> Alternative {
     Alternative {
         verdict: match (&o.best, &o.stop) {
-            (Some(_), _) => o.kind.as_str().to_string(),
-            (None, Stop::NoPlan) => "no-plan".into(),
-            (None, _) => "unknown".into(),
+            (Some(_), _) => o.kind.into(),
+            (None, Stop::NoPlan) => CertVerdict::NoPlan,
+            (None, _) => CertVerdict::Unknown,
         },
         worst_case: o
             .best
@@ -304,7 +304,7 @@ pub fn milp_record(cert: &Certificate, run: &SynthRun) -> Option<MilpOut> {
     let chosen = cert.solution_kind();
     let claimed = runs
         .iter()
-        .find(|(o, _)| Some(o.kind.as_str()) == chosen.as_deref())
+        .find(|(o, _)| Some(o.kind) == chosen)
         .and_then(|(o, solves)| {
             // the synthesis step of the iteration whose plan is returned
             let index = o.best_iteration?;
@@ -330,7 +330,7 @@ pub fn milp_record(cert: &Certificate, run: &SynthRun) -> Option<MilpOut> {
         claimed_cost: claimed.map(|c| format!("{c}")),
         exact_verdict: match cert.certified {
             Some(true) => format!("certified {}", cert.verdict),
-            _ => cert.verdict.clone(),
+            _ => cert.verdict.to_string(),
         },
         disagreements: runs
             .iter()

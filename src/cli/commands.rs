@@ -210,8 +210,8 @@ pub(crate) fn check(args: CheckArgs) -> Result<u8, BadInput> {
         timeout: timeout(t)?,
         emit_smt2,
         states: match encoding {
-            Encoding::Affine => stackstl::encode::StateEncoding::Affine,
-            Encoding::StateVars => stackstl::encode::StateEncoding::Variables,
+            Encoding::Affine => stackstl::game::StateEncoding::Affine,
+            Encoding::StateVars => stackstl::game::StateEncoding::Variables,
         },
     };
     let r = Checker::new(&p)
@@ -220,7 +220,7 @@ pub(crate) fn check(args: CheckArgs) -> Result<u8, BadInput> {
             stackstl::game::CheckError::Shape(s) => located(&plan_path, s),
             other => BadInput(format!("error: {other}")),
         })?;
-    let cert = certificate::from_check(&p, &r, model, "check", 0);
+    let cert = certificate::from_check(&p, &r, model, certificate::EngineName::Check, 0);
     emit(&cert, output, None, json, &report::check_summary(&p, &cert))?;
     Ok(exit_code(r.verdict))
 }
@@ -272,7 +272,7 @@ pub(crate) fn verify(args: VerifyArgs) -> Result<u8, BadInput> {
     say(&report)?;
     Ok(if !v.accepted() {
         1
-    } else if v.verdict == "unknown" {
+    } else if v.verdict == certificate::CertVerdict::Unknown {
         3
     } else {
         0

@@ -130,9 +130,9 @@ pub(crate) fn emit_synthesis(
     summary: &str,
 ) -> Result<u8, BadInput> {
     emit(cert, output, svg, json, summary)?;
-    Ok(match cert.verdict.as_str() {
-        "no-plan" => 1,
-        "unknown" => 3,
+    Ok(match cert.verdict {
+        certificate::CertVerdict::NoPlan => 1,
+        certificate::CertVerdict::Unknown => 3,
         _ => 0,
     })
 }

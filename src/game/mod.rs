@@ -18,6 +18,7 @@ use std::time::Duration;
 use num_traits::{Signed, Zero};
 
 use crate::dynamics::{self, Sequence};
+pub use crate::encode::StateEncoding;
 use crate::problem::{Norm, Problem};
 use crate::rational::Rat;
 
@@ -29,8 +30,10 @@ mod worst_case;
 pub use checker::Checker;
 pub use claims::{Claim, ClaimKind, Method};
 
-/// Which followers the leader's plan is judged against.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Which followers the leader's plan is judged against (a certificate's
+/// `follower_model`: `rational` or `adversarial`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum FollowerModel {
     /// Rational followers: best responses (docs/DESIGN.md §1).
     Rational,

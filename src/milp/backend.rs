@@ -14,6 +14,7 @@ use crate::game::Kind;
 use crate::problem::{Norm, Problem};
 use crate::rational::{format_rational, Rat};
 use crate::relax::Fact;
+use crate::stop::EngineName;
 
 /// The record of one MILP solved in the loop (for the certificate).
 #[derive(Debug, Clone)]
@@ -122,8 +123,8 @@ impl<'p> MilpSynth<'p> {
 }
 
 impl Backend for MilpSynth<'_> {
-    fn engine(&self) -> &'static str {
-        "milp"
+    fn engine(&self) -> EngineName {
+        EngineName::Milp
     }
 
     fn add_fact(&mut self, f: &Fact) -> bool {

@@ -70,6 +70,7 @@ pub type Influence = std::sync::Arc<Vec<Vec<Rat>>>;
 
 /// The follower's influence and nominal value of each row at `plan`, for the rows the
 /// follower can push below zero from `U_F` (the others never bind).
+#[cfg(test)]
 pub fn live<'r>(p: &Problem, maps: &AffineMaps, rows: &'r [Row], plan: &Sequence) -> Vec<Live<'r>> {
     AtPlan::new(p, maps, plan).live(p, rows)
 }

@@ -36,10 +36,12 @@ mod occurrences;
 mod paths;
 mod tracking;
 
-pub use at_plan::{box_min, box_range, influence, live, supported, AtPlan, Influence, Live};
+pub use at_plan::{box_range, influence, supported, AtPlan};
+#[cfg(test)]
+pub use at_plan::{live, Live};
 pub use lagrange::{bound, emptiness, Lagrange, Tightening};
 pub use occurrences::{occurrences, skeleton};
-pub use paths::{Paths, MAX_PATHS};
+pub use paths::Paths;
 pub use tracking::{tracking, Tracking};
 
 /// One linear condition on a play: `μ(x[t]) ≥ 0` (strict rows are relaxed to `≥`,

@@ -17,7 +17,9 @@ pub const MAX_PATHS: usize = 64;
 pub struct Paths {
     /// Rows per path (deduplicated), admissibility rows last.
     pub paths: Vec<Vec<Row>>,
-    /// Whether `paths` is the DNF (false: the skeleton stands for every path).
+    /// Whether `paths` is the DNF (false: the skeleton stands for every path); the
+    /// loop treats both alike, the unit tests read it.
+    #[cfg_attr(not(test), allow(dead_code))]
     pub exact: bool,
 }
 

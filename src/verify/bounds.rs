@@ -589,7 +589,7 @@ fn effort_terms(
 
 /// The kinds a certificate's `cost_bound` and `optimal` are about.
 fn asked_kinds(cert: &Certificate) -> Vec<&'static str> {
-    if cert.follower_model == "adversarial" {
+    if cert.follower_model == crate::game::FollowerModel::Adversarial {
         return vec!["adversarial"];
     }
     match cert.solution.as_deref() {

@@ -11,6 +11,7 @@ use super::play::{encode_play, leader_terms};
 use super::{and, ClaimCheck, Enc, Verifier, VerifyOptions};
 use crate::certificate::Certificate;
 use crate::dynamics::{self, Sequence};
+use crate::game::FollowerModel;
 use crate::problem::Problem;
 use crate::rational::Rat;
 
@@ -238,8 +239,8 @@ pub(super) fn verify_no_plan(
         .filter(|c| c.holds)
         .map(|c| c.claim.trim_end_matches("-quantified"))
         .collect();
-    let need: &[&str] = match (cert.follower_model.as_str(), cert.solution.as_deref()) {
-        ("adversarial", _) => &["no-adversarial-plan"],
+    let need: &[&str] = match (cert.follower_model, cert.solution.as_deref()) {
+        (FollowerModel::Adversarial, _) => &["no-adversarial-plan"],
         (_, Some("cooperative")) => &["no-cooperative-plan"],
         (_, Some("antagonistic")) => &["no-antagonistic-plan"],
         _ => &["no-cooperative-plan", "no-antagonistic-plan"],

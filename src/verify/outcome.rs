@@ -25,7 +25,7 @@ pub struct Verification {
     /// Problems with the certificate as a whole (verdict not supported, values inconsistent).
     pub problems: Vec<String>,
     /// The certificate's verdict.
-    pub verdict: String,
+    pub verdict: crate::certificate::CertVerdict,
     /// Engine annotations present in the certificate that `verify` does not re-derive
     /// (`margin_bracket`, `history`, …): reported, not accepted. (`optimal` and
     /// `cost_bound` are re-derived from `proofs`, and rejected when not backed.)

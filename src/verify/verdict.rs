@@ -6,8 +6,9 @@ use num_traits::Signed;
 use super::claim::check_claim;
 use super::no_plan::verify_no_plan;
 use super::{smt2_dir, ClaimCheck, Verification, Verifier, VerifyOptions};
-use crate::certificate::{rat_in, seq_in, Certificate, FORMAT};
+use crate::certificate::{rat_in, seq_in, CertVerdict, Certificate, FORMAT};
 use crate::dynamics::{self, Sequence};
+use crate::game::FollowerModel;
 use crate::game::{cost, effort};
 use crate::problem::Problem;
 use crate::rational::{format_rational, Rat};
@@ -54,17 +55,17 @@ pub(super) fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOption
     structure(p, cert, &candidates, &mut problems);
     let dir = smt2_dir(opts);
     let Some(plan) = plan else {
-        match cert.verdict.as_str() {
-            "no-plan" => {
+        match cert.verdict {
+            CertVerdict::NoPlan => {
                 verify_no_plan(p, cert, opts, dir, &candidates, &mut claims, &mut problems)
             }
-            "unknown" => {}
+            CertVerdict::Unknown => {}
             other => problems.push(format!("a `{other}` certificate needs a leader plan")),
         }
         return Verification {
             claims,
             problems,
-            verdict: cert.verdict.clone(),
+            verdict: cert.verdict,
             unchecked: Vec::new(),
         };
     };
@@ -103,74 +104,65 @@ pub(super) fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOption
             confirmed_by: confirmed,
         });
     }
-    let supported = supports_verdict(cert, &witness, &cx, &mut problems);
+    let supported = supports_verdict(cert, &witness, &cx);
     if !supported {
         problems.push(format!(
             "the claims do not support the verdict `{}`",
             cert.verdict
         ));
     }
-    if matches!(
-        cert.verdict.as_str(),
-        "cooperative" | "antagonistic" | "adversarial"
-    ) {
+    if cert.verdict.certifies() {
         check_worst_case(p, cert, &plan, &mut problems);
-    } else if cert.verdict == "refuted" && cert.worst_case.is_some() {
+    } else if cert.verdict == CertVerdict::Refuted && cert.worst_case.is_some() {
         problems.push("a refuted plan has no worst case".into());
     }
     Verification {
         claims,
         problems,
-        verdict: cert.verdict.clone(),
+        verdict: cert.verdict,
         unchecked: Vec::new(),
     }
 }
 
 /// Whether the claims that hold (and fail) support the certificate's verdict, with the
-/// witness or counterexample it needs; an unknown verdict is a problem of its own.
-fn supports_verdict(
-    cert: &Certificate,
-    witness: &Option<Sequence>,
-    cx: &Option<Sequence>,
-    problems: &mut Vec<String>,
-) -> bool {
+/// witness or counterexample it needs.
+fn supports_verdict(cert: &Certificate, witness: &Option<Sequence>, cx: &Option<Sequence>) -> bool {
     let has = |id: &str| cert.claims.iter().any(|c| c.claim == id && c.holds);
     let fails = |id: &str| cert.claims.iter().any(|c| c.claim == id && !c.holds);
-    match cert.verdict.as_str() {
-        "cooperative" => {
-            cert.follower_model == "rational"
+    let rational = cert.follower_model == FollowerModel::Rational;
+    match cert.verdict {
+        CertVerdict::Cooperative => {
+            rational
                 && has("plan-in-bounds")
                 && has("fallback-admissible")
                 && has("witness-successful")
                 && witness.is_some()
                 && has("no-successful-response-breaks-leader")
         }
-        "antagonistic" => {
-            cert.follower_model == "rational"
+        CertVerdict::Antagonistic => {
+            rational
                 && has("plan-in-bounds")
                 && has("fallback-admissible")
                 && has("no-successful-response")
                 && has("fallback-satisfies-leader")
         }
-        "adversarial" => {
-            cert.follower_model == "adversarial"
+        CertVerdict::Adversarial => {
+            !rational
                 && has("plan-in-bounds")
                 && has("fallback-admissible")
                 && has("no-admissible-response-breaks-leader")
         }
-        "refuted" => {
-            let rational = cert.follower_model == "rational";
+        CertVerdict::Refuted => {
             fails("plan-in-bounds")
                 || fails("fallback-admissible")
                 || (rational && has("counterexample-breaks-leader") && cx.is_some())
                 || (!rational && has("counterexample-admissible-breaks-leader") && cx.is_some())
                 || (rational && has("no-successful-response") && has("fallback-breaks-leader"))
         }
-        "unknown" => true,
-        other => {
-            problems.push(format!("unknown verdict `{other}`"));
-            true
-        }
+        CertVerdict::Unknown => true,
+        // "no plan exists" beside a leader plan: never supported (a no-plan certificate
+        // carries no plan, and is judged by verify_no_plan)
+        CertVerdict::NoPlan => false,
     }
 }
 
@@ -179,15 +171,11 @@ fn supports_verdict(
 /// refuted ones; every recorded counterexample a follower sequence in `U_F`; an
 /// antagonistic worst case is the fallback play's, attained.
 fn structure(p: &Problem, cert: &Certificate, candidates: &[Sequence], problems: &mut Vec<String>) {
-    if !matches!(cert.follower_model.as_str(), "rational" | "adversarial") {
-        problems.push(format!("unknown follower model `{}`", cert.follower_model));
-    }
-    if !matches!(cert.verdict.as_str(), "cooperative" | "refuted" | "unknown")
-        && cert.follower_witness.is_some()
-    {
+    use CertVerdict::{Cooperative, Refuted, Unknown};
+    if !matches!(cert.verdict, Cooperative | Refuted | Unknown) && cert.follower_witness.is_some() {
         problems.push("only cooperative (or refuted) certificates carry a follower witness".into());
     }
-    if !matches!(cert.verdict.as_str(), "refuted" | "unknown") && cert.counterexample.is_some() {
+    if !matches!(cert.verdict, Refuted | Unknown) && cert.counterexample.is_some() {
         problems.push("only refuted certificates carry a counterexample".into());
     }
     for s in candidates {
@@ -202,7 +190,7 @@ fn structure(p: &Problem, cert: &Certificate, candidates: &[Sequence], problems:
             break;
         }
     }
-    if cert.verdict == "antagonistic" {
+    if cert.verdict == CertVerdict::Antagonistic {
         if let Some(w) = &cert.worst_case {
             let fallback = w.response.as_deref().and_then(seq_in);
             if !w.attained || fallback.as_ref() != Some(&p.fallback) || w.upper.is_some() {
@@ -266,9 +254,9 @@ fn check_worst_case(p: &Problem, cert: &Certificate, plan: &Sequence, problems: 
                     && cl.value.as_deref().and_then(rat_in) == Some(upper.clone())
             })
     };
-    let backed = match cert.verdict.as_str() {
-        "antagonistic" => value_claim(&["fallback-satisfies-leader"]),
-        "cooperative" => {
+    let backed = match cert.verdict {
+        CertVerdict::Antagonistic => value_claim(&["fallback-satisfies-leader"]),
+        CertVerdict::Cooperative => {
             value_claim(&["successful-robustness-at-least"])
                 && if w.attained {
                     value_claim(&["worst-response-robustness"])
