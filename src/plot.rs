@@ -26,6 +26,7 @@
 //! a verdict.
 
 mod geometry;
+mod plays;
 mod svg;
 mod timeline;
 
@@ -38,11 +39,11 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use thiserror::Error;
 
-use crate::certificate::{seq_in, Certificate};
-use crate::dynamics::{self, Sequence, Trajectory};
+use crate::certificate::Certificate;
 use crate::problem::Problem;
 use crate::rational::Rat;
 use geometry::{Axis, Plane};
+use plays::{plays, Play, Role};
 use svg::{
     agent_colours, bold, draw_err, esc, finish, font, headline, line_style, owner_colour, shorten,
     Groups, Legend, BOTH, FOLLOWER, GREY, LEADER,
@@ -93,112 +94,8 @@ pub fn parse_axes(text: &str) -> Result<[String; 2], PlotError> {
     }
 }
 
-// ---------------------------------------------------------------------------------
-// Plays
-
-/// Which play of the certificate a trajectory is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Role {
-    Witness,
-    Refuting,
-    Fallback,
-    Worst,
-    Counterexample,
-}
-
-impl Role {
-    fn class(self) -> &'static str {
-        match self {
-            Role::Witness => "witness",
-            Role::Refuting => "refuting",
-            Role::Fallback => "fallback",
-            Role::Worst => "worst-case",
-            Role::Counterexample => "counterexample",
-        }
-    }
-    fn label(self, verdict: &str) -> &'static str {
-        match self {
-            Role::Witness => "plan + follower witness (successful response)",
-            Role::Refuting => "plan + refuting follower response",
-            Role::Fallback if verdict == "antagonistic" => {
-                "the play: plan + follower fallback (the follower cannot succeed)"
-            }
-            Role::Fallback => "plan + follower fallback",
-            Role::Worst => "plan + worst-case best response",
-            Role::Counterexample => "counterexamples (by iteration) vs the final plan",
-        }
-    }
-}
-
-struct Play {
-    role: Role,
-    /// The iteration tag of a counterexample (`3`, or `c3` / `a3` under `auto`).
-    tag: Option<String>,
-    follower: Sequence,
-    exact: Trajectory,
-    traj: Vec<Vec<f64>>,
-}
-
 pub(crate) fn f(r: &Rat) -> f64 {
     r.to_f64().unwrap_or(f64::NAN)
-}
-
-fn seq(s: &[Vec<String>], what: &str) -> Result<Sequence, PlotError> {
-    seq_in(s).ok_or_else(|| PlotError::Certificate(format!("the {what} has a malformed number")))
-}
-
-/// The plan and every play of the certificate, most important first (the main play is
-/// the refuting response, else the witness, else the fallback play).
-fn plays(p: &Problem, c: &Certificate) -> Result<Vec<Play>, PlotError> {
-    let Some(plan) = &c.leader_plan else {
-        return Ok(Vec::new());
-    };
-    let plan = seq(plan, "leader plan")?;
-    let mut out: Vec<Play> = Vec::new();
-    let mut add = |role: Role, tag: Option<String>, follower: Sequence| -> Result<(), PlotError> {
-        if role != Role::Counterexample && out.iter().any(|q| q.follower == follower) {
-            return Ok(());
-        }
-        let exact = dynamics::simulate(p, &plan, &follower)
-            .map_err(|e| PlotError::Certificate(e.to_string()))?;
-        let traj = exact.iter().map(|x| x.iter().map(f).collect()).collect();
-        out.push(Play {
-            role,
-            tag,
-            follower,
-            exact,
-            traj,
-        });
-        Ok(())
-    };
-    // A refuted certificate's witness, if any, is its refuting response: drawn as that.
-    if let Some(w) = &c.counterexample {
-        add(Role::Refuting, None, seq(w, "counterexample")?)?;
-    }
-    if let Some(w) = &c.follower_witness {
-        add(Role::Witness, None, seq(w, "follower witness")?)?;
-    }
-    add(Role::Fallback, None, seq(&c.fallback, "fallback")?)?;
-    if let Some(w) = c.worst_case.as_ref().and_then(|w| w.response.as_ref()) {
-        add(Role::Worst, None, seq(w, "worst-case response")?)?;
-    }
-    let kinds: std::collections::BTreeSet<&str> = c
-        .counterexamples
-        .iter()
-        .filter_map(|x| x.broke.split_once(':').map(|(k, _)| k))
-        .collect();
-    for x in &c.counterexamples {
-        let tag = match x.broke.split_once(':') {
-            Some((k, _)) if kinds.len() > 1 => format!("{}{}", &k[..1], x.iteration),
-            _ => x.iteration.to_string(),
-        };
-        add(
-            Role::Counterexample,
-            Some(tag),
-            seq(&x.follower, "counterexample")?,
-        )?;
-    }
-    Ok(out)
 }
 
 // ---------------------------------------------------------------------------------

@@ -7,7 +7,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::geometry::{self, Controller, Plane};
-use super::{PlotError, Role};
+use super::plays::Role;
+use super::PlotError;
 use crate::certificate::Certificate;
 use crate::problem::Problem;
 use crate::rational::{approx_decimal, parse_rational, Rat};
