@@ -200,6 +200,20 @@ pub(super) fn shorten(s: &str, n: usize) -> String {
     }
 }
 
+/// A tick label: integers only on a time axis, else plotters' usual short form.
+pub(super) fn tick(v: f64, time: bool) -> String {
+    if !time {
+        let s = format!("{v:.3}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        return if s == "-0" { "0".into() } else { s.into() };
+    }
+    if (v - v.round()).abs() < 1e-9 {
+        format!("{}", v.round() as i64)
+    } else {
+        String::new()
+    }
+}
+
 /// A value for humans, with its relation: `= 1`, `= -3/2` when short, else `≈ 0.3094`.
 pub(super) fn show(r: &Rat) -> String {
     let exact = crate::rational::format_rational(r);

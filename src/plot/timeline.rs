@@ -4,9 +4,9 @@ use plotters::prelude::*;
 
 use super::plays::plays;
 use super::svg::{
-    bold, draw_err, esc, finish, font, headline, shorten, show, Groups, Legend, PALETTE,
+    bold, draw_err, esc, finish, font, headline, shorten, show, tick, Groups, Legend, PALETTE,
 };
-use super::{f, tick, PlotError, PlotOptions};
+use super::{f, PlotError, PlotOptions};
 use crate::certificate::Certificate;
 use crate::dynamics::Trajectory;
 use crate::problem::Problem;
