@@ -3,7 +3,6 @@
 
 use std::fmt::Write as _;
 
-use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -11,7 +10,7 @@ use super::geometry::{self, Axis, Plane, RegionRef};
 use super::plays::{plays, Play, Role};
 use super::svg::{
     agent_colours, bold, draw_err, esc, finish, font, headline, line_style, owner_colour, shorten,
-    tick, Area, Groups, Legend, BOTH, FOLLOWER, GREY, LEADER,
+    tick, Area, Chart, Groups, Legend, BOTH, FOLLOWER, GREY, LEADER,
 };
 use super::{f, PlotError, PlotOptions};
 use crate::certificate::Certificate;
@@ -87,9 +86,6 @@ fn stamp_step(n: usize) -> usize {
         .find(|&s| n / s <= 6)
         .unwrap_or(n.max(1))
 }
-
-/// The chart of the trajectory view (`f64` on both axes).
-type Chart<'a> = ChartContext<'a, SVGBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// What the steps of the trajectory view draw: the problem and the certificate, the
 /// plane of the axes, the plays, the view rectangle and the regions the specs mention.
