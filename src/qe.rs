@@ -20,6 +20,7 @@
 //! ([`Stop::Disputed`]); the claim is *confirmed* only when cvc5, which shares no code
 //! with Z3, also answers `unsat`, and is marked unconfirmed in the certificate otherwise.
 
+use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
 use num_traits::{One, Zero};
@@ -225,10 +226,32 @@ impl<'p> Qe<'p> {
     /// Decides `kind`: feasibility, then exact bisection of the worst-case margin.
     pub fn run(&self, kind: Kind) -> QeOutcome {
         let start = Instant::now();
-        let deadline = self.timeout.map(|t| start + t);
-        let p = self.p;
+        let mut b = Bisection::new(self, kind, self.timeout.map(|t| start + t));
+        while b.step().is_continue() {}
+        b.out.elapsed = start.elapsed();
+        b.out
+    }
+}
+
+/// The bisection of [`Qe::run`] between two queries: the outcome so far, the margin of
+/// the next query and whether it asks for more than that margin.
+struct Bisection<'q, 'p> {
+    qe: &'q Qe<'p>,
+    kind: Kind,
+    deadline: Option<Instant>,
+    checker: Checker<'p>,
+    out: QeOutcome,
+    margin: Option<Rat>,
+    /// Set for the last query: "some plan has worst-case margin > lo"; unsat proves lo optimal.
+    strict: bool,
+}
+
+impl<'q, 'p> Bisection<'q, 'p> {
+    /// Before the first query: the Boolean formula (no margin) is asked first.
+    fn new(qe: &'q Qe<'p>, kind: Kind, deadline: Option<Instant>) -> Self {
+        let p = qe.p;
         let checker = Checker::new(p);
-        let mut out = QeOutcome {
+        let out = QeOutcome {
             kind,
             stop: Stop::Converged,
             best: None,
@@ -241,178 +264,217 @@ impl<'p> Qe<'p> {
             cross_check: None,
             elapsed: Duration::ZERO,
         };
-        let mut margin: Option<Rat> = None;
-        // Set for the last query: "some plan has worst-case margin > lo"; unsat proves lo optimal.
-        let mut strict = false;
-        loop {
-            if deadline.is_some_and(|d| Instant::now() >= d) {
-                out.stop = Stop::Timeout;
-                break;
-            }
-            if crate::interrupt::requested() {
-                out.stop = Stop::Interrupted;
-                break;
-            }
-            let (f, enc, ul) = self.formula(kind, margin.as_ref(), strict);
-            let s = self.solver(deadline);
-            s.assert(&f);
-            let t0 = Instant::now();
-            let res = s.check();
-            let mut q = Query {
-                margin: margin.clone(),
-                answer: match res {
-                    SatResult::Sat => "sat",
-                    SatResult::Unsat => "unsat",
-                    SatResult::Unknown => "unknown",
-                }
-                .into(),
-                time: t0.elapsed(),
-                strict,
-                certified: None,
-            };
-            match res {
-                SatResult::Unknown => {
-                    let why = s.get_reason_unknown().unwrap_or_else(|| "unknown".into());
-                    let expired = crate::deadline::Deadline(deadline).near();
-                    out.stop = Stop::of_unknown(crate::interrupt::requested(), expired, why);
-                    out.queries.push(q);
-                    break;
-                }
-                SatResult::Unsat => {
-                    let time = q.time;
-                    out.queries.push(q);
-                    match &margin {
-                        None => {
-                            // The "no plan" claim: never on one procedure's word.
-                            let primary = RouteAnswer {
-                                route: Route::Z3(self.strategy),
-                                answer: Answer::Unsat,
-                                time,
-                            };
-                            let cc = cross_check(
-                                &s.to_string(),
-                                primary,
-                                self.cross_check_limit,
-                                deadline,
-                            );
-                            out.stop = match cc.combined {
-                                Combined::Conflict => Stop::Disputed(format!(
-                                    "the decision routes disagree on the formula without margin ({}): a solver bug, no verdict",
-                                    cc.summary()
-                                )),
-                                _ => Stop::NoPlan,
-                            };
-                            out.cross_check = Some(cc);
-                            out.hi = None;
-                            break;
-                        }
-                        Some(r) => out.hi = Some(r.clone()),
-                    }
-                    if strict {
-                        out.stop = Stop::Converged;
-                        break;
-                    }
-                }
-                SatResult::Sat => {
-                    let plan: Option<Sequence> =
-                        s.get_model().and_then(|m| enc.values(&m, &ul).ok());
-                    let Some(plan) = plan else {
-                        out.stop = Stop::SolverUnknown("the model has no plan".into());
-                        out.queries.push(q);
-                        break;
-                    };
-                    let opts = CheckOptions {
-                        follower: if kind == Kind::Adversarial {
-                            FollowerModel::Adversarial
-                        } else {
-                            FollowerModel::Rational
-                        },
-                        timeout: crate::deadline::Deadline(deadline).left(),
-                        ..CheckOptions::default()
-                    };
-                    let wanted = match kind {
-                        Kind::Cooperative => Verdict::Cooperative,
-                        Kind::Antagonistic => Verdict::Antagonistic,
-                        Kind::Adversarial => Verdict::Adversarial,
-                    };
-                    let r = match checker.check(&plan, &opts) {
-                        Ok(r) => r,
-                        Err(e) => {
-                            out.stop = Stop::SolverUnknown(e.to_string());
-                            out.queries.push(q);
-                            break;
-                        }
-                    };
-                    if r.verdict == Verdict::Unknown {
-                        out.stop = Stop::SolverUnknown(r.reason.clone());
-                        out.queries.push(q);
-                        break;
-                    }
-                    if r.verdict != wanted {
-                        out.stop = Stop::Refuted(format!(
-                            "Z3 answered sat at margin {:?}, but the exact checker refutes its plan: {}",
-                            margin.as_ref().map(crate::rational::format_rational),
-                            r.reason
-                        ));
-                        out.queries.push(q);
-                        break;
-                    }
-                    let value = r
-                        .worst_case
-                        .as_ref()
-                        .map(|w| w.leader_robustness.clone())
-                        .unwrap_or_else(Rat::zero);
-                    // Z3 said some plan keeps margin ≥ m (> m when strict); the certified
-                    // worst case must agree, else the answers disagree: stop, loudly.
-                    let attained = r.worst_case.as_ref().is_some_and(|w| w.attained);
-                    if let Some(m) = &margin {
-                        // (an unattained worst case equal to m still has every response > m)
-                        if value < *m || (strict && value == *m && attained) {
-                            out.stop = Stop::Refuted(format!(
-                                "Z3 answered sat at margin {}{}, but the exact worst case of its plan is {}",
-                                if strict { ">" } else { ">=" },
-                                crate::rational::format_rational(m),
-                                crate::rational::format_rational(&value)
-                            ));
-                            q.certified = Some(value.clone());
-                            out.queries.push(q);
-                            // the plan itself is certified by the checker: keep it if better
-                            if out.lo.as_ref().is_none_or(|lo| &value > lo) {
-                                out.lo = Some(value);
-                                out.best = Some(r);
-                            }
-                            break;
-                        }
-                    }
-                    q.certified = Some(value.clone());
-                    out.queries.push(q);
-                    if out.lo.as_ref().is_none_or(|lo| &value > lo) {
-                        out.lo = Some(value);
-                        out.best = Some(r);
-                    }
-                }
-            }
-            // Next margin: bisect [lo, hi]; stop when narrow enough.
-            let (Some(lo), Some(hi)) = (out.lo.clone(), out.hi.clone()) else {
-                out.stop = Stop::SolverUnknown("the margin is unbounded above (some state the leader's spec mentions has no bounds)".into());
-                break;
-            };
-            if strict || &hi - &lo <= self.precision {
-                if strict || hi == lo {
-                    out.stop = Stop::Converged;
-                    break;
-                }
-                // Within precision: one last query, "worst-case margin > lo".
-                strict = true;
-                margin = Some(lo);
-                continue;
-            }
-            let mid = (&lo + &hi) / Rat::from_integer(2.into());
-            // Prefer a short dyadic rational inside the bracket (readable, smaller numbers).
-            margin = Some(round_between(&lo, &hi, &mid));
+        Bisection {
+            qe,
+            kind,
+            deadline,
+            checker,
+            out,
+            margin: None,
+            strict: false,
         }
-        out.elapsed = start.elapsed();
-        out
+    }
+
+    /// One query (unless the deadline has passed or an interrupt is requested): the
+    /// formula at the current margin decided, its answer taken in, the next margin chosen.
+    /// `Break` when the run stops (`out.stop` says why).
+    fn step(&mut self) -> ControlFlow<()> {
+        let deadline = self.deadline;
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            self.out.stop = Stop::Timeout;
+            return ControlFlow::Break(());
+        }
+        if crate::interrupt::requested() {
+            self.out.stop = Stop::Interrupted;
+            return ControlFlow::Break(());
+        }
+        let (f, enc, ul) = self
+            .qe
+            .formula(self.kind, self.margin.as_ref(), self.strict);
+        let s = self.qe.solver(deadline);
+        s.assert(&f);
+        let t0 = Instant::now();
+        let res = s.check();
+        let q = Query {
+            margin: self.margin.clone(),
+            answer: match res {
+                SatResult::Sat => "sat",
+                SatResult::Unsat => "unsat",
+                SatResult::Unknown => "unknown",
+            }
+            .into(),
+            time: t0.elapsed(),
+            strict: self.strict,
+            certified: None,
+        };
+        match res {
+            SatResult::Unknown => self.unknown(&s, q),
+            SatResult::Unsat => self.unsat(&s, q),
+            SatResult::Sat => self.sat(&s, &enc, &ul, q),
+        }?;
+        self.next_margin()
+    }
+
+    /// `unknown`: the run stops (deadline, interrupt, or Z3's reason).
+    fn unknown(&mut self, s: &Solver, q: Query) -> ControlFlow<()> {
+        let why = s.get_reason_unknown().unwrap_or_else(|| "unknown".into());
+        let expired = crate::deadline::Deadline(self.deadline).near();
+        self.out.stop = Stop::of_unknown(crate::interrupt::requested(), expired, why);
+        self.out.queries.push(q);
+        ControlFlow::Break(())
+    }
+
+    /// `unsat`: without a margin, the "no plan" claim (cross-checked; the run stops);
+    /// at a margin, the new upper end `hi` (the strict query's: `lo` is optimal, stop).
+    fn unsat(&mut self, s: &Solver, q: Query) -> ControlFlow<()> {
+        let time = q.time;
+        self.out.queries.push(q);
+        match &self.margin {
+            None => {
+                // The "no plan" claim: never on one procedure's word.
+                let primary = RouteAnswer {
+                    route: Route::Z3(self.qe.strategy),
+                    answer: Answer::Unsat,
+                    time,
+                };
+                let cc = cross_check(
+                    &s.to_string(),
+                    primary,
+                    self.qe.cross_check_limit,
+                    self.deadline,
+                );
+                self.out.stop = match cc.combined {
+                    Combined::Conflict => Stop::Disputed(format!(
+                        "the decision routes disagree on the formula without margin ({}): a solver bug, no verdict",
+                        cc.summary()
+                    )),
+                    _ => Stop::NoPlan,
+                };
+                self.out.cross_check = Some(cc);
+                self.out.hi = None;
+                return ControlFlow::Break(());
+            }
+            Some(r) => self.out.hi = Some(r.clone()),
+        }
+        if self.strict {
+            self.out.stop = Stop::Converged;
+            return ControlFlow::Break(());
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// `sat`: the model's plan certified by the exact checker, its worst case the new
+    /// lower end `lo` when better; the run stops when the checker disagrees with Z3.
+    fn sat(&mut self, s: &Solver, enc: &Encoder, ul: &Inputs, mut q: Query) -> ControlFlow<()> {
+        let plan: Option<Sequence> = s.get_model().and_then(|m| enc.values(&m, ul).ok());
+        let Some(plan) = plan else {
+            self.out.stop = Stop::SolverUnknown("the model has no plan".into());
+            self.out.queries.push(q);
+            return ControlFlow::Break(());
+        };
+        let r = match self.certify(&plan) {
+            Ok(r) => r,
+            Err(stop) => {
+                self.out.stop = stop;
+                self.out.queries.push(q);
+                return ControlFlow::Break(());
+            }
+        };
+        let value = r
+            .worst_case
+            .as_ref()
+            .map(|w| w.leader_robustness.clone())
+            .unwrap_or_else(Rat::zero);
+        // Z3 said some plan keeps margin ≥ m (> m when strict); the certified
+        // worst case must agree, else the answers disagree: stop, loudly.
+        let attained = r.worst_case.as_ref().is_some_and(|w| w.attained);
+        let strict = self.strict;
+        if let Some(m) = &self.margin {
+            // (an unattained worst case equal to m still has every response > m)
+            if value < *m || (strict && value == *m && attained) {
+                self.out.stop = Stop::Refuted(format!(
+                    "Z3 answered sat at margin {}{}, but the exact worst case of its plan is {}",
+                    if strict { ">" } else { ">=" },
+                    crate::rational::format_rational(m),
+                    crate::rational::format_rational(&value)
+                ));
+                q.certified = Some(value.clone());
+                self.out.queries.push(q);
+                // the plan itself is certified by the checker: keep it if better
+                self.keep(value, r);
+                return ControlFlow::Break(());
+            }
+        }
+        q.certified = Some(value.clone());
+        self.out.queries.push(q);
+        self.keep(value, r);
+        ControlFlow::Continue(())
+    }
+
+    /// The exact checker's check of a `sat` answer's plan, or why the run stops: the
+    /// check failed or is undecided, or the plan is not a plan of the kind.
+    fn certify(&self, plan: &Sequence) -> Result<CheckResult, Stop> {
+        let kind = self.kind;
+        let opts = CheckOptions {
+            follower: if kind == Kind::Adversarial {
+                FollowerModel::Adversarial
+            } else {
+                FollowerModel::Rational
+            },
+            timeout: crate::deadline::Deadline(self.deadline).left(),
+            ..CheckOptions::default()
+        };
+        let wanted = match kind {
+            Kind::Cooperative => Verdict::Cooperative,
+            Kind::Antagonistic => Verdict::Antagonistic,
+            Kind::Adversarial => Verdict::Adversarial,
+        };
+        let r = match self.checker.check(plan, &opts) {
+            Ok(r) => r,
+            Err(e) => return Err(Stop::SolverUnknown(e.to_string())),
+        };
+        if r.verdict == Verdict::Unknown {
+            return Err(Stop::SolverUnknown(r.reason.clone()));
+        }
+        if r.verdict != wanted {
+            return Err(Stop::Refuted(format!(
+                "Z3 answered sat at margin {:?}, but the exact checker refutes its plan: {}",
+                self.margin.as_ref().map(crate::rational::format_rational),
+                r.reason
+            )));
+        }
+        Ok(r)
+    }
+
+    /// A certified plan of worst case `value`: the best so far if it beats `lo`.
+    fn keep(&mut self, value: Rat, r: CheckResult) {
+        if self.out.lo.as_ref().is_none_or(|lo| &value > lo) {
+            self.out.lo = Some(value);
+            self.out.best = Some(r);
+        }
+    }
+
+    /// The next margin: bisect `[lo, hi]`; within the precision, one last strict query
+    /// "worst-case margin > lo"; stop when that one is answered or the bracket is closed.
+    fn next_margin(&mut self) -> ControlFlow<()> {
+        let (Some(lo), Some(hi)) = (self.out.lo.clone(), self.out.hi.clone()) else {
+            self.out.stop = Stop::SolverUnknown("the margin is unbounded above (some state the leader's spec mentions has no bounds)".into());
+            return ControlFlow::Break(());
+        };
+        if self.strict || &hi - &lo <= self.qe.precision {
+            if self.strict || hi == lo {
+                self.out.stop = Stop::Converged;
+                return ControlFlow::Break(());
+            }
+            // Within precision: one last query, "worst-case margin > lo".
+            self.strict = true;
+            self.margin = Some(lo);
+            return ControlFlow::Continue(());
+        }
+        let mid = (&lo + &hi) / Rat::from_integer(2.into());
+        // Prefer a short dyadic rational inside the bracket (readable, smaller numbers).
+        self.margin = Some(round_between(&lo, &hi, &mid));
+        ControlFlow::Continue(())
     }
 }
 
