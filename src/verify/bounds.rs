@@ -17,7 +17,8 @@ use z3::ast::{Ast, Bool, Real};
 use super::affine::{known, AffinePlay, Form, Vars};
 use super::{and, num, or, set_facts, sum, Enc, Verifier};
 use crate::certificate::{
-    combined_claims, rat_in, seq_in, Certificate, FactOut, KindBound, ProofOut, RowOut,
+    combined_claims, rat_in, seq_in, Certificate, FactOut, KindBound, MovingRowOut, PivotOut,
+    ProofOut, RowOut,
 };
 use crate::dynamics::{self, Sequence};
 use crate::problem::{Norm, Problem};
@@ -279,13 +280,12 @@ impl Builder<'_> {
     }
 }
 
-impl Verifier<'_> {
-    /// The relaxation of `kind` over `facts`; an error when a fact is malformed, does not
-    /// belong to the kind, or is not sound as recorded.
-    fn relaxation(&mut self, kind: &str, facts: &[FactOut]) -> Result<Relaxation, String> {
-        let p = self.p;
-        self.count += 1;
-        let tag = format!("b{}", self.count);
+impl<'p> Builder<'p> {
+    /// The variables of a relaxation of `kind` (the plan, the margin) and the facts every
+    /// relaxation of the kind has: the plan in `U_L`, the fallback play admissible, the
+    /// kind's own (cooperative: a successful witness keeping φL; antagonistic: the
+    /// fallback play keeps φL) and the cap on the margin.
+    fn for_kind(p: &'p Problem, kind: &str, tag: &str) -> Result<(Self, Vec<Bool>), String> {
         let mut vars = Vars::default();
         let leader = vars.grid(&format!("v{tag}_l"), p.horizon, p.leader_inputs.len());
         let r = Real::new_const(format!("v{tag}_r"));
@@ -295,7 +295,7 @@ impl Verifier<'_> {
             leader,
             r,
             witness: None,
-            tag: tag.clone(),
+            tag: tag.to_string(),
         };
         let mut out = vec![b.in_leader_set()];
         let fb = b.vars.play(p, &b.leader, &known(&p.fallback));
@@ -318,87 +318,81 @@ impl Verifier<'_> {
         if let Some(cap) = p.robustness_cap(p.leader.nnf.core()) {
             out.push(b.r.le(num(&cap)));
         }
+        Ok((b, out))
+    }
+
+    /// A candidate fact: the recorded follower sequence (in `U_F`) against the plan, as
+    /// the kind needs it.
+    fn candidate(&mut self, kind: &str, follower: &[Vec<String>]) -> Result<Bool, String> {
+        let p = self.p;
+        let c = seq_in(follower)
+            .filter(|c| {
+                dynamics::check_shape(p, c, "follower", &p.follower_inputs).is_ok()
+                    && dynamics::input_violation(&p.follower_set, c).is_none()
+            })
+            .ok_or("a recorded candidate is not a follower sequence in U_F")?;
+        let play = self.vars.play(p, &self.leader, &known(&c));
+        Ok(match kind {
+            "cooperative" => self.succeeds(&play).implies(self.leader_ok(&play)),
+            "antagonistic" => self.succeeds(&play).not(),
+            _ => play.admissible.implies(self.leader_ok(&play)),
+        })
+    }
+
+    /// A moving candidate fact (cooperative): the base sequence moved along its pivots
+    /// by the rows' deltas from their nominal values; if that is a successful response
+    /// in `U_F`, φL holds with margin r.
+    fn moving(
+        &mut self,
+        base: &[Vec<String>],
+        rows: &[MovingRowOut],
+        pivots: &[PivotOut],
+    ) -> Result<Bool, String> {
+        let p = self.p;
+        let base = seq_in(base)
+            .filter(|s| dynamics::check_shape(p, s, "follower", &p.follower_inputs).is_ok())
+            .ok_or("a moving candidate's base is malformed")?;
+        let zeros = vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon];
+        let nominal = self.vars.play(p, &self.leader, &known(&zeros));
+        let mut deltas = Vec::new();
+        for mr in rows {
+            let row = rows_in(p, std::slice::from_ref(&mr.row))?.remove(0);
+            let n = rat_in(&mr.nominal).ok_or("a moving row's value is malformed")?;
+            let mut d = Form::of(&row.mu, &nominal.forms[row.t]);
+            d.k -= n;
+            deltas.push(d);
+        }
+        let mut v = known(&base);
+        for pv in pivots {
+            if pv.t >= p.horizon
+                || pv.input >= p.follower_inputs.len()
+                || pv.coefs.len() != deltas.len()
+            {
+                return Err("a moving input is malformed".into());
+            }
+            for (c, d) in pv.coefs.iter().zip(&deltas) {
+                let c = rat_in(c).ok_or("a moving coefficient is malformed")?;
+                v[pv.t][pv.input].add(d, &c);
+            }
+        }
+        let play = self.vars.play(p, &self.leader, &v);
+        let premise = Bool::and(&[self.vars_in_uf(&v), self.succeeds(&play)]);
+        Ok(premise.implies(self.leader_ok(&play)))
+    }
+}
+
+impl Verifier<'_> {
+    /// The relaxation of `kind` over `facts`; an error when a fact is malformed, does not
+    /// belong to the kind, or is not sound as recorded.
+    fn relaxation(&mut self, kind: &str, facts: &[FactOut]) -> Result<Relaxation, String> {
+        let p = self.p;
+        self.count += 1;
+        let tag = format!("b{}", self.count);
+        let (mut b, mut out) = Builder::for_kind(p, kind, &tag)?;
         let mut tangents: Vec<Sequence> = Vec::new();
         for (k, f) in facts.iter().enumerate() {
             let ftag = format!("{}c{k}", b.tag);
-            match f {
-                FactOut::Candidate { follower } => {
-                    let c = seq_in(follower)
-                        .filter(|c| {
-                            dynamics::check_shape(p, c, "follower", &p.follower_inputs).is_ok()
-                                && dynamics::input_violation(&p.follower_set, c).is_none()
-                        })
-                        .ok_or("a recorded candidate is not a follower sequence in U_F")?;
-                    let play = b.vars.play(p, &b.leader, &known(&c));
-                    out.push(match kind {
-                        "cooperative" => b.succeeds(&play).implies(b.leader_ok(&play)),
-                        "antagonistic" => b.succeeds(&play).not(),
-                        _ => play.admissible.implies(b.leader_ok(&play)),
-                    });
-                }
-                FactOut::Moving { base, rows, pivots } => {
-                    if kind != "cooperative" {
-                        return Err("a moving candidate in a non-cooperative relaxation".into());
-                    }
-                    let base = seq_in(base)
-                        .filter(|s| {
-                            dynamics::check_shape(p, s, "follower", &p.follower_inputs).is_ok()
-                        })
-                        .ok_or("a moving candidate's base is malformed")?;
-                    let zeros = vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon];
-                    let nominal = b.vars.play(p, &b.leader, &known(&zeros));
-                    let mut deltas = Vec::new();
-                    for mr in rows {
-                        let row = rows_in(p, std::slice::from_ref(&mr.row))?.remove(0);
-                        let n = rat_in(&mr.nominal).ok_or("a moving row's value is malformed")?;
-                        let mut d = Form::of(&row.mu, &nominal.forms[row.t]);
-                        d.k -= n;
-                        deltas.push(d);
-                    }
-                    let mut v = known(&base);
-                    for pv in pivots {
-                        if pv.t >= p.horizon
-                            || pv.input >= p.follower_inputs.len()
-                            || pv.coefs.len() != deltas.len()
-                        {
-                            return Err("a moving input is malformed".into());
-                        }
-                        for (c, d) in pv.coefs.iter().zip(&deltas) {
-                            let c = rat_in(c).ok_or("a moving coefficient is malformed")?;
-                            v[pv.t][pv.input].add(d, &c);
-                        }
-                    }
-                    let play = b.vars.play(p, &b.leader, &v);
-                    let premise = Bool::and(&[b.vars_in_uf(&v), b.succeeds(&play)]);
-                    out.push(premise.implies(b.leader_ok(&play)));
-                }
-                FactOut::Kkt { rows, objective } => {
-                    if kind != "cooperative" {
-                        return Err("a KKT candidate in a non-cooperative relaxation".into());
-                    }
-                    let rows = rows_in(p, rows)?;
-                    let objective = rows_in(p, std::slice::from_ref(objective))?.remove(0);
-                    out.extend(b.kkt(&rows, &objective, &ftag)?);
-                }
-                FactOut::EmptyPath { rows } => {
-                    if kind != "antagonistic" {
-                        return Err("an empty path in a non-antagonistic relaxation".into());
-                    }
-                    let rows = rows_in(p, rows)?;
-                    let mut check = |q: &[Bool]| {
-                        self.count += 1;
-                        let tag = format!("s{}", self.count);
-                        self.decide(q, &tag)
-                    };
-                    out.push(b.empty_path(&rows, &ftag, &mut check)?);
-                }
-                FactOut::TangentCut { plan } => {
-                    let plan = seq_in(plan)
-                        .filter(|s| dynamics::check_shape(p, s, "leader", &p.leader_inputs).is_ok())
-                        .ok_or("a tangent cut's plan is malformed")?;
-                    tangents.push(plan);
-                }
-            }
+            self.fact(&mut b, kind, f, &ftag, &mut out, &mut tangents)?;
         }
         let leader: Vec<Vec<Real>> = b
             .leader
@@ -417,6 +411,57 @@ impl Verifier<'_> {
             r: b.r,
             cost,
         })
+    }
+
+    /// One recorded fact of a relaxation of `kind`, rebuilt into `out` (a tangent cut's
+    /// plan into `tangents`, for the effort); an error when it is malformed, does not
+    /// belong to the kind, or is not sound as recorded.
+    fn fact(
+        &mut self,
+        b: &mut Builder,
+        kind: &str,
+        f: &FactOut,
+        ftag: &str,
+        out: &mut Vec<Bool>,
+        tangents: &mut Vec<Sequence>,
+    ) -> Result<(), String> {
+        let p = self.p;
+        match f {
+            FactOut::Candidate { follower } => out.push(b.candidate(kind, follower)?),
+            FactOut::Moving { base, rows, pivots } => {
+                if kind != "cooperative" {
+                    return Err("a moving candidate in a non-cooperative relaxation".into());
+                }
+                out.push(b.moving(base, rows, pivots)?);
+            }
+            FactOut::Kkt { rows, objective } => {
+                if kind != "cooperative" {
+                    return Err("a KKT candidate in a non-cooperative relaxation".into());
+                }
+                let rows = rows_in(p, rows)?;
+                let objective = rows_in(p, std::slice::from_ref(objective))?.remove(0);
+                out.extend(b.kkt(&rows, &objective, ftag)?);
+            }
+            FactOut::EmptyPath { rows } => {
+                if kind != "antagonistic" {
+                    return Err("an empty path in a non-antagonistic relaxation".into());
+                }
+                let rows = rows_in(p, rows)?;
+                let mut check = |q: &[Bool]| {
+                    self.count += 1;
+                    let tag = format!("s{}", self.count);
+                    self.decide(q, &tag)
+                };
+                out.push(b.empty_path(&rows, ftag, &mut check)?);
+            }
+            FactOut::TangentCut { plan } => {
+                let plan = seq_in(plan)
+                    .filter(|s| dynamics::check_shape(p, s, "leader", &p.leader_inputs).is_ok())
+                    .ok_or("a tangent cut's plan is malformed")?;
+                tangents.push(plan);
+            }
+        }
+        Ok(())
     }
 
     /// Re-derives one kind's proof; `Some(bound)` of what it proves.
