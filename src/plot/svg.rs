@@ -3,11 +3,13 @@
 
 use std::fmt::Write as _;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::geometry::{self, Controller, Plane};
-use super::{PlotError, Role};
+use super::plays::Role;
+use super::PlotError;
 use crate::certificate::Certificate;
 use crate::problem::Problem;
 use crate::rational::{approx_decimal, parse_rational, Rat};
@@ -27,6 +29,10 @@ pub(super) fn esc(s: &str) -> String {
 }
 
 pub(super) type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+
+/// A chart of either view (`f64` on both axes).
+pub(super) type Chart<'a> =
+    ChartContext<'a, SVGBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 pub(super) fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
     PlotError::Draw(e.to_string())
@@ -196,6 +202,20 @@ pub(super) fn shorten(s: &str, n: usize) -> String {
         s.to_string()
     } else {
         format!("{}…", s.chars().take(n - 1).collect::<String>())
+    }
+}
+
+/// A tick label: integers only on a time axis, else plotters' usual short form.
+pub(super) fn tick(v: f64, time: bool) -> String {
+    if !time {
+        let s = format!("{v:.3}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        return if s == "-0" { "0".into() } else { s.into() };
+    }
+    if (v - v.round()).abs() < 1e-9 {
+        format!("{}", v.round() as i64)
+    } else {
+        String::new()
     }
 }
 
