@@ -72,61 +72,7 @@ impl<'p> Synth<'p> {
         facts.extend(cap.iter().cloned());
         // Effort (its facts are kept out of the margin-only optimizer).
         let core_facts = facts.len();
-        let mut effort = Lin::default();
-        let mut squares = Vec::new();
-        let step_vars: Vec<Vec<usize>> = ul
-            .iter()
-            .map(|row| {
-                row.iter()
-                    .map(|i| {
-                        if let Input::Var(v) = i {
-                            *v
-                        } else {
-                            usize::MAX
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
-        for (t, row) in step_vars.iter().enumerate() {
-            match p.cost.norm {
-                Norm::L1 => {
-                    for (j, &u) in row.iter().enumerate() {
-                        let a = enc.fresh(format!("abs_{t}_{j}"));
-                        facts.push(ge(&enc, a, u, true));
-                        facts.push(ge(&enc, a, u, false));
-                        effort.add_scaled(&Lin::var(a), &Rat::one());
-                    }
-                }
-                Norm::Linf => {
-                    let m = enc.fresh(format!("max_{t}"));
-                    for &u in row {
-                        facts.push(ge(&enc, m, u, true));
-                        facts.push(ge(&enc, m, u, false));
-                    }
-                    facts.push(enc.compare(&Lin::var(m), false));
-                    effort.add_scaled(&Lin::var(m), &Rat::one());
-                }
-                Norm::L2sq => {
-                    for (j, &u) in row.iter().enumerate() {
-                        let s = enc.fresh(format!("sq_{t}_{j}"));
-                        facts.push(enc.compare(&Lin::var(s), false));
-                        squares.push((u, s));
-                        effort.add_scaled(&Lin::var(s), &Rat::one());
-                        let (lo, hi) = (
-                            p.leader_set.lower[j].clone().unwrap_or_else(Rat::zero),
-                            p.leader_set.upper[j].clone().unwrap_or_else(Rat::zero),
-                        );
-                        for k in 0..=8 {
-                            let at = &lo
-                                + (&hi - &lo) * Rat::from_integer(k.into())
-                                    / Rat::from_integer(8.into());
-                            facts.push(tangent(&enc, u, s, &at));
-                        }
-                    }
-                }
-            }
-        }
+        let (effort, squares) = effort_terms(p, &mut enc, &ul, &mut facts);
         let mut objective = Lin::default();
         objective.add_scaled(&effort, &p.cost.effort_weight);
         objective.add_scaled(&rlin, &-p.cost.robustness_weight.clone());
@@ -436,4 +382,71 @@ impl<'p> Synth<'p> {
             SatResult::Unknown => None,
         }
     }
+}
+
+/// The effort term `Σ |u|`, `Σ max |u|` or `Σ u²` of the plan `ul` as a linear term over
+/// auxiliary variables, its defining facts pushed to `facts` (`l2sq`: an outer
+/// approximation by tangents, refined later); with the `(input, square)` pairs of `l2sq`.
+fn effort_terms(
+    p: &Problem,
+    enc: &mut Encoder,
+    ul: &Inputs,
+    facts: &mut Vec<Bool>,
+) -> (Lin, Vec<(usize, usize)>) {
+    let mut effort = Lin::default();
+    let mut squares = Vec::new();
+    let step_vars: Vec<Vec<usize>> = ul
+        .iter()
+        .map(|row| {
+            row.iter()
+                .map(|i| {
+                    if let Input::Var(v) = i {
+                        *v
+                    } else {
+                        usize::MAX
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    for (t, row) in step_vars.iter().enumerate() {
+        match p.cost.norm {
+            Norm::L1 => {
+                for (j, &u) in row.iter().enumerate() {
+                    let a = enc.fresh(format!("abs_{t}_{j}"));
+                    facts.push(ge(enc, a, u, true));
+                    facts.push(ge(enc, a, u, false));
+                    effort.add_scaled(&Lin::var(a), &Rat::one());
+                }
+            }
+            Norm::Linf => {
+                let m = enc.fresh(format!("max_{t}"));
+                for &u in row {
+                    facts.push(ge(enc, m, u, true));
+                    facts.push(ge(enc, m, u, false));
+                }
+                facts.push(enc.compare(&Lin::var(m), false));
+                effort.add_scaled(&Lin::var(m), &Rat::one());
+            }
+            Norm::L2sq => {
+                for (j, &u) in row.iter().enumerate() {
+                    let s = enc.fresh(format!("sq_{t}_{j}"));
+                    facts.push(enc.compare(&Lin::var(s), false));
+                    squares.push((u, s));
+                    effort.add_scaled(&Lin::var(s), &Rat::one());
+                    let (lo, hi) = (
+                        p.leader_set.lower[j].clone().unwrap_or_else(Rat::zero),
+                        p.leader_set.upper[j].clone().unwrap_or_else(Rat::zero),
+                    );
+                    for k in 0..=8 {
+                        let at = &lo
+                            + (&hi - &lo) * Rat::from_integer(k.into())
+                                / Rat::from_integer(8.into());
+                        facts.push(tangent(enc, u, s, &at));
+                    }
+                }
+            }
+        }
+    }
+    (effort, squares)
 }

@@ -235,80 +235,7 @@ impl<'p> Synth<'p> {
         robust::occurrences(p.leader.nnf.core(), 0, &mut atoms);
         let mut tight = robust::Tightening::new(paths.paths.len());
         let mut on_skeleton = false;
-        // The atoms that can bind near margin `r` at a plan (the others keep the reach
-        // bound), with their influences.
-        let binding = |at: &robust::AtPlan, r: &Rat| {
-            let mut out = Vec::new();
-            for (t, mu) in &atoms {
-                let c = robust::influence(&maps, mu, *t);
-                let (lo, hi) = robust::box_range(&p.follower_set, &c);
-                if lo == hi {
-                    continue;
-                }
-                let v = mu.eval(at.state(*t));
-                let range = &hi - &lo;
-                if &v + &hi < r - &range || &v + &lo > r + &range {
-                    continue;
-                }
-                out.push((*t, mu, c));
-            }
-            out
-        };
-        let expand =
-            |tight: &mut robust::Tightening,
-             plan: &Sequence,
-             mut at: robust::AtPlan,
-             binding: Vec<(usize, &crate::stl::Affine, Vec<Vec<Rat>>)>| {
-                let mut open = Vec::new();
-                for (k, rows) in paths.paths.iter().enumerate() {
-                    let live = at.live(p, rows);
-                    match robust::emptiness(p, &maps, &live, plan) {
-                        Some(l) => tight.add_empty(k, l),
-                        None => open.push((k, live)),
-                    }
-                }
-                // The LPs are independent: on every core, each worker taking every
-                // `workers`-th atom, then added in the sequential order (the
-                // restriction's formula, and so Z3's search, is the same on any machine).
-                let workers = std::thread::available_parallelism()
-                    .map_or(1, |n| n.get())
-                    .clamp(1, LP_WORKERS);
-                let one = |i: usize| -> Vec<(usize, Vec<(usize, robust::Lagrange)>)> {
-                    let mut out = Vec::new();
-                    for (j, (_, _, c)) in binding.iter().enumerate().skip(i).step_by(workers) {
-                        if deadline.is_some_and(|d| Instant::now() >= d) {
-                            break;
-                        }
-                        let found = open
-                            .iter()
-                            .filter_map(|(k, live)| robust::bound(p, live, c).map(|l| (*k, l)))
-                            .collect();
-                        out.push((j, found));
-                    }
-                    out
-                };
-                let mut done: Vec<(usize, Vec<(usize, robust::Lagrange)>)> = if workers == 1 {
-                    one(0)
-                } else {
-                    std::thread::scope(|sc| {
-                        let hs: Vec<_> = (0..workers).map(|i| sc.spawn(move || one(i))).collect();
-                        hs.into_iter()
-                            .flat_map(|h| h.join().unwrap_or_default())
-                            .collect()
-                    })
-                };
-                done.sort_by_key(|(j, _)| *j);
-                // past the deadline a worker stops early: keep the atoms before the first gap
-                for (n, (j, found)) in done.into_iter().enumerate() {
-                    if j != n {
-                        break;
-                    }
-                    let (t, mu, _) = &binding[j];
-                    for (k, l) in found {
-                        tight.add_bound(mu, *t, k, l);
-                    }
-                }
-            };
+        let binding = |at: &robust::AtPlan, r: &Rat| binding_atoms(p, &maps, &atoms, at, r);
         if lagrangian {
             let mut points: Vec<_> = seeds
                 .iter()
@@ -337,7 +264,7 @@ impl<'p> Synth<'p> {
                 }
             }
             for (seed, at, b) in points {
-                expand(&mut tight, seed, at, b);
+                expand(p, &maps, &paths, &mut tight, seed, at, &b, deadline);
             }
         }
         if deadline.is_some_and(|d| Instant::now() >= d) {
@@ -552,5 +479,98 @@ impl<'p> Synth<'p> {
             Some((plan, r))
         };
         Ok(read())
+    }
+}
+
+/// An atom occurrence that can bind (time step, the atom's affine function), with its
+/// influence: the follower's effect on the atom's value.
+type Binding<'a> = (usize, &'a crate::stl::Affine, Vec<Vec<Rat>>);
+
+/// The atoms that can bind near margin `r` at a plan (the others keep the reach bound),
+/// with their influences.
+fn binding_atoms<'a>(
+    p: &Problem,
+    maps: &crate::dynamics::AffineMaps,
+    atoms: &'a [(usize, crate::stl::Affine)],
+    at: &robust::AtPlan,
+    r: &Rat,
+) -> Vec<Binding<'a>> {
+    let mut out = Vec::new();
+    for (t, mu) in atoms {
+        let c = robust::influence(maps, mu, *t);
+        let (lo, hi) = robust::box_range(&p.follower_set, &c);
+        if lo == hi {
+            continue;
+        }
+        let v = mu.eval(at.state(*t));
+        let range = &hi - &lo;
+        if &v + &hi < r - &range || &v + &lo > r + &range {
+            continue;
+        }
+        out.push((*t, mu, c));
+    }
+    out
+}
+
+/// The tightening at one plan: each path's emptiness certificate, or the Lagrangian
+/// bound of each binding atom on each open path. The LPs are independent: on every
+/// core, each worker taking every `workers`-th atom, then added in the sequential order
+/// (the restriction's formula, and so Z3's search, is the same on any machine).
+#[allow(clippy::too_many_arguments)]
+fn expand(
+    p: &Problem,
+    maps: &crate::dynamics::AffineMaps,
+    paths: &robust::Paths,
+    tight: &mut robust::Tightening,
+    plan: &Sequence,
+    mut at: robust::AtPlan,
+    binding: &[Binding<'_>],
+    deadline: Option<Instant>,
+) {
+    let mut open = Vec::new();
+    for (k, rows) in paths.paths.iter().enumerate() {
+        let live = at.live(p, rows);
+        match robust::emptiness(p, maps, &live, plan) {
+            Some(l) => tight.add_empty(k, l),
+            None => open.push((k, live)),
+        }
+    }
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, LP_WORKERS);
+    let one = |i: usize| -> Vec<(usize, Vec<(usize, robust::Lagrange)>)> {
+        let mut out = Vec::new();
+        for (j, (_, _, c)) in binding.iter().enumerate().skip(i).step_by(workers) {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                break;
+            }
+            let found = open
+                .iter()
+                .filter_map(|(k, live)| robust::bound(p, live, c).map(|l| (*k, l)))
+                .collect();
+            out.push((j, found));
+        }
+        out
+    };
+    let mut done: Vec<(usize, Vec<(usize, robust::Lagrange)>)> = if workers == 1 {
+        one(0)
+    } else {
+        std::thread::scope(|sc| {
+            let hs: Vec<_> = (0..workers).map(|i| sc.spawn(move || one(i))).collect();
+            hs.into_iter()
+                .flat_map(|h| h.join().unwrap_or_default())
+                .collect()
+        })
+    };
+    done.sort_by_key(|(j, _)| *j);
+    // past the deadline a worker stops early: keep the atoms before the first gap
+    for (n, (j, found)) in done.into_iter().enumerate() {
+        if j != n {
+            break;
+        }
+        let (t, mu, _) = &binding[j];
+        for (k, l) in found {
+            tight.add_bound(mu, *t, k, l);
+        }
     }
 }
