@@ -58,7 +58,7 @@ fn main() -> ExitCode {
         },
         ..SynthOptions::default()
     };
-    let run = match synth::run(&p, &opts, |_, _| {}) {
+    let run = match synth::run(&p, &opts, |_| {}) {
         Ok(run) => run,
         Err(e) => {
             eprintln!("error: {e}");

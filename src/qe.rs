@@ -225,9 +225,23 @@ impl<'p> Qe<'p> {
 
     /// Decides `kind`: feasibility, then exact bisection of the worst-case margin.
     pub fn run(&self, kind: Kind) -> QeOutcome {
+        self.run_with(kind, &mut |_, _| {})
+    }
+
+    /// [`Qe::run`], with `progress` told of every query as it is answered.
+    pub fn run_with(&self, kind: Kind, progress: &mut dyn FnMut(Kind, &Query)) -> QeOutcome {
         let start = Instant::now();
         let mut b = Bisection::new(self, kind, self.timeout.map(|t| start + t));
-        while b.step().is_continue() {}
+        loop {
+            let before = b.out.queries.len();
+            let flow = b.step();
+            for q in &b.out.queries[before..] {
+                progress(kind, q);
+            }
+            if flow.is_break() {
+                break;
+            }
+        }
         b.out.elapsed = start.elapsed();
         b.out
     }

@@ -329,6 +329,36 @@ pub fn verification_summary(v: &crate::verify::Verification) -> String {
     out
 }
 
+/// One progress line per synthesis step (stderr): a loop's iteration or a `qe` query.
+pub fn progress(event: crate::synth::Progress<'_>) -> String {
+    match event {
+        crate::synth::Progress::Iteration(kind, it) => progress_line(kind, it),
+        crate::synth::Progress::Query(kind, q) => query_line(kind, q),
+    }
+}
+
+/// One progress line per answered `qe` query: the margin asked, the answer, the
+/// certified worst-case margin of a `sat` answer's plan.
+pub fn query_line(kind: crate::cegis::Kind, q: &crate::qe::Query) -> String {
+    format!(
+        "[{}] query: {} — {}{}  ({:.2}s)",
+        kind.as_str(),
+        q.margin
+            .as_ref()
+            .map_or("any plan?".to_string(), |m| format!(
+                "margin {}{}",
+                if q.strict { ">" } else { ">=" },
+                format_rational(m)
+            )),
+        q.answer,
+        q.certified.as_ref().map_or(String::new(), |c| format!(
+            ", its plan certified at margin {}",
+            approx_decimal(c, 6)
+        )),
+        q.time.as_secs_f64()
+    )
+}
+
 /// One progress line per CEGIS iteration (stderr).
 pub fn progress_line(kind: crate::cegis::Kind, it: &crate::cegis::Iteration) -> String {
     let f = |v: &Option<crate::rational::Rat>| {

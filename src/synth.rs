@@ -10,7 +10,7 @@
 //!
 //! let text = std::fs::read_to_string("problems/paper/double_integrator.toml").unwrap();
 //! let p = Problem::from_toml("double_integrator.toml", &text).unwrap();
-//! let run = synth::run(&p, &SynthOptions::default(), |_, _| {}).unwrap();
+//! let run = synth::run(&p, &SynthOptions::default(), |_| {}).unwrap();
 //! let cert = stackstl::certificate::from_run(&p, &run);
 //! println!("{}", cert.verdict);
 //! ```
@@ -23,7 +23,7 @@ pub use crate::game::Kind;
 use crate::game::{CheckResult, Verdict};
 use crate::milp::{MilpError, MilpOptions, Solve};
 use crate::problem::Problem;
-use crate::qe::{Qe, QeOutcome, Strategy};
+use crate::qe::{Qe, QeOutcome, Query, Strategy};
 use crate::rational::Rat;
 pub use crate::stop::{EngineName, Stop};
 
@@ -378,12 +378,21 @@ fn share(limit: Option<Duration>, start: Instant, i: usize, n: usize) -> Option<
     limit.map(|l| l.saturating_sub(start.elapsed()) / (n - i).max(1) as u32)
 }
 
+/// What a run reports while it goes: a loop engine's iteration, or a `qe` query.
+#[derive(Debug, Clone, Copy)]
+pub enum Progress<'a> {
+    /// A CEGIS iteration of a kind (`cegis`, `milp`).
+    Iteration(Kind, &'a Iteration),
+    /// An answered query of the exists-forall engine.
+    Query(Kind, &'a Query),
+}
+
 /// Synthesizes `p` as `opts` asks: each kind in turn, with its share of the time limit;
-/// `progress` hears every loop iteration.
+/// `progress` hears every loop iteration and every `qe` query.
 pub fn run(
     p: &Problem,
     opts: &SynthOptions,
-    progress: impl FnMut(Kind, &Iteration),
+    mut progress: impl FnMut(Progress<'_>),
 ) -> Result<SynthRun, SynthError> {
     let start = Instant::now();
     let kinds = opts.solution.kinds();
@@ -400,7 +409,8 @@ pub fn run(
                     .with_precision(precision.clone())
                     .with_timeout(share(opts.timeout, start, i, n))
                     .with_strategy(*strategy);
-                runs.push(KindRun(EngineRun::Qe(engine.run(k))));
+                let mut heard = |k: Kind, q: &Query| progress(Progress::Query(k, q));
+                runs.push(KindRun(EngineRun::Qe(engine.run_with(k, &mut heard))));
             }
         }
         Engine::Cegis | Engine::Milp(_) => {
@@ -415,7 +425,7 @@ pub fn run(
                 .with_local_search(l.local_search)
                 .with_tracking(l.tracking)
                 .with_repair(l.repair)
-                .with_progress(progress);
+                .with_progress(move |k, it| progress(Progress::Iteration(k, it)));
             samples = engine.samples();
             for (i, k) in kinds.into_iter().enumerate() {
                 engine = engine.with_timeout(share(opts.timeout, start, i, n));

@@ -155,3 +155,49 @@ fn a_wrong_quantified_unsat_is_rejected() {
     );
     assert_rejected(&p, "a cooperative plan exists");
 }
+
+/// `--engine qe` reports each query on stderr as it is answered (one line per query, as
+/// the loop engines report iterations), and `-q` silences it; the summary's table has the
+/// same columns for every engine.
+#[test]
+fn qe_reports_its_queries_as_progress() {
+    let dir = tmp();
+    let cert = dir.path().join("c.json").display().to_string();
+    let args = [
+        "synth",
+        "problems/small/chase_2d.toml",
+        "--engine",
+        "qe",
+        "-o",
+        &cert,
+    ];
+    let o = run(&args);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let c = json(&cert);
+    let queries = c["bisection"]
+        .as_array()
+        .expect("the bisection's queries")
+        .len();
+    let err = stderr(&o);
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| {
+            l.starts_with("[cooperative] query: ") || l.starts_with("[antagonistic] query: ")
+        })
+        .collect();
+    assert_eq!(lines.len(), queries, "{err}");
+    assert!(lines[0].contains("any plan? — sat"), "{}", lines[0]);
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("its plan certified at margin 1.000000")),
+        "{lines:?}"
+    );
+    let out = stdout(&o);
+    assert!(out.contains("synth s  verify s  stop"), "{out}");
+    assert!(out.contains("converged"), "{out}");
+    let mut quiet = args.to_vec();
+    quiet.push("-q");
+    let o = run(&quiet);
+    assert!(!stderr(&o).contains("query:"), "{}", stderr(&o));
+}

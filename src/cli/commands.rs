@@ -166,9 +166,9 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
             repair,
         },
     };
-    let progress = |kind, it: &_| {
+    let progress = |event: synth::Progress<'_>| {
         if !quiet {
-            note(&report::progress_line(kind, it));
+            note(&report::progress(event));
         }
     };
     let run = synth::run(&p, &opts, progress).map_err(|e| BadInput(format!("error: {e}")))?;
