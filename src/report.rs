@@ -470,7 +470,7 @@ fn margin_line(b: &crate::certificate::Bracket) -> String {
 fn open_kinds(c: &crate::certificate::Certificate, kinds: &[&str]) -> Vec<String> {
     kinds
         .iter()
-        .filter(|k| !c.proofs.iter().any(|p| p.kind == **k))
+        .filter(|k| !c.proofs.iter().any(|p| p.kind.as_str() == **k))
         .map(|k| k.to_string())
         .collect()
 }

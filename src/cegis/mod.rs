@@ -44,8 +44,9 @@ pub use crate::relax::Fact;
 use crate::robust;
 pub use crate::stop::{EngineName, Stop};
 
-/// What a counterexample broke.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// What a counterexample broke (a certificate's `broke` fields).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Broke {
     /// A best response under which `φL` fails.
     LeaderSpec,

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::cegis::Broke;
 use crate::dynamics::Sequence;
 use crate::game::{CheckResult, FollowerModel, Kind, Verdict};
 use crate::problem::Problem;
@@ -170,7 +171,7 @@ pub struct Certificate {
 #[serde(deny_unknown_fields)]
 pub struct ProofOut {
     /// `cooperative | antagonistic | adversarial`.
-    pub kind: String,
+    pub kind: Kind,
     /// `cost-at-least` (every plan of the kind costs at least `bound`: UNSAT of the
     /// relaxation of `facts` with a lower cost), `no-plan` (the relaxation of `facts`
     /// is infeasible), `margin-at-most-quantified` (`qe`: no plan of the kind has a
@@ -340,7 +341,7 @@ pub struct MilpOut {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DisagreementOut {
     /// The kind being synthesized.
-    pub kind: String,
+    pub kind: Kind,
     /// The iteration.
     pub iteration: usize,
     /// What disagreed.
@@ -352,7 +353,7 @@ pub struct DisagreementOut {
 #[serde(deny_unknown_fields)]
 pub struct IterationOut {
     /// The kind being synthesized.
-    pub kind: String,
+    pub kind: Kind,
     /// 1-based.
     pub iteration: usize,
     /// Candidate follower sequences in the synthesis step.
@@ -364,7 +365,7 @@ pub struct IterationOut {
     /// The certified worst-case cost of the iteration's plan, if certified.
     pub certified: Option<String>,
     /// What the counterexample broke, if one was found.
-    pub broke: Option<String>,
+    pub broke: Option<Broke>,
     /// The certified worst-case cost of the robust step's plan, when it ran in this
     /// iteration and its plan was certified.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -386,7 +387,7 @@ pub struct Bracket {
 #[serde(deny_unknown_fields)]
 pub struct BisectionOut {
     /// The kind.
-    pub kind: String,
+    pub kind: Kind,
     /// The margin asked for, `>=r` or `>r` (null: Boolean satisfaction).
     pub margin: Option<String>,
     /// `sat | unsat | unknown`.
@@ -462,8 +463,43 @@ pub struct CounterexampleOut {
     pub iteration: usize,
     /// The follower sequence.
     pub follower: Vec<Vec<String>>,
-    /// `leader-spec | cost-bound | follower-must-fail`.
-    pub broke: String,
+    /// `initial-sample`, or the kind and what it broke: `cooperative:leader-spec`,
+    /// `cooperative:cost-bound`, `antagonistic:follower-must-fail`, ….
+    pub broke: Origin,
+}
+
+/// Where a recorded follower sequence comes from: an initial sample, or a kind's
+/// counterexample and what it broke. Written `initial-sample` or `kind:broke`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub enum Origin {
+    /// A random initial candidate.
+    InitialSample,
+    /// A counterexample of this kind's run, and what it broke.
+    Found(Kind, Broke),
+}
+
+impl From<Origin> for String {
+    fn from(o: Origin) -> String {
+        match o {
+            Origin::InitialSample => "initial-sample".into(),
+            Origin::Found(k, b) => format!("{}:{}", k.as_str(), b.as_str()),
+        }
+    }
+}
+
+impl TryFrom<String> for Origin {
+    type Error = String;
+    fn try_from(s: String) -> Result<Origin, String> {
+        if s == "initial-sample" {
+            return Ok(Origin::InitialSample);
+        }
+        let bad = || format!("unknown counterexample origin `{s}`");
+        let (k, b) = s.split_once(':').ok_or_else(bad)?;
+        let kind = serde_json::from_value(serde_json::Value::from(k)).map_err(|_| bad())?;
+        let broke = serde_json::from_value(serde_json::Value::from(b)).map_err(|_| bad())?;
+        Ok(Origin::Found(kind, broke))
+    }
 }
 
 /// One claim.

@@ -180,7 +180,7 @@ fn proof(p: &Problem, k: &KindRun) -> Option<ProofOut> {
         (KindBound::AtLeast(b), true) => ("margin-at-most-quantified", Some(format_rational(&b))),
     };
     Some(ProofOut {
-        kind: k.kind().as_str().into(),
+        kind: k.kind(),
         claim: claim.into(),
         bound,
         margin: query.map(|(m, strict)| margin_text(&m, strict)),
@@ -198,7 +198,7 @@ fn margin_text(m: &Rat, strict: bool) -> String {
 /// The bisection's queries of a `qe` run.
 fn bisection(o: &QeOutcome) -> impl Iterator<Item = BisectionOut> + '_ {
     o.queries.iter().map(move |q| BisectionOut {
-        kind: o.kind.as_str().into(),
+        kind: o.kind,
         margin: q.margin.as_ref().map(|m| margin_text(m, q.strict)),
         answer: q.answer.clone(),
         certified: q.certified.as_ref().map(format_rational),
@@ -216,7 +216,7 @@ fn loop_record(cert: &mut Certificate, run: &SynthRun) {
         .map(|s| CounterexampleOut {
             iteration: 0,
             follower: seq_out(s),
-            broke: "initial-sample".into(),
+            broke: Origin::InitialSample,
         })
         .collect();
     for o in &all {
@@ -224,7 +224,7 @@ fn loop_record(cert: &mut Certificate, run: &SynthRun) {
             counterexamples.push(CounterexampleOut {
                 iteration: *i,
                 follower: seq_out(c),
-                broke: format!("{}:{}", o.kind.as_str(), b.as_str()),
+                broke: Origin::Found(o.kind, *b),
             });
         }
     }
@@ -273,16 +273,13 @@ fn history(outcomes: &[&Outcome]) -> Vec<IterationOut> {
         .iter()
         .flat_map(|o| {
             o.history.iter().map(|it| IterationOut {
-                kind: o.kind.as_str().to_string(),
+                kind: o.kind,
                 iteration: it.index,
                 candidates: it.candidates,
                 margin: it.margin.as_ref().map(format_rational),
                 bound: it.bound.as_ref().map(format_rational),
                 certified: it.certified.as_ref().map(format_rational),
-                broke: it
-                    .counterexample
-                    .as_ref()
-                    .map(|(_, b)| b.as_str().to_string()),
+                broke: it.counterexample.as_ref().map(|(_, b)| *b),
                 robust: it.robust.as_ref().map(format_rational),
             })
         })
@@ -336,7 +333,7 @@ pub fn milp_record(cert: &Certificate, run: &SynthRun) -> Option<MilpOut> {
             .iter()
             .flat_map(|(o, _)| {
                 o.disagreements.iter().map(|(i, w)| DisagreementOut {
-                    kind: o.kind.as_str().to_string(),
+                    kind: o.kind,
                     iteration: *i,
                     what: w.clone(),
                 })

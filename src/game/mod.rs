@@ -175,8 +175,9 @@ pub fn effort(norm: Norm, plan: &Sequence) -> Rat {
 pub fn cost(p: &Problem, plan: &Sequence, rho: &Rat) -> Rat {
     &p.cost.effort_weight * effort(p.cost.norm, plan) - &p.cost.robustness_weight * rho
 }
-/// Which kind of solution to synthesize.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Which kind of solution to synthesize (a certificate's `kind` fields).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Kind {
     /// `SR(uL) ≠ ∅` and every successful response keeps `φL`.
     Cooperative,
@@ -184,6 +185,12 @@ pub enum Kind {
     Antagonistic,
     /// Every admissible follower sequence keeps `φL` (the robust baseline).
     Adversarial,
+}
+
+impl std::fmt::Display for Kind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
 }
 
 impl Kind {

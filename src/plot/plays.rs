@@ -2,7 +2,7 @@
 //! sequence the certificate records, replayed exactly (and in `f64` for drawing).
 
 use super::{f, PlotError};
-use crate::certificate::{seq_in, CertVerdict, Certificate};
+use crate::certificate::{seq_in, CertVerdict, Certificate, Origin};
 use crate::dynamics::{self, Sequence, Trajectory};
 use crate::problem::Problem;
 
@@ -88,14 +88,15 @@ pub(super) fn plays(p: &Problem, c: &Certificate) -> Result<Vec<Play>, PlotError
     if let Some(w) = c.worst_case.as_ref().and_then(|w| w.response.as_ref()) {
         add(Role::Worst, None, seq(w, "worst-case response")?)?;
     }
-    let kinds: std::collections::BTreeSet<&str> = c
-        .counterexamples
-        .iter()
-        .filter_map(|x| x.broke.split_once(':').map(|(k, _)| k))
-        .collect();
+    let kind_of = |x: &crate::certificate::CounterexampleOut| match x.broke {
+        Origin::Found(k, _) => Some(k.as_str()),
+        Origin::InitialSample => None,
+    };
+    let kinds: std::collections::BTreeSet<&str> =
+        c.counterexamples.iter().filter_map(kind_of).collect();
     for x in &c.counterexamples {
-        let tag = match x.broke.split_once(':') {
-            Some((k, _)) if kinds.len() > 1 => format!("{}{}", &k[..1], x.iteration),
+        let tag = match kind_of(x) {
+            Some(k) if kinds.len() > 1 => format!("{}{}", &k[..1], x.iteration),
             _ => x.iteration.to_string(),
         };
         add(

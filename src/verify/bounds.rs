@@ -471,7 +471,7 @@ impl Verifier<'_> {
         let fail = |why: String| ((false, why, Vec::new()), KindBound::Open);
         match pr.claim.as_str() {
             "no-plan" | "cost-at-least" => {
-                let relax = match self.relaxation(&pr.kind, &pr.facts) {
+                let relax = match self.relaxation(pr.kind.as_str(), &pr.facts) {
                     Ok(r) => r,
                     Err(e) => return fail(e),
                 };
@@ -530,7 +530,7 @@ impl Verifier<'_> {
                 )
             }
             "no-plan-quantified" => {
-                let checked = self.no_plan_quantified(&pr.kind);
+                let checked = self.no_plan_quantified(pr.kind.as_str());
                 let ok = checked.0;
                 (
                     checked,
@@ -560,7 +560,7 @@ impl Verifier<'_> {
                         format_rational(&m)
                     ));
                 }
-                let checked = self.margin_quantified(&pr.kind, &m, strict);
+                let checked = self.margin_quantified(pr.kind.as_str(), &m, strict);
                 let ok = checked.0;
                 (
                     checked,
@@ -657,13 +657,13 @@ pub(super) fn check_bounds(
     for pr in &cert.proofs {
         let ((ok, note, confirmed), b) = v.proof(pr);
         claims.push(super::ClaimCheck {
-            claim: format!("{}-{}", pr.kind, pr.claim),
+            claim: format!("{}-{}", pr.kind.as_str(), pr.claim),
             ok,
             note,
             confirmed_by: confirmed,
         });
         if ok {
-            proven.insert(pr.kind.clone(), b);
+            proven.insert(pr.kind.as_str().to_string(), b);
         }
     }
     let kind_bound = |k: &str| proven.get(k).cloned().unwrap_or(KindBound::Open);

@@ -27,7 +27,7 @@ impl Verifier<'_> {
         if let Some(pr) = self
             .proofs
             .iter()
-            .find(|pr| pr.kind == kind && pr.claim == "no-plan")
+            .find(|pr| pr.kind.as_str() == kind && pr.claim == "no-plan")
         {
             // the relaxation of the kind's own facts (points, paths, …)
             let pr = pr.clone();
