@@ -469,7 +469,8 @@ pub struct CounterexampleOut {
 }
 
 /// Where a recorded follower sequence comes from: an initial sample, or a kind's
-/// counterexample and what it broke. Written `initial-sample` or `kind:broke`.
+/// counterexample and what it broke. Written `initial-sample` or `kind:broke`; a bare
+/// `broke` (docs/DESIGN.md §6's spelling, without the kind) is read too.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
 pub enum Origin {
@@ -477,6 +478,8 @@ pub enum Origin {
     InitialSample,
     /// A counterexample of this kind's run, and what it broke.
     Found(Kind, Broke),
+    /// A counterexample and what it broke, its kind not recorded.
+    Broke(Broke),
 }
 
 impl From<Origin> for String {
@@ -484,6 +487,7 @@ impl From<Origin> for String {
         match o {
             Origin::InitialSample => "initial-sample".into(),
             Origin::Found(k, b) => format!("{}:{}", k.as_str(), b.as_str()),
+            Origin::Broke(b) => b.as_str().into(),
         }
     }
 }
@@ -495,7 +499,10 @@ impl TryFrom<String> for Origin {
             return Ok(Origin::InitialSample);
         }
         let bad = || format!("unknown counterexample origin `{s}`");
-        let (k, b) = s.split_once(':').ok_or_else(bad)?;
+        let Some((k, b)) = s.split_once(':') else {
+            let broke = serde_json::from_value(serde_json::Value::from(s.as_str()));
+            return broke.map(Origin::Broke).map_err(|_| bad());
+        };
         let kind = serde_json::from_value(serde_json::Value::from(k)).map_err(|_| bad())?;
         let broke = serde_json::from_value(serde_json::Value::from(b)).map_err(|_| bad())?;
         Ok(Origin::Found(kind, broke))
@@ -664,5 +671,40 @@ impl Certificate {
             .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
         s.push('\n');
         s
+    }
+}
+
+#[cfg(test)]
+mod origin_tests {
+    use super::*;
+
+    /// Every spelling a certificate's `broke` takes reads back to what writes it again;
+    /// anything else is a load error.
+    #[test]
+    fn origins_round_trip_and_unknown_ones_are_refused() {
+        for text in [
+            "initial-sample",
+            "cooperative:leader-spec",
+            "cooperative:cost-bound",
+            "antagonistic:follower-must-fail",
+            "adversarial:leader-spec",
+            "leader-spec",
+        ] {
+            let o: Origin = serde_json::from_value(serde_json::Value::from(text)).unwrap();
+            assert_eq!(String::from(o), text);
+        }
+        assert_eq!(
+            Origin::try_from("antagonistic:follower-must-fail".to_string()),
+            Ok(Origin::Found(Kind::Antagonistic, Broke::FollowerMustFail))
+        );
+        for bad in [
+            "",
+            "cooperative",
+            "cooperative:",
+            "x:leader-spec",
+            "leader-spec:cooperative",
+        ] {
+            assert!(Origin::try_from(bad.to_string()).is_err(), "{bad}");
+        }
     }
 }

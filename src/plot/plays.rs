@@ -90,7 +90,7 @@ pub(super) fn plays(p: &Problem, c: &Certificate) -> Result<Vec<Play>, PlotError
     }
     let kind_of = |x: &crate::certificate::CounterexampleOut| match x.broke {
         Origin::Found(k, _) => Some(k.as_str()),
-        Origin::InitialSample => None,
+        Origin::InitialSample | Origin::Broke(_) => None,
     };
     let kinds: std::collections::BTreeSet<&str> =
         c.counterexamples.iter().filter_map(kind_of).collect();
