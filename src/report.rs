@@ -475,6 +475,23 @@ fn open_kinds(c: &crate::certificate::Certificate, kinds: &[&str]) -> Vec<String
         .collect()
 }
 
+/// A gap as the summary prints it: eight decimals, or (a gap that would print as zero, a
+/// stop within the loop's tolerance) its size in scientific notation, so that a gap is
+/// never shown as `0.00000000`.
+fn gap_text(gap: &crate::rational::Rat) -> String {
+    let text = approx_decimal(gap, 8);
+    if text
+        .trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+        && *gap != crate::rational::int(0)
+    {
+        format!("{:.2e}", crate::rational::to_f64(gap))
+    } else {
+        text
+    }
+}
+
 /// The summary's optimality line: proven, or the proven bound and the gap, or which
 /// kinds are open (then no bound holds over every kind).
 fn optimality_line(c: &crate::certificate::Certificate, open: &[String]) -> String {
@@ -500,12 +517,28 @@ fn optimality_line(c: &crate::certificate::Certificate, open: &[String]) -> Stri
         (Some(b), Some(cost)) => format!(
             "optimal: not proven; cost bound {} (proven), gap {}\n",
             approx_decimal(&b, 8),
-            approx_decimal(&(cost - &b), 8)
+            gap_text(&(cost - &b))
         ),
         _ if !open.is_empty() => format!(
             "optimal: not proven; no cost bound: {} open (neither its optimum nor \"no plan\" proven)\n",
             open.join(" and ")
         ),
         _ => "optimal: not proven; no cost bound proven\n".to_string(),
+    }
+}
+
+#[cfg(test)]
+mod gap_tests {
+    use super::gap_text;
+    use crate::rational::{int, parse_rational};
+
+    /// A gap within the loop's tolerance is shown by its size, never as zero.
+    #[test]
+    fn a_tiny_gap_is_never_printed_as_zero() {
+        let q = |s: &str| parse_rational(s).unwrap();
+        assert_eq!(gap_text(&q("1/100")), "0.01000000");
+        assert_eq!(gap_text(&int(0)), "0.00000000");
+        assert_eq!(gap_text(&q("1/1677721600")), "5.96e-10");
+        assert_eq!(gap_text(&q("-1/1677721600")), "-5.96e-10");
     }
 }
