@@ -294,7 +294,7 @@ impl<'q, 'p> Bisection<'q, 'p> {
     /// `Break` when the run stops (`out.stop` says why).
     fn step(&mut self) -> ControlFlow<()> {
         let deadline = self.deadline;
-        if deadline.is_some_and(|d| Instant::now() >= d) {
+        if crate::deadline::Deadline(deadline).passed() {
             self.out.stop = Stop::Timeout;
             return ControlFlow::Break(());
         }

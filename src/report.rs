@@ -394,7 +394,7 @@ pub fn synth_summary(
     if let Some(b) = &c.margin_bracket {
         out.push_str(&margin_line(b));
     }
-    let kinds: Vec<&str> = run.kinds.iter().map(|k| k.kind().as_str()).collect();
+    let kinds: Vec<_> = run.kinds.iter().map(|k| k.kind()).collect();
     out.push_str(&optimality_line(c, &open_kinds(c, &kinds)));
     out.push_str(&format!(
         "{:<13} {:>7} {:>6} {:>14} {:>14} {:>14} {:>9} {:>9}  {}\n",
@@ -467,10 +467,10 @@ fn margin_line(b: &crate::certificate::Bracket) -> String {
 /// The kinds the certificate proves nothing about: those of `kinds` without an entry in
 /// its `proofs` (a proven bound or "no plan"; `certificate::combined_claims` decides the
 /// claims from the same classification).
-fn open_kinds(c: &crate::certificate::Certificate, kinds: &[&str]) -> Vec<String> {
+fn open_kinds(c: &crate::certificate::Certificate, kinds: &[crate::cegis::Kind]) -> Vec<String> {
     kinds
         .iter()
-        .filter(|k| !c.proofs.iter().any(|p| p.kind.as_str() == **k))
+        .filter(|k| !c.proofs.iter().any(|p| p.kind == **k))
         .map(|k| k.to_string())
         .collect()
 }

@@ -19,8 +19,8 @@ use std::time::{Duration, Instant};
 
 use crate::cegis::{Cegis, Iteration, Outcome, DEFAULT_PATIENCE};
 use crate::dynamics::Sequence;
+use crate::game::CheckResult;
 pub use crate::game::Kind;
-use crate::game::{CheckResult, Verdict};
 use crate::milp::{MilpError, MilpOptions, Solve};
 use crate::problem::Problem;
 use crate::qe::{Qe, QeOutcome, Query, Strategy};
@@ -209,19 +209,6 @@ impl KindRun {
         match &self.0 {
             EngineRun::Loop(o, _) => (loop_bound(o), None),
             EngineRun::Qe(o) => qe_bound(p, o),
-        }
-    }
-
-    /// The certified verdict of this kind (`None`: no plan certified).
-    pub fn verdict(&self) -> Option<Verdict> {
-        self.best().map(|r| r.verdict)
-    }
-
-    /// Wall time.
-    pub fn elapsed(&self) -> Duration {
-        match &self.0 {
-            EngineRun::Loop(o, _) => o.elapsed,
-            EngineRun::Qe(o) => o.elapsed,
         }
     }
 }

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use stackstl::synth::LoopOptions;
 
 /// The `--help` text on exit codes and limits shared by every command (docs/DESIGN.md §5).
 pub(crate) const LIMITS_HELP: &str = "\
@@ -172,19 +173,19 @@ pub(crate) struct SynthArgs {
     #[arg(long, value_enum, default_value = "rational")]
     pub(crate) follower: Follower,
     /// Seed of the random initial follower candidates.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = LoopOptions::default().seed)]
     pub(crate) seed: u64,
     /// Number of random initial follower candidates.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = LoopOptions::default().samples)]
     pub(crate) samples: usize,
     /// Iteration limit per kind (at least 1; reaching it without a certified plan is
     /// `unknown`, exit 3).
-    #[arg(long, default_value_t = 100, value_parser = at_least_one)]
+    #[arg(long, default_value_t = LoopOptions::default().max_iters, value_parser = at_least_one)]
     pub(crate) max_iters: usize,
     /// Once a plan is certified, stop after this many iterations in a row that
     /// improve neither its cost nor the bound (`stalled`, exit 0, the gap stated);
     /// 0 runs to the iteration limit.
-    #[arg(long, default_value_t = stackstl::cegis::DEFAULT_PATIENCE)]
+    #[arg(long, default_value_t = LoopOptions::default().patience)]
     pub(crate) patience: usize,
     /// Wall-clock limit in seconds: the search stops then, with exit 0 if a plan was
     /// certified by then, else `unknown`, exit 3 (the best plan reported uncertified).
