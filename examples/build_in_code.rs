@@ -66,7 +66,10 @@ fn main() -> ExitCode {
         }
     };
     let cert = certificate::from_run(&p, &run);
-    print!("{}", report::synth_summary(&p, &cert, &run));
+    print!(
+        "{}",
+        report::synth_summary(&p, &cert, &run, report::PlanFormat::Table)
+    );
 
     // Check the plan again with the exact checker, and re-check the certificate with the
     // independent verifier.

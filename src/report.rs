@@ -37,6 +37,45 @@ pub struct RobustnessReport {
     pub satisfied: bool,
     /// Exact robustness (`"p/q"`, or `"inf"` / `"-inf"`).
     pub robustness: String,
+    /// Where the robustness is decided: the sub-formulas and times from the formula at
+    /// `at` down to one atom.
+    pub decided_by: Vec<LinkOut>,
+    /// `--signal`: the robustness at every time the trace allows, of the formula (and,
+    /// `--subformulas`, of each sub-formula, the formula first).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub signals: Vec<SignalOut>,
+}
+
+/// One link of a deciding chain (`stl::explain::decide`).
+#[derive(Debug, Clone, Serialize)]
+pub struct LinkOut {
+    /// The sub-formula's operator, or (last) its atom.
+    pub what: String,
+    /// The time it is evaluated at.
+    pub t: usize,
+    /// Its robustness there, exact.
+    pub robustness: String,
+}
+
+/// A formula's robustness signal: `robustness[t]` for every `t` the trace allows.
+#[derive(Debug, Clone, Serialize)]
+pub struct SignalOut {
+    /// The (sub-)formula, fully parenthesized.
+    pub formula: String,
+    /// `ρ(formula, x, t)` for `t = 0, 1, …`, exact.
+    pub robustness: Vec<String>,
+}
+
+/// Which robustness signals `stackstl robustness` reports (`--signal`, `--subformulas`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Signals {
+    /// Only the value at the requested time.
+    #[default]
+    None,
+    /// The formula's signal.
+    Formula,
+    /// The signal of every sub-formula.
+    Subformulas,
 }
 
 fn ext_text(e: &Ext) -> String {
@@ -49,6 +88,7 @@ pub fn robustness(
     trace: &Trajectory,
     target: &Target,
     at: usize,
+    signals: Signals,
 ) -> Result<RobustnessReport, TraceTooShort> {
     let (spec, text, core) = match target {
         Target::Leader => ("leader", p.leader.text.clone(), &p.leader.core),
@@ -57,6 +97,29 @@ pub fn robustness(
     };
     let satisfied = stl::satisfied(core, trace, at)?;
     let rho = stl::robustness(core, trace, at)?;
+    let decided_by = stl::explain::decide(core, trace, at, &p.state)?
+        .into_iter()
+        .map(|l| LinkOut {
+            what: l.what,
+            t: l.t,
+            robustness: ext_text(&l.robustness),
+        })
+        .collect();
+    let formulas = match signals {
+        Signals::None => Vec::new(),
+        Signals::Formula => vec![core],
+        Signals::Subformulas => stl::explain::subformulas(core),
+    };
+    let signals = formulas
+        .into_iter()
+        .map(|f| SignalOut {
+            formula: stl::explain::text(f, &p.state),
+            robustness: stl::explain::signal(f, trace)
+                .iter()
+                .map(ext_text)
+                .collect(),
+        })
+        .collect();
     Ok(RobustnessReport {
         spec: spec.to_string(),
         formula: text,
@@ -65,17 +128,19 @@ pub fn robustness(
         trace_length: trace.len(),
         satisfied,
         robustness: ext_text(&rho),
+        decided_by,
+        signals,
     })
 }
 
 impl RobustnessReport {
     /// The human summary.
     pub fn human(&self) -> String {
-        let approx = match crate::rational::parse_rational(&self.robustness) {
+        let approx = |text: &str| match crate::rational::parse_rational(text) {
             Ok(r) => format!(" (≈ {})", approx_decimal(&r, 6)),
             Err(_) => String::new(),
         };
-        format!(
+        let mut out = format!(
             "{} spec: {}\n  at t = {}: {}\n  robustness: {}{}\n",
             self.spec,
             self.formula,
@@ -86,9 +151,82 @@ impl RobustnessReport {
                 "violated"
             },
             self.robustness,
-            approx
-        )
+            approx(&self.robustness)
+        );
+        if let Some(last) = self.decided_by.last() {
+            out.push_str(&format!("  decided by `{}` at t = {}\n", last.what, last.t));
+            if self.decided_by.len() > 2 {
+                let path: Vec<String> = self
+                    .decided_by
+                    .iter()
+                    .map(|l| format!("{} at t = {}", l.what, l.t))
+                    .collect();
+                out.push_str(&format!("    ({})\n", path.join(" → ")));
+            }
+        }
+        out.push_str(&self.signal_table());
+        out
     }
+
+    /// The signals as a table: a row per time, a column per (sub-)formula, named by
+    /// number in a legend above it.
+    fn signal_table(&self) -> String {
+        if self.signals.is_empty() {
+            return String::new();
+        }
+        let mut out = String::from("robustness signal (~: rounded to 6 decimals):\n");
+        for (k, s) in self.signals.iter().enumerate() {
+            out.push_str(&format!("  [{}] {}\n", k + 1, s.formula));
+        }
+        let rows = self
+            .signals
+            .iter()
+            .map(|s| s.robustness.len())
+            .max()
+            .unwrap_or(0);
+        let cells: Vec<Vec<String>> = (0..rows)
+            .map(|t| {
+                std::iter::once(t.to_string())
+                    .chain(
+                        self.signals
+                            .iter()
+                            .map(|s| s.robustness.get(t).map_or(String::new(), |v| cell(v))),
+                    )
+                    .collect()
+            })
+            .collect();
+        let header: Vec<String> = std::iter::once("t".to_string())
+            .chain((1..=self.signals.len()).map(|k| format!("[{k}]")))
+            .collect();
+        out.push_str(&aligned(&header, &cells));
+        out
+    }
+}
+
+/// A table, right-aligned, two spaces between columns, indented by two.
+fn aligned(header: &[String], rows: &[Vec<String>]) -> String {
+    let widths: Vec<usize> = (0..header.len())
+        .map(|k| {
+            rows.iter()
+                .map(|r| r[k].chars().count())
+                .chain([header[k].chars().count()])
+                .max()
+                .unwrap_or(1)
+        })
+        .collect();
+    let line = |cells: &[String]| {
+        let text: Vec<String> = cells
+            .iter()
+            .zip(&widths)
+            .map(|(c, w)| format!("{c:>w$}"))
+            .collect();
+        format!("  {}\n", text.join("  ").trim_end())
+    };
+    let mut out = line(header);
+    for r in rows {
+        out.push_str(&line(r));
+    }
+    out
 }
 
 /// Spec evaluation inside a simulation report.
@@ -199,7 +337,7 @@ impl SimulationReport {
 }
 
 /// The human summary of a certificate.
-pub fn check_summary(p: &Problem, c: &crate::certificate::Certificate) -> String {
+pub fn check_summary(p: &Problem, c: &crate::certificate::Certificate, plan: PlanFormat) -> String {
     let mut out = format!(
         "problem: {} ({})\nverdict: {}\n  {}\n",
         p.name, p.source.path, c.verdict, c.reason
@@ -221,14 +359,14 @@ pub fn check_summary(p: &Problem, c: &crate::certificate::Certificate) -> String
             approx(&w.cost)
         ));
     }
-    if c.follower_witness.is_some() {
-        out.push_str("follower witness: a successful response (in the certificate)\n");
+    out.push_str(&plan_block(p, c, plan));
+    if c.follower_witness.is_some() && plan != PlanFormat::Table {
+        out.push_str(
+            "follower witness: a successful response (the certificate's `witness` play)\n",
+        );
     }
-    if let Some(cx) = &c.counterexample {
-        out.push_str(&format!(
-            "counterexample follower sequence: {} steps (in the certificate)\n",
-            cx.len()
-        ));
+    if c.counterexample.is_some() && plan != PlanFormat::Table {
+        out.push_str("counterexample: a successful response that breaks the leader spec (the certificate's `counterexample` play)\n");
     }
     out.push_str("claims:\n");
     for cl in &c.claims {
@@ -365,12 +503,15 @@ pub fn progress_line(kind: crate::cegis::Kind, it: &crate::cegis::Iteration) -> 
         v.as_ref().map_or("-".to_string(), |r| approx_decimal(r, 6))
     };
     format!(
-        "[{}] iteration {:>3}: {:>3} candidates, margin {}, bound {}, certified {}{}{}  (synth {:.2}s, verify {:.2}s)",
+        "[{}] iteration {:>3}: {:>3} candidates, margin {}, bound {}{}, certified {}{}{}  (synth {:.2}s, verify {:.2}s)",
         kind.as_str(),
         it.index,
         it.candidates,
         f(&it.margin),
         f(&it.bound),
+        it.bound_fell.map_or(String::new(), |mode| format!(
+            " (falls: the step changed mode, now {mode}; bounds count from here)"
+        )),
         f(&it.certified),
         it.counterexample
             .as_ref()
@@ -389,8 +530,9 @@ pub fn synth_summary(
     p: &Problem,
     c: &crate::certificate::Certificate,
     run: &crate::synth::SynthRun,
+    plan: PlanFormat,
 ) -> String {
-    let mut out = check_summary(p, c);
+    let mut out = check_summary(p, c, plan);
     if let Some(b) = &c.margin_bracket {
         out.push_str(&margin_line(b));
     }
@@ -540,5 +682,202 @@ mod gap_tests {
         assert_eq!(gap_text(&int(0)), "0.00000000");
         assert_eq!(gap_text(&q("1/1677721600")), "5.96e-10");
         assert_eq!(gap_text(&q("-1/1677721600")), "-5.96e-10");
+    }
+}
+
+/// How the human reports show the plan and its plays (`--plan-format`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PlanFormat {
+    /// The plan beside the play that decides the verdict, one row per step.
+    #[default]
+    Table,
+    /// Every play, exact, as CSV (`play,t,` then inputs and states).
+    Csv,
+    /// The plan and every play, exact, as JSON.
+    Json,
+    /// Not shown (the certificate has them).
+    None,
+}
+
+/// The plan and its plays in the chosen format; empty without a plan.
+pub fn plan_block(p: &Problem, c: &crate::certificate::Certificate, format: PlanFormat) -> String {
+    let (Some(plan), Some(first)) = (&c.leader_plan, c.plays.first()) else {
+        return String::new();
+    };
+    match format {
+        PlanFormat::None => String::new(),
+        PlanFormat::Table => {
+            let mut out = format!(
+                "plan and the {} play{}:\n",
+                first.play.as_str(),
+                play_role(c.verdict)
+            );
+            out.push_str(&play_table(p, plan, first));
+            out.push_str(&deciding_line(p, first));
+            let others: Vec<&str> = c.plays[1..].iter().map(|q| q.play.as_str()).collect();
+            if !others.is_empty() {
+                out.push_str(&format!(
+                    "  other plays: {} (`stackstl simulate {} CERT --play NAME`, or --plan-format csv)\n",
+                    others.join(", "),
+                    p.source.path
+                ));
+            }
+            out
+        }
+        PlanFormat::Csv => plays_csv(p, plan, &c.plays),
+        PlanFormat::Json => {
+            let v = serde_json::json!({
+                "state": p.state,
+                "leader_inputs": p.leader_inputs,
+                "follower_inputs": p.follower_inputs,
+                "plan": plan,
+                "plays": c.plays,
+            });
+            format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default())
+        }
+    }
+}
+
+/// What the first play is, by verdict.
+fn play_role(v: crate::certificate::CertVerdict) -> &'static str {
+    use crate::certificate::CertVerdict as V;
+    match v {
+        V::Cooperative => " (the worst best response)",
+        V::Antagonistic => " (no successful response exists)",
+        V::Adversarial => " (the worst admissible sequence)",
+        V::Refuted => " (a successful response that breaks the leader spec)",
+        _ => "",
+    }
+}
+
+/// A number as a table cell: exact when it has at most six decimals, else `~` and its
+/// rounding to six decimals (the exact value is in the certificate and the CSV).
+fn cell(s: &str) -> String {
+    let Ok(r) = crate::rational::parse_rational(s) else {
+        return s.to_string();
+    };
+    let d = approx_decimal(&r, 6);
+    let exact = crate::rational::parse_rational(&d).is_ok_and(|back| back == r);
+    let trimmed = if d.contains('.') {
+        d.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        d
+    };
+    let trimmed = if trimmed == "-0" { "0".into() } else { trimmed };
+    if exact {
+        trimmed
+    } else {
+        format!("~{trimmed}")
+    }
+}
+
+/// One play beside the plan: `t`, the leader's inputs, the follower's, the states.
+fn play_table(p: &Problem, plan: &[Vec<String>], play: &crate::certificate::PlayOut) -> String {
+    let header: Vec<String> = std::iter::once("t".to_string())
+        .chain(p.leader_inputs.iter().cloned())
+        .chain(p.follower_inputs.iter().cloned())
+        .chain(p.state.iter().cloned())
+        .collect();
+    let rows: Vec<Vec<String>> = (0..play.states.len())
+        .map(|t| {
+            let inputs = |s: Option<&Vec<String>>, n: usize| -> Vec<String> {
+                s.map_or_else(
+                    || vec![String::new(); n],
+                    |u| u.iter().map(|v| cell(v)).collect(),
+                )
+            };
+            std::iter::once(t.to_string())
+                .chain(inputs(plan.get(t), p.leader_inputs.len()))
+                .chain(inputs(play.follower.get(t), p.follower_inputs.len()))
+                .chain(play.states[t].iter().map(|v| cell(v)))
+                .collect()
+        })
+        .collect();
+    let mut out = aligned(&header, &rows);
+    if rows.iter().flatten().any(|c| c.starts_with('~')) {
+        out.push_str("  (~: rounded to 6 decimals; exact values in the certificate's plays)\n");
+    }
+    out
+}
+
+/// Where the leader's robustness on a play is decided: the chain of sub-formulas and
+/// times from the spec at t = 0 down to one atom.
+fn deciding_line(p: &Problem, play: &crate::certificate::PlayOut) -> String {
+    let Some(states) = crate::certificate::seq_in(&play.states) else {
+        return String::new();
+    };
+    let Ok(chain) = stl::explain::decide(&p.leader.core, &states, 0, &p.state) else {
+        return String::new();
+    };
+    let Some(last) = chain.last() else {
+        return String::new();
+    };
+    let path: Vec<String> = chain
+        .iter()
+        .map(|l| format!("{} at t = {}", l.what, l.t))
+        .collect();
+    let path = if chain.len() > 2 {
+        format!("    ({})\n", path.join(" → "))
+    } else {
+        String::new()
+    };
+    format!(
+        "  leader robustness on it: {}{}, decided by `{}` at t = {}\n{path}",
+        chain[0].robustness,
+        chain[0]
+            .robustness
+            .finite()
+            .map_or(String::new(), |r| format!(" (≈ {})", approx_decimal(r, 6))),
+        last.what,
+        last.t,
+    )
+}
+
+/// Every play as CSV: `play,t`, the leader's inputs, the follower's, the states, exact.
+fn plays_csv(p: &Problem, plan: &[Vec<String>], plays: &[crate::certificate::PlayOut]) -> String {
+    let mut out = std::iter::once("play,t".to_string())
+        .chain(p.leader_inputs.iter().cloned())
+        .chain(p.follower_inputs.iter().cloned())
+        .chain(p.state.iter().cloned())
+        .collect::<Vec<_>>()
+        .join(",");
+    out.push('\n');
+    for play in plays {
+        for (t, x) in play.states.iter().enumerate() {
+            let blank = |n: usize| vec![String::new(); n];
+            let row: Vec<String> = [play.play.as_str().to_string(), t.to_string()]
+                .into_iter()
+                .chain(
+                    plan.get(t)
+                        .cloned()
+                        .unwrap_or_else(|| blank(p.leader_inputs.len())),
+                )
+                .chain(
+                    play.follower
+                        .get(t)
+                        .cloned()
+                        .unwrap_or_else(|| blank(p.follower_inputs.len())),
+                )
+                .chain(x.iter().cloned())
+                .collect();
+            out.push_str(&row.join(","));
+            out.push('\n');
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod plan_tests {
+    use super::cell;
+
+    #[test]
+    fn cells_are_exact_when_short_and_marked_when_rounded() {
+        assert_eq!(cell("1"), "1");
+        assert_eq!(cell("-1/2"), "-0.5");
+        assert_eq!(cell("47/128"), "~0.367188");
+        assert_eq!(cell("1/3"), "~0.333333");
+        assert_eq!(cell("-1/3000000000"), "~0");
+        assert_eq!(cell("0"), "0");
     }
 }

@@ -137,6 +137,7 @@ impl<'p, B: Backend> Run<'p, B> {
             index,
             candidates: self.candidates.len(),
             bound: None,
+            bound_fell: None,
             margin: None,
             certified: None,
             counterexample: None,
@@ -256,6 +257,17 @@ impl<'p, B: Backend> Run<'p, B> {
         // step changed mode, to margin first or past `Order::Untracked`: a weaker
         // relaxation, whose own bounds count from here).
         let tol = self.synth.tolerance(&cegis.tolerance);
+        if self
+            .best_bound
+            .as_ref()
+            .is_some_and(|(b, _)| b - &bound > tol)
+        {
+            it.bound_fell = Some(if self.synth.mode().lexicographic {
+                "margin first"
+            } else {
+                "combined objective"
+            });
+        }
         if self
             .best_bound
             .as_ref()

@@ -12,7 +12,9 @@ use crate::rational::{format_rational, parse_rational, Rat};
 pub use crate::stop::EngineName;
 pub use crate::synth::{combined_claims, KindBound};
 
+mod plays;
 mod synthesis;
+pub use plays::{plays, recorded, PlayName, PlayOut};
 pub use synthesis::{from_run, milp_record};
 
 /// A certificate's verdict: the exact checker's ([`Verdict`]), or `no-plan` (proven).
@@ -119,6 +121,9 @@ pub struct Certificate {
     pub counterexample: Option<Vec<Vec<String>>>,
     /// The certified worst case over best responses (null where there is no plan).
     pub worst_case: Option<WorstCaseOut>,
+    /// The plan's plays: each recorded follower sequence with the states it gives.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub plays: Vec<PlayOut>,
     /// Counterexamples found during synthesis.
     pub counterexamples: Vec<CounterexampleOut>,
     /// What was shown, and how.
@@ -596,7 +601,7 @@ pub fn from_check(
     engine: EngineName,
     iterations: usize,
 ) -> Certificate {
-    Certificate {
+    let mut c = Certificate {
         format: FORMAT.to_string(),
         verdict: r.verdict.into(),
         reason: r.reason.clone(),
@@ -612,6 +617,7 @@ pub fn from_check(
         fallback: seq_out(&p.fallback),
         counterexample: r.counterexample.as_ref().map(seq_out),
         worst_case: r.worst_case.as_ref().map(worst_out),
+        plays: Vec::new(),
         counterexamples: Vec::new(),
         claims: r
             .claims
@@ -645,7 +651,9 @@ pub fn from_check(
         alternatives: None,
         milp: None,
         proofs: Vec::new(),
-    }
+    };
+    c.plays = plays(p, &c);
+    c
 }
 
 pub(crate) fn worst_out(w: &crate::game::WorstCase) -> WorstCaseOut {

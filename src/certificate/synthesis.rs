@@ -126,6 +126,7 @@ fn uncertified(
             c.leader_plan = Some(seq_out(plan));
         }
     }
+    c.plays = plays(p, &c);
     c
 }
 

@@ -124,6 +124,30 @@ pub(crate) enum Engine {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum PlanFormat {
+    /// The plan beside the play that decides the verdict, and where the leader's
+    /// robustness on it is decided.
+    Table,
+    /// Every play, exact, as CSV (`play,t,` then inputs and states).
+    Csv,
+    /// The plan and every play, exact, as JSON.
+    Json,
+    /// Not shown (the certificate has them).
+    None,
+}
+
+impl From<PlanFormat> for stackstl::report::PlanFormat {
+    fn from(f: PlanFormat) -> Self {
+        match f {
+            PlanFormat::Table => Self::Table,
+            PlanFormat::Csv => Self::Csv,
+            PlanFormat::Json => Self::Json,
+            PlanFormat::None => Self::None,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 pub(crate) enum QeStrategy {
     /// Z3's `qsat` tactic.
     Qsat,
@@ -203,6 +227,9 @@ pub(crate) struct SynthArgs {
     /// No per-iteration progress on stderr.
     #[arg(long, short = 'q')]
     pub(crate) quiet: bool,
+    /// How the summary shows the plan and its plays (the certificate has them all).
+    #[arg(long, value_enum, default_value = "table")]
+    pub(crate) plan_format: PlanFormat,
     /// The quantifier procedure of `--engine qe`.
     #[arg(long, value_enum, default_value = "qsat")]
     pub(crate) qe_strategy: QeStrategy,
@@ -252,7 +279,7 @@ pub(crate) struct SynthArgs {
 pub(crate) struct CheckArgs {
     /// The problem file (TOML).
     pub(crate) problem: PathBuf,
-    /// The plan: JSON {"leader": [[...], ...]}.
+    /// The plan: JSON {"leader": [[...], ...]}, or a certificate (its plan is checked).
     pub(crate) plan: PathBuf,
     /// Judge against rational (default) or adversarial followers.
     #[arg(long, value_enum, default_value = "rational")]
@@ -270,6 +297,9 @@ pub(crate) struct CheckArgs {
     /// faster here) or affine functions of the inputs (docs/BENCHMARKS.md "Affine substitution or state variables?").
     #[arg(long, value_enum, default_value = "state-vars")]
     pub(crate) encoding: Encoding,
+    /// How the summary shows the plan and its plays (the certificate has them all).
+    #[arg(long, value_enum, default_value = "table")]
+    pub(crate) plan_format: PlanFormat,
     /// Print the certificate (JSON) instead of the summary.
     #[arg(long)]
     pub(crate) json: bool,
@@ -303,7 +333,8 @@ pub(crate) struct VerifyArgs {
 /// The arguments of `stackstl plot`.
 #[derive(Args)]
 pub(crate) struct PlotArgs {
-    /// The certificate (JSON).
+    /// The certificate (JSON), or a plan file (drawn as its check's certificate; needs
+    /// --problem).
     pub(crate) cert: PathBuf,
     /// The SVG file to write.
     #[arg(short = 'o', long = "output")]
@@ -373,6 +404,12 @@ pub(crate) struct RobustnessArgs {
     /// The time to evaluate at.
     #[arg(long, default_value_t = 0)]
     pub(crate) at: usize,
+    /// Also print the robustness at every time the trace allows (the signal).
+    #[arg(long)]
+    pub(crate) signal: bool,
+    /// The signal of every sub-formula too, the formula first (implies --signal).
+    #[arg(long)]
+    pub(crate) subformulas: bool,
     /// Print JSON.
     #[arg(long)]
     pub(crate) json: bool,
@@ -383,11 +420,18 @@ pub(crate) struct RobustnessArgs {
 pub(crate) struct SimulateArgs {
     /// The problem file (TOML).
     pub(crate) problem: PathBuf,
-    /// The plan: JSON {"leader": [[...], ...]} (optionally with "follower").
+    /// The plan: JSON {"leader": [[...], ...]} (optionally with "follower"), or a
+    /// certificate (its plan, and by default the play that decides its verdict).
     pub(crate) plan: PathBuf,
-    /// A follower sequence file {"follower": [[...], ...]} (default: the plan's, else the fallback).
+    /// A follower sequence: a file {"follower": [[...], ...]} or a certificate (its
+    /// `--play`). Default: the plan file's, the certificate's play, else the fallback.
     #[arg(long)]
     pub(crate) follower: Option<PathBuf>,
+    /// Which of a certificate's follower sequences to play: worst-case,
+    /// counterexample, witness, fallback, or candidate:K (the K-th counterexample
+    /// synthesis recorded). Default: the play that decides the certificate's verdict.
+    #[arg(long)]
+    pub(crate) play: Option<String>,
     /// Print JSON.
     #[arg(long)]
     pub(crate) json: bool,

@@ -114,6 +114,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
         svg,
         json,
         quiet,
+        plan_format,
         qe_strategy,
         precision,
         no_incremental,
@@ -180,7 +181,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
             d.kind, d.iteration, d.what
         ));
     }
-    let summary = report::synth_summary(&p, &cert, &run);
+    let summary = report::synth_summary(&p, &cert, &run, plan_format.into());
     emit_synthesis(&cert, output, svg.map(|s| (s, &p)), json, &summary)
 }
 
@@ -194,13 +195,14 @@ pub(crate) fn check(args: CheckArgs) -> Result<u8, BadInput> {
         timeout: t,
         emit_smt2,
         encoding,
+        plan_format,
         json,
     } = args;
     check_outputs(&[("-o", output.as_deref())])?;
     check_output_dir("--emit-smt2", emit_smt2.as_deref())?;
     let p = load_problem(&problem)?;
     let plan_path = plan;
-    let plan = io::load_plan(&plan_path)?;
+    let (plan, _) = crate::inputs::plan_of(&plan_path)?;
     let model = match follower {
         Follower::Rational => FollowerModel::Rational,
         Follower::Adversarial => FollowerModel::Adversarial,
@@ -221,7 +223,13 @@ pub(crate) fn check(args: CheckArgs) -> Result<u8, BadInput> {
             other => BadInput(format!("error: {other}")),
         })?;
     let cert = certificate::from_check(&p, &r, model, certificate::EngineName::Check, 0);
-    emit(&cert, output, None, json, &report::check_summary(&p, &cert))?;
+    emit(
+        &cert,
+        output,
+        None,
+        json,
+        &report::check_summary(&p, &cert, plan_format.into()),
+    )?;
     Ok(exit_code(r.verdict))
 }
 
@@ -343,8 +351,36 @@ pub(crate) fn plot(args: PlotArgs) -> Result<u8, BadInput> {
         timeline,
     } = args;
     check_outputs(&[("-o", Some(&output))])?;
-    let c = load_certificate(&cert)?;
-    let path = problem_of(&cert, problem, &c.problem.path);
+    let (c, path) = if crate::inputs::is_certificate(&cert) {
+        let c = load_certificate(&cert)?;
+        let path = problem_of(&cert, problem, &c.problem.path);
+        (c, path)
+    } else {
+        // a plan file: drawn as its check's certificate
+        let Some(path) = problem else {
+            return Err(BadInput(format!(
+                "error: {} is a plan, not a certificate: give its problem with --problem\n  --> {}",
+                cert.display(),
+                cert.display()
+            )));
+        };
+        let p = load_problem(&path)?;
+        let (plan, _) = crate::inputs::plan_of(&cert)?;
+        let r = Checker::new(&p)
+            .check(&plan.leader, &CheckOptions::default())
+            .map_err(|e| match e {
+                stackstl::game::CheckError::Shape(s) => located(&cert, s),
+                other => BadInput(format!("error: {other}")),
+            })?;
+        let c = certificate::from_check(
+            &p,
+            &r,
+            FollowerModel::Rational,
+            certificate::EngineName::Check,
+            0,
+        );
+        (c, path)
+    };
     let p = load_problem(&path)?;
     if p.source.sha256 != c.problem.sha256 {
         note(&format!(
@@ -372,6 +408,8 @@ pub(crate) fn robustness(args: RobustnessArgs) -> Result<u8, BadInput> {
         formula,
         spec,
         at,
+        signal,
+        subformulas,
         json,
     } = args;
     let p = load_problem(&problem)?;
@@ -385,7 +423,13 @@ pub(crate) fn robustness(args: RobustnessArgs) -> Result<u8, BadInput> {
         (None, Some(Which::Follower)) => Target::Follower,
         (None, _) => Target::Leader,
     };
-    let r = report::robustness(&p, &trace, &target, at).map_err(|e| located(&trace_path, e))?;
+    let signals = match (signal, subformulas) {
+        (_, true) => report::Signals::Subformulas,
+        (true, false) => report::Signals::Formula,
+        (false, false) => report::Signals::None,
+    };
+    let r = report::robustness(&p, &trace, &target, at, signals)
+        .map_err(|e| located(&trace_path, e))?;
     if json {
         print_json(&r)?;
     } else {
@@ -400,17 +444,29 @@ pub(crate) fn simulate(args: SimulateArgs) -> Result<u8, BadInput> {
         problem,
         plan,
         follower,
+        play,
         json,
     } = args;
     let p = load_problem(&problem)?;
     let plan_path = plan;
-    let plan = io::load_plan(&plan_path)?;
-    let (uf, source) = match (follower, plan.follower) {
-        (Some(f), _) => (io::load_follower(&f)?, "file"),
-        (None, Some(f)) => (f, "plan"),
-        (None, None) => (p.fallback.clone(), "fallback"),
+    let (plan, cert) = crate::inputs::plan_of(&plan_path)?;
+    if play.is_some()
+        && cert.is_none()
+        && !follower
+            .as_deref()
+            .is_some_and(crate::inputs::is_certificate)
+    {
+        return Err(BadInput(
+            "error: --play names a certificate's follower sequence, but neither the plan nor --follower is a certificate".into(),
+        ));
+    }
+    let (uf, source) = match (follower, plan.follower, &cert) {
+        (Some(f), _, _) => crate::inputs::follower_of(&f, play.as_deref())?,
+        (None, Some(f), _) => (f, "plan".to_string()),
+        (None, None, Some(c)) => crate::inputs::play_of(c, play.as_deref(), &plan_path)?,
+        (None, None, None) => (p.fallback.clone(), "fallback".to_string()),
     };
-    let r = report::simulate(&p, &plan.leader, &uf, source).map_err(|e| located(&plan_path, e))?;
+    let r = report::simulate(&p, &plan.leader, &uf, &source).map_err(|e| located(&plan_path, e))?;
     if json {
         print_json(&r)?;
     } else {

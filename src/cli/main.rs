@@ -17,6 +17,7 @@
 
 mod args;
 mod commands;
+mod inputs;
 mod output;
 
 use clap::Parser;

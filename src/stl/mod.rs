@@ -9,6 +9,7 @@
 
 mod ast;
 mod core;
+pub mod explain;
 mod parser;
 mod printer;
 mod semantics;

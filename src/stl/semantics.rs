@@ -64,7 +64,7 @@ pub struct TraceTooShort {
     pub needed: usize,
 }
 
-fn check_len(f: &Core, trace: &[Vec<Rat>], t: usize) -> Result<usize, TraceTooShort> {
+pub(super) fn check_len(f: &Core, trace: &[Vec<Rat>], t: usize) -> Result<usize, TraceTooShort> {
     let needed = t.saturating_add(f.horizon());
     if needed >= trace.len() {
         return Err(TraceTooShort {
@@ -153,7 +153,7 @@ fn max_of(it: impl Iterator<Item = Ext>) -> Ext {
     it.max().unwrap_or(Ext::NegInf)
 }
 
-fn rob_signal(f: &Core, x: &[Vec<Rat>]) -> Vec<Ext> {
+pub(super) fn rob_signal(f: &Core, x: &[Vec<Rat>]) -> Vec<Ext> {
     let n = valid(f, x.len());
     match f {
         Core::True => vec![Ext::PosInf; n],

@@ -6,7 +6,7 @@ use num_traits::Signed;
 use super::claim::check_claim;
 use super::no_plan::verify_no_plan;
 use super::{smt2_dir, ClaimCheck, Verification, Verifier, VerifyOptions};
-use crate::certificate::{rat_in, seq_in, CertVerdict, Certificate, FORMAT};
+use crate::certificate::{rat_in, recorded, seq_in, CertVerdict, Certificate, FORMAT};
 use crate::dynamics::{self, Sequence};
 use crate::game::FollowerModel;
 use crate::game::{cost, effort};
@@ -55,6 +55,9 @@ pub(super) fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOption
     structure(p, cert, &candidates, &mut problems);
     let dir = smt2_dir(opts);
     let Some(plan) = plan else {
+        if !cert.plays.is_empty() {
+            problems.push("the certificate writes out plays but has no leader plan".into());
+        }
         match cert.verdict {
             CertVerdict::NoPlan => {
                 verify_no_plan(p, cert, opts, dir, &candidates, &mut claims, &mut problems)
@@ -82,6 +85,7 @@ pub(super) fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOption
     let cx = seq(&cert.counterexample);
     let worst_resp = cert.worst_case.as_ref().and_then(|w| seq(&w.response));
     let fallback_traj = dynamics::simulate(p, &plan, &p.fallback).ok();
+    check_plays(p, cert, &plan, &mut problems);
 
     for c in &cert.claims {
         let value = c.value.as_deref().and_then(rat_in);
@@ -121,6 +125,32 @@ pub(super) fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOption
         problems,
         verdict: cert.verdict,
         unchecked: Vec::new(),
+    }
+}
+
+/// Each written-out play is the recorded follower sequence it names, and the exact states
+/// the plan and that sequence give.
+fn check_plays(p: &Problem, cert: &Certificate, plan: &Sequence, problems: &mut Vec<String>) {
+    let mut seen = Vec::new();
+    for play in &cert.plays {
+        let name = play.play.as_str();
+        if seen.contains(&play.play) {
+            problems.push(format!("the play `{name}` is written twice"));
+            continue;
+        }
+        seen.push(play.play);
+        if recorded(cert, play.play) != Some(&play.follower) {
+            problems.push(format!(
+                "the play `{name}` is not the certificate's {name} follower sequence"
+            ));
+            continue;
+        }
+        let states = seq_in(&play.follower).and_then(|uf| dynamics::simulate(p, plan, &uf).ok());
+        if states.is_none() || seq_in(&play.states) != states {
+            problems.push(format!(
+                "the play `{name}`'s states are not the plan's exact trajectory"
+            ));
+        }
     }
 }
 
