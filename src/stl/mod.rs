@@ -9,12 +9,17 @@
 
 mod ast;
 mod core;
+mod grouped;
 mod parser;
 mod printer;
 mod semantics;
 
 pub use self::ast::{Cmp, Formula, Interval, Kind, LinExpr};
 pub use self::core::{nnf, resolve, Affine, Core, Nnf, ResolveError, ResolveErrorKind, Scope};
-pub use self::parser::{is_reserved, parse, ParseError, ParseErrorKind};
+pub use self::grouped::{atom_count, print_grouped, shorten};
+pub use self::parser::{
+    is_reserved, parse, parse_with, ParseError, ParseErrorKind, ParseWarning, ParseWarningKind,
+    Parsed,
+};
 pub use self::printer::print;
 pub use self::semantics::{robustness, satisfied, Ext, TraceTooShort};

@@ -40,25 +40,9 @@ fn go(f: &Formula, need: u8, out: &mut String) {
         out.push('(');
     }
     match &f.kind {
-        Kind::True => out.push_str("true"),
-        Kind::False => out.push_str("false"),
-        Kind::Atom { expr, strict } => atom(expr, *strict, out),
-        Kind::In {
-            var,
-            lo,
-            hi,
-            lo_open,
-            hi_open,
-        } => {
-            out.push_str(&format!(
-                "{var} in {}{}, {}{}",
-                if *lo_open { '(' } else { '[' },
-                format_rational(lo),
-                format_rational(hi),
-                if *hi_open { ')' } else { ']' }
-            ));
+        Kind::True | Kind::False | Kind::Atom { .. } | Kind::In { .. } | Kind::Region(_) => {
+            leaf(f, out)
         }
-        Kind::Region(r) => out.push_str(r),
         Kind::Not(g) => {
             out.push('!');
             go(g, UNARY, out);
@@ -90,6 +74,33 @@ fn go(f: &Formula, need: u8, out: &mut String) {
     }
     if paren {
         out.push(')');
+    }
+}
+
+/// The canonical text of a leaf (`true`, `false`, an atom, a range, a region name);
+/// nothing for a formula with sub-formulas.
+pub(super) fn leaf(f: &Formula, out: &mut String) {
+    match &f.kind {
+        Kind::True => out.push_str("true"),
+        Kind::False => out.push_str("false"),
+        Kind::Atom { expr, strict } => atom(expr, *strict, out),
+        Kind::In {
+            var,
+            lo,
+            hi,
+            lo_open,
+            hi_open,
+        } => {
+            out.push_str(&format!(
+                "{var} in {}{}, {}{}",
+                if *lo_open { '(' } else { '[' },
+                format_rational(lo),
+                format_rational(hi),
+                if *hi_open { ')' } else { ']' }
+            ));
+        }
+        Kind::Region(r) => out.push_str(r),
+        _ => {}
     }
 }
 

@@ -13,7 +13,7 @@ use crate::stl::ast::{Cmp, Formula, Kind, LinExpr};
 /// [`crate::rational::MAX_BITS`]).
 const MAX_NUMBER_BITS: u64 = 8192;
 
-impl Parser {
+impl Parser<'_> {
     pub(super) fn in_interval(&mut self, var: String, start: Span) -> PResult<Formula> {
         let lo_open = match self.peek() {
             Tok::LBrack => false,

@@ -2,9 +2,13 @@
 //! intervals, and the primaries (parentheses, `true`/`false`, regions, atoms).
 
 use super::lexer::{describe, Tok};
-use super::{is_keyword, PResult, ParseError, ParseErrorKind, Parser};
+use super::{
+    foreign_operator, is_keyword, PResult, ParseError, ParseErrorKind, ParseWarning,
+    ParseWarningKind, Parser,
+};
 use crate::rational::parse_rational;
 use crate::stl::ast::{Formula, Interval, Kind};
+use crate::stl::grouped::{atom_count, print_grouped, shorten};
 
 /// Largest time bound accepted in an interval.
 const MAX_TIME: usize = 1_000_000;
@@ -20,12 +24,25 @@ enum Binary {
     Release,
 }
 
-impl Parser {
+impl Parser<'_> {
     pub(super) fn formula(&mut self) -> PResult<Formula> {
         self.enter()?;
         let r = self.iff();
         self.depth -= 1;
-        r
+        let f = r?;
+        // after a whole formula only an operator of ours, `)` or the end may follow: a
+        // binary operator of other tools (`a S[0,2] b`) is named as such
+        if let Tok::Ident(w) = self.peek() {
+            if let Some((message, true)) = foreign_operator(w) {
+                if !(self.declared)(w) {
+                    return Err(ParseError {
+                        kind: ParseErrorKind::NotAnOperator(message),
+                        span: self.span(),
+                    });
+                }
+            }
+        }
+        Ok(f)
     }
 
     fn iff(&mut self) -> PResult<Formula> {
@@ -71,13 +88,45 @@ impl Parser {
             self.depth -= 1;
             let r = r?;
             let span = l.span.join(r.span);
+            let bare = [(&l, "left"), (&r, "right")].map(|(g, side)| {
+                let op = match g.kind {
+                    Kind::And(..) => "&",
+                    Kind::Or(..) => "|",
+                    _ => return None,
+                };
+                (!self.parenthesized.contains(&g.span)).then(|| (op, side, g.span))
+            });
             let kind = match op {
                 Binary::Until => Kind::Until(iv, Box::new(l), Box::new(r)),
                 Binary::Release => Kind::Release(iv, Box::new(l), Box::new(r)),
             };
-            return Ok(Formula { kind, span });
+            let f = Formula { kind, span };
+            for (op, side, at) in bare.into_iter().flatten() {
+                self.warn_grouping(&f, op, side, at);
+            }
+            return Ok(f);
         }
         Ok(l)
+    }
+
+    /// Warns that the `op` chain at `at`, the `side` operand of the `U`/`R` formula `f`,
+    /// is grouped there by precedence alone.
+    fn warn_grouping(&mut self, f: &Formula, op: &str, side: &str, at: crate::diag::Span) {
+        let (name, iv) = match &f.kind {
+            Kind::Until(iv, ..) => ("U", iv),
+            Kind::Release(iv, ..) => ("R", iv),
+            _ => return,
+        };
+        let read_as = shorten(&print_grouped(f, self.text), atom_count(f), 200);
+        self.warnings.push(ParseWarning {
+            kind: ParseWarningKind::Grouping {
+                op: op.to_string(),
+                temporal: format!("{name}[{},{}]", iv.a, iv.b),
+                side: side.to_string(),
+                read_as,
+            },
+            span: at,
+        });
     }
 
     fn or(&mut self) -> PResult<Formula> {
@@ -229,6 +278,7 @@ impl Parser {
                 // Either a parenthesized formula or the start of an arithmetic term.
                 let save = self.pos;
                 let depth = self.depth;
+                let warned = self.warnings.len();
                 self.bump();
                 let as_formula = self.formula().and_then(|f| {
                     let close = self.expect(Tok::RParen, "`)`")?;
@@ -237,17 +287,21 @@ impl Parser {
                 match as_formula {
                     Ok((mut f, close)) if !self.continues_term() => {
                         f.span = start.join(close);
+                        self.parenthesized.insert(f.span);
                         Ok(f)
                     }
                     Ok(_) => {
                         self.pos = save;
                         self.depth = depth;
+                        self.warnings.truncate(warned);
                         self.atom()
                     }
+                    Err(e1) if matches!(e1.kind, ParseErrorKind::NotAnOperator(_)) => Err(e1),
                     Err(e1) => {
                         let reached = self.pos;
                         self.pos = save;
                         self.depth = depth;
+                        self.warnings.truncate(warned);
                         match self.atom() {
                             Ok(a) => Ok(a),
                             Err(e2) => {
@@ -277,6 +331,13 @@ impl Parser {
                 })
             }
             Tok::Ident(w) if is_keyword(&w) => self.err("a formula"),
+            Tok::Ident(w) if self.foreign_unary(&w) => {
+                let (message, _) = foreign_operator(&w).unwrap_or_default();
+                Err(ParseError {
+                    kind: ParseErrorKind::NotAnOperator(message),
+                    span: start,
+                })
+            }
             Tok::Ident(w) if matches!(self.peek_at(1), Tok::Ident(k) if k == "in") => {
                 self.bump();
                 self.bump();
@@ -292,6 +353,35 @@ impl Parser {
             Tok::Ident(_) | Tok::Num(_) | Tok::Minus | Tok::Plus => self.atom(),
             _ => self.err("a formula"),
         }
+    }
+
+    /// Whether the name `w`, here, is a prefix operator of other tools (`X φ`, `H[0,3] φ`):
+    /// one we do not declare, followed by what starts a formula (which a name never is).
+    fn foreign_unary(&self, w: &str) -> bool {
+        let starts_formula = match self.peek_at(1) {
+            Tok::LParen | Tok::LBrack | Tok::Not | Tok::BoxOp | Tok::DiamondOp | Tok::Num(_) => {
+                true
+            }
+            Tok::Ident(next) => !matches!(
+                next.as_str(),
+                "and"
+                    | "or"
+                    | "implies"
+                    | "iff"
+                    | "in"
+                    | "xor"
+                    | "until"
+                    | "release"
+                    | "since"
+                    | "unless"
+                    | "U"
+                    | "R"
+                    | "S"
+                    | "W"
+            ),
+            _ => false,
+        };
+        starts_formula && matches!(foreign_operator(w), Some((_, false))) && !(self.declared)(w)
     }
 
     /// After a `)`, does an arithmetic term or comparison go on?

@@ -48,6 +48,10 @@ pub enum ParseErrorKind {
     /// Nesting deeper than the parser's limit.
     #[error("formula nested too deeply (more than {0} levels)")]
     TooDeep(usize),
+    /// An operator of other STL tools that stackstl's STL does not have (`X`, `S`, …),
+    /// written where an operator goes, with what to write instead.
+    #[error("{0}")]
+    NotAnOperator(String),
 }
 
 /// A parse error with the span (into the formula text) it is about.
@@ -63,20 +67,73 @@ pub struct ParseError {
 /// Nesting limit (parentheses and operators); keeps the recursion bounded.
 const MAX_DEPTH: usize = 256;
 
+/// A formula that parses, but whose text may not say what its writer meant.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum ParseWarningKind {
+    /// An `&`/`|` chain written, without parentheses, as an operand of `U`/`R`: it binds
+    /// tighter, so `a U[0,2] b & c` is `a U[0,2] (b & c)` (docs/DESIGN.md §4).
+    #[error("`{op}` and `{temporal}` mixed without parentheses: the `{op}` is grouped inside the {side} operand of `{temporal}`")]
+    Grouping {
+        /// `&` or `|`.
+        op: String,
+        /// The temporal operator with its interval, `U[0,2]`.
+        temporal: String,
+        /// `left` or `right`.
+        side: String,
+        /// The `U`/`R` sub-formula grouped ([`super::print_grouped`], maybe shortened).
+        read_as: String,
+    },
+}
+
+/// A warning with the span (into the formula text) it is about: the operand whose
+/// grouping no parentheses decide.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("{kind}")]
+pub struct ParseWarning {
+    /// What may be meant otherwise.
+    pub kind: ParseWarningKind,
+    /// Where, in the formula text.
+    pub span: Span,
+}
+
+/// A parsed formula and the warnings about its text.
+#[derive(Debug, Clone)]
+pub struct Parsed {
+    /// The formula.
+    pub formula: Formula,
+    /// Groupings the text leaves to the precedence rules, in text order of discovery.
+    pub warnings: Vec<ParseWarning>,
+}
+
 /// Parses a formula. Region names and variables are not checked here (see
 /// [`super::resolve`]): an identifier standing alone is a region, one inside a
 /// comparison is a variable.
 pub fn parse(text: &str) -> Result<Formula, ParseError> {
+    parse_with(text, &|_| false).map(|p| p.formula)
+}
+
+/// Parses a formula, with the warnings about its text ([`ParseWarningKind`]).
+/// `declared` says which names the problem declares (state variables, regions): an
+/// operator of other tools (`X`, `H`, `S`, …) is reported as such only when it is not
+/// one of them.
+pub fn parse_with(text: &str, declared: &dyn Fn(&str) -> bool) -> Result<Parsed, ParseError> {
     let toks = tokenize(text)?;
     let mut p = Parser {
         toks,
         pos: 0,
         depth: 0,
         numbers: std::collections::HashMap::new(),
+        text,
+        declared,
+        parenthesized: std::collections::HashSet::new(),
+        warnings: Vec::new(),
     };
     let f = p.formula()?;
     match p.peek() {
-        Tok::Eof => Ok(f),
+        Tok::Eof => Ok(Parsed {
+            formula: f,
+            warnings: p.warnings,
+        }),
         t => Err(ParseError {
             kind: ParseErrorKind::Trailing(describe(t)),
             span: p.span(),
@@ -84,7 +141,7 @@ pub fn parse(text: &str) -> Result<Formula, ParseError> {
     }
 }
 
-struct Parser {
+struct Parser<'a> {
     toks: Vec<(Tok, Span)>,
     pos: usize,
     depth: usize,
@@ -92,11 +149,19 @@ struct Parser {
     /// inside of a `(` as arithmetic (found by fuzzing: nested parentheses around large
     /// literals took seconds).
     numbers: std::collections::HashMap<usize, Rat>,
+    /// The formula text (for the grouped text of a warning).
+    text: &'a str,
+    /// Whether the problem declares a name.
+    declared: &'a dyn Fn(&str) -> bool,
+    /// The spans of the formulas written in parentheses (a parenthesized formula's span
+    /// includes them).
+    parenthesized: std::collections::HashSet<Span>,
+    warnings: Vec<ParseWarning>,
 }
 
 type PResult<T> = Result<T, ParseError>;
 
-impl Parser {
+impl Parser<'_> {
     fn peek(&self) -> &Tok {
         &self.toks[self.pos].0
     }
@@ -149,6 +214,44 @@ impl Parser {
         }
         Ok(())
     }
+}
+
+/// What to say about an operator of other STL tools (RTAMT, Breach, MTL texts) that
+/// stackstl's STL does not have: `(message, binary)`.
+fn foreign_operator(name: &str) -> Option<(String, bool)> {
+    let past = |what: &str, instead: &str| {
+        format!(
+            "`{name}` ({what}) is a past-time operator, not an operator of stackstl's STL: its specs are read at t = 0 and look ahead only; {instead}"
+        )
+    };
+    Some(match name {
+        "X" | "next" => (
+            format!("`{name}` (next) is not an operator of stackstl's STL; write `F[1,1] φ` (or `G[1,1] φ`, the same at one step) for φ at the next step"),
+            false,
+        ),
+        "O" | "once" => (past("once", "for φ at some step of [a, b] write `F[a,b] φ`"), false),
+        "H" | "historically" => (
+            past("historically", "for φ at every step of [a, b] write `G[a,b] φ`"),
+            false,
+        ),
+        "P" | "Y" | "prev" | "previous" => (
+            past("previous", "for φ one step later write `F[1,1] φ`"),
+            false,
+        ),
+        "S" | "since" => (
+            past("since", "write the property forward in time with `U[a,b]`"),
+            true,
+        ),
+        "W" | "unless" => (
+            format!("`{name}` (weak until) is not an operator of stackstl's STL; write `(φ U[a,b] ψ) | G[0,b] φ`"),
+            true,
+        ),
+        "xor" => (
+            format!("`{name}` is not an operator of stackstl's STL; write `!(φ <-> ψ)`"),
+            true,
+        ),
+        _ => return None,
+    })
 }
 
 /// Whether `name` cannot name a variable or region: a keyword, or an operator name

@@ -150,3 +150,141 @@ fn deep_nesting_is_an_error_not_a_crash() {
     let text = format!("{}x >= 1", "-".repeat(5000));
     assert!(parse(&text).is_err());
 }
+
+/// The warnings of `s`, as `(operator, temporal, side, warned text)`.
+fn warnings(s: &str) -> Vec<(String, String, String, String)> {
+    parse_with(s, &|_| false)
+        .unwrap_or_else(|e| panic!("{s}: {e}"))
+        .warnings
+        .into_iter()
+        .map(|w| {
+            let ParseWarningKind::Grouping {
+                op, temporal, side, ..
+            } = w.kind;
+            (op, temporal, side, s[w.span.start..w.span.end].to_string())
+        })
+        .collect()
+}
+
+#[test]
+fn and_or_inside_until_release_without_parentheses_is_warned() {
+    let w = |op: &str, t: &str, side: &str, text: &str| {
+        (
+            op.to_string(),
+            t.to_string(),
+            side.to_string(),
+            text.to_string(),
+        )
+    };
+    // the example of the issue: `a U[2,6] ((b & c) R[0,6] d)`
+    assert_eq!(
+        warnings("(a) U[2,6] (b) & (c) R[0,6] (d)"),
+        [w("&", "R[0,6]", "left", "(b) & (c)")]
+    );
+    assert_eq!(
+        warnings("a | b U[0,3] c & d"),
+        [
+            w("|", "U[0,3]", "left", "a | b"),
+            w("&", "U[0,3]", "right", "c & d")
+        ]
+    );
+    assert_eq!(
+        warnings("a R[0,1] b until[0,2] c or d"),
+        [w("|", "U[0,2]", "right", "c or d")]
+    );
+    // parentheses that decide the grouping, or no `&`/`|` beside `U`/`R`: no warning
+    for s in [
+        "(a & b) U[0,3] c",
+        "a U[0,3] (b | c)",
+        "((a & b)) U[0,3] ((c | d))",
+        "a & (b U[0,3] c)",
+        "(a) & (b) | c",
+        "a U[0,1] b R[0,2] c",
+        "F[0,2] a U[0,1] !b",
+        "a U[0,1] b -> c & d",
+        "(a U[0,1] b) & c",
+        "x + 1 >= 2 U[0,1] y <= 1",
+    ] {
+        assert!(warnings(s).is_empty(), "{s}: {:?}", warnings(s));
+    }
+    // a warning in a reading given up (a `(` re-read as arithmetic) is dropped with it
+    assert!(warnings("(x + 1) >= 2 & y >= 0").is_empty());
+    // `parse` is the same parse, without the warnings
+    assert_eq!(
+        p("(a) U[2,6] (b) & (c) R[0,6] (d)"),
+        p("a U[2,6] ((b & c) R[0,6] d)")
+    );
+}
+
+#[test]
+fn the_grouping_warning_says_how_it_was_read() {
+    let parsed = parse_with("(a) U[2,6] (b) & (c) R[0,6] (d)", &|_| false).unwrap();
+    let [w] = &parsed.warnings[..] else {
+        panic!("{:?}", parsed.warnings)
+    };
+    let ParseWarningKind::Grouping { read_as, .. } = &w.kind;
+    assert_eq!(read_as, "(b & c) R[0,6] d");
+    assert_eq!(
+        w.to_string(),
+        "`&` and `R[0,6]` mixed without parentheses: the `&` is grouped inside the left operand of `R[0,6]`"
+    );
+}
+
+#[test]
+fn operators_of_other_tools_are_named() {
+    let none = |_: &str| false;
+    for (text, name, needle, at) in [
+        (
+            "X x >= 1",
+            "X",
+            "`X` (next) is not an operator of stackstl's STL; write `F[1,1] φ`",
+            0,
+        ),
+        (
+            "G[0,3] (a -> next b)",
+            "next",
+            "`next` (next) is not an operator",
+            13,
+        ),
+        ("F[0,2] X[1,1] a", "X", "(next)", 7),
+        ("(X (a))", "X", "(next)", 1),
+        (
+            "H[0,3] a",
+            "H",
+            "`H` (historically) is a past-time operator",
+            0,
+        ),
+        ("once[0,3] a", "once", "write `F[a,b] φ`", 0),
+        ("O (x >= 1)", "O", "(once)", 0),
+        ("prev a", "prev", "past-time", 0),
+        ("a S[0,2] b", "S", "`S` (since) is a past-time operator", 2),
+        ("(a since[0,2] b) & c", "since", "past-time", 3),
+        ("a W[0,2] b", "W", "weak until", 2),
+        ("a xor b", "xor", "`!(φ <-> ψ)`", 2),
+    ] {
+        let e = parse_with(text, &none).expect_err(text);
+        assert!(
+            matches!(e.kind, ParseErrorKind::NotAnOperator(_)),
+            "{text}: {e}"
+        );
+        assert!(e.to_string().contains(needle), "{text}: {e}");
+        assert_eq!(e.span.start, at, "{text}: {e}");
+        assert_eq!(&text[e.span.start..e.span.end], name, "{text}");
+        // a name the problem declares is a name: the generic message
+        let e = parse_with(text, &|n| n == name).expect_err(text);
+        assert!(
+            !matches!(e.kind, ParseErrorKind::NotAnOperator(_)),
+            "{text}: {e}"
+        );
+    }
+    // names standing where names go are names, whatever they spell
+    for text in [
+        "X & a",
+        "F[0,1] H",
+        "X >= 1 | S",
+        "H in [0, 1]",
+        "X U[0,2] next",
+    ] {
+        assert!(parse_with(text, &none).is_ok(), "{text}");
+    }
+}
