@@ -100,11 +100,31 @@ impl fmt::Display for Location {
 /// `codespan-reporting` (ASCII borders, no colours: the message is built once as text,
 /// the same on a terminal, in a file and in the snapshot tests).
 pub fn render(message: &str, at: &Location, help: Option<&str>) -> String {
+    render_as(Severity::Error, message, at, help)
+}
+
+/// Renders `warning: message` like [`render`] does an error: for what is accepted but
+/// may not say what was meant (the run goes on; the exit code does not change).
+pub fn render_warning(message: &str, at: &Location, help: Option<&str>) -> String {
+    render_as(Severity::Warning, message, at, help)
+}
+
+#[derive(Clone, Copy)]
+enum Severity {
+    Error,
+    Warning,
+}
+
+fn render_as(severity: Severity, message: &str, at: &Location, help: Option<&str>) -> String {
     use codespan_reporting::diagnostic::{Diagnostic, Label};
     use codespan_reporting::files::SimpleFile;
     use codespan_reporting::term::{self, Chars, Config};
 
-    let mut d = Diagnostic::error().with_message(message);
+    let mut d = match severity {
+        Severity::Error => Diagnostic::error(),
+        Severity::Warning => Diagnostic::warning(),
+    }
+    .with_message(message);
     if let Some(h) = help {
         d = d.with_notes(vec![h.to_string()]);
     }
@@ -133,8 +153,8 @@ pub fn render(message: &str, at: &Location, help: Option<&str>) -> String {
         chars: Chars::ascii(),
         ..Config::default()
     };
-    let mut out =
-        term::emit_into_string(&config, &file, &d).unwrap_or_else(|_| fallback(message, at, help));
+    let mut out = term::emit_into_string(&config, &file, &d)
+        .unwrap_or_else(|_| fallback(severity, message, at, help));
     if at.line == 0 {
         // no snippet: name the file as the snippet header would
         let first = out.find('\n').map_or(out.len(), |i| i + 1);
@@ -144,8 +164,12 @@ pub fn render(message: &str, at: &Location, help: Option<&str>) -> String {
 }
 
 /// The plain form (codespan cannot fail on a source built as above; kept for safety).
-fn fallback(message: &str, at: &Location, help: Option<&str>) -> String {
-    let mut out = format!("error: {message}\n  --> {at}\n");
+fn fallback(severity: Severity, message: &str, at: &Location, help: Option<&str>) -> String {
+    let word = match severity {
+        Severity::Error => "error",
+        Severity::Warning => "warning",
+    };
+    let mut out = format!("{word}: {message}\n  --> {at}\n");
     if let Some(h) = help {
         out.push_str(&format!("  = {h}\n"));
     }
@@ -165,6 +189,16 @@ mod tests {
         let shown = render("unknown variable `z`", &at, Some("expected a state name"));
         assert!(shown.contains("p.toml:2:9"), "{shown}");
         assert!(shown.contains("        ^"), "{shown}");
+    }
+
+    #[test]
+    fn a_warning_is_rendered_like_an_error() {
+        let text = "spec = \"a U[0,2] b & c\"\n";
+        let at = Location::of("p.toml", text, Span::new(17, 22));
+        let shown = render_warning("mixed", &at, Some("add parentheses"));
+        assert!(shown.starts_with("warning: mixed"), "{shown}");
+        assert!(shown.contains("p.toml:1:18"), "{shown}");
+        assert!(shown.contains("^^^^^"), "{shown}");
     }
 
     #[test]
