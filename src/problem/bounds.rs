@@ -146,7 +146,7 @@ impl Ctx<'_> {
         };
         let mut cons = Vec::new();
         for s in constraints {
-            let f = self.parse_formula(s)?;
+            let f = self.parse_formula(s, &|n| names.iter().any(|v| v == n))?;
             let core = stl::resolve(&f, &scope).map_err(|e| {
                 self.formula_err(
                     s,

@@ -9,15 +9,17 @@ use num_traits::Zero;
 use toml::Spanned;
 
 use super::raw::{RawNum, SMat, SNames, SNum, SVec};
-use super::{ProblemError, ProblemErrorKind};
+use super::{ProblemError, ProblemErrorKind, ProblemWarning};
 use crate::diag::{Location, Span};
 use crate::rational::{parse_rational, Rat};
-use crate::stl::{self, Formula};
+use crate::stl::{self, Formula, ParseWarningKind};
 
-/// The file being validated: its name and text, for located errors.
+/// The file being validated: its name and text, for located errors, and the warnings
+/// found on the way.
 pub(super) struct Ctx<'a> {
     pub(super) file: &'a str,
     pub(super) text: &'a str,
+    pub(super) warnings: std::cell::RefCell<Vec<ProblemWarning>>,
 }
 
 pub(super) type PResult<T> = Result<T, ProblemError>;
@@ -159,6 +161,18 @@ impl Ctx<'_> {
         None
     }
 
+    /// The span in the file of `span`, a span into the formula text `s` (the whole
+    /// string's span when the text is not found as written, e.g. with escapes).
+    fn in_file(&self, s: &Spanned<String>, span: Span) -> Range<usize> {
+        match self.formula_base(s) {
+            Some(base) => {
+                let sp = span.shift(base);
+                sp.start..sp.end
+            }
+            None => s.span(),
+        }
+    }
+
     pub(super) fn formula_err(
         &self,
         s: &Spanned<String>,
@@ -166,18 +180,42 @@ impl Ctx<'_> {
         span: Span,
         help: Option<String>,
     ) -> ProblemError {
-        match self.formula_base(s) {
-            Some(base) => {
-                let sp = span.shift(base);
-                self.err(kind, sp.start..sp.end, help)
-            }
-            None => self.err(kind, s.span(), help),
-        }
+        self.err(kind, self.in_file(s, span), help)
     }
 
-    pub(super) fn parse_formula(&self, s: &Spanned<String>) -> PResult<Formula> {
-        stl::parse(s.get_ref()).map_err(|e| {
+    /// The formula written as `s`; `declared` says which names the problem declares (an
+    /// operator of other tools is named as such only when it is not one of them). Its
+    /// warnings, located in the file, join [`Ctx::warnings`].
+    pub(super) fn parse_formula(
+        &self,
+        s: &Spanned<String>,
+        declared: &dyn Fn(&str) -> bool,
+    ) -> PResult<Formula> {
+        let parsed = stl::parse_with(s.get_ref(), declared).map_err(|e| {
             self.formula_err(s, ProblemErrorKind::Parse(e.kind.to_string()), e.span, None)
-        })
+        })?;
+        for w in parsed.warnings {
+            let at = self.in_file(s, w.span);
+            let mut warning = formula_warning(&w.kind, Location::file_only(self.file));
+            if !(at.is_empty() && at.start == 0) {
+                warning.at = Location::of(self.file, self.text, Span::new(at.start, at.end));
+            }
+            self.warnings.borrow_mut().push(warning);
+        }
+        Ok(parsed.formula)
+    }
+}
+
+/// The warning about a formula's text, at `at`.
+pub(super) fn formula_warning(kind: &ParseWarningKind, at: Location) -> ProblemWarning {
+    let help = match kind {
+        ParseWarningKind::Grouping { read_as, .. } => format!(
+            "read as `{read_as}` (`&` and `|` bind tighter than `U` and `R`); write parentheses to say which grouping is meant"
+        ),
+    };
+    ProblemWarning {
+        message: kind.to_string(),
+        at,
+        help: Some(help),
     }
 }

@@ -2,7 +2,7 @@
 
 use thiserror::Error;
 
-use crate::diag::{render, Location};
+use crate::diag::{render, render_warning, Location};
 
 /// What is wrong with a problem file.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
@@ -65,3 +65,26 @@ impl std::fmt::Display for ProblemError {
 }
 
 impl std::error::Error for ProblemError {}
+
+/// A doubt about a problem file that does not stop it (a formula whose grouping only
+/// the precedence rules decide): what, where, and what to write instead. Reported on
+/// stderr; it changes neither the exit code nor stdout.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ProblemWarning {
+    /// What may not be meant.
+    pub message: String,
+    /// Where.
+    pub at: Location,
+    /// What the text is read as, and what to write.
+    pub help: Option<String>,
+}
+
+impl std::fmt::Display for ProblemWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}",
+            render_warning(&self.message, &self.at, self.help.as_deref())
+        )
+    }
+}

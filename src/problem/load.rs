@@ -50,7 +50,11 @@ impl Problem {
 
     /// Validates problem-file text; `file` names it in errors.
     pub fn from_toml(file: &str, text: &str) -> Result<Problem, ProblemError> {
-        let cx = Ctx { file, text };
+        let cx = Ctx {
+            file,
+            text,
+            warnings: Default::default(),
+        };
         let raw: RawProblem = toml::from_str(text).map_err(|e| {
             let span = e.span().unwrap_or(0..0);
             cx.err(
@@ -111,6 +115,11 @@ impl Problem {
             leader_set,
             follower_set,
             regions,
+            region_texts: raw
+                .regions
+                .iter()
+                .map(|(n, t)| (n.clone(), t.get_ref().clone()))
+                .collect(),
             leader,
             follower,
             fallback,
@@ -119,6 +128,7 @@ impl Problem {
                 path: file.to_string(),
                 sha256,
             },
+            warnings: cx.warnings.into_inner(),
         })
     }
 }

@@ -34,11 +34,13 @@ mod error;
 mod load;
 mod raw;
 mod sets;
+mod shown;
 mod specs;
 
 pub use builder::ProblemBuilder;
-pub use error::{ProblemError, ProblemErrorKind};
+pub use error::{ProblemError, ProblemErrorKind, ProblemWarning};
 pub use sets::{LinearConstraint, LinearSet};
+pub use shown::{ParsedProblem, ParsedRegion, ParsedSpec, WarningOut};
 
 /// The largest horizon a problem may have.
 pub const MAX_HORIZON: usize = 10_000;
@@ -124,6 +126,8 @@ pub struct Problem {
     pub follower_set: LinearSet,
     /// Named regions as parsed.
     pub regions: BTreeMap<String, Formula>,
+    /// Named regions as written (the text the spans of `regions` point into).
+    pub region_texts: BTreeMap<String, String>,
     /// `φL`.
     pub leader: Spec,
     /// `φF`.
@@ -134,6 +138,9 @@ pub struct Problem {
     pub cost: Cost,
     /// Provenance.
     pub source: Source,
+    /// What in the file is accepted but may not say what was meant (docs/DESIGN.md §4):
+    /// every command that loads the problem prints these on stderr.
+    pub warnings: Vec<ProblemWarning>,
 }
 
 impl Problem {
@@ -147,21 +154,37 @@ impl Problem {
 
     /// Parses and resolves a formula written against this problem (e.g. `--formula`).
     pub fn formula(&self, text: &str) -> Result<Core, ProblemError> {
+        self.formula_with_warnings(text).map(|(core, _)| core)
+    }
+
+    /// [`Problem::formula`], with the warnings about its text (located in `<formula>`).
+    pub fn formula_with_warnings(
+        &self,
+        text: &str,
+    ) -> Result<(Core, Vec<ProblemWarning>), ProblemError> {
         let here = |kind, span: Span| ProblemError {
             kind,
             at: Location::of("<formula>", text, span),
             help: None,
         };
-        let f = stl::parse(text)
+        let declared = |n: &str| self.state.iter().any(|v| v == n) || self.regions.contains_key(n);
+        let parsed = stl::parse_with(text, &declared)
             .map_err(|e| here(ProblemErrorKind::Parse(e.kind.to_string()), e.span))?;
-        stl::resolve(&f, &self.scope()).map_err(|e| {
+        let warnings = parsed
+            .warnings
+            .iter()
+            .map(|w| context::formula_warning(&w.kind, Location::of("<formula>", text, w.span)))
+            .collect();
+        let f = parsed.formula;
+        let core = stl::resolve(&f, &self.scope()).map_err(|e| {
             let mut err = here(ProblemErrorKind::Resolve(e.kind.to_string()), e.span);
             if let Some(r) = e.region {
                 err.at = Location::file_only(&self.source.path);
                 err.help = Some(format!("in region `{r}`"));
             }
             err
-        })
+        })?;
+        Ok((core, warnings))
     }
 
     /// Number of state variables.

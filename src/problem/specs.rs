@@ -30,7 +30,8 @@ impl Ctx<'_> {
                     None,
                 ));
             }
-            regions.insert(name.clone(), self.parse_formula(text)?);
+            let declared = |n: &str| seen.contains_key(n) || sources.contains_key(n);
+            regions.insert(name.clone(), self.parse_formula(text, &declared)?);
         }
         Ok(regions)
     }
@@ -69,7 +70,8 @@ impl Ctx<'_> {
         s: &Spanned<String>,
         who: &str,
     ) -> PResult<Spec> {
-        let formula = self.parse_formula(s)?;
+        let declared = |n: &str| scope.vars.iter().any(|v| v == n) || scope.regions.contains_key(n);
+        let formula = self.parse_formula(s, &declared)?;
         let core = self.resolve(sources, scope, s, &formula)?;
         if core.horizon() > horizon {
             return Err(self.err(
