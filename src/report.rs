@@ -204,6 +204,7 @@ pub fn check_summary(p: &Problem, c: &crate::certificate::Certificate) -> String
         "problem: {} ({})\nverdict: {}\n  {}\n",
         p.name, p.source.path, c.verdict, c.reason
     );
+    out.insert_str(out.find('\n').map_or(0, |i| i + 1), &p.spec_lines());
     if let Some(w) = &c.worst_case {
         let approx = |s: &str| {
             crate::rational::parse_rational(s)

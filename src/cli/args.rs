@@ -63,6 +63,15 @@ Exit codes:
   1  the trajectory leaves a bound
   2  bad input or usage";
 
+pub(crate) const PARSE_HELP: &str = "\
+Prints the leader and follower specs as they were parsed, every grouping in parentheses
+(`&` and `|` bind tighter than `U` and `R`), each with how many steps it looks ahead,
+the regions they name, and the warnings (also on stderr, as every command prints them).
+
+Exit codes:
+  0  the problem file is valid (warnings do not change this)
+  2  bad input or usage (the error is located in the file)";
+
 #[derive(Parser)]
 #[command(
     name = "stackstl",
@@ -156,6 +165,19 @@ pub(crate) enum Command {
     /// Exact trajectory of a plan.
     #[command(after_help = format!("{SIMULATE_HELP}\n\n{LIMITS_HELP}"))]
     Simulate(SimulateArgs),
+    /// What was parsed: the specs and regions with every grouping in parentheses.
+    #[command(after_help = format!("{PARSE_HELP}\n\n{LIMITS_HELP}"))]
+    Parse(ParseArgs),
+}
+
+/// The arguments of `stackstl parse`.
+#[derive(Args)]
+pub(crate) struct ParseArgs {
+    /// The problem file (TOML).
+    pub(crate) problem: PathBuf,
+    /// Print JSON (`stackstl-parse/1`).
+    #[arg(long)]
+    pub(crate) json: bool,
 }
 
 /// The arguments of `stackstl synth`.

@@ -253,7 +253,9 @@ pub(crate) fn verify(args: VerifyArgs) -> Result<u8, BadInput> {
             serde_json::to_string_pretty(&report::verification_json(&v))?
         )
     } else {
-        report::verification_summary(&v)
+        let summary = report::verification_summary(&v);
+        let (first, rest) = summary.split_at(summary.find('\n').map_or(0, |i| i + 1));
+        format!("{first}{}{rest}", p.spec_lines())
     };
     if let Some(out) = output {
         for (claim, check) in c.claims.iter_mut().zip(&v.claims) {
@@ -379,7 +381,10 @@ pub(crate) fn robustness(args: RobustnessArgs) -> Result<u8, BadInput> {
     let trace = io::load_trace(&trace_path, &p)?;
     let target = match (formula, spec) {
         (Some(text), _) => {
-            let core = p.formula(&text)?;
+            let (core, warnings) = p.formula_with_warnings(&text)?;
+            for w in &warnings {
+                note(&w.to_string());
+            }
             Target::Formula(text, core)
         }
         (None, Some(Which::Follower)) => Target::Follower,
@@ -417,4 +422,17 @@ pub(crate) fn simulate(args: SimulateArgs) -> Result<u8, BadInput> {
         say(&r.human())?;
     }
     Ok(if r.admissible { 0 } else { 1 })
+}
+
+/// `stackstl parse`.
+pub(crate) fn parse(args: ParseArgs) -> Result<u8, BadInput> {
+    let ParseArgs { problem, json } = args;
+    let p = load_problem(&problem)?;
+    let shown = p.parsed();
+    if json {
+        print_json(&shown)?;
+    } else {
+        say(&shown.human())?;
+    }
+    Ok(0)
 }

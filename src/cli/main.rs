@@ -48,6 +48,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
         Command::Plot(args) => plot(args),
         Command::Robustness(args) => robustness(args),
         Command::Simulate(args) => simulate(args),
+        Command::Parse(args) => parse(args),
     }
 }
 
@@ -63,7 +64,12 @@ fn load_problem(path: &Path) -> Result<Problem, BadInput> {
         at: e.at,
         help: e.help,
     })?;
-    Ok(Problem::from_toml(&path.display().to_string(), &text)?)
+    let p = Problem::from_toml(&path.display().to_string(), &text)?;
+    // on stderr, for every command: stdout (and its JSON) and the exit code stay as they are
+    for w in &p.warnings {
+        note(&w.to_string());
+    }
+    Ok(p)
 }
 
 /// Reads a certificate (`verify::load_certificate`: the size limit and the duplicate-key
