@@ -6,8 +6,9 @@
 //! * an operand of a binary operator (`&`, `|`, `->`, `<->`, `U`, `R`) is written bare
 //!   when it is a leaf (`true`, `false`, a comparison, a range, a region name), else in
 //!   parentheses;
-//! * an operand of a unary operator (`!`, `F`, `G`) is written bare only when it is
-//!   `true`, `false` or a region name: `F[0,5] (x >= 1)`, `!(x in [0, 1])`;
+//! * so is the operand of `F` and `G` (`F[0,5] x >= 1`, `G[0,2] (a & b)`); the operand
+//!   of `!` is written bare only when it is `true`, `false` or a region name
+//!   (`!(x >= 1)`: `!x >= 1` would read as a comparison of `!x`);
 //! * a chain `a & b & c` (one left-nested chain of one operator, which resolution turns
 //!   into one n-ary node) is written flat, `(a & b & c)` as an operand;
 //! * comparisons and ranges are shown as written (whitespace collapsed, outer
@@ -28,10 +29,10 @@ use super::printer::leaf;
 enum Place {
     /// The whole formula: no parentheses.
     Top,
-    /// An operand of `&`, `|`, `->`, `<->`, `U`, `R`.
-    Binary,
-    /// The operand of `!`, `F`, `G`.
-    Unary,
+    /// An operand of `&`, `|`, `->`, `<->`, `U`, `R`, `F`, `G`.
+    Operand,
+    /// The operand of `!`.
+    Not,
 }
 
 enum Job<'a> {
@@ -53,8 +54,8 @@ pub fn print_grouped(f: &Formula, source: &str) -> String {
             Job::Node(f, place) => (f, place),
         };
         if f.is_leaf() {
-            let bare = place != Place::Unary
-                || matches!(f.kind, Kind::True | Kind::False | Kind::Region(_));
+            let bare =
+                place != Place::Not || matches!(f.kind, Kind::True | Kind::False | Kind::Region(_));
             if !bare {
                 out.push('(');
             }
@@ -71,7 +72,7 @@ pub fn print_grouped(f: &Formula, source: &str) -> String {
         // pushed in reverse: the last pushed is printed first
         match &f.kind {
             Kind::Not(g) => {
-                work.push(Job::Node(g, Place::Unary));
+                work.push(Job::Node(g, Place::Not));
                 work.push(Job::Text("!".into()));
             }
             Kind::Eventually(iv, g) | Kind::Always(iv, g) => {
@@ -80,7 +81,7 @@ pub fn print_grouped(f: &Formula, source: &str) -> String {
                 } else {
                     "G"
                 };
-                work.push(Job::Node(g, Place::Unary));
+                work.push(Job::Node(g, Place::Operand));
                 work.push(Job::Text(format!("{op}[{},{}] ", iv.a, iv.b)));
             }
             Kind::And(..) | Kind::Or(..) => {
@@ -95,7 +96,7 @@ pub fn print_grouped(f: &Formula, source: &str) -> String {
                             if !first {
                                 work.push(Job::Text(op.into()));
                             }
-                            work.push(Job::Node(b, Place::Binary));
+                            work.push(Job::Node(b, Place::Operand));
                             first = false;
                             at = a;
                         }
@@ -103,7 +104,7 @@ pub fn print_grouped(f: &Formula, source: &str) -> String {
                     }
                 }
                 work.push(Job::Text(op.into()));
-                work.push(Job::Node(at, Place::Binary));
+                work.push(Job::Node(at, Place::Operand));
             }
             Kind::Implies(a, b) | Kind::Iff(a, b) => {
                 let op = if matches!(f.kind, Kind::Implies(..)) {
@@ -111,9 +112,9 @@ pub fn print_grouped(f: &Formula, source: &str) -> String {
                 } else {
                     " <-> "
                 };
-                work.push(Job::Node(b, Place::Binary));
+                work.push(Job::Node(b, Place::Operand));
                 work.push(Job::Text(op.into()));
-                work.push(Job::Node(a, Place::Binary));
+                work.push(Job::Node(a, Place::Operand));
             }
             Kind::Until(iv, a, b) | Kind::Release(iv, a, b) => {
                 let op = if matches!(f.kind, Kind::Until(..)) {
@@ -121,9 +122,9 @@ pub fn print_grouped(f: &Formula, source: &str) -> String {
                 } else {
                     "R"
                 };
-                work.push(Job::Node(b, Place::Binary));
+                work.push(Job::Node(b, Place::Operand));
                 work.push(Job::Text(format!(" {op}[{},{}] ", iv.a, iv.b)));
-                work.push(Job::Node(a, Place::Binary));
+                work.push(Job::Node(a, Place::Operand));
             }
             Kind::True | Kind::False | Kind::Atom { .. } | Kind::In { .. } | Kind::Region(_) => {}
         }
@@ -219,7 +220,8 @@ mod tests {
         assert_eq!(grouped("a <-> b <-> c"), "(a <-> b) <-> c");
         assert_eq!(grouped("F[0,2] a & b"), "(F[0,2] a) & b");
         assert_eq!(grouped("!a & x >= 1"), "(!a) & x >= 1");
-        assert_eq!(grouped("G[0,4] x >= 1"), "G[0,4] (x >= 1)");
+        assert_eq!(grouped("G[0,4] x >= 1"), "G[0,4] x >= 1");
+        assert_eq!(grouped("!x >= 1 & !a"), "(!(x >= 1)) & (!a)");
         assert_eq!(grouped("!!a"), "!(!a)");
         assert_eq!(
             grouped("F[1,10] A1 & G[14,16] A2 & F[20,25] A3"),
