@@ -14,8 +14,8 @@ use proptest::prelude::*;
 
 use stackstl::rational::{rat, Rat};
 use stackstl::stl::{
-    nnf, parse, print, resolve, robustness, satisfied, Core, Ext, Formula, Interval, Kind, LinExpr,
-    Scope,
+    nnf, parse, parse_with, print, print_grouped, resolve, robustness, satisfied, Core, Ext,
+    Formula, Interval, Kind, LinExpr, Scope,
 };
 
 const VARS: [&str; 2] = ["x", "y"];
@@ -520,5 +520,27 @@ fn evaluation_at_a_huge_time_is_an_error() {
     for t in [usize::MAX, usize::MAX - 1, usize::MAX - 2] {
         assert!(satisfied(&core, &trace, t).is_err(), "t = {t}");
         assert!(robustness(&core, &trace, t).is_err(), "t = {t}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::default())]
+
+    /// The grouped printing (`stackstl parse`, the summaries) reads back as the same
+    /// formula, from the tree alone (canonical atoms) and from a text (atoms as written);
+    /// what it shows draws no grouping warning (parentheses decide every grouping), and
+    /// printing it again gives it again.
+    #[test]
+    fn grouped_print_then_parse_is_identity(g in formula()) {
+        let grouped = print_grouped(&g, "");
+        prop_assert_eq!(&reparse(&grouped)?, &g, "grouped as {:?}", grouped);
+        let text = print(&g);
+        let parsed = reparse(&text)?;
+        let shown = print_grouped(&parsed, &text);
+        let back = reparse(&shown)?;
+        prop_assert_eq!(&back, &parsed, "{:?} grouped as {:?}", text, shown);
+        let warned = parse_with(&shown, &|_| false).map_or(0, |p| p.warnings.len());
+        prop_assert_eq!(warned, 0, "{:?} is warned about", shown);
+        prop_assert_eq!(print_grouped(&back, &shown), shown);
     }
 }

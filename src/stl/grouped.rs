@@ -137,41 +137,22 @@ pub fn print_grouped(f: &Formula, source: &str) -> String {
 fn written_leaf(f: &Formula, source: &str, out: &mut String) {
     if matches!(f.kind, Kind::Atom { .. } | Kind::In { .. }) {
         if let Some(text) = source.get(f.span.start..f.span.end) {
-            let text = strip_parens(&text.split_whitespace().collect::<Vec<_>>().join(" "));
-            if !text.is_empty() && parse(&text).is_ok_and(|g| g == *f) {
+            let same = |t: &str| !t.is_empty() && parse(t).is_ok_and(|g| g == *f);
+            let mut text = text.split_whitespace().collect::<Vec<_>>().join(" ");
+            if same(&text) {
+                // `((x >= 1))` → `x >= 1`; not `(x + 1) >= (y)`, nor `x in (0, 1)`'s `)`
+                while let Some(inner) = text.strip_prefix('(').and_then(|t| t.strip_suffix(')')) {
+                    if !same(inner.trim()) {
+                        break;
+                    }
+                    text = inner.trim().to_string();
+                }
                 out.push_str(&text);
                 return;
             }
         }
     }
     leaf(f, out);
-}
-
-/// `text` without the parentheses that enclose all of it (`((x >= 1))` → `x >= 1`).
-fn strip_parens(text: &str) -> String {
-    let mut t = text.trim();
-    while t.starts_with('(') && t.ends_with(')') && encloses(t) {
-        t = t[1..t.len() - 1].trim();
-    }
-    t.to_string()
-}
-
-/// Whether the `(` that starts `t` is closed by the `)` that ends it.
-fn encloses(t: &str) -> bool {
-    let mut depth = 0usize;
-    for (i, c) in t.char_indices() {
-        match c {
-            '(' => depth += 1,
-            ')' => {
-                depth = depth.saturating_sub(1);
-                if depth == 0 {
-                    return i == t.len() - 1;
-                }
-            }
-            _ => {}
-        }
-    }
-    false
 }
 
 /// How many leaves (comparisons, ranges, region names, `true`, `false`) `f` has.
