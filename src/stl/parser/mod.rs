@@ -2,7 +2,10 @@
 //! one point of backtracking (a `(` may open a formula or an arithmetic term).
 //!
 //! Precedence, tightest first: unary (`!`, `F`, `G`) > `&` > `|` > `U`/`R` > `->` > `<->`.
-//! `&`, `|`, `<->` associate to the left; `U`, `R`, `->` to the right.
+//! `&`, `|`, `<->` associate to the left; `U`, `R`, `->` to the right. An `&`/`|` chain
+//! standing as an operand of `U`/`R` without parentheses of its own is a warning
+//! ([`ParseWarningKind::Grouping`]); an operator of other tools that the grammar lacks
+//! (`X`, `H`, `S`, …) an error that names it ([`ParseErrorKind::NotAnOperator`]).
 //! Aliases: `always`/`alw_`/`[]_` for `G`, `eventually`/`ev_`/`<>_` for `F`, `until`,
 //! `release`, `and`/`&&`, `or`/`||`, `not`/`~`, `implies`/`=>`, `iff`; intervals may be
 //! written `[a,b]` or `[a:b]`.
