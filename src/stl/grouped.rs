@@ -90,18 +90,13 @@ pub fn print_grouped(f: &Formula, source: &str) -> String {
                 // the chain's operands, last first, along its left spine
                 let mut at = f;
                 let mut first = true;
-                loop {
-                    match (&at.kind, and) {
-                        (Kind::And(a, b), true) | (Kind::Or(a, b), false) => {
-                            if !first {
-                                work.push(Job::Text(op.into()));
-                            }
-                            work.push(Job::Node(b, Place::Operand));
-                            first = false;
-                            at = a;
-                        }
-                        _ => break,
+                while let (Kind::And(a, b), true) | (Kind::Or(a, b), false) = (&at.kind, and) {
+                    if !first {
+                        work.push(Job::Text(op.into()));
                     }
+                    work.push(Job::Node(b, Place::Operand));
+                    first = false;
+                    at = a;
                 }
                 work.push(Job::Text(op.into()));
                 work.push(Job::Node(at, Place::Operand));

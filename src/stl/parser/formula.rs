@@ -94,7 +94,7 @@ impl Parser<'_> {
                     Kind::Or(..) => "|",
                     _ => return None,
                 };
-                (!self.parenthesized.contains(&g.span)).then(|| (op, side, g.span))
+                (!self.parenthesized.contains(&g.span)).then_some((op, side, g.span))
             });
             let kind = match op {
                 Binary::Until => Kind::Until(iv, Box::new(l), Box::new(r)),
