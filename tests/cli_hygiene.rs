@@ -577,6 +577,7 @@ fn every_help_lists_the_exit_codes() {
         "bench",
         "robustness",
         "simulate",
+        "parse",
     ] {
         let o = run(&[cmd, "--help"]);
         assert_eq!(code(&o), 0, "{cmd}: {}", ctx(&o));
