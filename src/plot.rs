@@ -84,6 +84,79 @@ pub fn parse_axes(text: &str) -> Result<[String; 2], PlotError> {
     }
 }
 
+/// Writes `lines` as a red banner across the top of a drawn picture (`plot` of a
+/// certificate that `verify` rejects says so on the figure, issue 22 item 6), in a group
+/// `<g id="verification" class="rejected">`.
+pub fn with_banner(svg: &str, lines: &[String]) -> String {
+    let Some(end) = svg.rfind("</svg>") else {
+        return svg.to_string();
+    };
+    let mut g = String::from(
+        "<g id=\"verification\" class=\"rejected\"><title>rejected by stackstl verify</title>\n",
+    );
+    let h = 12 + 22 * lines.len();
+    g.push_str(&format!(
+        "<rect x=\"0\" y=\"0\" width=\"100%\" height=\"{h}\" fill=\"#c0392b\" fill-opacity=\"0.9\"/>\n"
+    ));
+    for (i, line) in lines.iter().enumerate() {
+        g.push_str(&format!(
+            "<text x=\"12\" y=\"{}\" font-family=\"DejaVu Sans, Helvetica, Arial, sans-serif\" font-size=\"16\" font-weight=\"bold\" fill=\"#ffffff\">{}</text>\n",
+            24 + 22 * i,
+            svg::esc(line)
+        ));
+    }
+    g.push_str("</g>\n");
+    format!("{}{g}{}", &svg[..end], &svg[end..])
+}
+
+/// The output format a picture's file name asks for: `.png` is PNG, `.svg` (or no
+/// extension) SVG; anything else is refused (`Err`: the message).
+pub fn format_of(path: &std::path::Path) -> Result<ImageFormat, String> {
+    match path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .as_deref()
+    {
+        None | Some("svg") => Ok(ImageFormat::Svg),
+        Some("png") => Ok(ImageFormat::Png),
+        Some(other) => Err(format!(
+            "cannot draw a `.{other}` picture: stackstl writes SVG (`.svg`) or PNG (`.png`)"
+        )),
+    }
+}
+
+/// A picture file's format ([`format_of`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// SVG text, as drawn.
+    Svg,
+    /// The SVG rendered by resvg at its own size, text in the system's fonts.
+    Png,
+}
+
+/// Renders a drawn SVG picture as PNG (resvg; text in the system's sans-serif fonts:
+/// with none installed the PNG has no text, and the second value says so).
+pub fn svg_to_png(svg: &str) -> Result<(Vec<u8>, bool), PlotError> {
+    let mut opt = resvg::usvg::Options::default();
+    opt.fontdb_mut().load_system_fonts();
+    let fonts = opt.fontdb.len() > 0;
+    let tree =
+        resvg::usvg::Tree::from_str(svg, &opt).map_err(|e| PlotError::Draw(e.to_string()))?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
+        .ok_or_else(|| PlotError::Draw("the picture has no area".into()))?;
+    pixmap.fill(resvg::tiny_skia::Color::WHITE);
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::default(),
+        &mut pixmap.as_mut(),
+    );
+    let png = pixmap
+        .encode_png()
+        .map_err(|e| PlotError::Draw(e.to_string()))?;
+    Ok((png, fonts))
+}
+
 pub(crate) fn f(r: &Rat) -> f64 {
     r.to_f64().unwrap_or(f64::NAN)
 }

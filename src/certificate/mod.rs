@@ -435,6 +435,11 @@ pub struct ProblemRef {
     pub path: String,
     /// SHA-256 of the file.
     pub sha256: String,
+    /// The file's absolute path (symlinks resolved) when the certificate was made, so
+    /// that `verify` finds it from any folder (docs/DESIGN.md §6); absent for a problem
+    /// not read from a file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub canonical: Option<String>,
 }
 
 /// The worst case over best responses.
@@ -604,6 +609,9 @@ pub fn from_check(
             name: p.name.clone(),
             path: p.source.path.clone(),
             sha256: p.source.sha256.clone(),
+            canonical: std::fs::canonicalize(&p.source.path)
+                .ok()
+                .map(|c| c.display().to_string()),
         },
         engine,
         follower_model: follower,

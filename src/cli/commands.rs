@@ -70,24 +70,25 @@ pub(crate) fn milp_options(
     })
 }
 
-/// The problem of a certificate: `--problem`, else the recorded path, else that path
-/// relative to the certificate's folder.
+/// The problem of a certificate: `--problem`, else the recorded file found from here
+/// ([`verify::locate_problem`]: the recorded path, its absolute path, the path relative to
+/// the certificate's folders); a found file whose SHA-256 differs is warned about.
 pub(crate) fn problem_of(
     cert: &std::path::Path,
     given: Option<PathBuf>,
-    recorded: &str,
-) -> PathBuf {
-    match given {
-        Some(p) => p,
-        None => {
-            let recorded = PathBuf::from(recorded);
-            let beside = cert.parent().map(|d| d.join(&recorded));
-            match beside {
-                Some(b) if !recorded.exists() && b.exists() => b,
-                _ => recorded,
-            }
-        }
+    recorded: &certificate::ProblemRef,
+) -> Result<PathBuf, BadInput> {
+    if let Some(p) = given {
+        return Ok(p);
     }
+    let found = verify::locate_problem(cert, recorded).map_err(BadInput)?;
+    if !found.matches {
+        note(&format!(
+            "warning: {} is not the file the certificate was made for (SHA-256 differs); give that file with `--problem FILE`",
+            found.path.display()
+        ));
+    }
+    Ok(found.path)
 }
 
 pub(crate) fn exit_code(v: Verdict) -> u8 {
@@ -128,6 +129,9 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
         repair,
     } = args;
     check_outputs(&[("-o", output.as_deref()), ("--svg", svg.as_deref())])?;
+    if let Some(s) = &svg {
+        check_picture("--svg", s)?;
+    }
     let engine = match engine {
         Engine::Cegis => synth::Engine::Cegis,
         Engine::Milp => {
@@ -239,7 +243,7 @@ pub(crate) fn verify(args: VerifyArgs) -> Result<u8, BadInput> {
     check_outputs(&[("-o", output.as_deref())])?;
     check_output_dir("--smt2-dir", smt2_dir.as_deref())?;
     let mut c = load_certificate(&cert)?;
-    let path = problem_of(&cert, problem, &c.problem.path);
+    let path = problem_of(&cert, problem, &c.problem)?;
     let p = load_problem(&path)?;
     let opts = VerifyOptions {
         second_opinion,
@@ -343,25 +347,54 @@ pub(crate) fn plot(args: PlotArgs) -> Result<u8, BadInput> {
         timeline,
     } = args;
     check_outputs(&[("-o", Some(&output))])?;
+    check_picture("-o", &output)?;
     let c = load_certificate(&cert)?;
-    let path = problem_of(&cert, problem, &c.problem.path);
+    let path = problem_of(&cert, problem, &c.problem)?;
     let p = load_problem(&path)?;
-    if p.source.sha256 != c.problem.sha256 {
-        note(&format!(
-            "warning: {} is not the file the certificate was made for (SHA-256 differs)",
-            path.display()
-        ));
-    }
     let svg = render_plot(&p, &c, axes.as_deref(), timeline)
         .map_err(|BadInput(m)| BadInput(format!("{m}\n  --> {}", cert.display())))?;
-    if let Err(m) = write_output(
-        &output,
-        svg.as_bytes(),
-        "the picture is printed on stdout instead",
-    ) {
+    // a figure of a certificate that does not re-check says so (issue 22 item 6)
+    let v = verify::verify(&p, &c, &VerifyOptions::default());
+    let svg = if v.accepted() {
+        svg
+    } else {
+        let reasons = rejection_reasons(&v);
+        note(&format!(
+            "warning: {} is REJECTED by `stackstl verify` ({}); the figure says so",
+            cert.display(),
+            reasons.join("; ")
+        ));
+        let mut lines =
+            vec!["REJECTED by stackstl verify: this certificate does not re-check".to_string()];
+        lines.extend(
+            reasons
+                .iter()
+                .take(3)
+                .map(|r| match r.char_indices().nth(117) {
+                    Some((i, _)) => format!("{}…", &r[..i]),
+                    None => r.clone(),
+                }),
+        );
+        stackstl::plot::with_banner(&svg, &lines)
+    };
+    if let Err(m) = write_picture(&output, &svg, "the picture is printed on stdout instead") {
         return Err(instead(&svg, m));
     }
     Ok(0)
+}
+
+/// What a rejected verification found: its problems, then each claim that failed.
+fn rejection_reasons(v: &verify::Verification) -> Vec<String> {
+    v.problems
+        .iter()
+        .cloned()
+        .chain(
+            v.claims
+                .iter()
+                .filter(|c| !c.ok)
+                .map(|c| format!("{}: {}", c.claim, c.note)),
+        )
+        .collect()
 }
 
 /// `stackstl robustness`.

@@ -121,6 +121,31 @@ pub(crate) fn write_output(path: &Path, bytes: &[u8], instead: &str) -> Result<(
     })
 }
 
+/// Checks a picture's file name before the run: `.svg` (or none) or `.png`
+/// ([`plot::format_of`]); any other extension is refused, exit 2.
+pub(crate) fn check_picture(flag: &str, path: &Path) -> Result<(), BadInput> {
+    plot::format_of(path)
+        .map(|_| ())
+        .map_err(|why| BadInput(format!("error: {flag} {}: {why}", path.display())))
+}
+
+/// Writes a picture: the SVG as drawn, or rendered to PNG for a `.png` name; on failure
+/// the message, which says where the picture went instead (`instead`, as
+/// [`write_output`]).
+pub(crate) fn write_picture(path: &Path, svg: &str, instead: &str) -> Result<(), String> {
+    let bytes = match plot::format_of(path)? {
+        plot::ImageFormat::Svg => svg.as_bytes().to_vec(),
+        plot::ImageFormat::Png => {
+            let (png, fonts) = plot::svg_to_png(svg).map_err(|e| format!("error: {e}"))?;
+            if !fonts {
+                note("warning: no system font found: the PNG has no text (the SVG has it)");
+            }
+            png
+        }
+    };
+    write_output(path, &bytes, instead)
+}
+
 /// Writes a synthesis certificate (`-o`, `--svg`), prints it or the summary; the exit code.
 pub(crate) fn emit_synthesis(
     cert: &certificate::Certificate,
@@ -170,7 +195,7 @@ pub(crate) fn emit(
         };
         match render_plot(p, cert, None, false) {
             Ok(picture) => {
-                if let Err(m) = write_output(&path, picture.as_bytes(), &again) {
+                if let Err(m) = write_picture(&path, &picture, &again) {
                     failures.push(m);
                 }
             }

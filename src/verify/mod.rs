@@ -20,6 +20,7 @@ mod bounds;
 mod claim;
 mod formula;
 mod load;
+mod locate;
 mod no_plan;
 mod outcome;
 mod play;
@@ -34,6 +35,7 @@ use verdict::verify_claims;
 use verifier::{smt2_dir, Verifier};
 
 pub use load::load_certificate;
+pub use locate::{locate_problem, problem_candidates, Located};
 pub use outcome::{ClaimCheck, Verification, VerifyOptions};
 pub use verifier::cvc5_version;
 

@@ -50,11 +50,17 @@ pub fn json(path: &str) -> serde_json::Value {
 }
 
 /// Certificate (or report) text with its timings redacted (every `"…_ms": <digits>`
-/// field: `elapsed_ms`, `first_certified_ms`): what determinism tests and snapshots
-/// compare. Field order is the certificate's own.
+/// field: `elapsed_ms`, `first_certified_ms`) and the problem's absolute path
+/// (`"canonical"`, machine-dependent): what determinism tests and snapshots compare.
+/// Field order is the certificate's own.
 pub fn without_timings(text: &str) -> String {
     let mut out = String::new();
     for line in text.lines() {
+        if let Some(i) = line.find("\"canonical\": \"") {
+            let tail = if line.ends_with(',') { "," } else { "" };
+            out.push_str(&format!("{}\"canonical\": \"[path]\"{tail}\n", &line[..i]));
+            continue;
+        }
         match line.find("_ms\": ") {
             Some(i) if line[..i].trim_start().starts_with('"') => {
                 let rest = &line[i + 6..];
