@@ -5,6 +5,9 @@
 #   make soak     long property, differential and metamorphic runs
 #   make fuzz-smoke   a few seconds per fuzz target (needs cargo-fuzz; not in CI)
 #   make deps Z3=system   use the system's libz3 (Debian: libz3-dev) instead of the pinned build
+#   make install [PREFIX=~/.local]   deps + release build, then PREFIX/bin/stackstl and the
+#                 Z3 library beside it in PREFIX/lib (found through the rpath $ORIGIN/../lib)
+#   make uninstall [PREFIX=~/.local]
 SHELL := /bin/bash
 Z3 ?= pinned
 Z3_VERSION := 5.4.1
@@ -13,8 +16,12 @@ CARGO ?= cargo
 # One profile for clippy and tests (release), so the C/C++ solvers are built once.
 PROFILE := --release
 BIN = $${CARGO_TARGET_DIR:-target}/release/stackstl
+# Where `make install` puts bin/stackstl and lib/libz3.so.*; DESTDIR is prepended (packaging).
+PREFIX ?= $(HOME)/.local
+# The binary `install-files` copies (install builds it first).
+STACKSTL_BIN ?= $(BIN)
 
-.PHONY: deps demo test build fmt clippy soak fuzz-smoke clean-deps
+.PHONY: deps demo test build fmt clippy soak fuzz-smoke clean-deps install install-files uninstall
 
 deps: $(DEPS)/z3/.stamp-$(Z3)
 	@missing=""; \
@@ -45,6 +52,30 @@ $(DEPS)/z3/.stamp-system:
 
 build: deps
 	$(CARGO) build $(PROFILE)
+
+# The release binary and the Z3 library it links (its NEEDED soname, from .deps/z3/lib
+# or, with Z3=system, the file that .deps/z3/lib/libz3.so points to) into PREFIX; the
+# binary's rpath $ORIGIN/../lib (build.rs) finds the library there, so the installed
+# copy runs from any folder, whether or not the checkout still exists.
+install: build
+	@$(MAKE) --no-print-directory install-files PREFIX="$(PREFIX)"
+
+install-files:
+	@set -e; bin="$(DESTDIR)$(PREFIX)/bin"; lib="$(DESTDIR)$(PREFIX)/lib"; exe="$(STACKSTL_BIN)"; \
+	soname=$$(readelf -d "$$exe" | sed -n 's/.*(NEEDED).*\[\(libz3[^]]*\)\].*/\1/p' | head -1); \
+	if [ -z "$$soname" ]; then echo "$$exe does not link libz3" >&2; exit 2; fi; \
+	src="$(DEPS)/z3/lib/$$soname"; [ -e "$$src" ] || src=$$(readlink -f "$(DEPS)/z3/lib/libz3.so"); \
+	if [ ! -e "$$src" ]; then echo "no $$soname in $(DEPS)/z3/lib: run make deps" >&2; exit 2; fi; \
+	install -d "$$bin" "$$lib"; \
+	install -m 755 "$$exe" "$$bin/stackstl"; \
+	install -m 644 "$$src" "$$lib/$$soname"; \
+	echo "installed $$bin/stackstl and $$lib/$$soname"; \
+	case ":$$PATH:" in *":$(PREFIX)/bin:"*) ;; *) echo "add $(PREFIX)/bin to PATH to run stackstl by name";; esac
+
+uninstall:
+	@soname=$$(readelf -d "$(DESTDIR)$(PREFIX)/bin/stackstl" 2>/dev/null | sed -n 's/.*(NEEDED).*\[\(libz3[^]]*\)\].*/\1/p' | head -1); \
+	rm -f "$(DESTDIR)$(PREFIX)/bin/stackstl"; \
+	if [ -n "$$soname" ]; then rm -f "$(DESTDIR)$(PREFIX)/lib/$$soname"; fi
 
 # The paper's first case study: both kinds, the cheaper certified plan returned and
 # re-checked by the independent verifier.
