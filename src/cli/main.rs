@@ -18,8 +18,9 @@
 mod args;
 mod commands;
 mod output;
+mod relevance;
 
-use clap::Parser;
+use clap::{CommandFactory, FromArgMatches};
 use stackstl::certificate;
 use stackstl::io;
 use stackstl::problem::Problem;
@@ -81,8 +82,18 @@ const STACK: usize = 256 << 20;
 
 fn main() -> ExitCode {
     ignore_sigxfsz();
-    let cli = match Cli::try_parse() {
-        Ok(c) => c,
+    let parsed = Cli::command()
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m).map(|c| (c, m)));
+    let cli = match parsed {
+        Ok((c, m)) => {
+            if let Some(("synth", s)) = m.subcommand() {
+                for w in relevance::synth_warnings(s) {
+                    note(&w);
+                }
+            }
+            c
+        }
         Err(e) => {
             let code = if e.use_stderr() { 2 } else { 0 };
             let _ = e.print();
