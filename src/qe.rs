@@ -452,8 +452,10 @@ impl<'q, 'p> Bisection<'q, 'p> {
         }
         if r.verdict != wanted {
             return Err(Stop::Refuted(format!(
-                "Z3 answered sat at margin {:?}, but the exact checker refutes its plan: {}",
-                self.margin.as_ref().map(crate::rational::format_rational),
+                "Z3 answered sat at margin {}, but the exact checker refutes its plan: {}",
+                self.margin
+                    .as_ref()
+                    .map_or("(none)".into(), crate::rational::format_rational),
                 r.reason
             )));
         }

@@ -190,6 +190,91 @@ pub fn approx_decimal(r: &Rat, digits: usize) -> String {
     }
 }
 
+/// The longest exact text (`p/q`) human output shows as it is; a longer rational is shown
+/// by its decimal approximation first ([`human_rational`]).
+pub const HUMAN_EXACT_CHARS: usize = 40;
+
+/// A rational for humans (never used for decisions): `p/q (≈ 0.123457)` when its exact
+/// text is at most [`HUMAN_EXACT_CHARS`] long; else the decimal approximation first and the
+/// exact value abbreviated, `≈ 3.141593e0 (exact: 314159…793238/100000…000000, 412
+/// digits)` — the full value is in the machine output (`--json`, the certificate).
+pub fn human_rational(r: &Rat) -> String {
+    let exact = format_rational(r);
+    if exact.len() <= HUMAN_EXACT_CHARS {
+        return format!("{exact} (≈ {})", approx_decimal(r, 6));
+    }
+    let cut = |d: String| {
+        let digits = d.trim_start_matches('-');
+        if digits.len() <= 15 {
+            d
+        } else {
+            let sign = if d.starts_with('-') { "-" } else { "" };
+            format!("{sign}{}…{}", &digits[..6], &digits[digits.len() - 6..])
+        }
+    };
+    let n = r.numer().abs().to_string().len()
+        + if r.denom().is_one() {
+            0
+        } else {
+            r.denom().to_string().len()
+        };
+    let shown = if r.denom().is_one() {
+        cut(r.numer().to_string())
+    } else {
+        format!(
+            "{}/{}",
+            cut(r.numer().to_string()),
+            cut(r.denom().to_string())
+        )
+    };
+    format!("≈ {} (exact: {shown}, {n} digits)", scientific(r, 7))
+}
+
+/// [`human_rational`] of a rational's text (`"p/q"`); text that is not one (`inf`) as it is.
+pub fn human_text(text: &str) -> String {
+    match parse_rational(text) {
+        Ok(r) => human_rational(&r),
+        Err(_) => text.to_string(),
+    }
+}
+
+/// `r` in scientific notation with `sig` significant digits, computed exactly
+/// (`1.234568e-300` is no `f64`).
+pub fn scientific(r: &Rat, sig: usize) -> String {
+    if r.is_zero() {
+        return "0".into();
+    }
+    let sig = sig.max(1);
+    let a = r.abs();
+    let pow10 = |k: i64| -> Rat {
+        let p = num_traits::pow(BigInt::from(10u32), k.unsigned_abs() as usize);
+        if k >= 0 {
+            Rat::from_integer(p)
+        } else {
+            Rat::new(BigInt::one(), p)
+        }
+    };
+    let mut e = a.numer().to_string().len() as i64 - a.denom().to_string().len() as i64;
+    while a < pow10(e) {
+        e -= 1;
+    }
+    while a >= pow10(e + 1) {
+        e += 1;
+    }
+    let mut m = (&a / pow10(e) * pow10(sig as i64 - 1)).round().to_integer();
+    if m.to_string().len() > sig {
+        m /= BigInt::from(10u32);
+        e += 1;
+    }
+    let digits = m.to_string();
+    let sign = if r.is_negative() { "-" } else { "" };
+    if sig == 1 {
+        format!("{sign}{digits}e{e}")
+    } else {
+        format!("{sign}{}.{}e{e}", &digits[..1], &digits[1..])
+    }
+}
+
 /// The exact rational value of a finite `f64` (every finite double is a dyadic rational).
 /// Returns `None` for NaN and infinities. Used to read floating-point solver output
 /// *as a candidate*: the value is then judged exactly.
@@ -273,6 +358,27 @@ fn decimal(tok: &str) -> Option<Rat> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_rationals_show_their_decimal_first() {
+        assert_eq!(human_rational(&rat(47, 128)), "47/128 (≈ 0.367188)");
+        assert_eq!(human_rational(&int(-1)), "-1 (≈ -1.000000)");
+        // 1/3 + 10^-300: 301-digit numerator and denominator
+        let big = num_traits::pow(BigInt::from(10u32), 300);
+        let r = Rat::new(big.clone() + BigInt::from(3u32), BigInt::from(3u32) * big);
+        let shown = human_rational(&r);
+        assert_eq!(
+            shown,
+            "≈ 3.333333e-1 (exact: 100000…000003/300000…000000, 602 digits)"
+        );
+        let tiny = Rat::new(
+            BigInt::from(-5i32),
+            num_traits::pow(BigInt::from(10u32), 400),
+        );
+        assert_eq!(scientific(&tiny, 7), "-5.000000e-400");
+        assert_eq!(scientific(&rat(99999999, 1), 7), "1.000000e8");
+        assert_eq!(human_text("inf"), "inf");
+    }
 
     fn p(s: &str) -> Rat {
         parse_rational(s).unwrap()

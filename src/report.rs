@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::dynamics::{self, Sequence, Trajectory};
 use crate::problem::Problem;
-use crate::rational::{approx_decimal, format_rational};
+use crate::rational::{approx_decimal, format_rational, human_text};
 use crate::stl::{self, Core, Ext, TraceTooShort};
 
 /// Which formula to evaluate.
@@ -71,12 +71,8 @@ pub fn robustness(
 impl RobustnessReport {
     /// The human summary.
     pub fn human(&self) -> String {
-        let approx = match crate::rational::parse_rational(&self.robustness) {
-            Ok(r) => format!(" (≈ {})", approx_decimal(&r, 6)),
-            Err(_) => String::new(),
-        };
         format!(
-            "{} spec: {}\n  at t = {}: {}\n  robustness: {}{}\n",
+            "{} spec: {}\n  at t = {}: {}\n  robustness: {}\n",
             self.spec,
             self.formula,
             self.at,
@@ -85,8 +81,7 @@ impl RobustnessReport {
             } else {
                 "violated"
             },
-            self.robustness,
-            approx
+            human_text(&self.robustness)
         )
     }
 }
@@ -185,13 +180,10 @@ impl SimulationReport {
             ("leader", &self.leader_spec),
             ("follower", &self.follower_spec),
         ] {
-            let approx = crate::rational::parse_rational(&r.robustness)
-                .map(|v| format!(" (≈ {})", approx_decimal(&v, 6)))
-                .unwrap_or_default();
             out.push_str(&format!(
-                "{who} spec: {}, robustness {}{approx}\n",
+                "{who} spec: {}, robustness {}\n",
                 if r.satisfied { "satisfied" } else { "violated" },
-                r.robustness
+                human_text(&r.robustness)
             ));
         }
         out
@@ -205,20 +197,12 @@ pub fn check_summary(p: &Problem, c: &crate::certificate::Certificate) -> String
         p.name, p.source.path, c.verdict, c.reason
     );
     if let Some(w) = &c.worst_case {
-        let approx = |s: &str| {
-            crate::rational::parse_rational(s)
-                .map(|v| format!(" (≈ {})", approx_decimal(&v, 6)))
-                .unwrap_or_default()
-        };
         out.push_str(&format!(
-            "worst case over best responses:\n  leader robustness {}{}{}\n  effort {}{}\n  cost {}{}\n",
+            "worst case over best responses:\n  leader robustness {}{}\n  effort {}\n  cost {}\n",
             if w.attained { "" } else { "inf " },
-            w.leader_robustness,
-            approx(&w.leader_robustness),
-            w.effort,
-            approx(&w.effort),
-            w.cost,
-            approx(&w.cost)
+            human_text(&w.leader_robustness),
+            human_text(&w.effort),
+            human_text(&w.cost)
         ));
     }
     if c.follower_witness.is_some() {
@@ -244,8 +228,22 @@ pub fn check_summary(p: &Problem, c: &crate::certificate::Certificate) -> String
             }
         ));
     }
-    out.push_str(&format!("solver: {} {}\n", c.solver.name, c.solver.version));
+    out.push_str(&solver_line(c));
     out
+}
+
+/// The `solver:` line: the certificate's Z3, and for the MILP engine HiGHS first (it
+/// made the synthesis and verification steps; Z3 the exact checks).
+fn solver_line(c: &crate::certificate::Certificate) -> String {
+    let z3 = format!("{} {}", c.solver.name, c.solver.version);
+    if c.engine == crate::certificate::EngineName::Milp {
+        format!(
+            "solver: HiGHS {} (the MILP synthesis and verification steps), {z3} (the exact checks)\n",
+            crate::milp::highs_version()
+        )
+    } else {
+        format!("solver: {z3}\n")
+    }
 }
 
 /// The machine form of a verification.

@@ -44,6 +44,7 @@ mod tests;
 
 pub use backend::{MilpSynth, Solve};
 pub use model::{Ind, Model};
+pub use mps::highs_version;
 pub use solve::{MilpStatus, Solved};
 
 /// MILP options (see the module docs for the defaults' reasons).

@@ -1,5 +1,5 @@
-//! Writing the model HiGHS holds as an MPS file (`--emit-mps`): the crate's one `unsafe`
-//! call.
+//! Writing the model HiGHS holds as an MPS file (`--emit-mps`), and HiGHS' version: the
+//! crate's only `unsafe` calls, into HiGHS' C API.
 
 use std::path::Path;
 
@@ -18,4 +18,18 @@ pub(super) fn write_mps(model: &mut highs::Model, path: &Path) -> Result<(), Mil
         return Err(MilpError::Write(shown, "HiGHS could not write it".into()));
     }
     Ok(())
+}
+
+/// The HiGHS version linked, `major.minor.patch` (the `solver:` line of a MILP run).
+#[allow(unsafe_code)]
+pub fn highs_version() -> String {
+    // SAFETY: these C functions take no arguments and return constants compiled into HiGHS.
+    let (major, minor, patch) = unsafe {
+        (
+            highs_sys::Highs_versionMajor(),
+            highs_sys::Highs_versionMinor(),
+            highs_sys::Highs_versionPatch(),
+        )
+    };
+    format!("{major}.{minor}.{patch}")
 }

@@ -91,29 +91,26 @@ impl Model {
                 r.coefs.iter().map(|(v, c)| (handles[*v], f(c))).collect();
             pb.add_row(lo..=hi, &coefs);
         }
-        let mut model =
-            highs::Model::try_new(pb).map_err(|s| MilpError::Highs(format!("{s:?}")))?;
+        let mut model = highs::Model::try_new(pb).map_err(|s| MilpError::Highs(words(&s)))?;
         model.make_quiet();
         let tol = self.opts.feasibility_tolerance;
         let set = |m: &mut highs::Model, k: &str, v: f64| {
             m.try_set_option(k, v)
-                .map_err(|e| MilpError::Highs(format!("option {k}: {e:?}")))
+                .map_err(|e| MilpError::Highs(format!("option {k}: {}", words(&e))))
         };
         set(&mut model, "primal_feasibility_tolerance", tol)?;
         set(&mut model, "mip_feasibility_tolerance", tol)?;
         set(&mut model, "mip_rel_gap", self.opts.mip_rel_gap)?;
         model
             .try_set_option("threads", 1)
-            .map_err(|e| MilpError::Highs(format!("option threads: {e:?}")))?;
+            .map_err(|e| MilpError::Highs(format!("option threads: {}", words(&e))))?;
         if let Some(left) = crate::deadline::Deadline(deadline).highs_seconds() {
             set(&mut model, "time_limit", left)?;
         }
         if let Some(dir) = &self.opts.emit_mps {
             write_mps(&mut model, &dir.join(format!("{name}.mps")))?;
         }
-        let solved = model
-            .try_solve()
-            .map_err(|s| MilpError::Highs(format!("{s:?}")))?;
+        let solved = model.try_solve().map_err(|s| MilpError::Highs(words(&s)))?;
         use highs::HighsModelStatus as H;
         let status = match solved.status() {
             H::Optimal => MilpStatus::Optimal,
@@ -121,7 +118,7 @@ impl Model {
             H::Unbounded => MilpStatus::Unbounded,
             H::UnboundedOrInfeasible => MilpStatus::UnboundedOrInfeasible,
             H::ReachedTimeLimit => MilpStatus::TimeLimit,
-            other => MilpStatus::Other(format!("{other:?}")),
+            other => MilpStatus::Other(words(&other)),
         };
         let values = if status == MilpStatus::Optimal {
             solved.get_solution().columns().to_vec()
@@ -148,4 +145,18 @@ pub(super) fn eval(e: &Lin, values: &[f64]) -> Rat {
         v += c * exact(values[*x]);
     }
     v
+}
+
+/// A HiGHS status (a field-less enum of the `highs` crate, which has no `Display`) as
+/// words for messages: `ReachedIterationLimit` → `reached iteration limit`.
+fn words(status: &impl std::fmt::Debug) -> String {
+    let name = format!("{status:?}"); // debug-ok: a field-less enum's name, made into words
+    let mut out = String::new();
+    for (i, ch) in name.chars().enumerate() {
+        if ch.is_uppercase() && i > 0 {
+            out.push(' ');
+        }
+        out.extend(ch.to_lowercase());
+    }
+    out
 }
