@@ -598,7 +598,14 @@ fn csv_trace(name: &str, text: &str, p: &Problem) -> Result<Trajectory, InputErr
     };
     let mut order = Vec::new();
     let mut col_off = 0;
-    for cell in header.split(',') {
+    // a leading time column (RTAMT and Breach exports), when not a state's name
+    let first = header.split(',').next().unwrap_or("").trim();
+    let timed = is_time_name(first) && !p.state.iter().any(|s| s == first);
+    for (c, cell) in header.split(',').enumerate() {
+        if timed && c == 0 {
+            col_off += cell.len() + 1;
+            continue;
+        }
         let n = cell.trim();
         let lead = cell.len() - cell.trim_start().len();
         let Some(i) = p.state.iter().position(|s| s == n) else {
@@ -635,15 +642,17 @@ fn csv_trace(name: &str, text: &str, p: &Problem) -> Result<Trajectory, InputErr
             help: None,
         });
     }
+    let skip = usize::from(timed);
     let mut out = Vec::new();
+    let mut times: Vec<Rat> = Vec::new();
     for (start, line) in lines {
         let cells: Vec<&str> = line.split(',').collect();
-        if cells.len() != order.len() {
+        if cells.len() != order.len() + skip {
             return Err(InputError {
                 kind: InputErrorKind::Csv(format!(
                     "row has {} values, expected {}",
                     cells.len(),
-                    order.len()
+                    order.len() + skip
                 )),
                 at: at(start, line.len()),
                 help: None,
@@ -653,21 +662,108 @@ fn csv_trace(name: &str, text: &str, p: &Problem) -> Result<Trajectory, InputErr
         let mut off = 0;
         for (k, cell) in cells.iter().enumerate() {
             let lead = cell.len() - cell.trim_start().len();
-            x[order[k]] = parse_rational(cell).map_err(|e| InputError {
+            let here = at(start + off + lead, cell.trim().len());
+            let v = parse_rational(cell).map_err(|e| InputError {
                 kind: InputErrorKind::Number(e.to_string()),
-                at: at(start + off + lead, cell.trim().len()),
+                at: here.clone(),
                 help: None,
             })?;
             off += cell.len() + 1;
+            if k < skip {
+                check_time(first, &times, &v).map_err(|why| InputError {
+                    kind: InputErrorKind::Csv(why),
+                    at: here,
+                    help: Some(format!(
+                        "rows are the system's steps 0, 1, 2, …; a time column `{first}` must read 0, d, 2d, … (any step d > 0, e.g. a sampling period)"
+                    )),
+                })?;
+                times.push(v);
+            } else {
+                x[order[k - skip]] = v;
+            }
         }
         out.push(x);
     }
     Ok(out)
 }
 
+/// The names a trace's leading time column may have (RTAMT, Breach, S-TaLiRo exports).
+const TIME_NAMES: &[&str] = &["t", "time", "timestamp", "step", "k"];
+
+fn is_time_name(n: &str) -> bool {
+    TIME_NAMES.iter().any(|t| t.eq_ignore_ascii_case(n))
+}
+
+/// The next value `v` of a time column after `seen`: rows are steps, so the column must be
+/// `0, d, 2d, …` for one `d > 0` (docs/DESIGN.md §4 "Traces"); `Err`: why not.
+fn check_time(name: &str, seen: &[Rat], v: &Rat) -> Result<(), String> {
+    use num_traits::{Signed, Zero};
+    let k = seen.len();
+    let fmt = crate::rational::format_rational;
+    match seen {
+        [] if !v.is_zero() => Err(format!(
+            "the time column `{name}` starts at {}, expected 0 (the first row is step 0)",
+            fmt(v)
+        )),
+        [] => Ok(()),
+        [_] if !v.is_positive() => Err(format!(
+            "the time column `{name}` must increase: {} after 0",
+            fmt(v)
+        )),
+        [_] => Ok(()),
+        [_, d, ..] => {
+            let want = d * Rat::from_integer(k.into());
+            if *v == want {
+                Ok(())
+            } else {
+                Err(format!(
+                    "the time column `{name}` is not uniform: row {k} reads {}, expected {} (step {})",
+                    fmt(v),
+                    fmt(&want),
+                    fmt(d)
+                ))
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_leading_time_column_is_read_and_checked() {
+        let p = crate::problem::Problem::load(std::path::Path::new(
+            "problems/small/cooperative_1d.toml",
+        ))
+        .unwrap();
+        let x = |r: &Vec<Rat>| crate::rational::format_rational(&r[0]);
+        for header in ["t", "time", "Time", "timestamp"] {
+            let tr = trace_from_str("t.csv", &format!("{header},x\n0,0\n1,1\n2,2\n"), &p).unwrap();
+            assert_eq!(
+                tr.iter().map(x).collect::<Vec<_>>(),
+                ["0", "1", "2"],
+                "{header}"
+            );
+        }
+        // a sampling period: rows are still steps
+        let tr = trace_from_str("t.csv", "time,x\n0,0\n0.1,1\n0.2,2\n", &p).unwrap();
+        assert_eq!(tr.len(), 3);
+        for (bad, why) in [
+            ("t,x\n1,0\n2,1\n", "starts at 1"),
+            ("t,x\n0,0\n0,1\n", "must increase"),
+            (
+                "t,x\n0,0\n1,1\n3,2\n",
+                "not uniform: row 2 reads 3, expected 2",
+            ),
+            ("t,x\n0,0\n1\n", "row has 1 values, expected 2"),
+        ] {
+            let e = trace_from_str("t.csv", bad, &p).unwrap_err();
+            assert!(e.to_string().contains(why), "{bad:?}: {e}");
+        }
+        // a column `t` elsewhere, or not first, is still not a state
+        assert!(trace_from_str("t.csv", "x,t\n0,0\n", &p).is_err());
+    }
 
     #[test]
     fn sizes() {
