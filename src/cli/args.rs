@@ -189,12 +189,14 @@ pub(crate) struct SynthArgs {
     pub(crate) patience: usize,
     /// Wall-clock limit in seconds: the search stops then, with exit 0 if a plan was
     /// certified by then, else `unknown`, exit 3 (the best plan reported uncertified).
+    /// Default: none (`--max-iters` and `--patience` end the run).
     #[arg(long)]
     pub(crate) timeout: Option<f64>,
     /// Write the certificate here.
     #[arg(short = 'o', long = "output")]
     pub(crate) output: Option<PathBuf>,
-    /// Also draw the certificate (as `stackstl plot` does) into this SVG file.
+    /// Also draw the certificate (as `stackstl plot` does) into this file: SVG, or PNG
+    /// for a `.png` name.
     #[arg(long)]
     pub(crate) svg: Option<PathBuf>,
     /// Print the certificate (JSON) instead of the summary.
@@ -260,7 +262,7 @@ pub(crate) struct CheckArgs {
     /// Write the certificate here.
     #[arg(short = 'o', long = "output")]
     pub(crate) output: Option<PathBuf>,
-    /// Wall-clock limit in seconds (the verdict is then `unknown`, exit 3).
+    /// Wall-clock limit in seconds (the verdict is then `unknown`, exit 3). Default: none.
     #[arg(long)]
     pub(crate) timeout: Option<f64>,
     /// Write every solver query as an SMT-LIB2 file into this folder.
@@ -286,13 +288,14 @@ pub(crate) struct VerifyArgs {
     /// Also run cvc5 on every UNSAT claim (SMT-LIB2 files in --smt2-dir).
     #[arg(long)]
     pub(crate) second_opinion: bool,
-    /// Where to write the SMT-LIB2 files of the UNSAT claims.
+    /// Where to write the SMT-LIB2 files of the UNSAT claims (default:
+    /// `stackstl-verify-PID` in the system's temporary folder).
     #[arg(long)]
     pub(crate) smt2_dir: Option<PathBuf>,
     /// Write the certificate with the second opinions recorded (`confirmed_by`).
     #[arg(short = 'o', long = "output")]
     pub(crate) output: Option<PathBuf>,
-    /// Per-query time limit in seconds.
+    /// Per-query time limit in seconds. Default: none.
     #[arg(long)]
     pub(crate) timeout: Option<f64>,
     /// Print JSON.
@@ -305,7 +308,7 @@ pub(crate) struct VerifyArgs {
 pub(crate) struct PlotArgs {
     /// The certificate (JSON).
     pub(crate) cert: PathBuf,
-    /// The SVG file to write.
+    /// The picture to write: SVG, or PNG for a `.png` name (other extensions: exit 2).
     #[arg(short = 'o', long = "output")]
     pub(crate) output: PathBuf,
     /// The problem file (default: the path recorded in the certificate).
@@ -339,13 +342,14 @@ pub(crate) struct BenchArgs {
     /// its best certified plan, like `synth --timeout`).
     #[arg(long, default_value_t = 30.0)]
     pub(crate) timeout: f64,
-    /// `--max-iters` of every run (at least 1).
+    /// `--max-iters` of every run (at least 1; default: synth's, 100).
     #[arg(long, value_parser = at_least_one)]
     pub(crate) max_iters: Option<usize>,
     /// `--patience` of every run (default: synth's).
     #[arg(long)]
     pub(crate) patience: Option<usize>,
-    /// Horizon sweep, e.g. `10,25,50,100`: each problem re-run with that horizon.
+    /// Horizon sweep, e.g. `10,25,50,100`: each problem re-run with that horizon
+    /// (default: none, each problem's own horizon).
     #[arg(long, value_delimiter = ',')]
     pub(crate) horizon: Vec<usize>,
     /// Print the rows as JSON.
@@ -364,7 +368,8 @@ pub(crate) struct RobustnessArgs {
     /// The trace: CSV with a header of state names, or JSON {"states": [[...], ...]}.
     #[arg(long)]
     pub(crate) trace: PathBuf,
-    /// A formula over the problem's state variables and regions.
+    /// A formula over the problem's state variables and regions (default: the spec of
+    /// `--spec`).
     #[arg(long, conflicts_with = "spec")]
     pub(crate) formula: Option<String>,
     /// Which of the problem's specs to evaluate (default: leader).
