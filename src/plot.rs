@@ -175,4 +175,25 @@ mod tests {
         assert!(parse_axes("x,y,z").is_err());
         assert!(parse_axes(",y").is_err());
     }
+
+    #[test]
+    fn picture_formats_and_the_rejection_banner() {
+        use std::path::Path;
+        assert_eq!(format_of(Path::new("a.svg")), Ok(ImageFormat::Svg));
+        assert_eq!(format_of(Path::new("a")), Ok(ImageFormat::Svg));
+        assert_eq!(format_of(Path::new("a.PNG")), Ok(ImageFormat::Png));
+        assert!(format_of(Path::new("a.pdf"))
+            .unwrap_err()
+            .contains("`.pdf`"));
+        let svg = "<svg><rect/></svg>\n";
+        let b = with_banner(svg, &["REJECTED <x>".to_string()]);
+        assert!(b.starts_with("<svg><rect/><g id=\"verification\" class=\"rejected\">"));
+        assert!(b.contains("REJECTED &lt;x&gt;</text>"), "{b}");
+        assert!(b.ends_with("</g>\n</svg>\n"));
+        let (png, _) = svg_to_png(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"4\" height=\"4\"><rect width=\"2\" height=\"2\"/></svg>",
+        )
+        .unwrap();
+        assert!(png.starts_with(b"\x89PNG"));
+    }
 }
