@@ -139,7 +139,7 @@ pub enum ImageFormat {
 pub fn svg_to_png(svg: &str) -> Result<(Vec<u8>, bool), PlotError> {
     let mut opt = resvg::usvg::Options::default();
     opt.fontdb_mut().load_system_fonts();
-    let fonts = opt.fontdb.len() > 0;
+    let fonts = !opt.fontdb.is_empty();
     let tree =
         resvg::usvg::Tree::from_str(svg, &opt).map_err(|e| PlotError::Draw(e.to_string()))?;
     let size = tree.size().to_int_size();
