@@ -282,7 +282,8 @@ pub(crate) struct CheckArgs {
 pub(crate) struct VerifyArgs {
     /// The certificate (JSON).
     pub(crate) cert: PathBuf,
-    /// The problem file (default: the path recorded in the certificate).
+    /// The problem file (default: the one recorded in the certificate, found from here,
+    /// from its recorded absolute path or from the certificate's folders).
     #[arg(long)]
     pub(crate) problem: Option<PathBuf>,
     /// Also run cvc5 on every UNSAT claim (SMT-LIB2 files in --smt2-dir).

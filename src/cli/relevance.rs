@@ -6,7 +6,7 @@
 use clap::parser::ValueSource;
 use clap::ArgMatches;
 
-use crate::args::Engine;
+use crate::args::{Engine, Follower};
 
 /// `synth` options of `--engine qe` only.
 const QE_ONLY: &[&str] = &["qe_strategy", "precision"];
@@ -52,16 +52,30 @@ pub(crate) fn synth_warnings(m: &ArgMatches) -> Vec<String> {
                 .collect(),
         ),
     };
-    ignored
+    let given = |id: &str| m.value_source(id) == Some(ValueSource::CommandLine);
+    let mut out: Vec<String> = ignored
         .into_iter()
-        .filter(|(id, _)| m.value_source(id) == Some(ValueSource::CommandLine))
+        .filter(|(id, _)| given(id))
         .map(|(id, of)| {
             format!(
                 "warning: --{} does nothing with --engine {name} (an option of {of}); ignored",
                 id.replace('_', "-")
             )
         })
-        .collect()
+        .collect();
+    // adversarial synthesis has one kind of plan: --solution picks among the rational kinds
+    if given("solution")
+        && matches!(
+            m.get_one::<Follower>("follower"),
+            Some(Follower::Adversarial)
+        )
+    {
+        out.push(
+            "warning: --solution does nothing with --follower adversarial (one kind of plan: robust against every follower); ignored"
+                .into(),
+        );
+    }
+    out
 }
 
 fn tagged<'a>(ids: &'a [&'a str], of: &'a str) -> impl Iterator<Item = (&'a str, &'a str)> {

@@ -76,7 +76,12 @@ pub fn locate_problem(cert: &Path, r: &ProblemRef) -> Result<Located, String> {
             r.path,
             candidates
                 .iter()
-                .map(|p| format!("    {}", p.display()))
+                .enumerate()
+                .map(|(i, p)| if i == 0 && p.is_relative() {
+                    format!("    {} (from the current folder)", p.display())
+                } else {
+                    format!("    {}", p.display())
+                })
                 .collect::<Vec<_>>()
                 .join("\n")
         )),
