@@ -358,7 +358,7 @@ pub(crate) fn plot(args: PlotArgs) -> Result<u8, BadInput> {
     } = args;
     check_outputs(&[("-o", Some(&output))])?;
     check_picture("-o", &output)?;
-    let (c, path) = if crate::inputs::is_certificate(&cert) {
+    let (c, path) = if !crate::inputs::is_plan(&cert) {
         let c = load_certificate(&cert)?;
         let path = problem_of(&cert, problem, &c.problem)?;
         (c, path)

@@ -19,6 +19,14 @@ pub(crate) fn is_certificate(path: &Path) -> bool {
         .is_some_and(|v| v.get("format").is_some())
 }
 
+/// Whether the file is a plan file (a JSON object with a `leader` key, no `format`).
+pub(crate) fn is_plan(path: &Path) -> bool {
+    io::read_input(path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|v| v.get("leader").is_some() && v.get("format").is_none())
+}
+
 /// The leader's plan of a plan file or of a certificate, and the certificate when it
 /// is one.
 pub(crate) fn plan_of(path: &Path) -> Result<(io::Plan, Option<Certificate>), BadInput> {
