@@ -508,8 +508,8 @@ pub fn progress_line(kind: crate::cegis::Kind, it: &crate::cegis::Iteration) -> 
         it.candidates,
         f(&it.margin),
         f(&it.bound),
-        it.bound_fell.map_or(String::new(), |mode| format!(
-            " (falls: the step changed mode, now {mode}; bounds count from here)"
+        it.bound_fell.map_or(String::new(), |why| format!(
+            " (falls: {why}; bounds count from here)"
         )),
         f(&it.certified),
         it.counterexample

@@ -283,3 +283,28 @@ fn robustness_signal_over_time_and_per_subformula() {
     );
     assert!(out.contains("decided by `x >= 1` at t = 1"), "{out}");
 }
+
+/// A progress bound that falls below the best one so far says why; one that only rises
+/// says nothing. (`problems/tiny/antagonistic_paths_1d.toml`'s strict atoms: the
+/// combined step's optimum is an infimum whose value it only approaches.)
+#[test]
+fn a_falling_progress_bound_is_marked() {
+    let o = run(&[
+        "synth",
+        "problems/tiny/antagonistic_paths_1d.toml",
+        "--solution",
+        "cooperative",
+        "--max-iters",
+        "6",
+    ]);
+    let err = stderr(&o);
+    let marked: Vec<&str> = err.lines().filter(|l| l.contains("(falls: ")).collect();
+    assert!(!marked.is_empty(), "{err}");
+    assert!(
+        marked.iter().all(|l| l.contains("bounds count from here")),
+        "{err}"
+    );
+    let err = stderr(&run(&["synth", COOP]));
+    assert!(err.contains("iteration   2"), "{err}");
+    assert!(!err.contains("(falls: "), "{err}");
+}

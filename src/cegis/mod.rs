@@ -77,9 +77,9 @@ pub struct Iteration {
     /// The synthesis step's objective value (`w_e·effort − w_r·r`): a lower bound on
     /// the cost of every valid plan of this kind.
     pub bound: Option<Rat>,
-    /// The bound fell below the best one so far: the synthesis step changed mode
-    /// (margin first, or a weaker relaxation), and its bounds count from here. Set to
-    /// the new mode's words (`margin first`, `combined objective`).
+    /// The bound fell below the best one so far, and why in words: the synthesis step
+    /// changed mode (margin first, or a weaker relaxation), or its optimum is an infimum
+    /// it only approaches (strict atoms). Either way its bounds count from here.
     pub bound_fell: Option<&'static str>,
     /// The synthesis margin `r`.
     pub margin: Option<Rat>,

@@ -42,6 +42,9 @@ pub(super) struct Run<'p, B: Backend> {
     maps: AffineMaps,
     /// The largest bound so far and its iteration (the patience's other clock).
     best_bound: Option<(Rat, usize)>,
+    /// The backend's mode at the last synthesis step (a bound that falls is explained
+    /// by a change of mode, or else by an optimum the step only approaches).
+    last_mode: Option<Mode>,
     /// The stall's end-game (one KKT candidate, one more iteration): not begun (`None`),
     /// or begun, with the worst response whose KKT candidate it added (re-added after a
     /// `--no-incremental` rebuild).
@@ -119,6 +122,7 @@ impl<'p, B: Backend> Run<'p, B> {
             paths: (cegis.tracking && kind == Kind::Cooperative).then(|| robust::Paths::new(p)),
             maps: AffineMaps::new(p),
             best_bound: None,
+            last_mode: None,
             endgame: None,
             start,
             deadline: cegis.timeout.map(|t| start + t),
@@ -257,15 +261,21 @@ impl<'p, B: Backend> Run<'p, B> {
         // step changed mode, to margin first or past `Order::Untracked`: a weaker
         // relaxation, whose own bounds count from here).
         let tol = self.synth.tolerance(&cegis.tolerance);
+        let mode = self.synth.mode();
+        let changed = self.last_mode.is_some_and(|m| m != mode);
+        self.last_mode = Some(mode);
         if self
             .best_bound
             .as_ref()
             .is_some_and(|(b, _)| b - &bound > tol)
         {
-            it.bound_fell = Some(if self.synth.mode().lexicographic {
-                "margin first"
-            } else {
-                "combined objective"
+            it.bound_fell = Some(match (changed, mode.lexicographic) {
+                (true, true) => "the step changed mode, now margin first",
+                (true, false) => "the step changed mode",
+                // the combined step's value on strict atoms: an infimum it only approaches
+                (false, _) => {
+                    "the step's optimum is not attained (a strict atom), its value approaches it"
+                }
             });
         }
         if self
