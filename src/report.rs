@@ -25,7 +25,7 @@ pub enum Target {
 pub struct RobustnessReport {
     /// `leader`, `follower` or `formula`.
     pub spec: String,
-    /// The formula's text.
+    /// The formula's text (a problem's spec with every grouping in parentheses).
     pub formula: String,
     /// The time it was evaluated at.
     pub at: usize,
@@ -91,8 +91,8 @@ pub fn robustness(
     signals: Signals,
 ) -> Result<RobustnessReport, TraceTooShort> {
     let (spec, text, core) = match target {
-        Target::Leader => ("leader", p.leader.text.clone(), &p.leader.core),
-        Target::Follower => ("follower", p.follower.text.clone(), &p.follower.core),
+        Target::Leader => ("leader", p.leader.grouped(), &p.leader.core),
+        Target::Follower => ("follower", p.follower.grouped(), &p.follower.core),
         Target::Formula(t, c) => ("formula", t.clone(), c),
     };
     let satisfied = stl::satisfied(core, trace, at)?;
