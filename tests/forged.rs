@@ -688,10 +688,14 @@ fn annotation_only(base: &Value, mv: &Value) -> bool {
     let claims_nothing = m.get("cost_bound").is_none_or(Value::is_null)
         && m.get("optimal") != Some(&Value::Bool(true));
     let free_proofs = |k: &str| k == "proofs" && claims_nothing;
+    // `plays` only write out the recorded sequences' states: without them nothing is
+    // claimed (a changed play is another matter: verify replays it)
+    let plays_removed = |k: &str| k == "plays" && m.get("plays").is_none();
     keys.iter().all(|k| {
         free.contains(&k.as_str()) && k.as_str() != "stats" // stats is required
             || plan_solution(k)
             || free_proofs(k)
+            || plays_removed(k)
             || same(k)
             || (k.as_str() == "worst_case" && wc_null_removed)
     })
