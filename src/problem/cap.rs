@@ -1,6 +1,8 @@
 //! [`Problem::robustness_cap`]: an upper bound on the robustness a formula can have on
 //! the state box, by its structure.
 
+use std::collections::HashMap;
+
 use num_traits::Zero;
 
 use super::Problem;
@@ -49,20 +51,15 @@ impl Problem {
             // no trajectory satisfies it: any bound is sound; 0 keeps the floor
             Core::False => Some(Rat::zero()),
             Core::And(fs) => {
-                let atoms: Vec<&stl::Affine> = fs
-                    .iter()
-                    .filter_map(|g| match g {
-                        Core::Atom { mu, .. } => Some(mu),
-                        _ => None,
-                    })
-                    .collect();
                 let mut cap: Option<Rat> = None;
                 for g in fs {
                     cap = min(cap, self.cap(g));
                 }
-                // min(μ_i, μ_j) ≤ (μ_i + μ_j)/2 ≤ max over the box of (μ_i + μ_j)/2
-                for (k, a) in atoms.iter().enumerate() {
-                    for b in &atoms[k + 1..] {
+                // min(μ_i, μ_j) ≤ (μ_i + μ_j)/2 ≤ max over the box of (μ_i + μ_j)/2, over
+                // the pairs of atoms of distinct directions, each the one of least constant
+                let atoms = least_per_direction(fs);
+                for (k, a) in atoms.iter().take(PAIRED_ATOMS).enumerate() {
+                    for b in atoms.iter().take(PAIRED_ATOMS).skip(k + 1) {
                         let sum = stl::Affine {
                             coefs: a.coefs.iter().zip(&b.coefs).map(|(x, y)| x + y).collect(),
                             constant: &a.constant + &b.constant,
@@ -90,4 +87,34 @@ impl Problem {
             Core::Release(_, a, b) => Some(self.cap(a)?.max(self.cap(b)?)),
         }
     }
+}
+
+/// How many atoms of a conjunction (of distinct directions) the pairwise bound pairs: the
+/// pairs grow quadratically (a 5,000-atom conjunction took minutes), and any subset gives
+/// a sound, looser cap.
+const PAIRED_ATOMS: usize = 64;
+
+/// A conjunction's atoms, one per coefficient vector: the one of least constant, in the
+/// order of first occurrence. Exact for the pairwise bound: of two atoms of the same
+/// coefficients, the one of larger constant gives a larger sum with every other atom, and
+/// paired with each other they give the larger atom's own bound.
+fn least_per_direction(fs: &[Core]) -> Vec<&stl::Affine> {
+    let mut at: HashMap<&[Rat], usize> = HashMap::new();
+    let mut atoms: Vec<&stl::Affine> = Vec::new();
+    for g in fs {
+        if let Core::Atom { mu, .. } = g {
+            match at.get(mu.coefs.as_slice()) {
+                Some(&k) => {
+                    if mu.constant < atoms[k].constant {
+                        atoms[k] = mu;
+                    }
+                }
+                None => {
+                    at.insert(&mu.coefs, atoms.len());
+                    atoms.push(mu);
+                }
+            }
+        }
+    }
+    atoms
 }

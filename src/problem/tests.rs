@@ -39,3 +39,19 @@ fn robustness_cap_reads_intervals_as_half_widths() {
     // the floor at 0: no trajectory in the box gets above −1, the cap says 0
     assert_eq!(p.robustness_cap(f("x >= 11").core()), Some(rat(0, 1)));
 }
+
+#[test]
+fn robustness_cap_of_a_long_conjunction_is_its_least_atoms() {
+    // the pairwise bound reads one atom per direction (the least constant): the same cap
+    // as the two atoms that decide it, and quickly for thousands of atoms
+    // (the core formula, not its NNF, which would already drop the dominated atoms)
+    let p = case1();
+    let f = |s: &str| p.formula(s).expect("parses");
+    let long: Vec<String> = (0..3000).map(|i| format!("x >= {}", 1 + i % 7)).collect();
+    let text = format!("{} & x <= 9 & x <= 8", long.join(" & "));
+    assert_eq!(
+        p.robustness_cap(&f(&text)),
+        p.robustness_cap(&f("x >= 7 & x <= 8"))
+    );
+    assert_eq!(p.robustness_cap(&f(&text)), Some(rat(1, 2)));
+}
