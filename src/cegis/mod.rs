@@ -269,9 +269,11 @@ impl<'p> Cegis<'p> {
 
     /// Runs one kind with the exact Z3 synthesis step.
     pub fn run(&mut self, kind: Kind) -> Outcome {
+        // the kind's time counts from here: building the encoding is part of it
+        let start = Instant::now();
         let mut backend = Synth::new(self.p, kind, self.rlimit);
         backend.budgets = self.budgets;
-        self.drive(kind, backend).0
+        self.drive(kind, start, backend).0
     }
 
     /// The problem.

@@ -52,9 +52,15 @@ pub(super) struct Run<'p, B: Backend> {
 
 impl<'p> Cegis<'p> {
     /// The one CEGIS loop, over any synthesis backend (the MILP's: `milp/backend.rs`): each
-    /// iteration is recorded and reported here, and here the run stops.
-    pub(crate) fn drive<B: Backend>(&mut self, kind: Kind, synth: B) -> (Outcome, B) {
-        let mut run = Run::new(self, kind, synth);
+    /// iteration is recorded and reported here, and here the run stops. The run's clock
+    /// (its time limit and recorded time) started at `start`, before `synth` was built.
+    pub(crate) fn drive<B: Backend>(
+        &mut self,
+        kind: Kind,
+        start: Instant,
+        synth: B,
+    ) -> (Outcome, B) {
+        let mut run = Run::new(self, kind, start, synth);
         for index in 1..=self.iter_limit {
             match run.next_iter(self, index) {
                 Ok(it) => {
@@ -81,8 +87,7 @@ impl<'p> Cegis<'p> {
 impl<'p, B: Backend> Run<'p, B> {
     /// A run of `kind` over `synth`, its samples added (and, for the adversarial kind,
     /// the fallback first).
-    fn new(cegis: &Cegis<'p>, kind: Kind, mut synth: B) -> Self {
-        let start = Instant::now();
+    fn new(cegis: &Cegis<'p>, kind: Kind, start: Instant, mut synth: B) -> Self {
         let p = cegis.p;
         let mut candidates = cegis.samples();
         if kind == Kind::Adversarial {

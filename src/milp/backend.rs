@@ -192,8 +192,9 @@ impl crate::cegis::Cegis<'_> {
         kind: Kind,
         opts: &MilpOptions,
     ) -> Result<(crate::cegis::Outcome, Vec<Solve>), MilpError> {
+        let start = Instant::now();
         let backend = MilpSynth::new(self.problem(), kind, opts.clone())?;
-        let (out, b) = self.drive(kind, backend);
+        let (out, b) = self.drive(kind, start, backend);
         Ok((out, b.solves))
     }
 }

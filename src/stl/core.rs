@@ -182,6 +182,7 @@ fn simplify(f: Core) -> Core {
                     g => out.push(g),
                 }
             }
+            let mut out = dominant(out, true);
             match out.len() {
                 0 => Core::True,
                 1 => out.pop().unwrap_or(Core::True),
@@ -198,6 +199,7 @@ fn simplify(f: Core) -> Core {
                     g => out.push(g),
                 }
             }
+            let mut out = dominant(out, false);
             match out.len() {
                 0 => Core::False,
                 1 => out.pop().unwrap_or(Core::False),
@@ -228,6 +230,51 @@ fn simplify(f: Core) -> Core {
         },
         other => other,
     }
+}
+
+/// The operands of a conjunction (`and`) or a disjunction with, of the atoms of one
+/// coefficient vector, only the one that decides them: the least constant in a
+/// conjunction (on a tie, the strict one), the greatest in a disjunction (on a tie, the
+/// non-strict one); in its first sibling's place. Exact for truth and robustness: the
+/// atoms `c·x + k_i ⋈ 0` have robustness `c·x + k_i`, their minimum (maximum) is the
+/// least (greatest) `k_i`'s, and that atom implies (is implied by) the others. Keeps a
+/// long conjunction of bounds on one expression (issue 22: 5,000 of them) from being
+/// encoded atom by atom in every query.
+fn dominant(fs: Vec<Core>, and: bool) -> Vec<Core> {
+    use std::collections::HashMap;
+    // whether atom `a` decides over `b` of the same coefficients
+    let decides = |a: (&Rat, bool), b: (&Rat, bool)| {
+        if and {
+            a.0 < b.0 || (a.0 == b.0 && a.1 && !b.1)
+        } else {
+            a.0 > b.0 || (a.0 == b.0 && !a.1 && b.1)
+        }
+    };
+    if fs.iter().filter(|g| matches!(g, Core::Atom { .. })).count() < 2 {
+        return fs;
+    }
+    let mut at: HashMap<Vec<Rat>, usize> = HashMap::new();
+    let mut out: Vec<Core> = Vec::with_capacity(fs.len());
+    for g in fs {
+        let Core::Atom { mu, strict } = &g else {
+            out.push(g);
+            continue;
+        };
+        match at.get(&mu.coefs) {
+            Some(&k) => {
+                if let Core::Atom { mu: m, strict: s } = &out[k] {
+                    if decides((&mu.constant, *strict), (&m.constant, *s)) {
+                        out[k] = g;
+                    }
+                }
+            }
+            None => {
+                at.insert(mu.coefs.clone(), out.len());
+                out.push(g);
+            }
+        }
+    }
+    out
 }
 
 fn push(f: &Core, neg: bool) -> Core {
@@ -536,5 +583,37 @@ mod tests {
         .unwrap();
         assert!(has_not(&c));
         assert!(!has_not(nnf(&c).core()));
+    }
+
+    #[test]
+    fn nnf_keeps_only_the_deciding_atom_of_each_direction() {
+        use crate::stl::{robustness, satisfied};
+        let s = scope();
+        let f = |t: &str| resolve(&parse(t).unwrap(), &s).unwrap();
+        let atoms = |c: &Core| match c {
+            Core::And(fs) | Core::Or(fs) => fs.len(),
+            _ => 1,
+        };
+        let texts = [
+            // (the formula, how many operands its NNF keeps)
+            ("x >= 1 & y <= 3 & x >= 2 & x > 2 & x >= 0", 2),
+            ("x >= 1 | x > 3 | x >= 3 | y >= 0 | x >= 2", 2),
+            ("x > 1 & x >= 1", 1),
+            ("x > 1 | x >= 1", 1),
+            ("!(x >= 1 | x >= 4) & F[0,1] y >= 1", 2),
+        ];
+        for (text, kept) in texts {
+            let (c, n) = (f(text), nnf(&f(text)));
+            assert_eq!(atoms(n.core()), kept, "{text}: {:?}", n.core());
+            for x in -3..=5 {
+                for y in [-1, 2, 4] {
+                    let tr: Vec<Vec<Rat>> = (0..2)
+                        .map(|t| vec![Rat::from_integer((x + t).into()), Rat::from_integer(y.into())])
+                        .collect();
+                    assert_eq!(robustness(&c, &tr, 0), robustness(n.core(), &tr, 0), "{text}");
+                    assert_eq!(satisfied(&c, &tr, 0), satisfied(n.core(), &tr, 0), "{text}");
+                }
+            }
+        }
     }
 }
