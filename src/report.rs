@@ -415,21 +415,26 @@ fn kind_row(p: &Problem, k: &crate::synth::KindRun) -> String {
     let (steps, synth, verify) = match &k.0 {
         EngineRun::Loop(o, _) => (
             o.history.len(),
-            o.history.iter().map(|i| i.synth_time.as_secs_f64()).sum(),
-            o.history.iter().map(|i| i.verify_time.as_secs_f64()).sum(),
+            Some(o.history.iter().map(|i| i.synth_time.as_secs_f64()).sum()),
+            Some(o.history.iter().map(|i| i.verify_time.as_secs_f64()).sum()),
         ),
         EngineRun::Qe(o) => {
             let queries: f64 = o.queries.iter().map(|q| q.time.as_secs_f64()).sum();
             let rest = (o.elapsed.as_secs_f64() - queries).max(0.0);
-            (o.queries.len(), queries, rest)
+            (o.queries.len(), Some(queries), Some(rest))
         }
+    };
+    let (synth, verify) = if steps == 0 {
+        (None, None)
+    } else {
+        (synth, verify)
     };
     let bound = match k.bound(p).0 {
         KindBound::AtLeast(b) => approx_decimal(&b, 8),
         _ => "-".into(),
     };
     format!(
-        "{:<13} {:>7} {:>6} {:>14} {:>14} {:>14} {:>9.2} {:>9.2}  {}\n",
+        "{:<13} {:>7} {:>6} {:>14} {:>14} {:>14} {:>9} {:>9}  {}\n",
         k.kind().as_str(),
         match (k.best(), k.stop()) {
             (Some(_), _) => "found",
@@ -440,10 +445,16 @@ fn kind_row(p: &Problem, k: &crate::synth::KindRun) -> String {
         w.map_or("-".into(), |w| approx_decimal(&w.leader_robustness, 6)),
         w.map_or("-".into(), |w| approx_decimal(&w.cost, 8)),
         bound,
-        synth,
-        verify,
+        seconds(synth),
+        seconds(verify),
         k.stop().text()
     )
+}
+
+/// A kind's seconds in a step, or `-` for a kind that ran no iteration (an empty sum of
+/// `f64` is −0, which printed `-0.00`).
+fn seconds(s: Option<f64>) -> String {
+    s.map_or("-".into(), |s| format!("{:.2}", s + 0.0))
 }
 
 /// The `qe` run's margin bracket, in words.
