@@ -100,6 +100,8 @@ pub(crate) fn exit_code(v: Verdict) -> u8 {
 
 /// `stackstl synth`.
 pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
+    // `--timeout` counts from here: reading the problem is part of the run
+    let t0 = std::time::Instant::now();
     let SynthArgs {
         problem,
         solution,
@@ -153,7 +155,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
             (Follower::Rational, Solution::Antagonistic) => synth::Solution::Antagonistic,
         },
         engine,
-        timeout: timeout(t)?,
+        timeout: timeout(t)?.map(|t| t.saturating_sub(t0.elapsed())),
         loop_options: synth::LoopOptions {
             seed,
             samples,
