@@ -361,6 +361,8 @@ impl std::error::Error for SynthError {}
 
 /// The time limit of the `i`-th of `n` kinds: an equal share of what is left, so that
 /// under `auto` the first kind cannot starve the second (what one leaves unused goes on).
+/// The loop engines share it as [`Cegis::run_shared`] does, which also gives back to the
+/// first what the second left; `qe` runs cannot be resumed.
 fn share(limit: Option<Duration>, start: Instant, i: usize, n: usize) -> Option<Duration> {
     limit.map(|l| l.saturating_sub(start.elapsed()) / (n - i).max(1) as u32)
 }
@@ -374,8 +376,9 @@ pub enum Progress<'a> {
     Query(Kind, &'a Query),
 }
 
-/// Synthesizes `p` as `opts` asks: each kind in turn, with its share of the time limit;
-/// `progress` hears every loop iteration and every `qe` query.
+/// Synthesizes `p` as `opts` asks: each kind in turn, with its share of the time limit
+/// (the loop engines: [`Cegis::run_shared`]); `progress` hears every loop iteration and
+/// every `qe` query.
 pub fn run(
     p: &Problem,
     opts: &SynthOptions,
@@ -414,17 +417,19 @@ pub fn run(
                 .with_repair(l.repair)
                 .with_progress(move |k, it| progress(Progress::Iteration(k, it)));
             samples = engine.samples();
-            for (i, k) in kinds.into_iter().enumerate() {
-                engine = engine.with_timeout(share(opts.timeout, start, i, n));
-                let run = match &opts.engine {
-                    Engine::Milp(m) => {
-                        let (o, s) = engine.run_milp(k, m).map_err(SynthError::Milp)?;
-                        EngineRun::Loop(o, s)
-                    }
-                    _ => EngineRun::Loop(engine.run(k), Vec::new()),
-                };
-                runs.push(KindRun(run));
-            }
+            runs = match &opts.engine {
+                Engine::Milp(m) => engine
+                    .run_milp_shared(&kinds, m, opts.timeout)
+                    .map_err(SynthError::Milp)?
+                    .into_iter()
+                    .map(|(o, s)| KindRun(EngineRun::Loop(o, s)))
+                    .collect(),
+                _ => engine
+                    .run_shared(&kinds, opts.timeout)
+                    .into_iter()
+                    .map(|o| KindRun(EngineRun::Loop(o, Vec::new())))
+                    .collect(),
+            };
         }
     }
     Ok(SynthRun {

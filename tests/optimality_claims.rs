@@ -177,6 +177,7 @@ fn outcome(kind: Kind, stop: Stop, best: Option<&CheckResult>, bound: Option<&st
         facts: Vec::new(),
         elapsed: Duration::ZERO,
         first_certified: best.map(|_| Duration::ZERO),
+        suspended: None,
     }
 }
 

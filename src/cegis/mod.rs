@@ -125,9 +125,34 @@ pub struct Outcome {
     /// Wall time until the first certified plan (an anytime measure: later plans may be
     /// better), if any plan was certified.
     pub first_certified: Option<Duration>,
+    /// When its share of a time limit stopped it and it was resumed after the other
+    /// kinds ([`Cegis::drive_shared`]): its own time then, and how long it waited (not
+    /// counted in `elapsed` and `first_certified`).
+    pub suspended: Option<(Duration, Duration)>,
 }
 
 impl Outcome {
+    /// A kind's outcome before its first iteration.
+    pub(crate) fn empty(kind: Kind, engine: EngineName, facts: Vec<Fact>) -> Outcome {
+        Outcome {
+            kind,
+            stop: Stop::IterationLimit,
+            best: None,
+            best_iteration: None,
+            last_plan: None,
+            proven_bound: None,
+            history: Vec::new(),
+            counterexamples: Vec::new(),
+            disagreements: Vec::new(),
+            engine,
+            candidates: Vec::new(),
+            facts,
+            elapsed: Duration::ZERO,
+            first_certified: None,
+            suspended: None,
+        }
+    }
+
     /// Whether the best plan is proven optimal.
     pub fn optimal(&self) -> bool {
         self.stop == Stop::Optimal
@@ -265,6 +290,22 @@ impl<'p> Cegis<'p> {
     pub fn with_progress(mut self, f: impl FnMut(Kind, &Iteration) + 'p) -> Self {
         self.progress = Some(Box::new(f));
         self
+    }
+
+    /// Runs `kinds` in turn with the exact Z3 synthesis step, sharing `limit` among them
+    /// (the engine's own timeout is not read): an equal share of what is left to each when
+    /// it starts, and what the later kinds leave to a kind its share stopped, resumed
+    /// ([`Cegis::drive_shared`]).
+    pub fn run_shared(&mut self, kinds: &[Kind], limit: Option<Duration>) -> Vec<Outcome> {
+        let build = |c: &Cegis<'p>, kind| {
+            let mut backend = Synth::new(c.p, kind, c.rlimit);
+            backend.budgets = c.budgets;
+            Ok::<_, std::convert::Infallible>(backend)
+        };
+        match self.drive_shared(kinds, limit, EngineName::Cegis, build) {
+            Ok(runs) => runs.into_iter().map(|(o, _)| o).collect(),
+            Err(never) => match never {},
+        }
     }
 
     /// Runs one kind with the exact Z3 synthesis step.

@@ -46,8 +46,13 @@ pub(super) struct Run<'p, B: Backend> {
     /// or begun, with the worst response whose KKT candidate it added (re-added after a
     /// `--no-incremental` rebuild).
     endgame: Option<Option<Worst>>,
+    /// When its clock started (moved on by the time it waited, when resumed).
     start: Instant,
     deadline: Option<Instant>,
+    /// The next iteration's index.
+    next: usize,
+    /// When it last stopped.
+    stopped: Option<Instant>,
 }
 
 impl<'p> Cegis<'p> {
@@ -60,18 +65,78 @@ impl<'p> Cegis<'p> {
         start: Instant,
         synth: B,
     ) -> (Outcome, B) {
-        let mut run = Run::new(self, kind, start, synth);
-        for index in 1..=self.iter_limit {
+        let deadline = self.timeout.map(|t| start + t);
+        let mut run = Run::new(self, kind, start, deadline, synth);
+        self.advance(&mut run);
+        run.finish(self)
+    }
+
+    /// [`Cegis::drive`] for several kinds within one time limit, in turn: each gets an
+    /// equal share of what is left of `limit` when it starts, so that what a kind leaves
+    /// unused goes to those after it; and once the last has stopped, a kind its share
+    /// stopped (`timeout` before the limit) resumes where it was, in order, until the
+    /// limit, so that what the later kinds left goes back to it (docs/DESIGN.md §5). A kind
+    /// with no time left when its turn comes is not built (`timeout`, no iteration, no
+    /// backend): building an encoding cannot be interrupted. `build` makes a kind's
+    /// backend; `engine` names it for a kind not built.
+    pub(crate) fn drive_shared<B: Backend, E>(
+        &mut self,
+        kinds: &[Kind],
+        limit: Option<Duration>,
+        engine: EngineName,
+        mut build: impl FnMut(&Cegis<'p>, Kind) -> Result<B, E>,
+    ) -> Result<Vec<(Outcome, Option<B>)>, E> {
+        let end = limit.map(|l| Instant::now() + l);
+        let n = kinds.len();
+        let mut runs: Vec<Result<Run<'p, B>, Outcome>> = Vec::with_capacity(n);
+        for (i, &kind) in kinds.iter().enumerate() {
+            let start = Instant::now();
+            let share = end.map(|e| start + e.saturating_duration_since(start) / (n - i) as u32);
+            if Deadline(share).passed() {
+                let mut out = Outcome::empty(kind, engine, Vec::new());
+                out.stop = Stop::Timeout;
+                runs.push(Err(out));
+                continue;
+            }
+            let synth = build(self, kind)?;
+            let mut run = Run::new(self, kind, start, share, synth);
+            self.advance(&mut run);
+            runs.push(Ok(run));
+        }
+        for run in runs.iter_mut().filter_map(|r| r.as_mut().ok()) {
+            let cut = run.out.stop == Stop::Timeout && run.deadline < end;
+            if cut && !Deadline(end).near() && !crate::interrupt::requested() {
+                run.resume(end);
+                self.advance(run);
+            }
+        }
+        Ok(runs
+            .into_iter()
+            .map(|r| match r {
+                Ok(run) => {
+                    let (out, b) = run.finish(self);
+                    (out, Some(b))
+                }
+                Err(out) => (out, None),
+            })
+            .collect())
+    }
+
+    /// Iterations of `run` from its next one, until it stops.
+    fn advance<B: Backend>(&mut self, run: &mut Run<'p, B>) {
+        while run.next <= self.iter_limit {
+            let index = run.next;
+            run.next += 1;
             match run.next_iter(self, index) {
                 Ok(it) => {
-                    self.report(kind, &it);
+                    self.report(run.kind, &it);
                     run.out.history.push(it);
                 }
                 Err((stop, it)) => {
                     if let Some(it) = it {
                         // an iteration that ended without an answer is not progress
                         if !stop.unanswered() {
-                            self.report(kind, &it);
+                            self.report(run.kind, &it);
                         }
                         run.out.history.push(it);
                     }
@@ -80,14 +145,20 @@ impl<'p> Cegis<'p> {
                 }
             }
         }
-        run.finish(self)
+        run.stopped = Some(Instant::now());
     }
 }
 
 impl<'p, B: Backend> Run<'p, B> {
     /// A run of `kind` over `synth`, its samples added (and, for the adversarial kind,
     /// the fallback first).
-    fn new(cegis: &Cegis<'p>, kind: Kind, start: Instant, mut synth: B) -> Self {
+    fn new(
+        cegis: &Cegis<'p>,
+        kind: Kind,
+        start: Instant,
+        deadline: Option<Instant>,
+        mut synth: B,
+    ) -> Self {
         let p = cegis.p;
         let mut candidates = cegis.samples();
         if kind == Kind::Adversarial {
@@ -97,22 +168,7 @@ impl<'p, B: Backend> Run<'p, B> {
         for f in &facts {
             synth.add_fact(f);
         }
-        let out = Outcome {
-            kind,
-            stop: Stop::IterationLimit,
-            best: None,
-            best_iteration: None,
-            last_plan: None,
-            proven_bound: None,
-            history: Vec::new(),
-            counterexamples: Vec::new(),
-            disagreements: Vec::new(),
-            engine: synth.engine(),
-            candidates: Vec::new(),
-            facts,
-            elapsed: Duration::ZERO,
-            first_certified: None,
-        };
+        let out = Outcome::empty(kind, synth.engine(), facts);
         Run {
             p,
             kind,
@@ -126,8 +182,21 @@ impl<'p, B: Backend> Run<'p, B> {
             best_bound: None,
             endgame: None,
             start,
-            deadline: cegis.timeout.map(|t| start + t),
+            deadline,
+            next: 1,
+            stopped: None,
         }
+    }
+
+    /// Goes on after its share stopped it, until `deadline`: its clock moves on by the
+    /// time it waited, so its recorded times stay its own.
+    fn resume(&mut self, deadline: Option<Instant>) {
+        let stopped = self.stopped.unwrap_or_else(Instant::now);
+        let waited = stopped.elapsed();
+        self.out.suspended = Some((stopped.duration_since(self.start), waited));
+        self.start += waited;
+        self.deadline = deadline;
+        self.out.stop = Stop::IterationLimit;
     }
 
     /// One iteration: its record, or the stop (with the record, when the iteration had

@@ -231,14 +231,19 @@ fn loop_record(cert: &mut Certificate, run: &SynthRun) {
     cert.counterexamples = counterexamples;
     cert.history = history(&all);
     cert.stats.iterations = all.iter().map(|o| o.history.len()).sum();
-    // the kinds ran in this order, each from the end of the one before
+    // the kinds ran in this order, each from the end of the one before (a resumed kind's
+    // end: where its share stopped it; its later times come after every other kind's)
     let mut offset = std::time::Duration::ZERO;
     let mut first: Option<std::time::Duration> = None;
     for o in &all {
         if let Some(f) = o.first_certified {
-            first = Some(first.map_or(offset + f, |b| b.min(offset + f)));
+            let wall = match o.suspended {
+                Some((at, waited)) if f > at => offset + f + waited,
+                _ => offset + f,
+            };
+            first = Some(first.map_or(wall, |b| b.min(wall)));
         }
-        offset += o.elapsed;
+        offset += o.suspended.map_or(o.elapsed, |(at, _)| at);
     }
     cert.stats.first_certified_ms = first.map(|d| d.as_millis() as u64);
     if run.options.solution == Solution::Auto && all.len() == 2 {

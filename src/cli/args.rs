@@ -187,8 +187,14 @@ pub(crate) struct SynthArgs {
     /// 0 runs to the iteration limit.
     #[arg(long, default_value_t = LoopOptions::default().patience)]
     pub(crate) patience: usize,
-    /// Wall-clock limit in seconds: the search stops then, with exit 0 if a plan was
-    /// certified by then, else `unknown`, exit 3 (the best plan reported uncertified).
+    /// Wall-clock limit in seconds, counted from the start (reading the problem
+    /// included): the search stops then, with exit 0 if a plan was certified by then,
+    /// else `unknown`, exit 3 (the best plan reported uncertified). It may overrun by what
+    /// cannot be interrupted (a solver's reaction, encoding a query, writing the
+    /// certificate: docs/DESIGN.md §5). Under `--solution auto` the kinds share it, in
+    /// turn: each gets an equal share of what is left when it starts (a kind that finishes
+    /// early leaves the rest to the next), and a kind its share stopped resumes with what
+    /// the other left.
     #[arg(long)]
     pub(crate) timeout: Option<f64>,
     /// Write the certificate here.

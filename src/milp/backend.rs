@@ -184,7 +184,7 @@ impl Backend for MilpSynth<'_> {
     }
 }
 
-impl crate::cegis::Cegis<'_> {
+impl<'p> crate::cegis::Cegis<'p> {
     /// Runs one kind with the MILP synthesis and verification steps (HiGHS), every
     /// plan they accept judged by the exact checker; also returns every MILP solved.
     pub fn run_milp(
@@ -192,9 +192,27 @@ impl crate::cegis::Cegis<'_> {
         kind: Kind,
         opts: &MilpOptions,
     ) -> Result<(crate::cegis::Outcome, Vec<Solve>), MilpError> {
+        // the kind's time counts from here: building the encoding is part of it
         let start = Instant::now();
         let backend = MilpSynth::new(self.problem(), kind, opts.clone())?;
         let (out, b) = self.drive(kind, start, backend);
         Ok((out, b.solves))
+    }
+
+    /// [`Cegis::run_milp`] for `kinds`, sharing `limit` among them as
+    /// [`Cegis::run_shared`] does.
+    pub fn run_milp_shared(
+        &mut self,
+        kinds: &[Kind],
+        opts: &MilpOptions,
+        limit: Option<Duration>,
+    ) -> Result<Vec<(crate::cegis::Outcome, Vec<Solve>)>, MilpError> {
+        let build =
+            |c: &crate::cegis::Cegis<'p>, kind| MilpSynth::new(c.problem(), kind, opts.clone());
+        let runs = self.drive_shared(kinds, limit, EngineName::Milp, build)?;
+        Ok(runs
+            .into_iter()
+            .map(|(o, b)| (o, b.map(|b| b.solves).unwrap_or_default()))
+            .collect())
     }
 }

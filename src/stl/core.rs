@@ -608,9 +608,18 @@ mod tests {
             for x in -3..=5 {
                 for y in [-1, 2, 4] {
                     let tr: Vec<Vec<Rat>> = (0..2)
-                        .map(|t| vec![Rat::from_integer((x + t).into()), Rat::from_integer(y.into())])
+                        .map(|t| {
+                            vec![
+                                Rat::from_integer((x + t).into()),
+                                Rat::from_integer(y.into()),
+                            ]
+                        })
                         .collect();
-                    assert_eq!(robustness(&c, &tr, 0), robustness(n.core(), &tr, 0), "{text}");
+                    assert_eq!(
+                        robustness(&c, &tr, 0),
+                        robustness(n.core(), &tr, 0),
+                        "{text}"
+                    );
                     assert_eq!(satisfied(&c, &tr, 0), satisfied(n.core(), &tr, 0), "{text}");
                 }
             }
