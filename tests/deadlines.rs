@@ -63,7 +63,7 @@ fn a_5000_atom_conjunction_ends_within_its_timeout() {
     let problem = write(dir.path(), "distinct.toml", &conjunction(5000, true));
     let (o, took) = timed(&problem, "10");
     // 10 s and at most a few seconds of what cannot be interrupted (about 1 s measured,
-    // docs/BENCHMARKS.md "Long formulas"); it took 103 s before the fix
+    // docs/BENCHMARKS.md "Long formulas"); it took 177 s before the fix
     assert!(took < Duration::from_secs(18), "took {took:?}");
     // a certified plan, or `unknown`: whichever the machine's load allowed
     assert!(matches!(code(&o), 0 | 3), "{}{}", stdout(&o), stderr(&o));
