@@ -76,9 +76,10 @@ impl<'p> Cegis<'p> {
     /// unused goes to those after it; and once the last has stopped, a kind its share
     /// stopped (`timeout` before the limit) resumes where it was, in order, until the
     /// limit, so that what the later kinds left goes back to it (docs/DESIGN.md §5). A kind
-    /// with no time left when its turn comes is not built (`timeout`, no iteration, no
-    /// backend): building an encoding cannot be interrupted. `build` makes a kind's
-    /// backend; `engine` names it for a kind not built.
+    /// with no time left when its turn comes, or after an interrupt, is not built
+    /// (`timeout` or `interrupted`, no iteration, no backend): building an encoding cannot
+    /// be interrupted. `build` makes a kind's backend; `engine` names it for a kind not
+    /// built.
     pub(crate) fn drive_shared<B: Backend, E>(
         &mut self,
         kinds: &[Kind],
@@ -92,9 +93,14 @@ impl<'p> Cegis<'p> {
         for (i, &kind) in kinds.iter().enumerate() {
             let start = Instant::now();
             let share = end.map(|e| start + e.saturating_duration_since(start) / (n - i) as u32);
-            if Deadline(share).passed() {
+            let stop = if crate::interrupt::requested() {
+                Some(Stop::Interrupted)
+            } else {
+                Deadline(share).passed().then_some(Stop::Timeout)
+            };
+            if let Some(stop) = stop {
                 let mut out = Outcome::empty(kind, engine, Vec::new());
-                out.stop = Stop::Timeout;
+                out.stop = stop;
                 runs.push(Err(out));
                 continue;
             }
