@@ -139,3 +139,63 @@ fn a_kind_that_finishes_early_leaves_its_time_to_the_other() {
     // and the whole run still ends at the limit
     assert!(took < Duration::from_secs(26), "took {took:?}");
 }
+
+/// A kind's outcome with only its clock set: `elapsed`, when its first plan was certified,
+/// and where its share stopped it before it resumed.
+fn clocked(
+    kind: stackstl::game::Kind,
+    elapsed: u64,
+    first: Option<u64>,
+    suspended: Option<(u64, u64)>,
+) -> stackstl::cegis::Outcome {
+    let ms = Duration::from_millis;
+    stackstl::cegis::Outcome {
+        kind,
+        stop: stackstl::cegis::Stop::Timeout,
+        best: None,
+        best_iteration: None,
+        last_plan: None,
+        proven_bound: None,
+        history: Vec::new(),
+        counterexamples: Vec::new(),
+        disagreements: Vec::new(),
+        engine: stackstl::cegis::EngineName::Cegis,
+        candidates: Vec::new(),
+        facts: Vec::new(),
+        elapsed: ms(elapsed),
+        first_certified: first.map(ms),
+        suspended: suspended.map(|(a, w)| (ms(a), ms(w))),
+    }
+}
+
+#[test]
+fn a_resumed_kind_keeps_its_first_plan_on_the_runs_clock() {
+    use stackstl::game::Kind::{Antagonistic, Cooperative};
+    use stackstl::synth::{Solution, SynthRun};
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/paper/double_integrator.toml"
+    ))
+    .unwrap();
+    let p = stackstl::problem::Problem::from_toml("double_integrator.toml", &text).unwrap();
+    let first = |outcomes| {
+        let run = SynthRun::from_outcomes(Solution::Auto, outcomes, Vec::new(), Duration::ZERO);
+        stackstl::certificate::from_run(&p, &run)
+            .stats
+            .first_certified_ms
+    };
+    // the cooperative kind: 10 s to its share's end, then 3 s waiting for the
+    // antagonistic kind, then 7 s more (17 s of its own); its first plan at its 12th
+    // second came at the run's 15th
+    let late = clocked(Cooperative, 17_000, Some(12_000), Some((10_000, 3_000)));
+    let quick = clocked(Antagonistic, 3_000, None, None);
+    assert_eq!(first(vec![late, quick.clone()]), Some(15_000));
+    // a plan before the share's end is where it was
+    let early = clocked(Cooperative, 17_000, Some(4_000), Some((10_000, 3_000)));
+    assert_eq!(first(vec![early, quick]), Some(4_000));
+    // the antagonistic kind started where the cooperative one's share ended (10 s), not
+    // at its end (17 s)
+    let none = clocked(Cooperative, 17_000, None, Some((10_000, 3_000)));
+    let found = clocked(Antagonistic, 3_000, Some(2_000), None);
+    assert_eq!(first(vec![none, found]), Some(12_000));
+}
