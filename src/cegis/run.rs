@@ -76,7 +76,8 @@ impl<'p> Cegis<'p> {
     /// unused goes to those after it; and once the last has stopped, a kind its share
     /// stopped (`timeout` before the limit) resumes where it was, in order, until the
     /// limit, so that what the later kinds left goes back to it (docs/DESIGN.md §5). A kind
-    /// with no time left when its turn comes, or after an interrupt, is not built
+    /// with no time left when its turn comes (or less than the kind before took to build
+    /// its backend: it would get no iteration), or after an interrupt, is not built
     /// (`timeout` or `interrupted`, no iteration, no backend): building an encoding cannot
     /// be interrupted. `build` makes a kind's backend; `engine` names it for a kind not
     /// built.
@@ -90,13 +91,17 @@ impl<'p> Cegis<'p> {
         let end = limit.map(|l| Instant::now() + l);
         let n = kinds.len();
         let mut runs: Vec<Result<Run<'p, B>, Outcome>> = Vec::with_capacity(n);
+        // how long the kind before took to build its backend
+        let mut built = Duration::ZERO;
         for (i, &kind) in kinds.iter().enumerate() {
             let start = Instant::now();
             let share = end.map(|e| start + e.saturating_duration_since(start) / (n - i) as u32);
             let stop = if crate::interrupt::requested() {
                 Some(Stop::Interrupted)
             } else {
-                Deadline(share).passed().then_some(Stop::Timeout)
+                let left = Deadline(share).left();
+                left.is_some_and(|l| l.is_zero() || l < built)
+                    .then_some(Stop::Timeout)
             };
             if let Some(stop) = stop {
                 let mut out = Outcome::empty(kind, engine, Vec::new());
@@ -105,6 +110,7 @@ impl<'p> Cegis<'p> {
                 continue;
             }
             let synth = build(self, kind)?;
+            built = start.elapsed();
             let mut run = Run::new(self, kind, start, share, synth);
             self.advance(&mut run);
             runs.push(Ok(run));
