@@ -63,6 +63,15 @@ Exit codes:
   1  the trajectory leaves a bound
   2  bad input or usage";
 
+pub(crate) const PARSE_HELP: &str = "\
+Prints the leader and follower specs as they were parsed, every grouping in parentheses
+(`&` and `|` bind tighter than `U` and `R`), each with how many steps it looks ahead,
+the regions they name, and the warnings (also on stderr, as every command prints them).
+
+Exit codes:
+  0  the problem file is valid (warnings do not change this)
+  2  bad input or usage (the error is located in the file)";
+
 #[derive(Parser)]
 #[command(
     name = "stackstl",
@@ -124,6 +133,30 @@ pub(crate) enum Engine {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum PlanFormat {
+    /// The plan beside the play that decides the verdict, and where the leader's
+    /// robustness on it is decided.
+    Table,
+    /// Every play, exact, as CSV (`play,t,` then inputs and states).
+    Csv,
+    /// The plan and every play, exact, as JSON.
+    Json,
+    /// Not shown (the certificate has them).
+    None,
+}
+
+impl From<PlanFormat> for stackstl::report::PlanFormat {
+    fn from(f: PlanFormat) -> Self {
+        match f {
+            PlanFormat::Table => Self::Table,
+            PlanFormat::Csv => Self::Csv,
+            PlanFormat::Json => Self::Json,
+            PlanFormat::None => Self::None,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 pub(crate) enum QeStrategy {
     /// Z3's `qsat` tactic.
     Qsat,
@@ -156,6 +189,19 @@ pub(crate) enum Command {
     /// Exact trajectory of a plan.
     #[command(after_help = format!("{SIMULATE_HELP}\n\n{LIMITS_HELP}"))]
     Simulate(SimulateArgs),
+    /// What was parsed: the specs and regions with every grouping in parentheses.
+    #[command(after_help = format!("{PARSE_HELP}\n\n{LIMITS_HELP}"))]
+    Parse(ParseArgs),
+}
+
+/// The arguments of `stackstl parse`.
+#[derive(Args)]
+pub(crate) struct ParseArgs {
+    /// The problem file (TOML).
+    pub(crate) problem: PathBuf,
+    /// Print JSON (`stackstl-parse/1`).
+    #[arg(long)]
+    pub(crate) json: bool,
 }
 
 /// The arguments of `stackstl synth`.
@@ -194,13 +240,14 @@ pub(crate) struct SynthArgs {
     /// certificate: docs/DESIGN.md §5). Under `--solution auto` the kinds share it, in
     /// turn: each gets an equal share of what is left when it starts (a kind that finishes
     /// early leaves the rest to the next), and a kind its share stopped resumes with what
-    /// the other left.
+    /// the other left. Default: none (`--max-iters` and `--patience` end the run).
     #[arg(long)]
     pub(crate) timeout: Option<f64>,
     /// Write the certificate here.
     #[arg(short = 'o', long = "output")]
     pub(crate) output: Option<PathBuf>,
-    /// Also draw the certificate (as `stackstl plot` does) into this SVG file.
+    /// Also draw the certificate (as `stackstl plot` does) into this file: SVG, or PNG
+    /// for a `.png` name.
     #[arg(long)]
     pub(crate) svg: Option<PathBuf>,
     /// Print the certificate (JSON) instead of the summary.
@@ -209,6 +256,9 @@ pub(crate) struct SynthArgs {
     /// No per-iteration progress on stderr.
     #[arg(long, short = 'q')]
     pub(crate) quiet: bool,
+    /// How the summary shows the plan and its plays (the certificate has them all).
+    #[arg(long, value_enum, default_value = "table")]
+    pub(crate) plan_format: PlanFormat,
     /// The quantifier procedure of `--engine qe`.
     #[arg(long, value_enum, default_value = "qsat")]
     pub(crate) qe_strategy: QeStrategy,
@@ -258,7 +308,7 @@ pub(crate) struct SynthArgs {
 pub(crate) struct CheckArgs {
     /// The problem file (TOML).
     pub(crate) problem: PathBuf,
-    /// The plan: JSON {"leader": [[...], ...]}.
+    /// The plan: JSON {"leader": [[...], ...]}, or a certificate (its plan is checked).
     pub(crate) plan: PathBuf,
     /// Judge against rational (default) or adversarial followers.
     #[arg(long, value_enum, default_value = "rational")]
@@ -266,7 +316,7 @@ pub(crate) struct CheckArgs {
     /// Write the certificate here.
     #[arg(short = 'o', long = "output")]
     pub(crate) output: Option<PathBuf>,
-    /// Wall-clock limit in seconds (the verdict is then `unknown`, exit 3).
+    /// Wall-clock limit in seconds (the verdict is then `unknown`, exit 3). Default: none.
     #[arg(long)]
     pub(crate) timeout: Option<f64>,
     /// Write every solver query as an SMT-LIB2 file into this folder.
@@ -276,6 +326,9 @@ pub(crate) struct CheckArgs {
     /// faster here) or affine functions of the inputs (docs/BENCHMARKS.md "Affine substitution or state variables?").
     #[arg(long, value_enum, default_value = "state-vars")]
     pub(crate) encoding: Encoding,
+    /// How the summary shows the plan and its plays (the certificate has them all).
+    #[arg(long, value_enum, default_value = "table")]
+    pub(crate) plan_format: PlanFormat,
     /// Print the certificate (JSON) instead of the summary.
     #[arg(long)]
     pub(crate) json: bool,
@@ -286,19 +339,21 @@ pub(crate) struct CheckArgs {
 pub(crate) struct VerifyArgs {
     /// The certificate (JSON).
     pub(crate) cert: PathBuf,
-    /// The problem file (default: the path recorded in the certificate).
+    /// The problem file (default: the one recorded in the certificate, found from here,
+    /// from its recorded absolute path or from the certificate's folders).
     #[arg(long)]
     pub(crate) problem: Option<PathBuf>,
     /// Also run cvc5 on every UNSAT claim (SMT-LIB2 files in --smt2-dir).
     #[arg(long)]
     pub(crate) second_opinion: bool,
-    /// Where to write the SMT-LIB2 files of the UNSAT claims.
+    /// Where to write the SMT-LIB2 files of the UNSAT claims (default:
+    /// `stackstl-verify-PID` in the system's temporary folder).
     #[arg(long)]
     pub(crate) smt2_dir: Option<PathBuf>,
     /// Write the certificate with the second opinions recorded (`confirmed_by`).
     #[arg(short = 'o', long = "output")]
     pub(crate) output: Option<PathBuf>,
-    /// Per-query time limit in seconds.
+    /// Per-query time limit in seconds. Default: none.
     #[arg(long)]
     pub(crate) timeout: Option<f64>,
     /// Print JSON.
@@ -309,9 +364,10 @@ pub(crate) struct VerifyArgs {
 /// The arguments of `stackstl plot`.
 #[derive(Args)]
 pub(crate) struct PlotArgs {
-    /// The certificate (JSON).
+    /// The certificate (JSON), or a plan file (drawn as its check's certificate; needs
+    /// --problem).
     pub(crate) cert: PathBuf,
-    /// The SVG file to write.
+    /// The picture to write: SVG, or PNG for a `.png` name (other extensions: exit 2).
     #[arg(short = 'o', long = "output")]
     pub(crate) output: PathBuf,
     /// The problem file (default: the path recorded in the certificate).
@@ -345,13 +401,14 @@ pub(crate) struct BenchArgs {
     /// its best certified plan, like `synth --timeout`).
     #[arg(long, default_value_t = 30.0)]
     pub(crate) timeout: f64,
-    /// `--max-iters` of every run (at least 1).
+    /// `--max-iters` of every run (at least 1; default: synth's, 100).
     #[arg(long, value_parser = at_least_one)]
     pub(crate) max_iters: Option<usize>,
     /// `--patience` of every run (default: synth's).
     #[arg(long)]
     pub(crate) patience: Option<usize>,
-    /// Horizon sweep, e.g. `10,25,50,100`: each problem re-run with that horizon.
+    /// Horizon sweep, e.g. `10,25,50,100`: each problem re-run with that horizon
+    /// (default: none, each problem's own horizon).
     #[arg(long, value_delimiter = ',')]
     pub(crate) horizon: Vec<usize>,
     /// Print the rows as JSON.
@@ -370,7 +427,8 @@ pub(crate) struct RobustnessArgs {
     /// The trace: CSV with a header of state names, or JSON {"states": [[...], ...]}.
     #[arg(long)]
     pub(crate) trace: PathBuf,
-    /// A formula over the problem's state variables and regions.
+    /// A formula over the problem's state variables and regions (default: the spec of
+    /// `--spec`).
     #[arg(long, conflicts_with = "spec")]
     pub(crate) formula: Option<String>,
     /// Which of the problem's specs to evaluate (default: leader).
@@ -379,6 +437,12 @@ pub(crate) struct RobustnessArgs {
     /// The time to evaluate at.
     #[arg(long, default_value_t = 0)]
     pub(crate) at: usize,
+    /// Also print the robustness at every time the trace allows (the signal).
+    #[arg(long)]
+    pub(crate) signal: bool,
+    /// The signal of every sub-formula too, the formula first (implies --signal).
+    #[arg(long)]
+    pub(crate) subformulas: bool,
     /// Print JSON.
     #[arg(long)]
     pub(crate) json: bool,
@@ -389,11 +453,18 @@ pub(crate) struct RobustnessArgs {
 pub(crate) struct SimulateArgs {
     /// The problem file (TOML).
     pub(crate) problem: PathBuf,
-    /// The plan: JSON {"leader": [[...], ...]} (optionally with "follower").
+    /// The plan: JSON {"leader": [[...], ...]} (optionally with "follower"), or a
+    /// certificate (its plan, and by default the play that decides its verdict).
     pub(crate) plan: PathBuf,
-    /// A follower sequence file {"follower": [[...], ...]} (default: the plan's, else the fallback).
+    /// A follower sequence: a file {"follower": [[...], ...]} or a certificate (its
+    /// `--play`). Default: the plan file's, the certificate's play, else the fallback.
     #[arg(long)]
     pub(crate) follower: Option<PathBuf>,
+    /// Which of a certificate's follower sequences to play: worst-case,
+    /// counterexample, witness, fallback, or candidate:K (the K-th counterexample
+    /// synthesis recorded). Default: the play that decides the certificate's verdict.
+    #[arg(long)]
+    pub(crate) play: Option<String>,
     /// Print JSON.
     #[arg(long)]
     pub(crate) json: bool,

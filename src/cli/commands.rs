@@ -70,24 +70,25 @@ pub(crate) fn milp_options(
     })
 }
 
-/// The problem of a certificate: `--problem`, else the recorded path, else that path
-/// relative to the certificate's folder.
+/// The problem of a certificate: `--problem`, else the recorded file found from here
+/// ([`verify::locate_problem`]: the recorded path, its absolute path, the path relative to
+/// the certificate's folders); a found file whose SHA-256 differs is warned about.
 pub(crate) fn problem_of(
     cert: &std::path::Path,
     given: Option<PathBuf>,
-    recorded: &str,
-) -> PathBuf {
-    match given {
-        Some(p) => p,
-        None => {
-            let recorded = PathBuf::from(recorded);
-            let beside = cert.parent().map(|d| d.join(&recorded));
-            match beside {
-                Some(b) if !recorded.exists() && b.exists() => b,
-                _ => recorded,
-            }
-        }
+    recorded: &certificate::ProblemRef,
+) -> Result<PathBuf, BadInput> {
+    if let Some(p) = given {
+        return Ok(p);
     }
+    let found = verify::locate_problem(cert, recorded).map_err(BadInput)?;
+    if !found.matches {
+        note(&format!(
+            "warning: {} is not the file the certificate was made for (SHA-256 differs); give that file with `--problem FILE`",
+            found.path.display()
+        ));
+    }
+    Ok(found.path)
 }
 
 pub(crate) fn exit_code(v: Verdict) -> u8 {
@@ -116,6 +117,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
         svg,
         json,
         quiet,
+        plan_format,
         qe_strategy,
         precision,
         no_incremental,
@@ -130,6 +132,9 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
         repair,
     } = args;
     check_outputs(&[("-o", output.as_deref()), ("--svg", svg.as_deref())])?;
+    if let Some(s) = &svg {
+        check_picture("--svg", s)?;
+    }
     let engine = match engine {
         Engine::Cegis => synth::Engine::Cegis,
         Engine::Milp => {
@@ -182,7 +187,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
             d.kind, d.iteration, d.what
         ));
     }
-    let summary = report::synth_summary(&p, &cert, &run);
+    let summary = report::synth_summary(&p, &cert, &run, plan_format.into());
     emit_synthesis(&cert, output, svg.map(|s| (s, &p)), json, &summary)
 }
 
@@ -196,13 +201,14 @@ pub(crate) fn check(args: CheckArgs) -> Result<u8, BadInput> {
         timeout: t,
         emit_smt2,
         encoding,
+        plan_format,
         json,
     } = args;
     check_outputs(&[("-o", output.as_deref())])?;
     check_output_dir("--emit-smt2", emit_smt2.as_deref())?;
     let p = load_problem(&problem)?;
     let plan_path = plan;
-    let plan = io::load_plan(&plan_path)?;
+    let (plan, _) = crate::inputs::plan_of(&plan_path)?;
     let model = match follower {
         Follower::Rational => FollowerModel::Rational,
         Follower::Adversarial => FollowerModel::Adversarial,
@@ -223,7 +229,13 @@ pub(crate) fn check(args: CheckArgs) -> Result<u8, BadInput> {
             other => BadInput(format!("error: {other}")),
         })?;
     let cert = certificate::from_check(&p, &r, model, certificate::EngineName::Check, 0);
-    emit(&cert, output, None, json, &report::check_summary(&p, &cert))?;
+    emit(
+        &cert,
+        output,
+        None,
+        json,
+        &report::check_summary(&p, &cert, plan_format.into()),
+    )?;
     Ok(exit_code(r.verdict))
 }
 
@@ -241,7 +253,7 @@ pub(crate) fn verify(args: VerifyArgs) -> Result<u8, BadInput> {
     check_outputs(&[("-o", output.as_deref())])?;
     check_output_dir("--smt2-dir", smt2_dir.as_deref())?;
     let mut c = load_certificate(&cert)?;
-    let path = problem_of(&cert, problem, &c.problem.path);
+    let path = problem_of(&cert, problem, &c.problem)?;
     let p = load_problem(&path)?;
     let opts = VerifyOptions {
         second_opinion,
@@ -255,7 +267,9 @@ pub(crate) fn verify(args: VerifyArgs) -> Result<u8, BadInput> {
             serde_json::to_string_pretty(&report::verification_json(&v))?
         )
     } else {
-        report::verification_summary(&v)
+        let summary = report::verification_summary(&v);
+        let (first, rest) = summary.split_at(summary.find('\n').map_or(0, |i| i + 1));
+        format!("{first}{}{rest}", p.spec_lines())
     };
     if let Some(out) = output {
         for (claim, check) in c.claims.iter_mut().zip(&v.claims) {
@@ -345,25 +359,82 @@ pub(crate) fn plot(args: PlotArgs) -> Result<u8, BadInput> {
         timeline,
     } = args;
     check_outputs(&[("-o", Some(&output))])?;
-    let c = load_certificate(&cert)?;
-    let path = problem_of(&cert, problem, &c.problem.path);
+    check_picture("-o", &output)?;
+    let (c, path) = if !crate::inputs::is_plan(&cert) {
+        let c = load_certificate(&cert)?;
+        let path = problem_of(&cert, problem, &c.problem)?;
+        (c, path)
+    } else {
+        // a plan file: drawn as its check's certificate
+        let Some(path) = problem else {
+            return Err(BadInput(format!(
+                "error: {} is a plan, not a certificate: give its problem with --problem\n  --> {}",
+                cert.display(),
+                cert.display()
+            )));
+        };
+        let p = load_problem(&path)?;
+        let (plan, _) = crate::inputs::plan_of(&cert)?;
+        let r = Checker::new(&p)
+            .check(&plan.leader, &CheckOptions::default())
+            .map_err(|e| match e {
+                stackstl::game::CheckError::Shape(s) => located(&cert, s),
+                other => BadInput(format!("error: {other}")),
+            })?;
+        let c = certificate::from_check(
+            &p,
+            &r,
+            FollowerModel::Rational,
+            certificate::EngineName::Check,
+            0,
+        );
+        (c, path)
+    };
     let p = load_problem(&path)?;
-    if p.source.sha256 != c.problem.sha256 {
-        note(&format!(
-            "warning: {} is not the file the certificate was made for (SHA-256 differs)",
-            path.display()
-        ));
-    }
     let svg = render_plot(&p, &c, axes.as_deref(), timeline)
         .map_err(|BadInput(m)| BadInput(format!("{m}\n  --> {}", cert.display())))?;
-    if let Err(m) = write_output(
-        &output,
-        svg.as_bytes(),
-        "the picture is printed on stdout instead",
-    ) {
+    // a figure of a certificate that does not re-check says so (issue 22 item 6)
+    let v = verify::verify(&p, &c, &VerifyOptions::default());
+    let svg = if v.accepted() {
+        svg
+    } else {
+        let reasons = rejection_reasons(&v);
+        note(&format!(
+            "warning: {} is REJECTED by `stackstl verify` ({}); the figure says so",
+            cert.display(),
+            reasons.join("; ")
+        ));
+        let mut lines =
+            vec!["REJECTED by stackstl verify: this certificate does not re-check".to_string()];
+        lines.extend(
+            reasons
+                .iter()
+                .take(3)
+                .map(|r| match r.char_indices().nth(117) {
+                    Some((i, _)) => format!("{}…", &r[..i]),
+                    None => r.clone(),
+                }),
+        );
+        stackstl::plot::with_banner(&svg, &lines)
+    };
+    if let Err(m) = write_picture(&output, &svg, "the picture is printed on stdout instead") {
         return Err(instead(&svg, m));
     }
     Ok(0)
+}
+
+/// What a rejected verification found: its problems, then each claim that failed.
+fn rejection_reasons(v: &verify::Verification) -> Vec<String> {
+    v.problems
+        .iter()
+        .cloned()
+        .chain(
+            v.claims
+                .iter()
+                .filter(|c| !c.ok)
+                .map(|c| format!("{}: {}", c.claim, c.note)),
+        )
+        .collect()
 }
 
 /// `stackstl robustness`.
@@ -374,6 +445,8 @@ pub(crate) fn robustness(args: RobustnessArgs) -> Result<u8, BadInput> {
         formula,
         spec,
         at,
+        signal,
+        subformulas,
         json,
     } = args;
     let p = load_problem(&problem)?;
@@ -381,13 +454,22 @@ pub(crate) fn robustness(args: RobustnessArgs) -> Result<u8, BadInput> {
     let trace = io::load_trace(&trace_path, &p)?;
     let target = match (formula, spec) {
         (Some(text), _) => {
-            let core = p.formula(&text)?;
+            let (core, warnings) = p.formula_with_warnings(&text)?;
+            for w in &warnings {
+                note(&w.to_string());
+            }
             Target::Formula(text, core)
         }
         (None, Some(Which::Follower)) => Target::Follower,
         (None, _) => Target::Leader,
     };
-    let r = report::robustness(&p, &trace, &target, at).map_err(|e| located(&trace_path, e))?;
+    let signals = match (signal, subformulas) {
+        (_, true) => report::Signals::Subformulas,
+        (true, false) => report::Signals::Formula,
+        (false, false) => report::Signals::None,
+    };
+    let r = report::robustness(&p, &trace, &target, at, signals)
+        .map_err(|e| located(&trace_path, e))?;
     if json {
         print_json(&r)?;
     } else {
@@ -402,21 +484,46 @@ pub(crate) fn simulate(args: SimulateArgs) -> Result<u8, BadInput> {
         problem,
         plan,
         follower,
+        play,
         json,
     } = args;
     let p = load_problem(&problem)?;
     let plan_path = plan;
-    let plan = io::load_plan(&plan_path)?;
-    let (uf, source) = match (follower, plan.follower) {
-        (Some(f), _) => (io::load_follower(&f)?, "file"),
-        (None, Some(f)) => (f, "plan"),
-        (None, None) => (p.fallback.clone(), "fallback"),
+    let (plan, cert) = crate::inputs::plan_of(&plan_path)?;
+    if play.is_some()
+        && cert.is_none()
+        && !follower
+            .as_deref()
+            .is_some_and(crate::inputs::is_certificate)
+    {
+        return Err(BadInput(
+            "error: --play names a certificate's follower sequence, but neither the plan nor --follower is a certificate".into(),
+        ));
+    }
+    let (uf, source) = match (follower, plan.follower, &cert) {
+        (Some(f), _, _) => crate::inputs::follower_of(&f, play.as_deref())?,
+        (None, Some(f), _) => (f, "plan".to_string()),
+        (None, None, Some(c)) => crate::inputs::play_of(c, play.as_deref(), &plan_path)?,
+        (None, None, None) => (p.fallback.clone(), "fallback".to_string()),
     };
-    let r = report::simulate(&p, &plan.leader, &uf, source).map_err(|e| located(&plan_path, e))?;
+    let r = report::simulate(&p, &plan.leader, &uf, &source).map_err(|e| located(&plan_path, e))?;
     if json {
         print_json(&r)?;
     } else {
         say(&r.human())?;
     }
     Ok(if r.admissible { 0 } else { 1 })
+}
+
+/// `stackstl parse`.
+pub(crate) fn parse(args: ParseArgs) -> Result<u8, BadInput> {
+    let ParseArgs { problem, json } = args;
+    let p = load_problem(&problem)?;
+    let shown = p.parsed();
+    if json {
+        print_json(&shown)?;
+    } else {
+        say(&shown.human())?;
+    }
+    Ok(0)
 }

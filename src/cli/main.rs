@@ -17,9 +17,11 @@
 
 mod args;
 mod commands;
+mod inputs;
 mod output;
+mod relevance;
 
-use clap::Parser;
+use clap::{CommandFactory, FromArgMatches};
 use stackstl::certificate;
 use stackstl::io;
 use stackstl::problem::Problem;
@@ -48,6 +50,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
         Command::Plot(args) => plot(args),
         Command::Robustness(args) => robustness(args),
         Command::Simulate(args) => simulate(args),
+        Command::Parse(args) => parse(args),
     }
 }
 
@@ -63,7 +66,12 @@ fn load_problem(path: &Path) -> Result<Problem, BadInput> {
         at: e.at,
         help: e.help,
     })?;
-    Ok(Problem::from_toml(&path.display().to_string(), &text)?)
+    let p = Problem::from_toml(&path.display().to_string(), &text)?;
+    // on stderr, for every command: stdout (and its JSON) and the exit code stay as they are
+    for w in &p.warnings {
+        note(&w.to_string());
+    }
+    Ok(p)
 }
 
 /// Reads a certificate (`verify::load_certificate`: the size limit and the duplicate-key
@@ -81,8 +89,18 @@ const STACK: usize = 256 << 20;
 
 fn main() -> ExitCode {
     ignore_sigxfsz();
-    let cli = match Cli::try_parse() {
-        Ok(c) => c,
+    let parsed = Cli::command()
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m).map(|c| (c, m)));
+    let cli = match parsed {
+        Ok((c, m)) => {
+            if let Some(("synth", s)) = m.subcommand() {
+                for w in relevance::synth_warnings(s) {
+                    note(&w);
+                }
+            }
+            c
+        }
         Err(e) => {
             let code = if e.use_stderr() { 2 } else { 0 };
             let _ = e.print();
