@@ -711,7 +711,7 @@ pub enum PlanFormat {
 
 /// The plan and its plays in the chosen format; empty without a plan.
 pub fn plan_block(p: &Problem, c: &crate::certificate::Certificate, format: PlanFormat) -> String {
-    let (Some(plan), Some(first)) = (&c.leader_plan, c.plays.first()) else {
+    let (Some(plan), Some(first)) = (&c.leader_plan, crate::certificate::deciding_play(c)) else {
         return String::new();
     };
     match format {
@@ -724,7 +724,12 @@ pub fn plan_block(p: &Problem, c: &crate::certificate::Certificate, format: Plan
             );
             out.push_str(&play_table(p, plan, first));
             out.push_str(&deciding_line(p, first));
-            let others: Vec<&str> = c.plays[1..].iter().map(|q| q.play.as_str()).collect();
+            let others: Vec<&str> = c
+                .plays
+                .iter()
+                .filter(|q| q.play != first.play)
+                .map(|q| q.play.as_str())
+                .collect();
             if !others.is_empty() {
                 out.push_str(&format!(
                     "  other plays: {} (`stackstl simulate {} CERT --play NAME`, or --plan-format csv)\n",
@@ -753,7 +758,7 @@ fn play_role(v: crate::certificate::CertVerdict) -> &'static str {
     use crate::certificate::CertVerdict as V;
     match v {
         V::Cooperative => " (the worst best response)",
-        V::Antagonistic => " (no successful response exists)",
+        V::Antagonistic => " (no successful response exists: the follower falls back)",
         V::Adversarial => " (the worst admissible sequence)",
         V::Refuted => " (a successful response that breaks the leader spec)",
         _ => "",

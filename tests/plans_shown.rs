@@ -308,3 +308,26 @@ fn a_falling_progress_bound_is_marked() {
     assert!(err.contains("iteration   2"), "{err}");
     assert!(!err.contains("(falls: "), "{err}");
 }
+
+/// An antagonistic plan rests on the fallback play: that is the table shown, and what
+/// `simulate` replays by default.
+#[test]
+fn an_antagonistic_plan_shows_its_fallback_play() {
+    let dir = tmp();
+    let cert = dir.path().join("a.json").display().to_string();
+    let a = "problems/small/antagonistic_1d.toml";
+    let o = run(&["synth", a, "-q", "-o", &cert]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("plan and the fallback play (no successful response exists"),
+        "{out}"
+    );
+    assert!(out.contains("decided by `x <= -1` at t = 2"), "{out}");
+    let o = run(&["simulate", a, &cert]);
+    assert!(
+        stdout(&o).contains("the certificate's fallback"),
+        "{}",
+        stdout(&o)
+    );
+}

@@ -14,7 +14,7 @@ pub use crate::synth::{combined_claims, KindBound};
 
 mod plays;
 mod synthesis;
-pub use plays::{plays, recorded, PlayName, PlayOut};
+pub use plays::{deciding_play, plays, recorded, PlayName, PlayOut};
 pub use synthesis::{from_run, milp_record};
 
 /// A certificate's verdict: the exact checker's ([`Verdict`]), or `no-plan` (proven).

@@ -64,6 +64,16 @@ pub fn recorded(c: &Certificate, name: PlayName) -> Option<&Vec<Vec<String>>> {
     }
 }
 
+/// The play the verdict rests on: an antagonistic plan's fallback (its worst case), else
+/// the first (a refuted plan's counterexample, a certified plan's worst response).
+pub fn deciding_play(c: &Certificate) -> Option<&PlayOut> {
+    let fallback = c.plays.iter().find(|p| p.play == PlayName::Fallback);
+    match c.verdict {
+        super::CertVerdict::Antagonistic => fallback.or(c.plays.first()),
+        _ => c.plays.first(),
+    }
+}
+
 /// Every play of the certificate's plan (none without a plan).
 pub fn plays(p: &Problem, c: &Certificate) -> Vec<PlayOut> {
     let Some(plan) = c.leader_plan.as_deref().and_then(seq_in) else {

@@ -54,8 +54,8 @@ pub(crate) fn plan_of(path: &Path) -> Result<(io::Plan, Option<Certificate>), Ba
     ))
 }
 
-/// A certificate's follower sequence named `play` (default: its first play, the one
-/// that decides its verdict), with the words that say where it came from.
+/// A certificate's follower sequence named `play` (default: the play its verdict rests
+/// on, `certificate::deciding_play`), with the words that say where it came from.
 pub(crate) fn play_of(
     c: &Certificate,
     play: Option<&str>,
@@ -70,9 +70,7 @@ pub(crate) fn play_of(
         .collect();
     let name = match play {
         Some(n) => n.to_string(),
-        None => c
-            .plays
-            .first()
+        None => certificate::deciding_play(c)
             .map_or("fallback", |p| p.play.as_str())
             .to_string(),
     };
