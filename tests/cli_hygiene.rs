@@ -10,7 +10,7 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{code, stderr, stdout, tmp};
+use common::{code, ctx, stderr, stdout, tmp};
 
 const BIN: &str = env!("CARGO_BIN_EXE_stackstl");
 /// A tiny problem (x[t+1] = x[t] + uL + uF, horizon 2): synth certifies in well under a
@@ -55,15 +55,6 @@ fn run_ulimit(args: &[&str]) -> Output {
         .current_dir(root())
         .output()
         .expect("bash runs")
-}
-
-fn ctx(o: &Output) -> String {
-    format!(
-        "exit {:?}\n--- stdout ---\n{}\n--- stderr ---\n{}",
-        o.status,
-        stdout(o),
-        stderr(o)
-    )
 }
 
 fn no_panic(o: &Output) {

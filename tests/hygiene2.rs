@@ -9,18 +9,9 @@ mod common;
 use std::path::Path;
 use std::process::Output;
 
-use common::{code, json, run, stderr, stdout, tmp, write};
+use common::{code, ctx, json, run, stderr, stdout, tmp, write};
 
 const PROBLEM: &str = "problems/small/cooperative_1d.toml";
-
-fn ctx(o: &Output) -> String {
-    format!(
-        "exit {:?}\n--- stdout ---\n{}\n--- stderr ---\n{}",
-        o.status,
-        stdout(o),
-        stderr(o)
-    )
-}
 
 #[test]
 fn options_the_engine_ignores_are_warned_about() {

@@ -8,23 +8,14 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 
-use common::{code, stderr, stdout, tmp};
+use common::{code, ctx, stdout, tmp};
 
 const BIN: &str = env!("CARGO_BIN_EXE_stackstl");
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn ctx(o: &Output) -> String {
-    format!(
-        "exit {:?}\n--- stdout ---\n{}\n--- stderr ---\n{}",
-        o.status,
-        stdout(o),
-        stderr(o)
-    )
 }
 
 #[test]

@@ -8,7 +8,7 @@ mod common;
 use std::path::Path;
 use std::process::{Command, Output};
 
-use common::{code, stderr, stdout, tmp};
+use common::{code, ctx, stderr, stdout, tmp};
 
 const BIN: &str = env!("CARGO_BIN_EXE_stackstl");
 const PROBLEM: &str = "problems/small/cooperative_1d.toml";
@@ -24,15 +24,6 @@ fn run_in(cwd: &Path, args: &[&str]) -> Output {
         .current_dir(cwd)
         .output()
         .expect("the stackstl binary runs")
-}
-
-fn ctx(o: &Output) -> String {
-    format!(
-        "exit {:?}\n--- stdout ---\n{}\n--- stderr ---\n{}",
-        o.status,
-        stdout(o),
-        stderr(o)
-    )
 }
 
 /// A certificate of `PROBLEM` made in the crate root (the path recorded relative to it).

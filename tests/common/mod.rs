@@ -31,6 +31,16 @@ pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// A run's exit status, stdout and stderr, for assertion messages.
+pub fn ctx(o: &Output) -> String {
+    format!(
+        "exit {:?}\n--- stdout ---\n{}\n--- stderr ---\n{}",
+        o.status,
+        stdout(o),
+        stderr(o)
+    )
+}
+
 /// A fresh temporary directory (kept for the test's life).
 pub fn tmp() -> tempfile::TempDir {
     tempfile::tempdir().expect("a temporary directory")
