@@ -131,6 +131,31 @@ pub fn simulate(
     Ok(out)
 }
 
+/// A sequence with each entry replaced by the simplest rational within `tol` of it
+/// ([`crate::rational::simplest_within`]: what `check --snap` judges), the largest change
+/// and where it is (step, entry).
+pub fn snapped(seq: &[Vec<Rat>], tol: &Rat) -> (Sequence, Rat, Option<(usize, usize)>) {
+    let mut largest = (Rat::zero(), None);
+    let out = seq
+        .iter()
+        .enumerate()
+        .map(|(t, u)| {
+            u.iter()
+                .enumerate()
+                .map(|(k, v)| {
+                    let s = crate::rational::simplest_within(v, tol);
+                    let change = if &s > v { &s - v } else { v - &s };
+                    if change > largest.0 {
+                        largest = (change, Some((t, k)));
+                    }
+                    s
+                })
+                .collect()
+        })
+        .collect();
+    (out, largest.0, largest.1)
+}
+
 /// The first time `t ∈ 1..=N` at which the trajectory leaves `X`, if any.
 pub fn state_violation(p: &Problem, traj: &[Vec<Rat>]) -> Option<Violation> {
     traj.iter()

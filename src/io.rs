@@ -515,6 +515,62 @@ pub fn plan_from_str(name: &str, text: &str) -> Result<Plan, InputError> {
     Ok(Plan { leader, follower })
 }
 
+/// Reads a plan for `p`: JSON (as [`load_plan`]), or a CSV whose header names every
+/// leader input (and optionally every follower input), one row per step `0..N`, with an
+/// optional leading time column, as a floating-point solver's script writes it.
+pub fn load_plan_for(path: &Path, p: &Problem) -> Result<Plan, InputError> {
+    let (name, text) = read(path)?;
+    let body = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    // JSON (an object, or anything else JSON starts with, for its own error), else CSV
+    if body.trim_start().starts_with(['{', '[', '"']) {
+        return plan_from_str(&name, &text);
+    }
+    csv_plan(&name, body, p)
+}
+
+fn csv_plan(name: &str, text: &str, p: &Problem) -> Result<Plan, InputError> {
+    let (m, n) = (p.leader_inputs.len(), p.follower_inputs.len());
+    let names: Vec<String> = p
+        .leader_inputs
+        .iter()
+        .chain(&p.follower_inputs)
+        .cloned()
+        .collect();
+    let t = csv_table(name, text, &names, "leader or follower input", "the plan")?;
+    let has = |i: usize| t.order.contains(&i);
+    let leader_missing: Vec<&str> = (0..m)
+        .filter(|&i| !has(i))
+        .map(|i| names[i].as_str())
+        .collect();
+    let followers = (m..m + n).filter(|&i| has(i)).count();
+    let why = if !leader_missing.is_empty() {
+        Some(format!(
+            "the header lacks the leader inputs {}",
+            leader_missing.join(", ")
+        ))
+    } else if followers != 0 && followers != n {
+        Some(format!(
+            "the header names some follower inputs, not all: {}",
+            p.follower_inputs.join(", ")
+        ))
+    } else {
+        None
+    };
+    if let Some(why) = why {
+        return Err(InputError {
+            kind: InputErrorKind::Csv(why),
+            at: t.header,
+            help: None,
+        });
+    }
+    let split = |r: &Vec<Rat>, range: std::ops::Range<usize>| r[range].to_vec();
+    Ok(Plan {
+        leader: t.rows.iter().map(|r| split(r, 0..m)).collect(),
+        follower: (followers == n && n > 0)
+            .then(|| t.rows.iter().map(|r| split(r, m..m + n)).collect()),
+    })
+}
+
 /// Reads a follower sequence file: `{"follower": [...]}` (or a plan that has one).
 pub fn load_follower(path: &Path) -> Result<Sequence, InputError> {
     let (name, text) = read(path)?;
@@ -579,6 +635,42 @@ pub fn trace_from_str(name: &str, text: &str, p: &Problem) -> Result<Trajectory,
 }
 
 fn csv_trace(name: &str, text: &str, p: &Problem) -> Result<Trajectory, InputError> {
+    let t = csv_table(name, text, &p.state, "state variable", "the trace")?;
+    if t.order.len() != p.n() {
+        let missing: Vec<&str> = (0..p.n())
+            .filter(|i| !t.order.contains(i))
+            .map(|i| p.state[i].as_str())
+            .collect();
+        return Err(InputError {
+            kind: InputErrorKind::Csv(format!(
+                "the header lacks the state variables {}",
+                missing.join(", ")
+            )),
+            at: t.header,
+            help: None,
+        });
+    }
+    Ok(t.rows)
+}
+
+/// A CSV table of named columns: which of `names` its header has (in its order), the
+/// header's place, and a row of `names.len()` numbers per line (zero where a column is
+/// absent).
+struct CsvTable {
+    order: Vec<usize>,
+    header: Location,
+    rows: Vec<Vec<Rat>>,
+}
+
+/// Reads a CSV table whose header names some of `names` (each at most once), after an
+/// optional leading time column; `what` names a column in errors, `whole` the file.
+fn csv_table(
+    name: &str,
+    text: &str,
+    names: &[String],
+    what: &str,
+    whole: &str,
+) -> Result<CsvTable, InputError> {
     let mut lines = text
         .split_inclusive('\n')
         .scan(0usize, |off, l| {
@@ -592,15 +684,15 @@ fn csv_trace(name: &str, text: &str, p: &Problem) -> Result<Trajectory, InputErr
     let Some((hstart, header)) = lines.next() else {
         return Err(shape(
             name,
-            "the trace is empty".into(),
-            Some("expected a header row of state names, then one row per time step"),
+            format!("{whole} is empty"),
+            Some("expected a header row of names, then one row per time step"),
         ));
     };
     let mut order = Vec::new();
     let mut col_off = 0;
     // a leading time column (RTAMT and Breach exports), when not a state's name
     let first = header.split(',').next().unwrap_or("").trim();
-    let timed = is_time_name(first) && !p.state.iter().any(|s| s == first);
+    let timed = is_time_name(first) && !names.iter().any(|s| s == first);
     for (c, cell) in header.split(',').enumerate() {
         if timed && c == 0 {
             col_off += cell.len() + 1;
@@ -608,14 +700,11 @@ fn csv_trace(name: &str, text: &str, p: &Problem) -> Result<Trajectory, InputErr
         }
         let n = cell.trim();
         let lead = cell.len() - cell.trim_start().len();
-        let Some(i) = p.state.iter().position(|s| s == n) else {
+        let Some(i) = names.iter().position(|s| s == n) else {
             return Err(InputError {
-                kind: InputErrorKind::Csv(format!("`{n}` in the header is not a state variable")),
+                kind: InputErrorKind::Csv(format!("`{n}` in the header is not a {what}")),
                 at: at(hstart + col_off + lead, n.len()),
-                help: Some(format!(
-                    "expected a header naming the state variables: {}",
-                    p.state.join(",")
-                )),
+                help: Some(format!("expected a header naming: {}", names.join(","))),
             });
         };
         if order.contains(&i) {
@@ -627,20 +716,6 @@ fn csv_trace(name: &str, text: &str, p: &Problem) -> Result<Trajectory, InputErr
         }
         order.push(i);
         col_off += cell.len() + 1;
-    }
-    if order.len() != p.n() {
-        let missing: Vec<&str> = (0..p.n())
-            .filter(|i| !order.contains(i))
-            .map(|i| p.state[i].as_str())
-            .collect();
-        return Err(InputError {
-            kind: InputErrorKind::Csv(format!(
-                "the header lacks the state variables {}",
-                missing.join(", ")
-            )),
-            at: at(hstart, header.len()),
-            help: None,
-        });
     }
     let skip = usize::from(timed);
     let mut out = Vec::new();
@@ -658,7 +733,7 @@ fn csv_trace(name: &str, text: &str, p: &Problem) -> Result<Trajectory, InputErr
                 help: None,
             });
         }
-        let mut x = vec![Rat::default(); p.n()];
+        let mut x = vec![Rat::default(); names.len()];
         let mut off = 0;
         for (k, cell) in cells.iter().enumerate() {
             let lead = cell.len() - cell.trim_start().len();
@@ -684,7 +759,11 @@ fn csv_trace(name: &str, text: &str, p: &Problem) -> Result<Trajectory, InputErr
         }
         out.push(x);
     }
-    Ok(out)
+    Ok(CsvTable {
+        order,
+        header: at(hstart, header.len()),
+        rows: out,
+    })
 }
 
 /// The names a trace's leading time column may have (RTAMT, Breach, S-TaLiRo exports).

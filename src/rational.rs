@@ -275,6 +275,42 @@ pub fn scientific(r: &Rat, sig: usize) -> String {
     }
 }
 
+/// The simplest rational (least denominator, then least magnitude) within `tol` of `x`:
+/// the Stern–Brocot search of `[x − tol, x + tol]` by continued fractions. What
+/// `check --snap` puts in place of a floating-point solver's numbers.
+pub fn simplest_within(x: &Rat, tol: &Rat) -> Rat {
+    let tol = tol.abs();
+    simplest_between(&(x - &tol), &(x + &tol))
+}
+
+/// The simplest rational in the closed interval `[lo, hi]` (`lo ≤ hi`).
+fn simplest_between(lo: &Rat, hi: &Rat) -> Rat {
+    if !lo.is_positive() && !hi.is_negative() {
+        return Rat::zero();
+    }
+    if hi.is_negative() {
+        return -simplest_between(&-hi, &-lo);
+    }
+    // 0 < lo ≤ hi; the continued fraction's terms, one per loop, then folded back
+    let (mut lo, mut hi) = (lo.clone(), hi.clone());
+    let mut terms: Vec<Rat> = Vec::new();
+    let last = loop {
+        let fl = lo.floor();
+        if fl == lo {
+            break lo;
+        }
+        let next = &fl + Rat::one();
+        if next <= hi {
+            break next;
+        }
+        // fl < lo ≤ hi < fl + 1: the rest is 1 / (simplest in [1/(hi − fl), 1/(lo − fl)])
+        terms.push(fl.clone());
+        let (a, b) = ((&hi - &fl).recip(), (&lo - &fl).recip());
+        (lo, hi) = (a, b);
+    };
+    terms.into_iter().rev().fold(last, |acc, t| t + acc.recip())
+}
+
 /// The exact rational value of a finite `f64` (every finite double is a dyadic rational).
 /// Returns `None` for NaN and infinities. Used to read floating-point solver output
 /// *as a candidate*: the value is then judged exactly.
@@ -358,6 +394,32 @@ fn decimal(tok: &str) -> Option<Rat> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_simplest_rational_within_a_tolerance() {
+        let q = |t: &str| parse_rational(t).unwrap();
+        let snap = |x: &str, tol: &str| format_rational(&simplest_within(&q(x), &q(tol)));
+        // a float's rounding of a simple number snaps back to it
+        assert_eq!(snap("2.373433333333331", "1e-9"), "71203/30000");
+        assert_eq!(snap("3.0000000000000004", "1e-9"), "3");
+        assert_eq!(snap("-1.012533333333319", "1e-9"), "-3797/3750");
+        assert_eq!(snap("0.000999999999", "1e-9"), "1/1000");
+        assert_eq!(snap("0.1", "0"), "1/10");
+        assert_eq!(snap("-0.0000001", "1e-6"), "0");
+        assert_eq!(snap("3.14159", "0.01"), "22/7");
+        assert_eq!(snap("0.33", "0.01"), "1/3");
+        // always within the tolerance, and never more complex than the value itself
+        for (x, tol) in [
+            ("0.123456789", "1e-4"),
+            ("-7.25", "1/8"),
+            ("1e-20", "1e-30"),
+        ] {
+            let (v, t) = (q(x), q(tol));
+            let s = simplest_within(&v, &t);
+            assert!((&s - &v).abs() <= t, "{x} ± {tol}: {s}");
+            assert!(s.denom() <= v.denom(), "{x} ± {tol}: {s}");
+        }
+    }
 
     #[test]
     fn long_rationals_show_their_decimal_first() {

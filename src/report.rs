@@ -385,6 +385,34 @@ fn solver_line(c: &crate::certificate::Certificate) -> String {
     }
 }
 
+/// `check --snap`'s head: the tolerance, the largest change and where, and both
+/// verdicts with their reasons (the snapped plan's full summary follows).
+pub fn snap_summary(
+    p: &Problem,
+    tol: &crate::rational::Rat,
+    change: &crate::rational::Rat,
+    at: Option<(usize, usize)>,
+    raw: &crate::certificate::Certificate,
+    snapped: &crate::certificate::Certificate,
+) -> String {
+    let place = at.map_or(String::new(), |(t, k)| {
+        format!(
+            ", at {} t = {t}",
+            p.leader_inputs.get(k).map_or("?", String::as_str)
+        )
+    });
+    format!(
+        "--snap {}: each entry replaced by the simplest rational within it (largest change ≈ {:.1e}{place}, exactly {})\n  raw plan:     {} — {}\n  snapped plan: {} — {}\n\nthe snapped plan:\n",
+        format_rational(tol),
+        crate::rational::to_f64(change),
+        format_rational(change),
+        raw.verdict,
+        raw.reason,
+        snapped.verdict,
+        snapped.reason
+    )
+}
+
 /// The machine form of a verification.
 #[derive(Debug, Clone, Serialize)]
 pub struct VerificationOut {

@@ -329,6 +329,12 @@ pub(crate) struct CheckArgs {
     /// How the summary shows the plan and its plays (the certificate has them all).
     #[arg(long, value_enum, default_value = "table")]
     pub(crate) plan_format: PlanFormat,
+    /// Also judge the plan with every entry replaced by the simplest rational within TOL
+    /// (e.g. `1e-9`: a floating-point solver's rounding undone); both verdicts are
+    /// reported, the snapped plan's certificate is written and decides the exit code.
+    /// Default: none (the plan as written).
+    #[arg(long, value_name = "TOL")]
+    pub(crate) snap: Option<String>,
     /// Print the certificate (JSON) instead of the summary.
     #[arg(long)]
     pub(crate) json: bool,

@@ -202,13 +202,26 @@ pub(crate) fn check(args: CheckArgs) -> Result<u8, BadInput> {
         emit_smt2,
         encoding,
         plan_format,
+        snap,
         json,
     } = args;
     check_outputs(&[("-o", output.as_deref())])?;
     check_output_dir("--emit-smt2", emit_smt2.as_deref())?;
+    let snap = snap
+        .map(|t| {
+            stackstl::rational::parse_rational(&t)
+                .ok()
+                .filter(|r| r >= &stackstl::rational::int(0))
+                .ok_or_else(|| {
+                    BadInput(format!(
+                        "error: --snap must be a tolerance >= 0, found `{t}`"
+                    ))
+                })
+        })
+        .transpose()?;
     let p = load_problem(&problem)?;
     let plan_path = plan;
-    let (plan, _) = crate::inputs::plan_of(&plan_path)?;
+    let (plan, _) = crate::inputs::plan_of(&plan_path, &p)?;
     let model = match follower {
         Follower::Rational => FollowerModel::Rational,
         Follower::Adversarial => FollowerModel::Adversarial,
@@ -222,21 +235,30 @@ pub(crate) fn check(args: CheckArgs) -> Result<u8, BadInput> {
             Encoding::StateVars => stackstl::game::StateEncoding::Variables,
         },
     };
-    let r = Checker::new(&p)
-        .check(&plan.leader, &opts)
-        .map_err(|e| match e {
+    let judge = |leader: &stackstl::dynamics::Sequence| {
+        let r = Checker::new(&p).check(leader, &opts).map_err(|e| match e {
             stackstl::game::CheckError::Shape(s) => located(&plan_path, s),
             other => BadInput(format!("error: {other}")),
         })?;
-    let cert = certificate::from_check(&p, &r, model, certificate::EngineName::Check, 0);
-    emit(
-        &cert,
-        output,
-        None,
-        json,
-        &report::check_summary(&p, &cert, plan_format.into()),
-    )?;
-    Ok(exit_code(r.verdict))
+        let cert = certificate::from_check(&p, &r, model, certificate::EngineName::Check, 0);
+        Ok::<_, BadInput>((r.verdict, cert))
+    };
+    let (verdict, cert) = judge(&plan.leader)?;
+    let (verdict, cert, summary) = match snap {
+        None => {
+            let summary = report::check_summary(&p, &cert, plan_format.into());
+            (verdict, cert, summary)
+        }
+        Some(tol) => {
+            let (snapped, change, at) = stackstl::dynamics::snapped(&plan.leader, &tol);
+            let (v2, c2) = judge(&snapped)?;
+            let mut summary = report::snap_summary(&p, &tol, &change, at, &cert, &c2);
+            summary.push_str(&report::check_summary(&p, &c2, plan_format.into()));
+            (v2, c2, summary)
+        }
+    };
+    emit(&cert, output, None, json, &summary)?;
+    Ok(exit_code(verdict))
 }
 
 /// `stackstl verify`.
@@ -374,7 +396,7 @@ pub(crate) fn plot(args: PlotArgs) -> Result<u8, BadInput> {
             )));
         };
         let p = load_problem(&path)?;
-        let (plan, _) = crate::inputs::plan_of(&cert)?;
+        let (plan, _) = crate::inputs::plan_of(&cert, &p)?;
         let r = Checker::new(&p)
             .check(&plan.leader, &CheckOptions::default())
             .map_err(|e| match e {
@@ -489,7 +511,7 @@ pub(crate) fn simulate(args: SimulateArgs) -> Result<u8, BadInput> {
     } = args;
     let p = load_problem(&problem)?;
     let plan_path = plan;
-    let (plan, cert) = crate::inputs::plan_of(&plan_path)?;
+    let (plan, cert) = crate::inputs::plan_of(&plan_path, &p)?;
     if play.is_some()
         && cert.is_none()
         && !follower

@@ -6,6 +6,7 @@
 use stackstl::certificate::{self, Certificate, PlayName};
 use stackstl::dynamics::Sequence;
 use stackstl::io;
+use stackstl::problem::Problem;
 use std::path::Path;
 
 use crate::load_certificate;
@@ -19,19 +20,31 @@ pub(crate) fn is_certificate(path: &Path) -> bool {
         .is_some_and(|v| v.get("format").is_some())
 }
 
-/// Whether the file is a plan file (a JSON object with a `leader` key, no `format`).
+/// Whether the file is a plan file: CSV (not JSON at all), or a JSON object with a
+/// `leader` key and no `format`.
 pub(crate) fn is_plan(path: &Path) -> bool {
-    io::read_input(path)
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .is_some_and(|v| v.get("leader").is_some() && v.get("format").is_none())
+    let Ok(text) = io::read_input(path) else {
+        return false;
+    };
+    if !text
+        .trim_start_matches('\u{feff}')
+        .trim_start()
+        .starts_with(['{', '[', '"'])
+    {
+        return true;
+    }
+    serde_json::from_str::<serde_json::Value>(&text)
+        .is_ok_and(|v| v.get("leader").is_some() && v.get("format").is_none())
 }
 
-/// The leader's plan of a plan file or of a certificate, and the certificate when it
+/// The leader's plan of a plan file (JSON or CSV) or of a certificate, and the certificate when it
 /// is one.
-pub(crate) fn plan_of(path: &Path) -> Result<(io::Plan, Option<Certificate>), BadInput> {
+pub(crate) fn plan_of(
+    path: &Path,
+    p: &Problem,
+) -> Result<(io::Plan, Option<Certificate>), BadInput> {
     if !is_certificate(path) {
-        return Ok((io::load_plan(path)?, None));
+        return Ok((io::load_plan_for(path, p)?, None));
     }
     let c = load_certificate(path)?;
     let leader = c

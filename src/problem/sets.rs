@@ -64,26 +64,29 @@ impl LinearSet {
         s.check() == z3::SatResult::Unsat
     }
 
-    /// The first bound or constraint `v` violates, described, or `None` if `v` is in the set.
+    /// The first bound or constraint `v` violates, described with the exact amount, or
+    /// `None` if `v` is in the set.
     pub fn violation(&self, v: &[Rat]) -> Option<String> {
         for (i, x) in v.iter().enumerate() {
             if let Some(lo) = &self.lower[i] {
                 if x < lo {
                     return Some(format!(
-                        "{} = {} is below its lower bound {}",
+                        "{} = {} is below its lower bound {} by {}",
                         self.names[i],
                         format_rational(x),
-                        format_rational(lo)
+                        format_rational(lo),
+                        amount(&(lo - x))
                     ));
                 }
             }
             if let Some(hi) = &self.upper[i] {
                 if x > hi {
                     return Some(format!(
-                        "{} = {} is above its upper bound {}",
+                        "{} = {} is above its upper bound {} by {}",
                         self.names[i],
                         format_rational(x),
-                        format_rational(hi)
+                        format_rational(hi),
+                        amount(&(x - hi))
                     ));
                 }
             }
@@ -99,7 +102,11 @@ impl LinearSet {
                 val >= Rat::zero()
             };
             if !ok {
-                return Some(format!("constraint `{}` is violated", c.text));
+                return Some(format!(
+                    "constraint `{}` is violated by {}",
+                    c.text,
+                    amount(&-val)
+                ));
             }
         }
         None
@@ -108,5 +115,16 @@ impl LinearSet {
     /// Whether `v` is in the set.
     pub fn contains(&self, v: &[Rat]) -> bool {
         self.violation(v).is_none()
+    }
+}
+
+/// A violation's size: exact, and (when that is not short) its order of magnitude, so a
+/// rounding error (`3/1250000000000000 (≈ 2.4e-15)`) reads as one.
+fn amount(r: &Rat) -> String {
+    let exact = format_rational(r);
+    if exact.len() <= 8 {
+        exact
+    } else {
+        format!("{exact} (≈ {:.1e})", crate::rational::to_f64(r))
     }
 }
