@@ -154,6 +154,20 @@ fn check_simulate_and_plot_take_a_certificate() {
     let o = run(&["check", COOP, &cert, "--plan-format", "none"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert!(stdout(&o).contains("verdict: cooperative"));
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    // a certificate of another problem is judged, with a warning
+    let o = run(&[
+        "check",
+        "problems/small/antagonistic_1d.toml",
+        &cert,
+        "--plan-format",
+        "none",
+    ]);
+    assert!(
+        stderr(&o).contains("was made for the problem `cooperative-1d`"),
+        "{}",
+        stderr(&o)
+    );
     // simulate: the deciding play by default, any play by name, a recorded candidate
     let o = run(&["simulate", COOP, &cert]);
     assert_eq!(code(&o), 0);

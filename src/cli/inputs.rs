@@ -47,6 +47,16 @@ pub(crate) fn plan_of(
         return Ok((io::load_plan_for(path, p)?, None));
     }
     let c = load_certificate(path)?;
+    if c.problem.sha256 != p.source.sha256 {
+        crate::output::note(&format!(
+            "warning: {} was made for the problem `{}` ({}), not for {}; its plan is judged against {} as given",
+            path.display(),
+            c.problem.name,
+            c.problem.path,
+            p.source.path,
+            p.source.path
+        ));
+    }
     let leader = c
         .leader_plan
         .as_deref()
