@@ -144,7 +144,7 @@ pub fn snapped(seq: &[Vec<Rat>], tol: &Rat) -> (Sequence, Rat, Option<(usize, us
                 .enumerate()
                 .map(|(k, v)| {
                     let s = crate::rational::simplest_within(v, tol);
-                    let change = if &s > v { &s - v } else { v - &s };
+                    let change = num_traits::Signed::abs(&(&s - v));
                     if change > largest.0 {
                         largest = (change, Some((t, k)));
                     }

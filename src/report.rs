@@ -148,16 +148,13 @@ impl RobustnessReport {
             },
             human_text(&self.robustness)
         );
-        if let Some(last) = self.decided_by.last() {
-            out.push_str(&format!("  decided by `{}` at t = {}\n", last.what, last.t));
-            if self.decided_by.len() > 2 {
-                let path: Vec<String> = self
-                    .decided_by
-                    .iter()
-                    .map(|l| format!("{} at t = {}", l.what, l.t))
-                    .collect();
-                out.push_str(&format!("    ({})\n", path.join(" → ")));
-            }
+        let links: Vec<(&str, usize)> = self
+            .decided_by
+            .iter()
+            .map(|l| (l.what.as_str(), l.t))
+            .collect();
+        if let Some((head, path)) = deciding_chain(&links) {
+            out.push_str(&format!("  {head}\n{path}"));
         }
         out.push_str(&self.signal_table());
         out
@@ -814,13 +811,20 @@ fn cell(s: &str) -> String {
     }
 }
 
-/// One play beside the plan: `t`, the leader's inputs, the follower's, the states.
-fn play_table(p: &Problem, plan: &[Vec<String>], play: &crate::certificate::PlayOut) -> String {
-    let header: Vec<String> = std::iter::once("t".to_string())
+/// The columns of a play's rows: `first`, the leader's inputs, the follower's, the states.
+fn play_columns(p: &Problem, first: &[&str]) -> Vec<String> {
+    first
+        .iter()
+        .map(|s| s.to_string())
         .chain(p.leader_inputs.iter().cloned())
         .chain(p.follower_inputs.iter().cloned())
         .chain(p.state.iter().cloned())
-        .collect();
+        .collect()
+}
+
+/// One play beside the plan: `t`, the leader's inputs, the follower's, the states.
+fn play_table(p: &Problem, plan: &[Vec<String>], play: &crate::certificate::PlayOut) -> String {
+    let header = play_columns(p, &["t"]);
     let rows: Vec<Vec<String>> = (0..play.states.len())
         .map(|t| {
             let inputs = |s: Option<&Vec<String>>, n: usize| -> Vec<String> {
@@ -852,38 +856,40 @@ fn deciding_line(p: &Problem, play: &crate::certificate::PlayOut) -> String {
     let Ok(chain) = stl::explain::decide(&p.leader.core, &states, 0, &p.state) else {
         return String::new();
     };
-    let Some(last) = chain.last() else {
+    let links: Vec<(&str, usize)> = chain.iter().map(|l| (l.what.as_str(), l.t)).collect();
+    let Some((head, path)) = deciding_chain(&links) else {
         return String::new();
     };
-    let path: Vec<String> = chain
-        .iter()
-        .map(|l| format!("{} at t = {}", l.what, l.t))
-        .collect();
-    let path = if chain.len() > 2 {
-        format!("    ({})\n", path.join(" → "))
-    } else {
-        String::new()
-    };
     format!(
-        "  leader robustness on it: {}{}, decided by `{}` at t = {}\n{path}",
+        "  leader robustness on it: {}{}, {head}\n{path}",
         chain[0].robustness,
         chain[0]
             .robustness
             .finite()
             .map_or(String::new(), |r| format!(" (≈ {})", approx_decimal(r, 6))),
-        last.what,
-        last.t,
     )
+}
+
+/// A deciding chain (`stl::explain::decide`'s links, what and when) in words: "decided by
+/// `ATOM` at t = T", and, when there are links between the formula and the atom, the
+/// whole chain on a line of its own (else empty).
+fn deciding_chain(links: &[(&str, usize)]) -> Option<(String, String)> {
+    let (what, t) = links.last()?;
+    let path = if links.len() > 2 {
+        let steps: Vec<String> = links
+            .iter()
+            .map(|(w, t)| format!("{w} at t = {t}"))
+            .collect();
+        format!("    ({})\n", steps.join(" → "))
+    } else {
+        String::new()
+    };
+    Some((format!("decided by `{what}` at t = {t}"), path))
 }
 
 /// Every play as CSV: `play,t`, the leader's inputs, the follower's, the states, exact.
 fn plays_csv(p: &Problem, plan: &[Vec<String>], plays: &[crate::certificate::PlayOut]) -> String {
-    let mut out = std::iter::once("play,t".to_string())
-        .chain(p.leader_inputs.iter().cloned())
-        .chain(p.follower_inputs.iter().cloned())
-        .chain(p.state.iter().cloned())
-        .collect::<Vec<_>>()
-        .join(",");
+    let mut out = play_columns(p, &["play", "t"]).join(",");
     out.push('\n');
     for play in plays {
         for (t, x) in play.states.iter().enumerate() {

@@ -382,10 +382,10 @@ pub(crate) fn plot(args: PlotArgs) -> Result<u8, BadInput> {
     } = args;
     check_outputs(&[("-o", Some(&output))])?;
     check_picture("-o", &output)?;
-    let (c, path) = if !crate::inputs::is_plan(&cert) {
+    let (c, p) = if crate::inputs::holds(&cert) != crate::inputs::Holds::Plan {
         let c = load_certificate(&cert)?;
-        let path = problem_of(&cert, problem, &c.problem)?;
-        (c, path)
+        let p = load_problem(&problem_of(&cert, problem, &c.problem)?)?;
+        (c, p)
     } else {
         // a plan file: drawn as its check's certificate
         let Some(path) = problem else {
@@ -410,9 +410,8 @@ pub(crate) fn plot(args: PlotArgs) -> Result<u8, BadInput> {
             certificate::EngineName::Check,
             0,
         );
-        (c, path)
+        (c, p)
     };
-    let p = load_problem(&path)?;
     let svg = render_plot(&p, &c, axes.as_deref(), timeline)
         .map_err(|BadInput(m)| BadInput(format!("{m}\n  --> {}", cert.display())))?;
     // a figure of a certificate that does not re-check says so (issue 22 item 6)
@@ -516,7 +515,7 @@ pub(crate) fn simulate(args: SimulateArgs) -> Result<u8, BadInput> {
         && cert.is_none()
         && !follower
             .as_deref()
-            .is_some_and(crate::inputs::is_certificate)
+            .is_some_and(|f| crate::inputs::holds(f) == crate::inputs::Holds::Certificate)
     {
         return Err(BadInput(
             "error: --play names a certificate's follower sequence, but neither the plan nor --follower is a certificate".into(),

@@ -12,29 +12,35 @@ use std::path::Path;
 use crate::load_certificate;
 use crate::output::BadInput;
 
-/// Whether the file is a certificate (a JSON object with a `format` key).
-pub(crate) fn is_certificate(path: &Path) -> bool {
-    io::read_input(path)
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .is_some_and(|v| v.get("format").is_some())
+/// What an input file holds, by its content (read once).
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Holds {
+    /// A JSON object with a `format` key.
+    Certificate,
+    /// Not JSON at all (a CSV plan), or a JSON object with a `leader` key and no `format`.
+    Plan,
+    /// Anything else (JSON of another shape, or unreadable): each reader gives its own
+    /// error for it.
+    Other,
 }
 
-/// Whether the file is a plan file: CSV (not JSON at all), or a JSON object with a
-/// `leader` key and no `format`.
-pub(crate) fn is_plan(path: &Path) -> bool {
+/// What the file at `path` holds.
+pub(crate) fn holds(path: &Path) -> Holds {
     let Ok(text) = io::read_input(path) else {
-        return false;
+        return Holds::Other;
     };
     if !text
         .trim_start_matches('\u{feff}')
         .trim_start()
         .starts_with(['{', '[', '"'])
     {
-        return true;
+        return Holds::Plan;
     }
-    serde_json::from_str::<serde_json::Value>(&text)
-        .is_ok_and(|v| v.get("leader").is_some() && v.get("format").is_none())
+    match serde_json::from_str::<serde_json::Value>(&text) {
+        Ok(v) if v.get("format").is_some() => Holds::Certificate,
+        Ok(v) if v.get("leader").is_some() => Holds::Plan,
+        _ => Holds::Other,
+    }
 }
 
 /// The leader's plan of a plan file (JSON or CSV) or of a certificate, and the certificate when it
@@ -43,7 +49,7 @@ pub(crate) fn plan_of(
     path: &Path,
     p: &Problem,
 ) -> Result<(io::Plan, Option<Certificate>), BadInput> {
-    if !is_certificate(path) {
+    if holds(path) != Holds::Certificate {
         return Ok((io::load_plan_for(path, p)?, None));
     }
     let c = load_certificate(path)?;
@@ -129,7 +135,7 @@ pub(crate) fn play_of(
 
 /// A follower sequence from a follower file, a plan file or a certificate.
 pub(crate) fn follower_of(path: &Path, play: Option<&str>) -> Result<(Sequence, String), BadInput> {
-    if is_certificate(path) {
+    if holds(path) == Holds::Certificate {
         play_of(&load_certificate(path)?, play, path)
     } else {
         Ok((io::load_follower(path)?, "file".to_string()))
