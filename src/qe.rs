@@ -183,7 +183,10 @@ impl<'p> Qe<'p> {
             ])
         };
         let play = enc.play(ul.clone(), uf.clone());
-        let mut outer = vec![enc.inputs_in(&p.leader_set, &ul), enc.admissible(&fb)];
+        let mut outer = vec![enc.inputs_in(&p.leader_set, &ul)];
+        if kind.needs_admissible_fallback(p) {
+            outer.push(enc.admissible(&fb));
+        }
         let inner = match kind {
             Kind::Cooperative => {
                 let w = enc.fresh_follower("w");

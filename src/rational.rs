@@ -190,6 +190,20 @@ pub fn approx_decimal(r: &Rat, digits: usize) -> String {
     }
 }
 
+/// An amount for a sentence (how far a bound is left, a robustness): exact, followed when
+/// that is long by its decimal, in scientific notation when it is tiny so that rounding
+/// noise reads as such: `3/1250000000000000 (≈ 2.4e-15)`, `-443/800 (≈ -0.553750)`.
+pub fn amount_text(r: &Rat) -> String {
+    let exact = format_rational(r);
+    if exact.len() <= 8 {
+        exact
+    } else if r.abs() < Rat::new(BigInt::one(), BigInt::from(1000u32)) {
+        format!("{exact} (≈ {:.1e})", to_f64(r))
+    } else {
+        format!("{exact} (≈ {})", approx_decimal(r, 6))
+    }
+}
+
 /// The longest exact text (`p/q`) human output shows as it is; a longer rational is shown
 /// by its decimal approximation first ([`human_rational`]).
 pub const HUMAN_EXACT_CHARS: usize = 40;

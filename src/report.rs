@@ -350,11 +350,34 @@ pub fn check_summary(p: &Problem, c: &crate::certificate::Certificate, plan: Pla
     if c.counterexample.is_some() && plan != PlanFormat::Table {
         out.push_str("counterexample: a successful response that breaks the leader spec (the certificate's `counterexample` play)\n");
     }
-    out.push_str("claims:\n");
+    out.push_str(&conditions(c));
+    out.push_str(&solver_line(c));
+    out
+}
+
+/// Every condition of the verdict, holding or failing, with what backs it and, for a
+/// failure, where and by how much; a fallback play that leaves X where the setting does
+/// not require it says so.
+fn conditions(c: &crate::certificate::Certificate) -> String {
+    let when_played = c.fallback_admissibility == crate::problem::FallbackAdmissibility::WhenPlayed;
+    let played = c
+        .claims
+        .iter()
+        .any(|cl| cl.claim == "successful-response-exists" && !cl.holds);
+    let mut out = String::from("conditions:\n");
     for cl in &c.claims {
+        let exempt = cl.claim == "fallback-admissible"
+            && !cl.holds
+            && when_played
+            && !played
+            && c.follower_model == crate::game::FollowerModel::Rational;
         out.push_str(&format!(
             "  [{}] {} — {}{}\n",
-            if cl.holds { "ok" } else { "fails" },
+            match (cl.holds, exempt) {
+                (true, _) => "ok",
+                (false, true) => "not required",
+                (false, false) => "fails",
+            },
             cl.statement,
             cl.method,
             if cl.confirmed_by.is_empty() {
@@ -363,8 +386,13 @@ pub fn check_summary(p: &Problem, c: &crate::certificate::Certificate, plan: Pla
                 format!(" [confirmed by {}]", cl.confirmed_by.join(", "))
             }
         ));
+        if let Some(d) = &cl.detail {
+            out.push_str(&format!("      {d}\n"));
+        }
+        if exempt {
+            out.push_str("      fallback_admissibility = \"when-played\": the fallback is not played (successful responses exist)\n");
+        }
     }
-    out.push_str(&solver_line(c));
     out
 }
 

@@ -90,17 +90,29 @@ fn refuted_plan_has_a_replayable_counterexample() {
         &[],
     );
     assert!(cert["counterexample"].is_array());
-    assert!(cert["worst_case"].is_null());
-    let ids: Vec<String> = cert["claims"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| s(c, &["claim"]))
-        .collect();
+    // the diagnosis: the failed condition with the counterexample's exact leader
+    // robustness and where it is decided, and the worst case over the best responses
+    let claim = |id: &str| {
+        cert["claims"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["claim"] == id)
+            .unwrap_or_else(|| panic!("no claim {id}: {}", cert["claims"]))
+            .clone()
+    };
+    let breaks = claim("no-successful-response-breaks-leader");
+    assert_eq!(breaks["holds"], false);
+    assert_eq!(breaks["method"], "exact-replay");
+    assert_eq!(s(&breaks, &["value"]), "-443/800");
     assert!(
-        ids.contains(&"counterexample-breaks-leader".to_string()),
-        "{ids:?}"
+        s(&breaks, &["detail"]).contains("decided by `x >= 8` at t = 22"),
+        "{breaks}"
     );
+    assert_eq!(claim("successful-response-exists")["holds"], true);
+    let worst = s(&cert, &["worst_case", "leader_robustness"]);
+    let worst = stackstl::rational::parse_rational(&worst).unwrap();
+    assert!(worst <= stackstl::rational::parse_rational("-443/800").unwrap());
 }
 
 #[test]
@@ -476,7 +488,7 @@ fn forged_certificates_are_rejected() {
             c["claims"]
                 .as_array_mut()
                 .unwrap()
-                .retain(|cl| cl["claim"] != "no-successful-response");
+                .retain(|cl| cl["claim"] != "successful-response-exists");
         },
         "claim removed",
     );

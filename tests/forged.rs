@@ -570,12 +570,6 @@ fn neutral(p: &Problem, base: &Value, m: &Certificate, mv: &Value) -> bool {
     }
     // A refutation keeps its verdict when the claim that carries it is left.
     if m.verdict.as_str() == "refuted" && base["verdict"] == "refuted" {
-        let kept: Vec<&str> = m
-            .claims
-            .iter()
-            .filter(|c| c.holds)
-            .map(|c| c.claim.as_str())
-            .collect();
         let mut rest = mv.clone();
         rest["claims"] = base["claims"].clone();
         let base_claims = base["claims"].as_array().unwrap();
@@ -584,7 +578,11 @@ fn neutral(p: &Problem, base: &Value, m: &Certificate, mv: &Value) -> bool {
                 .iter()
                 .any(|b| serde_json::to_value(c).unwrap() == *b)
         });
-        if rest == *base && subset && kept.contains(&"counterexample-breaks-leader") {
+        let carried = m
+            .claims
+            .iter()
+            .any(|c| c.claim == "no-successful-response-breaks-leader" && !c.holds);
+        if rest == *base && subset && carried {
             return true;
         }
     }
@@ -605,20 +603,25 @@ fn neutral(p: &Problem, base: &Value, m: &Certificate, mv: &Value) -> bool {
                     "plan-in-bounds" => dynamics::input_violation(&p.leader_set, &plan).is_none(),
                     "fallback-admissible" => dynamics::simulate(p, &plan, &p.fallback)
                         .is_ok_and(|t| dynamics::state_violation(p, &t).is_none()),
-                    "witness-successful" => seq(&mv["follower_witness"]).is_some_and(|w| {
+                    "successful-response-exists" => seq(&mv["follower_witness"]).is_some_and(|w| {
                         dynamics::input_violation(&p.follower_set, &w).is_none()
                             && dynamics::simulate(p, &plan, &w).is_ok_and(|t| {
                                 dynamics::state_violation(p, &t).is_none()
                                     && stl::satisfied(&p.follower.core, &t, 0) == Ok(true)
                             })
                     }),
-                    "counterexample-breaks-leader" => {
-                        dynamics::input_violation(&p.follower_set, &cx).is_none()
+                    "no-successful-response-breaks-leader" if !c.holds => {
+                        // refuted by the counterexample, whose leader robustness is the value
+                        let refutes = dynamics::input_violation(&p.follower_set, &cx).is_none()
                             && dynamics::simulate(p, &plan, &cx).is_ok_and(|t| {
                                 dynamics::state_violation(p, &t).is_none()
                                     && stl::satisfied(&p.follower.core, &t, 0) == Ok(true)
                                     && stl::satisfied(&p.leader.core, &t, 0) == Ok(false)
-                            })
+                                    && stl::robustness(&p.leader.core, &t, 0).ok().and_then(|r| {
+                                        r.finite().map(stackstl::rational::format_rational)
+                                    }) == c.value
+                            });
+                        !refutes
                     }
                     _ => return false,
                 };
@@ -691,7 +694,14 @@ fn annotation_only(base: &Value, mv: &Value) -> bool {
     // `plays` only write out the recorded sequences' states: without them nothing is
     // claimed (a changed play is another matter: verify replays it)
     let plays_removed = |k: &str| k == "plays" && m.get("plays").is_none();
+    // `fallback_admissibility` reads as `always` when absent (certificates from before it)
+    let default_setting = |k: &str| {
+        k == "fallback_admissibility"
+            && m.get(k).is_none()
+            && b.get(k) == Some(&Value::from("always"))
+    };
     keys.iter().all(|k| {
+        default_setting(k) ||
         free.contains(&k.as_str()) && k.as_str() != "stats" // stats is required
             || plan_solution(k)
             || free_proofs(k)
@@ -781,6 +791,8 @@ fn forged_certificates_are_rejected() {
                         &plan,
                         &CheckOptions {
                             follower: model,
+                            // a refuted plan's certificate has its worst case too
+                            diagnose: true,
                             ..CheckOptions::default()
                         },
                     )

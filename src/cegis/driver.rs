@@ -78,6 +78,7 @@ pub(super) fn check_options(kind: Kind, deadline: Option<Instant>) -> CheckOptio
         emit_smt2: None,
         // measured faster inside CEGIS (docs/BENCHMARKS.md "Affine substitution or state variables?")
         states: crate::encode::StateEncoding::Affine,
+        diagnose: false,
     }
 }
 

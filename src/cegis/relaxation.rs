@@ -33,7 +33,9 @@ impl<'p> Synth<'p> {
         let mut facts = vec![enc.inputs_in(&p.leader_set, &ul)];
         let fb = enc.play(ul.clone(), Encoder::known(&p.fallback));
         facts.extend(fb.facts.iter().cloned());
-        facts.push(enc.admissible(&fb));
+        if kind.needs_admissible_fallback(p) {
+            facts.push(enc.admissible(&fb));
+        }
         let common = facts.clone();
         let zeros = vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon];
         let nominal = enc.play(ul.clone(), Encoder::known(&zeros));

@@ -111,6 +111,11 @@ pub struct Certificate {
     pub engine: EngineName,
     /// `rational` (Stackelberg best responses) or `adversarial`.
     pub follower_model: FollowerModel,
+    /// The problem's `[follower] fallback_admissibility` the certificate was made under:
+    /// `always`, or `when-played` (absent in certificates written before the setting:
+    /// `always`).
+    #[serde(default)]
+    pub fallback_admissibility: crate::problem::FallbackAdmissibility,
     /// `uL[0..N]`.
     pub leader_plan: Option<Vec<Vec<String>>>,
     /// A successful follower response (cooperative verdicts), else null.
@@ -533,6 +538,14 @@ pub struct ClaimOut {
     pub method: String,
     /// Whether it holds.
     pub holds: bool,
+    /// Where and by how much a failed condition fails (which variable, at which t, the
+    /// exact amount), or where the leader's robustness on a refuting play is decided.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detail: Option<String>,
+    /// The follower sequence the claim is about, when no other field names it (the
+    /// follower's closest response when none succeeds).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub follower: Option<Vec<Vec<String>>>,
     /// Second solvers that confirmed this UNSAT claim (e.g. `cvc5 1.0.3`).
     #[serde(default)]
     pub confirmed_by: Vec<String>,
@@ -620,6 +633,7 @@ pub fn from_check(
         },
         engine,
         follower_model: follower,
+        fallback_admissibility: p.fallback_admissibility,
         leader_plan: Some(seq_out(&r.leader)),
         follower_witness: r.witness.as_ref().map(seq_out),
         fallback: seq_out(&p.fallback),
@@ -633,9 +647,11 @@ pub fn from_check(
             .map(|c| ClaimOut {
                 claim: c.kind.id().to_string(),
                 statement: c.kind.sentence(),
-                value: c.kind.value().map(format_rational),
+                value: c.value().map(format_rational),
                 method: c.method.as_str().to_string(),
                 holds: c.holds,
+                detail: c.detail.clone(),
+                follower: c.follower.as_ref().map(seq_out),
                 confirmed_by: Vec::new(),
             })
             .collect(),

@@ -143,6 +143,8 @@ fn no_plan_claim(k: &KindRun) -> ClaimOut {
             value: None,
             method: "z3-unsat".into(),
             holds: true,
+            detail: None,
+            follower: None,
             confirmed_by: Vec::new(),
         };
     };
@@ -164,6 +166,8 @@ fn no_plan_claim(k: &KindRun) -> ClaimOut {
         value: None,
         method: "z3-unsat".into(),
         holds: true,
+        detail: None,
+        follower: None,
         confirmed_by,
     }
 }

@@ -234,6 +234,7 @@ pub(crate) fn check(args: CheckArgs) -> Result<u8, BadInput> {
             Encoding::Affine => stackstl::game::StateEncoding::Affine,
             Encoding::StateVars => stackstl::game::StateEncoding::Variables,
         },
+        diagnose: true,
     };
     let judge = |leader: &stackstl::dynamics::Sequence| {
         let r = Checker::new(&p).check(leader, &opts).map_err(|e| match e {

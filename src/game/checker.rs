@@ -16,6 +16,7 @@ use crate::encode::{Encoder, Inputs, Lin, Margin, Play};
 use crate::problem::Problem;
 use crate::rational::Rat;
 use crate::stl::{self, Core, Ext, Nnf};
+use num_traits::One;
 
 /// The exact checker for one problem (reusable across plans).
 #[derive(Debug)]
@@ -65,7 +66,7 @@ impl<'p> Checker<'p> {
             queries: 0,
             elapsed: Duration::ZERO,
         };
-        self.decide(plan, opts.follower, opts.states, &mut session, &mut r)?;
+        self.decide(plan, opts, &mut session, &mut r)?;
         r.queries = session.queries;
         r.elapsed = start.elapsed();
         Ok(r)
@@ -74,31 +75,44 @@ impl<'p> Checker<'p> {
     fn decide(
         &self,
         plan: &Sequence,
-        mode: FollowerModel,
-        states: crate::encode::StateEncoding,
+        opts: &CheckOptions,
         session: &mut Session,
         r: &mut CheckResult,
     ) -> Result<(), CheckError> {
         let p = self.p;
+        let (mode, full) = (opts.follower, opts.diagnose);
+        // What refutes the plan, in the order found (the reason lists them all).
+        let mut refuted: Vec<String> = Vec::new();
         // 1. The plan and the fallback play, exactly.
-        if let Some(v) = dynamics::input_violation(&p.leader_set, plan) {
-            r.claims.push(Claim::replay(ClaimKind::PlanInBounds, false));
-            r.reason = format!("the leader plan leaves U_L {v}");
-            return Ok(());
+        let outside = dynamics::input_violation(&p.leader_set, plan)
+            .map(|v| format!("the leader plan leaves U_L {v}"));
+        r.claims.push(
+            Claim::replay(ClaimKind::PlanInBounds, outside.is_none()).with_detail(outside.clone()),
+        );
+        if let Some(why) = outside {
+            refuted.push(why);
+            if !full {
+                return finish(r, refuted);
+            }
         }
-        r.claims.push(Claim::replay(ClaimKind::PlanInBounds, true));
         let fallback_traj = dynamics::simulate(p, plan, &p.fallback)?;
-        if let Some(v) = dynamics::state_violation(p, &fallback_traj) {
-            r.claims
-                .push(Claim::replay(ClaimKind::FallbackAdmissible, false));
-            r.reason = format!("the fallback play leaves X {v}");
-            return Ok(());
+        let fallback_out = dynamics::state_violation(p, &fallback_traj)
+            .map(|v| format!("the fallback play leaves X {v}"));
+        // Required of every plan, or (when-played) only of one whose fallback is played.
+        let always = mode == FollowerModel::Adversarial || p.fallback_admissibility.always();
+        r.claims.push(
+            Claim::replay(ClaimKind::FallbackAdmissible, fallback_out.is_none())
+                .with_detail(fallback_out.clone()),
+        );
+        if let (Some(why), true) = (&fallback_out, always) {
+            refuted.push(why.clone());
+            if !full {
+                return finish(r, refuted);
+            }
         }
-        r.claims
-            .push(Claim::replay(ClaimKind::FallbackAdmissible, true));
 
         // The follower's choices as Z3 variables; the plan folds into constants.
-        let mut enc = Encoder::new(p).with_states(states);
+        let mut enc = Encoder::new(p).with_states(opts.states);
         let uf = enc.fresh_follower("uF");
         let play = enc.play(Encoder::known(plan), uf.clone());
         let mut base = play.facts.clone();
@@ -115,46 +129,86 @@ impl<'p> Checker<'p> {
         };
 
         if mode == FollowerModel::Adversarial {
-            return self.adversarial(plan, &mut cx, r);
+            return self.adversarial(plan, &mut cx, r, refuted, full);
         }
 
         // 2. Does a successful response exist?
         match cx.session.solve("successful-response", &cx.base)? {
-            Answer::Unknown(why) => return unknown(r, why, "does a successful response exist?"),
+            Answer::Unknown(why) => {
+                return unknown_unless(r, refuted, why, "does a successful response exist?")
+            }
             Answer::Sat(m) => {
                 let w = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
                 self.replay_successful(plan, &w)?;
                 r.claims
-                    .push(Claim::replay(ClaimKind::WitnessSuccessful, true));
+                    .push(Claim::replay(ClaimKind::SuccessfulResponseExists, true));
                 r.witness = Some(w);
             }
             Answer::Unsat => {
-                r.claims.push(Claim::unsat(ClaimKind::NoSuccessfulResponse));
+                let closest = if full {
+                    self.closest(plan, &mut cx)?
+                } else {
+                    None
+                };
+                r.claims.push(
+                    Claim::unsat_fails(ClaimKind::SuccessfulResponseExists).with_detail(
+                        match &closest {
+                            Some(Closest::Found(v, _)) => Some(format!(
+                                "the follower's best admissible response misses its spec: \
+                                 follower robustness {}",
+                                shown(v)
+                            )),
+                            Some(Closest::NoAdmissible) => {
+                                Some("no admissible follower sequence exists".into())
+                            }
+                            None => None,
+                        },
+                    ),
+                );
+                if let Some(Closest::Found(v, s)) = closest {
+                    r.claims
+                        .push(Claim::unsat(ClaimKind::FollowerRobustnessAtMost(v.clone())));
+                    let mut c = Claim::replay(ClaimKind::FollowerClosest(v), true);
+                    c.follower = Some(s);
+                    r.claims.push(c);
+                }
+                // the fallback is played
+                if let (Some(why), false) = (&fallback_out, always) {
+                    refuted.push(format!(
+                        "no successful response exists, so the fallback is played, and {why}"
+                    ));
+                }
                 // 4. The fallback play decides.
                 let ok = stl::satisfied(&p.leader.core, &fallback_traj, 0).unwrap_or(false);
                 let rho = leader_rho(p, &fallback_traj)?;
+                r.claims.push(
+                    Claim::replay(ClaimKind::FallbackSatisfiesLeader(rho.clone()), ok)
+                        .with_detail((!ok).then(|| decided(p, &fallback_traj)).flatten()),
+                );
                 if !ok {
-                    r.claims
-                        .push(Claim::replay(ClaimKind::FallbackBreaksLeader, true));
                     r.counterexample = Some(p.fallback.clone());
-                    r.reason = "no successful response exists, and the fallback play violates the leader spec".into();
+                    refuted.push(format!(
+                        "no successful response exists, and the fallback play violates the \
+                         leader spec (leader robustness {})",
+                        shown(&rho)
+                    ));
+                }
+                if refuted.is_empty() || full {
+                    r.worst_case = Some(WorstCase {
+                        cost: cost(p, plan, &rho),
+                        effort: effort(p.cost.norm, plan),
+                        leader_robustness: rho,
+                        attained: true,
+                        response: Some(p.fallback.clone()),
+                        upper: None,
+                    });
+                }
+                if refuted.is_empty() {
+                    r.verdict = Verdict::Antagonistic;
+                    r.reason = "no successful follower response exists, and the fallback play satisfies the leader spec".into();
                     return Ok(());
                 }
-                r.claims.push(Claim::replay(
-                    ClaimKind::FallbackSatisfiesLeader(rho.clone()),
-                    true,
-                ));
-                r.verdict = Verdict::Antagonistic;
-                r.reason = "no successful follower response exists, and the fallback play satisfies the leader spec".into();
-                r.worst_case = Some(WorstCase {
-                    cost: cost(p, plan, &rho),
-                    effort: effort(p.cost.norm, plan),
-                    leader_robustness: rho,
-                    attained: true,
-                    response: Some(p.fallback.clone()),
-                    upper: None,
-                });
-                return Ok(());
+                return finish(r, refuted);
             }
         }
 
@@ -164,7 +218,12 @@ impl<'p> Checker<'p> {
         q.push(breaks);
         match cx.session.solve("successful-breaks-leader", &q)? {
             Answer::Unknown(why) => {
-                return unknown(r, why, "does a successful response break the leader spec?")
+                return unknown_unless(
+                    r,
+                    refuted,
+                    why,
+                    "does a successful response break the leader spec?",
+                )
             }
             Answer::Sat(m) => {
                 let c = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
@@ -174,20 +233,34 @@ impl<'p> Checker<'p> {
                         "the counterexample does not violate the leader spec".into(),
                     ));
                 }
-                r.claims
-                    .push(Claim::replay(ClaimKind::CounterexampleBreaksLeader, true));
+                let rho = leader_rho(p, &traj)?;
+                let mut claim = Claim::replay(ClaimKind::NoSuccessfulBreaksLeader, false)
+                    .with_detail(counterexample_detail(p, &rho, &traj));
+                claim.amount = Some(rho.clone());
+                r.claims.push(claim);
                 r.counterexample = Some(c);
-                r.reason = "a successful follower response violates the leader spec".into();
-                return Ok(());
+                refuted.push(format!(
+                    "a successful follower response violates the leader spec (leader \
+                     robustness {} on it)",
+                    shown(&rho)
+                ));
+                if !full {
+                    return finish(r, refuted);
+                }
             }
             Answer::Unsat => r
                 .claims
                 .push(Claim::unsat(ClaimKind::NoSuccessfulBreaksLeader)),
         }
-        r.verdict = Verdict::Cooperative;
-        r.reason =
-            "successful follower responses exist, and every one keeps the leader spec".into();
-        self.worst_case(plan, &mut cx, r, true)
+        if refuted.is_empty() {
+            r.verdict = Verdict::Cooperative;
+            r.reason =
+                "successful follower responses exist, and every one keeps the leader spec".into();
+            return self.worst_case(plan, &mut cx, r, true);
+        }
+        // 5. (diagnosis) the worst case over the best responses of a refuted plan
+        self.worst_case(plan, &mut cx, r, true)?;
+        finish(r, refuted)
     }
 
     fn adversarial(
@@ -195,17 +268,22 @@ impl<'p> Checker<'p> {
         plan: &Sequence,
         cx: &mut Ctx,
         r: &mut CheckResult,
+        mut refuted: Vec<String>,
+        full: bool,
     ) -> Result<(), CheckError> {
         let p = self.p;
         let breaks = cx.enc.formula(&cx.play, &self.leader_neg, 0, &Margin::None);
         let mut q = cx.base.clone();
         q.push(breaks);
         match cx.session.solve("admissible-breaks-leader", &q)? {
-            Answer::Unknown(why) => unknown(
-                r,
-                why,
-                "does an admissible follower sequence break the leader spec?",
-            ),
+            Answer::Unknown(why) => {
+                return unknown_unless(
+                    r,
+                    refuted,
+                    why,
+                    "does an admissible follower sequence break the leader spec?",
+                )
+            }
             Answer::Sat(m) => {
                 let c = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
                 let traj = self.replay_admissible(plan, &c)?;
@@ -214,22 +292,92 @@ impl<'p> Checker<'p> {
                         "the counterexample does not violate the leader spec".into(),
                     ));
                 }
-                r.claims.push(Claim::replay(
-                    ClaimKind::CounterexampleAdmissibleBreaksLeader,
-                    true,
-                ));
+                let rho = leader_rho(p, &traj)?;
+                let mut claim = Claim::replay(ClaimKind::NoAdmissibleBreaksLeader, false)
+                    .with_detail(counterexample_detail(p, &rho, &traj));
+                claim.amount = Some(rho.clone());
+                r.claims.push(claim);
                 r.counterexample = Some(c);
-                r.reason = "an admissible follower sequence violates the leader spec".into();
-                Ok(())
+                refuted.push(format!(
+                    "an admissible follower sequence violates the leader spec (leader \
+                     robustness {} on it)",
+                    shown(&rho)
+                ));
+                if !full {
+                    return finish(r, refuted);
+                }
             }
+            Answer::Unsat => r
+                .claims
+                .push(Claim::unsat(ClaimKind::NoAdmissibleBreaksLeader)),
+        }
+        if refuted.is_empty() {
+            r.verdict = Verdict::Adversarial;
+            r.reason = "every admissible follower sequence keeps the leader spec".into();
+            return self.worst_case(plan, cx, r, false);
+        }
+        self.worst_case(plan, cx, r, false)?;
+        finish(r, refuted)
+    }
+
+    /// The admissible follower sequence of the largest follower robustness when none
+    /// succeeds (diagnosis): Z3's optimum over the closure, replayed, and proven the
+    /// largest by the UNSAT of "some admissible sequence does strictly better"
+    /// (descending from the optimizer's answer if it stopped short). `None` when a
+    /// solver gives up or the search does not settle.
+    fn closest(&self, plan: &Sequence, cx: &mut Ctx) -> Result<Option<Closest>, CheckError> {
+        let p = self.p;
+        let fol = &p.follower.nnf;
+        let mut adm = cx.play.facts.clone();
+        adm.extend([
+            cx.enc.inputs_in(&p.follower_set, &cx.uf),
+            cx.enc.admissible(&cx.play),
+        ]);
+        let rv = cx.enc.fresh("rhoF".into());
+        let mut q = adm.clone();
+        q.push(
+            cx.enc
+                .formula(&cx.play, fol, 0, &Margin::Shift(Lin::var(rv), false)),
+        );
+        if let Some(cap) = p.robustness_cap(fol.core()) {
+            let mut e = Lin::constant(cap);
+            e.add_scaled(&Lin::var(rv), &-Rat::one());
+            q.push(cx.enc.compare(&e, false));
+        }
+        let mut neg = Lin::default();
+        neg.add_scaled(&Lin::var(rv), &-Rat::one());
+        let objective = cx.enc.term(&neg);
+        let mut best = match cx.session.minimize(&q, &objective)? {
+            Answer::Sat(m) => cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?,
             Answer::Unsat => {
-                r.claims
-                    .push(Claim::unsat(ClaimKind::NoAdmissibleBreaksLeader));
-                r.verdict = Verdict::Adversarial;
-                r.reason = "every admissible follower sequence keeps the leader spec".into();
-                self.worst_case(plan, cx, r, false)
+                return match cx.session.solve("admissible-response", &adm)? {
+                    Answer::Unsat => Ok(Some(Closest::NoAdmissible)),
+                    _ => Ok(None),
+                }
+            }
+            Answer::Unknown(_) => return Ok(None),
+        };
+        for _ in 0..16 {
+            let traj = self.replay_admissible(plan, &best)?;
+            let Ok(Ext::Fin(v)) = stl::robustness(&p.follower.core, &traj, 0) else {
+                return Ok(None);
+            };
+            let mut q = adm.clone();
+            q.push(cx.enc.formula(
+                &cx.play,
+                fol,
+                0,
+                &Margin::Shift(Lin::constant(v.clone()), true),
+            ));
+            match cx.session.solve("follower-closest", &q)? {
+                Answer::Unsat => return Ok(Some(Closest::Found(v, best))),
+                Answer::Sat(m) => {
+                    best = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?
+                }
+                Answer::Unknown(_) => return Ok(None),
             }
         }
+        Ok(None)
     }
 
     /// The successful response with the largest follower robustness, if any (`None` also
@@ -323,6 +471,59 @@ pub(super) fn leader_rho(p: &Problem, traj: &dynamics::Trajectory) -> Result<Rat
         ))),
         Err(e) => Err(CheckError::ModelReplay(e.to_string())),
     }
+}
+
+/// The follower's closest admissible response when none succeeds.
+enum Closest {
+    /// The largest follower robustness, and a sequence attaining it.
+    Found(Rat, Sequence),
+    /// No follower sequence is admissible at all.
+    NoAdmissible,
+}
+
+/// A rational for a sentence: exact, with its decimal when that is long.
+fn shown(v: &Rat) -> String {
+    crate::rational::amount_text(v)
+}
+
+/// Where the leader's robustness on a play is decided: "decided by `ATOM` at t = T".
+fn decided(p: &Problem, traj: &dynamics::Trajectory) -> Option<String> {
+    let chain = stl::explain::decide(&p.leader.core, traj, 0, &p.state).ok()?;
+    let last = chain.last()?;
+    Some(format!("decided by `{}` at t = {}", last.what, last.t))
+}
+
+/// A refuting play's detail: its leader robustness and where it is decided.
+fn counterexample_detail(p: &Problem, rho: &Rat, traj: &dynamics::Trajectory) -> Option<String> {
+    Some(match decided(p, traj) {
+        Some(d) => format!("leader robustness {} on it, {d}", shown(rho)),
+        None => format!("leader robustness {} on it", shown(rho)),
+    })
+}
+
+/// Ends a refuted check: the verdict and every reason found.
+fn finish(r: &mut CheckResult, refuted: Vec<String>) -> Result<(), CheckError> {
+    r.verdict = Verdict::Refuted;
+    r.reason = refuted.join("; ");
+    r.stop = None;
+    Ok(())
+}
+
+/// A solver gave up: the verdict is unknown, unless an exact condition already refutes
+/// the plan (then it stays refuted; the question left open is named in the reason).
+fn unknown_unless(
+    r: &mut CheckResult,
+    refuted: Vec<String>,
+    why: String,
+    during: &str,
+) -> Result<(), CheckError> {
+    if refuted.is_empty() {
+        return unknown(r, why, during);
+    }
+    finish(r, refuted)?;
+    r.reason
+        .push_str(&format!(" (the solver gave up ({why}) on: {during})"));
+    Ok(())
 }
 
 fn unknown(r: &mut CheckResult, why: String, during: &str) -> Result<(), CheckError> {

@@ -28,9 +28,11 @@ pub enum ClaimKind {
     PlanInBounds,
     /// The play (plan, fallback) stays in X.
     FallbackAdmissible,
-    /// The follower witness is a successful response.
-    WitnessSuccessful,
-    /// No successful response violates `φL`.
+    /// A successful response exists: holds with the witness (replayed), fails by an
+    /// UNSAT proof of emptiness.
+    SuccessfulResponseExists,
+    /// No successful response violates `φL`: holds by UNSAT, fails with the
+    /// counterexample (replayed; the value is its leader robustness).
     NoSuccessfulBreaksLeader,
     /// No successful response has leader robustness `< v`.
     SuccessfulRobustnessAtLeast(Rat),
@@ -38,22 +40,20 @@ pub enum ClaimKind {
     SuccessfulRobustnessAbove(Rat),
     /// The given successful response has leader robustness exactly `v`.
     ResponseRobustness(Rat),
-    /// No successful response exists.
-    NoSuccessfulResponse,
-    /// The fallback play satisfies `φL`, with robustness `v`.
+    /// The fallback play satisfies `φL`; its leader robustness is `v` (holds or fails).
     FallbackSatisfiesLeader(Rat),
-    /// The fallback play violates `φL`.
-    FallbackBreaksLeader,
-    /// The counterexample is a successful response that violates `φL`.
-    CounterexampleBreaksLeader,
-    /// No admissible follower sequence violates `φL`.
+    /// No admissible follower sequence violates `φL`: holds by UNSAT, fails with the
+    /// counterexample (replayed; the value is its leader robustness).
     NoAdmissibleBreaksLeader,
+    /// No admissible follower sequence has follower robustness `> v` (UNSAT): with
+    /// [`ClaimKind::FollowerClosest`], the largest follower robustness is `v`.
+    FollowerRobustnessAtMost(Rat),
+    /// The claim's follower sequence is admissible and gives follower robustness `v`.
+    FollowerClosest(Rat),
     /// No admissible follower sequence has leader robustness `< v`.
     AdmissibleRobustnessAtLeast(Rat),
     /// No admissible follower sequence has leader robustness `≤ v`.
     AdmissibleRobustnessAbove(Rat),
-    /// The counterexample is admissible and violates `φL`.
-    CounterexampleAdmissibleBreaksLeader,
     /// The given admissible follower sequence has leader robustness exactly `v`.
     AdmissibleResponseRobustness(Rat),
 }
@@ -64,21 +64,17 @@ impl ClaimKind {
         match self {
             ClaimKind::PlanInBounds => "plan-in-bounds",
             ClaimKind::FallbackAdmissible => "fallback-admissible",
-            ClaimKind::WitnessSuccessful => "witness-successful",
+            ClaimKind::SuccessfulResponseExists => "successful-response-exists",
             ClaimKind::NoSuccessfulBreaksLeader => "no-successful-response-breaks-leader",
             ClaimKind::SuccessfulRobustnessAtLeast(_) => "successful-robustness-at-least",
             ClaimKind::SuccessfulRobustnessAbove(_) => "successful-robustness-above",
             ClaimKind::ResponseRobustness(_) => "worst-response-robustness",
-            ClaimKind::NoSuccessfulResponse => "no-successful-response",
             ClaimKind::FallbackSatisfiesLeader(_) => "fallback-satisfies-leader",
-            ClaimKind::FallbackBreaksLeader => "fallback-breaks-leader",
-            ClaimKind::CounterexampleBreaksLeader => "counterexample-breaks-leader",
             ClaimKind::NoAdmissibleBreaksLeader => "no-admissible-response-breaks-leader",
+            ClaimKind::FollowerRobustnessAtMost(_) => "follower-robustness-at-most",
+            ClaimKind::FollowerClosest(_) => "follower-closest-response-robustness",
             ClaimKind::AdmissibleRobustnessAtLeast(_) => "admissible-robustness-at-least",
             ClaimKind::AdmissibleRobustnessAbove(_) => "admissible-robustness-above",
-            ClaimKind::CounterexampleAdmissibleBreaksLeader => {
-                "counterexample-admissible-breaks-leader"
-            }
             ClaimKind::AdmissibleResponseRobustness(_) => "worst-admissible-response-robustness",
         }
     }
@@ -92,7 +88,9 @@ impl ClaimKind {
             | ClaimKind::FallbackSatisfiesLeader(v)
             | ClaimKind::AdmissibleRobustnessAtLeast(v)
             | ClaimKind::AdmissibleRobustnessAbove(v)
-            | ClaimKind::AdmissibleResponseRobustness(v) => Some(v),
+            | ClaimKind::AdmissibleResponseRobustness(v)
+            | ClaimKind::FollowerRobustnessAtMost(v)
+            | ClaimKind::FollowerClosest(v) => Some(v),
             _ => None,
         }
     }
@@ -103,20 +101,52 @@ impl ClaimKind {
         match self {
             ClaimKind::PlanInBounds => "every leader input lies in U_L".into(),
             ClaimKind::FallbackAdmissible => "the fallback play stays in X".into(),
-            ClaimKind::WitnessSuccessful => "the follower witness is a successful response (admissible, satisfies the follower spec)".into(),
-            ClaimKind::NoSuccessfulBreaksLeader => "no successful follower response violates the leader spec".into(),
-            ClaimKind::SuccessfulRobustnessAtLeast(r) => format!("no successful follower response gives leader robustness < {}", v(r)),
-            ClaimKind::SuccessfulRobustnessAbove(r) => format!("no successful follower response gives leader robustness <= {}", v(r)),
-            ClaimKind::ResponseRobustness(r) => format!("the worst-case response is successful and gives leader robustness {}", v(r)),
-            ClaimKind::NoSuccessfulResponse => "no successful follower response exists".into(),
-            ClaimKind::FallbackSatisfiesLeader(r) => format!("the fallback play satisfies the leader spec with robustness {}", v(r)),
-            ClaimKind::FallbackBreaksLeader => "the fallback play violates the leader spec".into(),
-            ClaimKind::CounterexampleBreaksLeader => "the counterexample is a successful response under which the leader spec fails".into(),
-            ClaimKind::NoAdmissibleBreaksLeader => "no admissible follower sequence violates the leader spec".into(),
-            ClaimKind::AdmissibleRobustnessAtLeast(r) => format!("no admissible follower sequence gives leader robustness < {}", v(r)),
-            ClaimKind::AdmissibleRobustnessAbove(r) => format!("no admissible follower sequence gives leader robustness <= {}", v(r)),
-            ClaimKind::CounterexampleAdmissibleBreaksLeader => "the counterexample is an admissible follower sequence under which the leader spec fails".into(),
-            ClaimKind::AdmissibleResponseRobustness(r) => format!("the worst-case admissible sequence gives leader robustness {}", v(r)),
+            ClaimKind::SuccessfulResponseExists => {
+                "a successful follower response exists (admissible, satisfying the follower spec)"
+                    .into()
+            }
+            ClaimKind::NoSuccessfulBreaksLeader => {
+                "no successful follower response violates the leader spec".into()
+            }
+            ClaimKind::SuccessfulRobustnessAtLeast(r) => format!(
+                "no successful follower response gives leader robustness < {}",
+                v(r)
+            ),
+            ClaimKind::SuccessfulRobustnessAbove(r) => format!(
+                "no successful follower response gives leader robustness <= {}",
+                v(r)
+            ),
+            ClaimKind::ResponseRobustness(r) => format!(
+                "the worst-case response is successful and gives leader robustness {}",
+                v(r)
+            ),
+            ClaimKind::FallbackSatisfiesLeader(r) => format!(
+                "the fallback play satisfies the leader spec (leader robustness {})",
+                v(r)
+            ),
+            ClaimKind::NoAdmissibleBreaksLeader => {
+                "no admissible follower sequence violates the leader spec".into()
+            }
+            ClaimKind::FollowerRobustnessAtMost(r) => format!(
+                "no admissible follower sequence gives follower robustness > {}",
+                v(r)
+            ),
+            ClaimKind::FollowerClosest(r) => format!(
+                "the closest admissible follower sequence gives follower robustness {}",
+                v(r)
+            ),
+            ClaimKind::AdmissibleRobustnessAtLeast(r) => format!(
+                "no admissible follower sequence gives leader robustness < {}",
+                v(r)
+            ),
+            ClaimKind::AdmissibleRobustnessAbove(r) => format!(
+                "no admissible follower sequence gives leader robustness <= {}",
+                v(r)
+            ),
+            ClaimKind::AdmissibleResponseRobustness(r) => format!(
+                "the worst-case admissible sequence gives leader robustness {}",
+                v(r)
+            ),
         }
     }
 }
@@ -130,6 +160,16 @@ pub struct Claim {
     pub method: Method,
     /// Whether it holds.
     pub holds: bool,
+    /// Where and by how much a failed condition fails (which state or input, at which
+    /// t, the exact amount), or where the leader's robustness on the refuting play is
+    /// decided; `None` when there is nothing to add.
+    pub detail: Option<String>,
+    /// The follower sequence the claim is about, when the certificate names it nowhere
+    /// else (the closest response).
+    pub follower: Option<crate::dynamics::Sequence>,
+    /// The amount of a failed condition whose kind has no value of its own (the leader
+    /// robustness on a counterexample).
+    pub amount: Option<Rat>,
 }
 
 /// Builds a claim about a value.
@@ -142,7 +182,26 @@ impl Claim {
             kind,
             method: Method::Z3Unsat,
             holds: true,
+            detail: None,
+            follower: None,
+            amount: None,
         }
+    }
+    /// A condition refuted by a solver's UNSAT answer (`holds: false`).
+    pub fn unsat_fails(kind: ClaimKind) -> Claim {
+        Claim {
+            holds: false,
+            ..Claim::unsat(kind)
+        }
+    }
+    /// The value a certificate records: the kind's own, else the amount.
+    pub fn value(&self) -> Option<&Rat> {
+        self.kind.value().or(self.amount.as_ref())
+    }
+    /// The claim with its detail.
+    pub fn with_detail(mut self, detail: Option<String>) -> Claim {
+        self.detail = detail;
+        self
     }
     /// A claim decided by exact replay.
     pub fn replay(kind: ClaimKind, holds: bool) -> Claim {
@@ -150,6 +209,9 @@ impl Claim {
             kind,
             method: Method::ExactReplay,
             holds,
+            detail: None,
+            follower: None,
+            amount: None,
         }
     }
 }

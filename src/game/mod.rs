@@ -2,12 +2,17 @@
 //! exact checker behind `stackstl check`, and the verification step of every engine.
 //!
 //! Order of the questions (each answer backed by exact replay or a Z3 UNSAT):
-//! 1. the plan lies in `U_L`, and the fallback play is admissible (exact replay);
-//! 2. does a successful follower response exist? (Z3; the witness is replayed);
+//! 1. the plan lies in `U_L`, and the fallback play is admissible (exact replay; under
+//!    `fallback_admissibility = "when-played"` required only when the fallback is played);
+//! 2. does a successful follower response exist? (Z3; the witness is replayed; if not,
+//!    the follower's closest admissible response, diagnosis only);
 //! 3. if yes: does a successful response break `φL`? (Z3; a counterexample is replayed);
-//!    otherwise the worst-case leader robustness over successful responses, certified by
+//!    and the worst-case leader robustness over successful responses, certified by
 //!    the UNSAT of "some successful response does strictly worse";
 //! 4. if no: does the fallback play satisfy `φL`? (exact replay).
+//!
+//! The engines' verification step stops at the first failed condition; `stackstl check`
+//! ([`CheckOptions::diagnose`]) evaluates every one and states each failure's amount.
 //!
 //! Every model Z3 returns is replayed in rationals before it is used; a model that
 //! fails its replay is an error, never a result.
@@ -133,6 +138,12 @@ pub struct CheckOptions {
     pub emit_smt2: Option<PathBuf>,
     /// How states are encoded (default: state variables, measured faster for checking).
     pub states: crate::encode::StateEncoding,
+    /// Evaluate every condition (docs/DESIGN.md §6), not only up to the first that fails:
+    /// the amounts of every failure, the follower's closest response when none succeeds,
+    /// and the worst case over best responses of a refuted plan (default: off, as the
+    /// engines' verification step needs only the verdict and its counterexample;
+    /// `stackstl check` turns it on).
+    pub diagnose: bool,
 }
 
 impl Default for CheckOptions {
@@ -142,6 +153,7 @@ impl Default for CheckOptions {
             timeout: None,
             emit_smt2: None,
             states: crate::encode::StateEncoding::Variables,
+            diagnose: false,
         }
     }
 }
@@ -194,6 +206,15 @@ impl std::fmt::Display for Kind {
 }
 
 impl Kind {
+    /// Whether a plan of this kind must keep the fallback play in `X`
+    /// (docs/DESIGN.md §1): always, unless the kind is cooperative under
+    /// `fallback_admissibility = "when-played"` (its fallback is never played). The
+    /// adversarial baseline keeps the requirement under both settings: it guarantees an
+    /// admissible play exists, so that "every admissible sequence keeps φL" is not vacuous.
+    pub fn needs_admissible_fallback(self, p: &Problem) -> bool {
+        self != Kind::Cooperative || p.fallback_admissibility.always()
+    }
+
     /// The certificate's spelling.
     pub fn as_str(&self) -> &'static str {
         match self {

@@ -46,8 +46,10 @@ impl MilpSynth<'_> {
         let r = m.column(Some(rlo), Some(rhi));
         let rl = Lin::var(r);
         let fb = enc.play(&ul, &Encoder::known(&p.fallback));
-        let adm = enc.admissible(&mut m, &fb);
-        m.require(adm, true);
+        if self.kind.needs_admissible_fallback(p) {
+            let adm = enc.admissible(&mut m, &fb);
+            m.require(adm, true);
+        }
         let leader = p.leader.nnf.core();
         let follower = p.follower.nnf.core();
         let mut plays = 0usize;

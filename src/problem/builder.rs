@@ -68,6 +68,7 @@ pub struct ProblemBuilder {
     leader_spec: String,
     follower_spec: String,
     fallback: Option<Vec<Vec<Rat>>>,
+    fallback_admissibility: Option<super::FallbackAdmissibility>,
     effort: Option<(Rat, Norm)>,
     robustness_weight: Option<Rat>,
 }
@@ -117,6 +118,7 @@ impl ProblemBuilder {
             leader_spec: String::new(),
             follower_spec: String::new(),
             fallback: None,
+            fallback_admissibility: None,
             effort: None,
             robustness_weight: None,
         }
@@ -215,6 +217,11 @@ impl ProblemBuilder {
         self.follower_spec = formula.to_string();
         self
     }
+    /// When the fallback play must be admissible (default: always).
+    pub fn fallback_admissibility(mut self, when: super::FallbackAdmissibility) -> Self {
+        self.fallback_admissibility = Some(when);
+        self
+    }
     /// The follower's fallback sequence, `N` rows of follower inputs (default zero).
     pub fn fallback(mut self, rows: Vec<Vec<Rat>>) -> Self {
         self.fallback = Some(rows);
@@ -308,6 +315,12 @@ impl ProblemBuilder {
         follower.insert("spec".into(), Value::String(self.follower_spec.clone()));
         if let Some(fb) = &self.fallback {
             follower.insert("fallback".into(), matrix(fb));
+        }
+        if let Some(when) = self.fallback_admissibility {
+            follower.insert(
+                "fallback_admissibility".into(),
+                Value::String(when.as_str().into()),
+            );
         }
         root.insert("follower".into(), Value::Table(follower));
         let mut text =

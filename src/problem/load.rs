@@ -12,7 +12,10 @@ use toml::Spanned;
 
 use super::context::{Ctx, PResult};
 use super::raw::{RawCost, RawFollower, RawProblem, RawSystem};
-use super::{Cost, LinearSet, Norm, Problem, ProblemError, ProblemErrorKind, Source, MAX_HORIZON};
+use super::{
+    Cost, FallbackAdmissibility, LinearSet, Norm, Problem, ProblemError, ProblemErrorKind, Source,
+    MAX_HORIZON,
+};
 use crate::diag::Location;
 use crate::rational::Rat;
 use crate::stl::Scope;
@@ -97,6 +100,7 @@ impl Problem {
             &system.follower_inputs,
             &follower_set,
         )?;
+        let fallback_admissibility = cx.fallback_admissibility(&raw.follower)?;
         let cost = cx.cost(raw.cost.as_ref())?;
 
         Ok(Problem {
@@ -123,6 +127,7 @@ impl Problem {
             leader,
             follower,
             fallback,
+            fallback_admissibility,
             cost,
             source: Source {
                 path: file.to_string(),
@@ -235,6 +240,28 @@ impl Ctx<'_> {
             ));
         }
         Ok((state_set, leader_set, follower_set))
+    }
+
+    /// `[follower] fallback_admissibility`: `"always"` (the default) or `"when-played"`.
+    fn fallback_admissibility(&self, follower: &RawFollower) -> PResult<FallbackAdmissibility> {
+        let Some(v) = &follower.fallback_admissibility else {
+            return Ok(FallbackAdmissibility::default());
+        };
+        match v.get_ref().as_str() {
+            "always" => Ok(FallbackAdmissibility::Always),
+            "when-played" => Ok(FallbackAdmissibility::WhenPlayed),
+            other => Err(self.err(
+                ProblemErrorKind::Fallback(format!(
+                    "unknown fallback_admissibility `{other}` (expected `always` or `when-played`)"
+                )),
+                v.span(),
+                Some(
+                    "`always`: every plan keeps the fallback play in X; `when-played`: only a plan \
+                     under which the follower cannot succeed (the fallback is played) must"
+                        .into(),
+                ),
+            )),
+        }
     }
 
     /// The follower's fallback play (zero by default): `horizon` steps of

@@ -57,6 +57,35 @@ pub enum Norm {
     L2sq,
 }
 
+/// When the fallback play must stay in `X` (`[follower] fallback_admissibility`,
+/// docs/DESIGN.md §1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FallbackAdmissibility {
+    /// Always: every plan must keep the fallback play admissible (the default).
+    #[default]
+    Always,
+    /// Only when the fallback is played (no successful response exists): the paper's
+    /// own formulation, where a cooperative plan's fallback play may leave `X`.
+    WhenPlayed,
+}
+
+impl FallbackAdmissibility {
+    /// The problem file's (and the certificate's) spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FallbackAdmissibility::Always => "always",
+            FallbackAdmissibility::WhenPlayed => "when-played",
+        }
+    }
+
+    /// Whether a plan that has successful responses must still keep the fallback play in
+    /// `X` (a plan without them always must: its fallback is played).
+    pub fn always(self) -> bool {
+        self == FallbackAdmissibility::Always
+    }
+}
+
 /// `J = effort_weight · effort(uL) − robustness_weight · ρ(φL)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cost {
@@ -134,6 +163,8 @@ pub struct Problem {
     pub follower: Spec,
     /// The follower's play when it has no successful response (N × m_F).
     pub fallback: Vec<Vec<Rat>>,
+    /// When the fallback play must be admissible.
+    pub fallback_admissibility: FallbackAdmissibility,
     /// The cost.
     pub cost: Cost,
     /// Provenance.

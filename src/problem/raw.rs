@@ -85,6 +85,8 @@ pub(super) struct RawFollower {
     /// kept inside an untagged enum), see
     /// [`Ctx::fallback_num`](super::context::Ctx::fallback_num).
     pub(super) fallback: Option<Spanned<toml::Value>>,
+    /// `"always"` (default) or `"when-played"`.
+    pub(super) fallback_admissibility: Option<Spanned<String>>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -121,10 +121,5 @@ impl LinearSet {
 /// A violation's size: exact, and (when that is not short) its order of magnitude, so a
 /// rounding error (`3/1250000000000000 (≈ 2.4e-15)`) reads as one.
 fn amount(r: &Rat) -> String {
-    let exact = format_rational(r);
-    if exact.len() <= 8 {
-        exact
-    } else {
-        format!("{exact} (≈ {:.1e})", crate::rational::to_f64(r))
-    }
+    crate::rational::amount_text(r)
 }

@@ -282,7 +282,8 @@ impl Builder<'_> {
 
 impl<'p> Builder<'p> {
     /// The variables of a relaxation of `kind` (the plan, the margin) and the facts every
-    /// relaxation of the kind has: the plan in `U_L`, the fallback play admissible, the
+    /// relaxation of the kind has: the plan in `U_L`, the fallback play admissible (where
+    /// the problem's `fallback_admissibility` requires it of the kind), the
     /// kind's own (cooperative: a successful witness keeping φL; antagonistic: the
     /// fallback play keeps φL) and the cap on the margin.
     fn for_kind(p: &'p Problem, kind: &str, tag: &str) -> Result<(Self, Vec<Bool>), String> {
@@ -299,7 +300,9 @@ impl<'p> Builder<'p> {
         };
         let mut out = vec![b.in_leader_set()];
         let fb = b.vars.play(p, &b.leader, &known(&p.fallback));
-        out.push(fb.admissible.clone());
+        if super::fallback_required(p, kind) {
+            out.push(fb.admissible.clone());
+        }
         match kind {
             "cooperative" => {
                 let w = b

@@ -27,6 +27,8 @@ pub(super) enum Query {
     AdmissibleBelow(Rat),
     /// admissible ∧ ρ(φL) ≤ v
     AdmissibleAtMost(Rat),
+    /// admissible ∧ ρ(φF) > v
+    FollowerAbove(Rat),
 }
 
 impl Verifier<'_> {
@@ -65,6 +67,7 @@ impl Verifier<'_> {
                 facts.push(enc.go(leader, 0, 2, v).not())
             }
             Query::Successful => {}
+            Query::FollowerAbove(v) => facts.push(enc.go(&self.p.follower.core, 0, 2, v)),
         }
         self.decide(&facts, &tag)
     }
@@ -94,9 +97,38 @@ fn rho(f: &Core, traj: &dynamics::Trajectory) -> Option<Rat> {
     }
 }
 
-/// The re-check of one claim: its method must fit it (`z3-unsat` for an UNSAT claim,
-/// `exact-replay` for every other), then it is re-derived or replayed; returns (holds,
-/// note, confirmations).
+/// The spelling of certificates written before every condition was stated with its
+/// truth value: `witness-successful` is `successful-response-exists` (holds),
+/// `no-successful-response` the same failing, `counterexample-breaks-leader` (and its
+/// adversarial twin) the failing `no-…-breaks-leader`, `fallback-breaks-leader` the
+/// failing `fallback-satisfies-leader`.
+fn normalized(c: &ClaimOut) -> ClaimOut {
+    let (id, holds) = match (c.claim.as_str(), c.holds) {
+        ("witness-successful", h) => ("successful-response-exists", h),
+        ("no-successful-response", h) => ("successful-response-exists", !h),
+        ("counterexample-breaks-leader", h) => ("no-successful-response-breaks-leader", !h),
+        ("counterexample-admissible-breaks-leader", h) => {
+            ("no-admissible-response-breaks-leader", !h)
+        }
+        ("fallback-breaks-leader", h) => ("fallback-satisfies-leader", !h),
+        _ => return c.clone(),
+    };
+    ClaimOut {
+        claim: id.into(),
+        holds,
+        ..c.clone()
+    }
+}
+
+/// The claims' ids after [`normalized`], as the verdict's support reads them.
+pub(super) fn normalized_claims(cert: &crate::certificate::Certificate) -> Vec<ClaimOut> {
+    cert.claims.iter().map(normalized).collect()
+}
+
+/// The re-check of one claim: its method must fit it (`z3-unsat` where a solver's UNSAT
+/// answer decides its truth value, `exact-replay` for every other), then it is re-derived
+/// or replayed; returns (its truth value, `None` when it cannot be established; note;
+/// confirmations).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn check_claim(
     v: &mut Verifier,
@@ -108,53 +140,98 @@ pub(super) fn check_claim(
     worst: &Option<Sequence>,
     fallback_traj: &Option<dynamics::Trajectory>,
     candidates: &[Sequence],
-) -> (bool, String, Vec<String>) {
-    let expect_method = |m: &str| c.method == m;
+) -> (Option<bool>, String, Vec<String>) {
+    // the old spellings carried no value on a failure
+    let aliased = normalized(c).claim != c.claim;
+    let c = &normalized(c);
     let id = c.claim.as_str();
     let unsat_ids = [
-        "no-successful-response-breaks-leader",
         "no-cooperative-plan",
         "no-antagonistic-plan",
         "no-adversarial-plan",
         "successful-robustness-at-least",
         "successful-robustness-above",
-        "no-successful-response",
-        "no-admissible-response-breaks-leader",
         "admissible-robustness-at-least",
         "admissible-robustness-above",
+        "follower-robustness-at-most",
     ];
-    let unsat = unsat_ids.contains(&id);
-    let method_ok = if unsat {
-        expect_method("z3-unsat")
-    } else {
-        expect_method("exact-replay")
+    // a condition's truth value is proven by UNSAT one way, shown by a replayed sequence
+    // the other
+    let unsat = match id {
+        "successful-response-exists" => !c.holds,
+        "no-successful-response-breaks-leader" | "no-admissible-response-breaks-leader" => c.holds,
+        _ => unsat_ids.contains(&id),
     };
+    // a value exactly where the claim is about one (a failed breaks-condition's is the
+    // counterexample's leader robustness), and a well-formed one
+    let valued = [
+        "successful-robustness-at-least",
+        "successful-robustness-above",
+        "worst-response-robustness",
+        "fallback-satisfies-leader",
+        "admissible-robustness-at-least",
+        "admissible-robustness-above",
+        "worst-admissible-response-robustness",
+        "follower-robustness-at-most",
+        "follower-closest-response-robustness",
+    ];
+    let breaks = matches!(
+        id,
+        "no-successful-response-breaks-leader" | "no-admissible-response-breaks-leader"
+    );
+    let wants_value = valued.contains(&id) || (breaks && !c.holds);
+    let may_lack = aliased && !c.holds;
+    if c.value.is_some() && (value.is_none() || !wants_value)
+        || c.value.is_none() && wants_value && !may_lack
+    {
+        return (
+            None,
+            format!("claim `{id}` has a value it cannot have, or lacks the one it needs"),
+            Vec::new(),
+        );
+    }
+    let method_ok = c.method == if unsat { "z3-unsat" } else { "exact-replay" };
     if !method_ok {
         return (
-            !c.holds,
-            format!("claim `{id}` cannot be backed by `{}`", c.method),
+            None,
+            format!(
+                "claim `{id}` (holds: {}) cannot be backed by `{}`",
+                c.holds, c.method
+            ),
             Vec::new(),
         );
     }
     if unsat {
-        unsat_claim(v, c, value, candidates)
+        let (proven, note, confirmed) = unsat_claim(v, c, value, candidates);
+        // UNSAT proves the claim, except "a successful response exists", which it refutes
+        (
+            proven.then_some(id != "successful-response-exists"),
+            note,
+            confirmed,
+        )
     } else {
-        replay_claim(v.p, c, value, plan, witness, cx, worst, fallback_traj)
+        let (truth, note, _) = replay_claim(v.p, c, value, plan, witness, cx, worst, fallback_traj);
+        (truth, note, Vec::new())
     }
 }
 
-/// A claim without its (valid) value.
-fn needs_value() -> (bool, String, Vec<String>) {
+/// A claim without its (valid) value: its truth cannot be established.
+fn needs_value() -> (Option<bool>, String, Vec<String>) {
     (
-        false,
+        None,
         "the claim has no (valid) value".to_string(),
         Vec::new(),
     )
 }
 
 /// An exact replay's answer (no second solver).
-fn replay(ok: bool, note: String) -> (bool, String, Vec<String>) {
-    (ok, note, Vec::new())
+fn replay(ok: bool, note: String) -> (Option<bool>, String, Vec<String>) {
+    (Some(ok), note, Vec::new())
+}
+
+/// A claim whose recorded detail is not what the replay finds.
+fn detail_differs(c: &ClaimOut, found: &Option<String>) -> bool {
+    c.detail.is_some() && c.detail != *found
 }
 
 /// An `exact-replay` claim, replayed on the recorded plan and sequences.
@@ -168,69 +245,144 @@ fn replay_claim(
     cx: &Option<Sequence>,
     worst: &Option<Sequence>,
     fallback_traj: &Option<dynamics::Trajectory>,
-) -> (bool, String, Vec<String>) {
+) -> (Option<bool>, String, Vec<String>) {
     let id = c.claim.as_str();
     match id {
         "plan-in-bounds" => {
-            let bad = dynamics::input_violation(&p.leader_set, plan);
+            let bad = dynamics::input_violation(&p.leader_set, plan)
+                .map(|b| format!("the leader plan leaves U_L {b}"));
+            if detail_differs(c, &bad) {
+                return (
+                    None,
+                    format!(
+                        "the recorded amount is not the plan's: {}",
+                        bad.unwrap_or_else(|| "it lies in U_L".into())
+                    ),
+                    Vec::new(),
+                );
+            }
             replay(
                 bad.is_none(),
-                bad.map_or("replayed: the plan lies in U_L".into(), |b| {
-                    format!("the plan leaves U_L {b}")
-                }),
+                bad.unwrap_or_else(|| "replayed: the plan lies in U_L".into()),
             )
         }
         "fallback-admissible" => match fallback_traj {
             Some(t) => {
-                let bad = dynamics::state_violation(p, t);
+                let bad = dynamics::state_violation(p, t)
+                    .map(|b| format!("the fallback play leaves X {b}"));
+                if detail_differs(c, &bad) {
+                    return (
+                        None,
+                        format!(
+                            "the recorded amount is not the fallback play's: {}",
+                            bad.unwrap_or_else(|| "it stays in X".into())
+                        ),
+                        Vec::new(),
+                    );
+                }
                 replay(
                     bad.is_none(),
-                    bad.map_or("replayed: the fallback play stays in X".into(), |b| {
-                        format!("the fallback play leaves X {b}")
-                    }),
+                    bad.unwrap_or_else(|| "replayed: the fallback play stays in X".into()),
                 )
             }
-            None => replay(false, "the fallback play cannot be simulated".into()),
+            None => (
+                None,
+                "the fallback play cannot be simulated".into(),
+                Vec::new(),
+            ),
         },
-        "witness-successful" => match witness {
+        "successful-response-exists" => match witness {
             Some(w) => match admissible(p, plan, w) {
-                Ok(t) if sat(&p.follower.core, &t) => {
-                    replay(true, "replayed: admissible, follower spec holds".into())
-                }
-                Ok(_) => replay(
-                    false,
-                    "the witness does not satisfy the follower spec".into(),
+                Ok(t) if sat(&p.follower.core, &t) => replay(
+                    true,
+                    "replayed: the witness is admissible, the follower spec holds".into(),
                 ),
-                Err(e) => replay(false, format!("the witness is not admissible: {e}")),
+                Ok(_) => (
+                    None,
+                    "the witness does not satisfy the follower spec".into(),
+                    Vec::new(),
+                ),
+                Err(e) => (
+                    None,
+                    format!("the witness is not admissible: {e}"),
+                    Vec::new(),
+                ),
             },
-            None => replay(false, "no witness in the certificate".into()),
+            None => (None, "no witness in the certificate".into(), Vec::new()),
         },
-        "counterexample-breaks-leader" | "counterexample-admissible-breaks-leader" => match cx {
-            Some(s) => match admissible(p, plan, s) {
-                Ok(t) => {
-                    let succ = id == "counterexample-admissible-breaks-leader"
-                        || sat(&p.follower.core, &t);
-                    let breaks = !sat(&p.leader.core, &t);
-                    replay(
-                        succ && breaks,
-                        format!(
-                            "replayed: follower spec {}, leader spec {}",
+        "no-successful-response-breaks-leader" | "no-admissible-response-breaks-leader" => {
+            match cx {
+                Some(s) => match admissible(p, plan, s) {
+                    Ok(t) => {
+                        let succ = id == "no-admissible-response-breaks-leader"
+                            || sat(&p.follower.core, &t);
+                        let breaks = !sat(&p.leader.core, &t);
+                        let note = format!(
+                            "replayed the counterexample: follower spec {}, leader spec {}",
                             if succ { "holds" } else { "fails" },
                             if breaks { "fails" } else { "holds" }
-                        ),
-                    )
-                }
-                Err(e) => replay(false, format!("the counterexample is not admissible: {e}")),
-            },
-            None => replay(false, "no counterexample in the certificate".into()),
-        },
+                        );
+                        let amount_ok = match (&value, rho(&p.leader.core, &t)) {
+                            (None, _) => true,
+                            (Some(v), Some(r)) => *v == r,
+                            (Some(_), None) => false,
+                        };
+                        if succ && breaks && amount_ok {
+                            // the counterexample refutes the condition
+                            replay(false, note)
+                        } else if !amount_ok {
+                            (None, format!("{note}; the recorded leader robustness is not the counterexample's"), Vec::new())
+                        } else {
+                            (None, note, Vec::new())
+                        }
+                    }
+                    Err(e) => (
+                        None,
+                        format!("the counterexample is not admissible: {e}"),
+                        Vec::new(),
+                    ),
+                },
+                None => (
+                    None,
+                    "no counterexample in the certificate".into(),
+                    Vec::new(),
+                ),
+            }
+        }
         "worst-response-robustness" | "worst-admissible-response-robustness" => {
             replay_worst(p, id, value, plan, worst)
         }
-        "fallback-satisfies-leader" | "fallback-breaks-leader" => {
-            replay_fallback_leader(p, id, value, fallback_traj)
+        "fallback-satisfies-leader" => replay_fallback_leader(p, value, fallback_traj),
+        "follower-closest-response-robustness" => {
+            let Some(val) = value else {
+                return needs_value();
+            };
+            let Some(s) = c.follower.as_deref().and_then(crate::certificate::seq_in) else {
+                return (
+                    None,
+                    "the claim names no follower sequence".into(),
+                    Vec::new(),
+                );
+            };
+            match admissible(p, plan, &s) {
+                Ok(t) => {
+                    let r = rho(&p.follower.core, &t);
+                    replay(
+                        r.as_ref() == Some(&val),
+                        format!(
+                            "replayed: admissible, follower robustness {}",
+                            r.map_or("undefined".into(), |r| format_rational(&r))
+                        ),
+                    )
+                }
+                Err(e) => (
+                    None,
+                    format!("the follower sequence is not admissible: {e}"),
+                    Vec::new(),
+                ),
+            }
         }
-        other => (!c.holds, format!("unknown claim `{other}`"), Vec::new()),
+        other => (None, format!("unknown claim `{other}`"), Vec::new()),
     }
 }
 
@@ -242,7 +394,7 @@ fn replay_worst(
     value: Option<Rat>,
     plan: &Sequence,
     worst: &Option<Sequence>,
-) -> (bool, String, Vec<String>) {
+) -> (Option<bool>, String, Vec<String>) {
     let Some(val) = value else {
         return needs_value();
     };
@@ -274,44 +426,38 @@ fn replay_worst(
     }
 }
 
-/// The fallback play against the leader's spec (with its robustness, when it holds).
+/// The fallback play against the leader's spec: its truth, and its robustness, which
+/// must be the claimed value whether the spec holds or fails.
 fn replay_fallback_leader(
     p: &Problem,
-    id: &str,
     value: Option<Rat>,
     fallback_traj: &Option<dynamics::Trajectory>,
-) -> (bool, String, Vec<String>) {
-    match fallback_traj {
-        Some(t) => {
-            let s = sat(&p.leader.core, t);
-            if id == "fallback-breaks-leader" {
-                replay(
-                    !s,
-                    format!(
-                        "replayed: the leader spec {}",
-                        if s { "holds" } else { "fails" }
-                    ),
-                )
-            } else {
-                let Some(val) = value else {
-                    return needs_value();
-                };
-                let r = rho(&p.leader.core, t);
-                replay(
-                    s && r.as_ref() == Some(&val),
-                    format!(
-                        "replayed: leader spec {}, robustness {}",
-                        if s { "holds" } else { "fails" },
-                        r.map_or("undefined".into(), |r| format_rational(&r))
-                    ),
-                )
-            }
-        }
-        None => replay(false, "the fallback play cannot be simulated".into()),
+) -> (Option<bool>, String, Vec<String>) {
+    let Some(t) = fallback_traj else {
+        return (
+            None,
+            "the fallback play cannot be simulated".into(),
+            Vec::new(),
+        );
+    };
+    let s = sat(&p.leader.core, t);
+    let r = rho(&p.leader.core, t);
+    let note = format!(
+        "replayed: leader spec {}, robustness {}",
+        if s { "holds" } else { "fails" },
+        r.as_ref().map_or("undefined".into(), format_rational)
+    );
+    match value {
+        // certificates from before the value was recorded for a failure
+        None if !s => replay(false, note),
+        None => needs_value(),
+        Some(v) if r.as_ref() == Some(&v) => replay(s, note),
+        Some(_) => (None, format!("{note}, not the recorded value"), Vec::new()),
     }
 }
 
-/// A `z3-unsat` claim about the plan's responses (or that no plan exists), re-derived.
+/// A `z3-unsat` claim about the plan's responses (or that no plan exists), re-derived:
+/// whether its query is UNSAT.
 fn unsat_claim(
     v: &mut Verifier,
     c: &ClaimOut,
@@ -319,26 +465,19 @@ fn unsat_claim(
     candidates: &[Sequence],
 ) -> (bool, String, Vec<String>) {
     let id = c.claim.as_str();
+    let with = |value: Option<Rat>, q: fn(Rat) -> Query, v: &mut Verifier| match value {
+        Some(val) => v.unsat(q(val)),
+        None => (false, "the claim has no (valid) value".into(), Vec::new()),
+    };
     match id {
         "no-successful-response-breaks-leader" => v.unsat(Query::SuccessfulBreaks),
-        "no-successful-response" => v.unsat(Query::Successful),
+        "successful-response-exists" => v.unsat(Query::Successful),
         "no-admissible-response-breaks-leader" => v.unsat(Query::AdmissibleBreaks),
-        "successful-robustness-at-least" => match value {
-            Some(val) => v.unsat(Query::SuccessfulBelow(val)),
-            None => needs_value(),
-        },
-        "successful-robustness-above" => match value {
-            Some(val) => v.unsat(Query::SuccessfulAtMost(val)),
-            None => needs_value(),
-        },
-        "admissible-robustness-at-least" => match value {
-            Some(val) => v.unsat(Query::AdmissibleBelow(val)),
-            None => needs_value(),
-        },
-        "admissible-robustness-above" => match value {
-            Some(val) => v.unsat(Query::AdmissibleAtMost(val)),
-            None => needs_value(),
-        },
+        "successful-robustness-at-least" => with(value, Query::SuccessfulBelow, v),
+        "successful-robustness-above" => with(value, Query::SuccessfulAtMost, v),
+        "admissible-robustness-at-least" => with(value, Query::AdmissibleBelow, v),
+        "admissible-robustness-above" => with(value, Query::AdmissibleAtMost, v),
+        "follower-robustness-at-most" => with(value, Query::FollowerAbove, v),
         "no-cooperative-plan" | "no-antagonistic-plan" | "no-adversarial-plan" => {
             let kind = id
                 .trim_start_matches("no-")
@@ -346,6 +485,6 @@ fn unsat_claim(
                 .to_string();
             v.no_plan(&kind, candidates)
         }
-        other => (!c.holds, format!("unknown claim `{other}`"), Vec::new()),
+        other => (false, format!("unknown claim `{other}`"), Vec::new()),
     }
 }

@@ -67,3 +67,11 @@ pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verifica
     v.unchecked = unchecked;
     v
 }
+
+/// Whether a plan of `kind` (`cooperative | antagonistic | adversarial`) must keep the
+/// fallback play in X, read here from the problem's setting (docs/DESIGN.md §1): only a
+/// cooperative plan under `fallback_admissibility = "when-played"` is exempt.
+fn fallback_required(p: &Problem, kind: &str) -> bool {
+    kind != "cooperative"
+        || p.fallback_admissibility == crate::problem::FallbackAdmissibility::Always
+}

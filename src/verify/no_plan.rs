@@ -58,7 +58,9 @@ impl Verifier<'_> {
         let leader = leader_terms(p, None, &tag, &mut facts);
         let fb = encode_play(p, &leader, Some(&p.fallback), &format!("{tag}f"));
         facts.extend(fb.facts.iter().cloned());
-        facts.push(fb.admissible.clone());
+        if super::fallback_required(p, kind) {
+            facts.push(fb.admissible.clone());
+        }
         let lead = &p.leader.core;
         let fol = &p.follower.core;
         match kind {
@@ -136,7 +138,9 @@ impl Verifier<'_> {
         let leader = leader_terms(p, None, &tag, &mut facts);
         let fb = encode_play(p, &leader, Some(&p.fallback), &format!("{tag}f"));
         facts.extend(fb.facts.iter().cloned());
-        facts.push(fb.admissible.clone());
+        if super::fallback_required(p, kind) {
+            facts.push(fb.admissible.clone());
+        }
         let lead = &p.leader.core;
         let fol = &p.follower.core;
         let inner = encode_play(p, &leader, None, &format!("{tag}q"));

@@ -3,7 +3,7 @@
 
 use num_traits::Signed;
 
-use super::claim::check_claim;
+use super::claim::{check_claim, normalized_claims};
 use super::no_plan::verify_no_plan;
 use super::{smt2_dir, ClaimCheck, Verification, Verifier, VerifyOptions};
 use crate::certificate::{rat_in, recorded, seq_in, CertVerdict, Certificate, FORMAT};
@@ -40,6 +40,13 @@ pub(super) fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOption
         }
         None => None,
     };
+    if cert.fallback_admissibility != p.fallback_admissibility {
+        problems.push(format!(
+            "the certificate was made under fallback_admissibility = \"{}\", the problem says \"{}\"",
+            cert.fallback_admissibility.as_str(),
+            p.fallback_admissibility.as_str()
+        ));
+    }
     let fallback_ok = seq_in(&cert.fallback).is_some_and(|f| f == p.fallback);
     if !fallback_ok {
         problems.push("the certificate's fallback is not the problem's".into());
@@ -100,7 +107,7 @@ pub(super) fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOption
             &fallback_traj,
             &candidates,
         );
-        let agrees = ok == c.holds;
+        let agrees = ok == Some(c.holds);
         claims.push(ClaimCheck {
             claim: c.claim.clone(),
             ok: agrees,
@@ -115,10 +122,11 @@ pub(super) fn verify_claims(p: &Problem, cert: &Certificate, opts: &VerifyOption
             cert.verdict
         ));
     }
-    if cert.verdict.certifies() {
+    if cert.verdict.certifies()
+        || (cert.verdict == CertVerdict::Refuted && cert.worst_case.is_some())
+    {
+        // a refuted plan's worst case (check's diagnosis) is backed like any other
         check_worst_case(p, cert, &plan, &mut problems);
-    } else if cert.verdict == CertVerdict::Refuted && cert.worst_case.is_some() {
-        problems.push("a refuted plan has no worst case".into());
     }
     Verification {
         claims,
@@ -155,17 +163,20 @@ fn check_plays(p: &Problem, cert: &Certificate, plan: &Sequence, problems: &mut 
 }
 
 /// Whether the claims that hold (and fail) support the certificate's verdict, with the
-/// witness or counterexample it needs.
+/// witness or counterexample it needs. The fallback play must be admissible for every
+/// verdict but a cooperative one under `fallback_admissibility = "when-played"`.
 fn supports_verdict(cert: &Certificate, witness: &Option<Sequence>, cx: &Option<Sequence>) -> bool {
-    let has = |id: &str| cert.claims.iter().any(|c| c.claim == id && c.holds);
-    let fails = |id: &str| cert.claims.iter().any(|c| c.claim == id && !c.holds);
+    let claims = normalized_claims(cert);
+    let has = |id: &str| claims.iter().any(|c| c.claim == id && c.holds);
+    let fails = |id: &str| claims.iter().any(|c| c.claim == id && !c.holds);
     let rational = cert.follower_model == FollowerModel::Rational;
+    let always = cert.fallback_admissibility == crate::problem::FallbackAdmissibility::Always;
     match cert.verdict {
         CertVerdict::Cooperative => {
             rational
                 && has("plan-in-bounds")
-                && has("fallback-admissible")
-                && has("witness-successful")
+                && (has("fallback-admissible") || !always)
+                && has("successful-response-exists")
                 && witness.is_some()
                 && has("no-successful-response-breaks-leader")
         }
@@ -173,7 +184,7 @@ fn supports_verdict(cert: &Certificate, witness: &Option<Sequence>, cx: &Option<
             rational
                 && has("plan-in-bounds")
                 && has("fallback-admissible")
-                && has("no-successful-response")
+                && fails("successful-response-exists")
                 && has("fallback-satisfies-leader")
         }
         CertVerdict::Adversarial => {
@@ -183,11 +194,12 @@ fn supports_verdict(cert: &Certificate, witness: &Option<Sequence>, cx: &Option<
                 && has("no-admissible-response-breaks-leader")
         }
         CertVerdict::Refuted => {
+            let played = fails("successful-response-exists");
             fails("plan-in-bounds")
-                || fails("fallback-admissible")
-                || (rational && has("counterexample-breaks-leader") && cx.is_some())
-                || (!rational && has("counterexample-admissible-breaks-leader") && cx.is_some())
-                || (rational && has("no-successful-response") && has("fallback-breaks-leader"))
+                || (fails("fallback-admissible") && (always || !rational || played))
+                || (rational && fails("no-successful-response-breaks-leader") && cx.is_some())
+                || (!rational && fails("no-admissible-response-breaks-leader") && cx.is_some())
+                || (rational && played && fails("fallback-satisfies-leader"))
         }
         CertVerdict::Unknown => true,
         // "no plan exists" beside a leader plan: never supported (a no-plan certificate
@@ -220,7 +232,13 @@ fn structure(p: &Problem, cert: &Certificate, candidates: &[Sequence], problems:
             break;
         }
     }
-    if cert.verdict == CertVerdict::Antagonistic {
+    let fallback_played = normalized_claims(cert)
+        .iter()
+        .any(|c| c.claim == "successful-response-exists" && !c.holds);
+    let rational = cert.follower_model == FollowerModel::Rational;
+    if cert.verdict == CertVerdict::Antagonistic
+        || (cert.verdict == CertVerdict::Refuted && rational && fallback_played)
+    {
         if let Some(w) = &cert.worst_case {
             let fallback = w.response.as_deref().and_then(seq_in);
             if !w.attained || fallback.as_ref() != Some(&p.fallback) || w.upper.is_some() {
@@ -261,10 +279,11 @@ fn check_worst_case(p: &Problem, cert: &Certificate, plan: &Sequence, problems: 
             w.cost
         ));
     }
+    let claims = normalized_claims(cert);
     let value_claim = |ids: &[&str]| {
-        cert.claims.iter().any(|cl| {
+        claims.iter().any(|cl| {
             ids.contains(&cl.claim.as_str())
-                && cl.holds
+                && (cl.holds || cl.claim == "fallback-satisfies-leader")
                 && cl.value.as_deref().and_then(rat_in) == Some(r.clone())
         })
     };
@@ -278,13 +297,22 @@ fn check_worst_case(p: &Problem, cert: &Certificate, plan: &Sequence, problems: 
         upper > r
             && upper < &r + delta
             && w.response.is_some()
-            && cert.claims.iter().any(|cl| {
+            && claims.iter().any(|cl| {
                 cl.claim == id
                     && cl.holds
                     && cl.value.as_deref().and_then(rat_in) == Some(upper.clone())
             })
     };
-    let backed = match cert.verdict {
+    let rational = cert.follower_model == FollowerModel::Rational;
+    let played = claims
+        .iter()
+        .any(|c| c.claim == "successful-response-exists" && !c.holds);
+    let over = match cert.verdict {
+        CertVerdict::Refuted if rational && played => CertVerdict::Antagonistic,
+        CertVerdict::Refuted if rational => CertVerdict::Cooperative,
+        v => v,
+    };
+    let backed = match over {
         CertVerdict::Antagonistic => value_claim(&["fallback-satisfies-leader"]),
         CertVerdict::Cooperative => {
             value_claim(&["successful-robustness-at-least"])
