@@ -42,8 +42,7 @@ fn with_cert(args: &[&str], dir: &tempfile::TempDir) -> (i32, Value, String, Str
 fn when_played_certifies_what_always_refutes_with_every_engine() {
     for engine in ["cegis", "qe", "milp"] {
         let dir = tmp();
-        let (c, cert, path, out) =
-            with_cert(&["synth", WHEN, "-q", "--engine", engine], &dir);
+        let (c, cert, path, out) = with_cert(&["synth", WHEN, "-q", "--engine", engine], &dir);
         assert_eq!(c, 0, "{engine}: {out}");
         assert_eq!(s(&cert["verdict"]), "cooperative", "{engine}");
         assert_eq!(s(&cert["fallback_admissibility"]), "when-played");
@@ -59,8 +58,7 @@ fn when_played_certifies_what_always_refutes_with_every_engine() {
         }
 
         let dir = tmp();
-        let (c, cert, path, out) =
-            with_cert(&["synth", ALWAYS, "-q", "--engine", engine], &dir);
+        let (c, cert, path, out) = with_cert(&["synth", ALWAYS, "-q", "--engine", engine], &dir);
         assert_eq!(c, 1, "{engine}: {out}");
         assert_eq!(s(&cert["verdict"]), "no-plan", "{engine}");
         assert_eq!(s(&cert["fallback_admissibility"]), "always");
@@ -75,7 +73,10 @@ fn check_judges_the_same_plan_under_both_settings() {
     let (c, cert, path, out) = with_cert(&["check", WHEN, &plan], &dir);
     assert_eq!(c, 0, "{out}");
     assert_eq!(s(&cert["verdict"]), "cooperative");
-    assert!(out.contains("[not required] the fallback play stays in X"), "{out}");
+    assert!(
+        out.contains("[not required] the fallback play stays in X"),
+        "{out}"
+    );
     assert_verifies(&path);
 
     let dir = tmp();
@@ -85,9 +86,15 @@ fn check_judges_the_same_plan_under_both_settings() {
     assert!(s(&cert["reason"]).contains("the fallback play leaves X at t = 1"));
     // every other condition is still evaluated: the plan would be cooperative
     assert_eq!(claim(&cert, "successful-response-exists")["holds"], true);
-    assert_eq!(claim(&cert, "no-successful-response-breaks-leader")["holds"], true);
+    assert_eq!(
+        claim(&cert, "no-successful-response-breaks-leader")["holds"],
+        true
+    );
     assert_eq!(s(&cert["worst_case"]["leader_robustness"]), "1");
-    assert!(out.contains("[fails] the fallback play stays in X"), "{out}");
+    assert!(
+        out.contains("[fails] the fallback play stays in X"),
+        "{out}"
+    );
     assert_verifies(&path);
 }
 
@@ -164,7 +171,9 @@ fn a_forged_setting_is_rejected() {
     // an old-style certificate without the field reads as "always": for this problem
     // that is another setting, so it is rejected too
     let mut old = cert;
-    old.as_object_mut().unwrap().remove("fallback_admissibility");
+    old.as_object_mut()
+        .unwrap()
+        .remove("fallback_admissibility");
     let f = write(dir.path(), "old.json", &old.to_string());
     assert_rejected(&f, "the setting left out");
 }
@@ -179,7 +188,10 @@ fn the_setting_is_read_and_a_typo_is_located() {
     let o = run(&["parse", &bad]);
     assert_eq!(code(&o), 2);
     let err = stderr(&o);
-    assert!(err.contains("unknown fallback_admissibility `whenplayed`"), "{err}");
+    assert!(
+        err.contains("unknown fallback_admissibility `whenplayed`"),
+        "{err}"
+    );
     assert!(err.contains("bad.toml:"), "{err}");
 }
 
@@ -191,4 +203,19 @@ fn certificate_snapshot_under_when_played() {
     insta::with_settings!({snapshot_path => "../snapshots", prepend_module_to_snapshot => false}, {
         insta::assert_snapshot!("synth-when_played_1d", without_timings(&text));
     });
+}
+
+#[test]
+fn plot_marks_a_fallback_play_that_is_not_played() {
+    let dir = tmp();
+    let (_, _, cert, _) = with_cert(&["synth", WHEN, "-q"], &dir);
+    let svg = dir.path().join("p.svg").display().to_string();
+    let o = run(&["plot", &cert, "-o", &svg]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("not played: may leave X"), "the legend");
+    assert!(
+        !text.contains("class=\"rejected\""),
+        "the certificate verifies"
+    );
 }

@@ -26,8 +26,20 @@ impl Role {
             Role::Counterexample => "counterexample",
         }
     }
-    pub(super) fn label(self, verdict: CertVerdict) -> &'static str {
+    /// The legend's words; a cooperative plan's fallback play under `"when-played"` is
+    /// marked as not played (it may leave X).
+    pub(super) fn label(
+        self,
+        verdict: CertVerdict,
+        when: crate::problem::FallbackAdmissibility,
+    ) -> &'static str {
         match self {
+            Role::Fallback
+                if verdict == CertVerdict::Cooperative
+                    && when == crate::problem::FallbackAdmissibility::WhenPlayed =>
+            {
+                "plan + follower fallback (not played: may leave X, fallback_admissibility = when-played)"
+            }
             Role::Witness => "plan + follower witness (successful response)",
             Role::Refuting => "plan + refuting follower response",
             Role::Fallback if verdict == CertVerdict::Antagonistic => {

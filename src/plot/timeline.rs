@@ -96,7 +96,7 @@ pub fn timeline_svg(p: &Problem, c: &Certificate, opts: &PlotOptions) -> Result<
         .map_err(draw_err)?;
         let sub = format!(
             "play: {}{}",
-            main.role.label(c.verdict),
+            main.role.label(c.verdict, c.fallback_admissibility),
             wc.map(|s| format!("; {s}")).unwrap_or_default()
         );
         top.draw_text(&sub, &font(15), (20, 38)).map_err(draw_err)?;

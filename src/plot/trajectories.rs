@@ -304,7 +304,10 @@ impl<'p> Scene<'p> {
         }
         let title = match &play.tag {
             Some(t) => format!("counterexample {t}"),
-            None => play.role.label(self.c.verdict).to_string(),
+            None => play
+                .role
+                .label(self.c.verdict, self.c.fallback_admissibility)
+                .to_string(),
         };
         pen.g.open(pen.root, &attrs, &title)?;
         let pts: Vec<(f64, f64)> = play
@@ -464,7 +467,14 @@ impl<'p> Scene<'p> {
             } else {
                 (width, opacity)
             };
-            lg.line(g, colour, width, dash, opacity, role.label(self.c.verdict))?;
+            lg.line(
+                g,
+                colour,
+                width,
+                dash,
+                opacity,
+                role.label(self.c.verdict, self.c.fallback_admissibility),
+            )?;
         }
         Ok(())
     }
