@@ -236,7 +236,15 @@ fn refuted_and_no_plan_certificates() {
         .iter()
         .map(|g| g.attribute("class").unwrap())
         .collect();
-    assert_eq!(classes, ["trajectory fallback", "trajectory refuting"]);
+    // check's diagnosis gives a refuted plan its worst case over the best responses too
+    assert_eq!(
+        classes,
+        [
+            "trajectory worst-case",
+            "trajectory fallback",
+            "trajectory refuting"
+        ]
+    );
 
     // no plan: the regions and the start, no trajectory
     let cert = d.path().join("n.json").display().to_string();
