@@ -61,6 +61,7 @@ fn parse_shows_the_specs_grouped_with_their_reach_and_regions() {
     for line in [
         "leader spec (looks 25 steps ahead):\n  (F[1,10] A1) & (G[14,16] A2) & (F[20,25] A3)\n",
         "follower spec (looks 13 steps ahead):\n  (F[4,9] B1) & (G[12,13] B2)\n",
+        "fallback play must stay in X: always (fallback_admissibility = \"always\")\n",
         "regions:\n  A1 = x in [8, 10] & y in [8, 10]\n",
         "  B1 = x in [1, 3] & y in [6.5, 8]\n",
         "warnings: none\n",

@@ -193,6 +193,13 @@ fn the_setting_is_read_and_a_typo_is_located() {
         "{err}"
     );
     assert!(err.contains("bad.toml:"), "{err}");
+
+    let o = run(&["parse", WHEN, "--json"]);
+    assert_eq!(code(&o), 0);
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["fallback_admissibility"], "when-played");
+    let o = run(&["parse", WHEN]);
+    assert!(stdout(&o).contains("fallback play must stay in X: only when it is played"));
 }
 
 #[test]

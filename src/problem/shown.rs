@@ -55,6 +55,7 @@ impl Problem {
             horizon: self.horizon,
             leader: spec(&self.leader),
             follower: spec(&self.follower),
+            fallback_admissibility: self.fallback_admissibility.as_str(),
             regions: self
                 .regions
                 .iter()
@@ -103,6 +104,8 @@ pub struct ParsedProblem {
     pub leader: ParsedSpec,
     /// `φF`.
     pub follower: ParsedSpec,
+    /// `always` or `when-played`: when the fallback play must stay in X.
+    pub fallback_admissibility: &'static str,
     /// Every named region, by name.
     pub regions: Vec<ParsedRegion>,
     /// The warnings about the file's formulas.
@@ -176,6 +179,15 @@ impl ParsedProblem {
                 s.parsed
             ));
         }
+        out.push_str(&format!(
+            "fallback play must stay in X: {} (fallback_admissibility = \"{}\")\n",
+            if self.fallback_admissibility == "always" {
+                "always"
+            } else {
+                "only when it is played"
+            },
+            self.fallback_admissibility
+        ));
         if !self.regions.is_empty() {
             out.push_str("regions:\n");
             for r in &self.regions {
