@@ -96,7 +96,12 @@ mod encode;
 mod relax;
 mod robust;
 
-/// The README's code blocks, compiled and run as doctests (its "Library" example).
+/// The README's code blocks, compiled and run as doctests.
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;
+
+/// The guide's code blocks, compiled and run as doctests (its "Library" example).
+#[cfg(doctest)]
+#[doc = include_str!("../docs/GUIDE.md")]
+pub struct GuideDoctests;
