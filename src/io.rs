@@ -737,17 +737,19 @@ fn csv_table(
         let mut off = 0;
         for (k, cell) in cells.iter().enumerate() {
             let lead = cell.len() - cell.trim_start().len();
-            let here = at(start + off + lead, cell.trim().len());
+            // located only on an error: a location scans the text (linear in the file)
+            let (pos, len) = (start + off + lead, cell.trim().len());
+            let here = || at(pos, len);
             let v = parse_rational(cell).map_err(|e| InputError {
                 kind: InputErrorKind::Number(e.to_string()),
-                at: here.clone(),
+                at: here(),
                 help: None,
             })?;
             off += cell.len() + 1;
             if k < skip {
                 check_time(first, &times, &v).map_err(|why| InputError {
                     kind: InputErrorKind::Csv(why),
-                    at: here,
+                    at: here(),
                     help: Some(format!(
                         "rows are the system's steps 0, 1, 2, …; a time column `{first}` must read 0, d, 2d, … (any step d > 0, e.g. a sampling period)"
                     )),

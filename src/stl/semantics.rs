@@ -119,30 +119,90 @@ fn bool_signal(f: &Core, x: &[Vec<Rat>]) -> Vec<bool> {
             (0..n).map(|t| sigs.iter().any(|s| s[t])).collect()
         }
         Core::Eventually(iv, g) => {
-            let s = bool_signal(g, x);
-            (0..n)
-                .map(|t| (t + iv.a..=t + iv.b).any(|u| s[u]))
-                .collect()
+            let c = counts(&bool_signal(g, x));
+            (0..n).map(|t| c[t + iv.b + 1] > c[t + iv.a]).collect()
         }
         Core::Always(iv, g) => {
-            let s = bool_signal(g, x);
+            let c = counts(&bool_signal(g, x));
             (0..n)
-                .map(|t| (t + iv.a..=t + iv.b).all(|u| s[u]))
+                .map(|t| c[t + iv.b + 1] - c[t + iv.a] == iv.b - iv.a + 1)
                 .collect()
         }
         Core::Until(iv, a, b) => {
+            // some u in [t+a, t+b] has b, and a holds on [t, u]: u before a's first
+            // failure from t
             let (sa, sb) = (bool_signal(a, x), bool_signal(b, x));
+            let fails = next_where(&sa, false);
+            let cb = counts(&sb);
             (0..n)
-                .map(|t| (t + iv.a..=t + iv.b).any(|u| sb[u] && (t..=u).all(|v| sa[v])))
+                .map(|t| {
+                    let hi = (t + iv.b).min(fails[t].saturating_sub(1));
+                    fails[t] > t + iv.a && cb[hi + 1] > cb[t + iv.a]
+                })
                 .collect()
         }
         Core::Release(iv, a, b) => {
+            // every u in [t+a, t+b] has b, or a somewhere on [t, u]: b needed only before
+            // a's first success from t
             let (sa, sb) = (bool_signal(a, x), bool_signal(b, x));
+            let holds = next_where(&sa, true);
+            let cb = counts(&sb);
             (0..n)
-                .map(|t| (t + iv.a..=t + iv.b).all(|u| sb[u] || (t..=u).any(|v| sa[v])))
+                .map(|t| {
+                    if holds[t] <= t + iv.a {
+                        return true;
+                    }
+                    let hi = (t + iv.b).min(holds[t] - 1);
+                    cb[hi + 1] - cb[t + iv.a] == hi + 1 - (t + iv.a)
+                })
                 .collect()
         }
     }
+}
+
+/// `c[k]` = how many of `s[..k]` are true (window counts in constant time).
+fn counts(s: &[bool]) -> Vec<usize> {
+    let mut c = Vec::with_capacity(s.len() + 1);
+    c.push(0);
+    for &b in s {
+        c.push(c[c.len() - 1] + usize::from(b));
+    }
+    c
+}
+
+/// `r[t]` = the first `u ≥ t` with `s[u] == value`, or `s.len()`.
+fn next_where(s: &[bool], value: bool) -> Vec<usize> {
+    let mut r = vec![s.len(); s.len() + 1];
+    for t in (0..s.len()).rev() {
+        r[t] = if s[t] == value { t } else { r[t + 1] };
+    }
+    r
+}
+
+/// The extreme (`max`: the largest, else the smallest) of `s` over every window
+/// `[t+a, t+b]`, `t = 0..n`, in one pass (a monotone deque of indices, Lemire's
+/// streaming min/max): linear in the trace, whatever the window's length.
+fn window_extreme(s: &[Ext], a: usize, b: usize, n: usize, max: bool) -> Vec<Ext> {
+    let worse = |old: &Ext, new: &Ext| if max { old <= new } else { old >= new };
+    let mut out = Vec::with_capacity(n);
+    let mut dq: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
+    if n == 0 {
+        return out;
+    }
+    for j in a..n + b {
+        while dq.back().is_some_and(|&k| worse(&s[k], &s[j])) {
+            dq.pop_back();
+        }
+        dq.push_back(j);
+        if j >= b {
+            let t = j - b;
+            while dq.front().is_some_and(|&k| k < t + a) {
+                dq.pop_front();
+            }
+            out.push(s[dq[0]].clone());
+        }
+    }
+    out
 }
 
 fn min_of(it: impl Iterator<Item = Ext>) -> Ext {
@@ -172,26 +232,27 @@ pub(super) fn rob_signal(f: &Core, x: &[Vec<Rat>]) -> Vec<Ext> {
                 .map(|t| max_of(sigs.iter().map(|s| s[t].clone())))
                 .collect()
         }
-        Core::Eventually(iv, g) => {
-            let s = rob_signal(g, x);
-            (0..n)
-                .map(|t| max_of((t + iv.a..=t + iv.b).map(|u| s[u].clone())))
-                .collect()
-        }
-        Core::Always(iv, g) => {
-            let s = rob_signal(g, x);
-            (0..n)
-                .map(|t| min_of((t + iv.a..=t + iv.b).map(|u| s[u].clone())))
-                .collect()
-        }
+        Core::Eventually(iv, g) => window_extreme(&rob_signal(g, x), iv.a, iv.b, n, true),
+        Core::Always(iv, g) => window_extreme(&rob_signal(g, x), iv.a, iv.b, n, false),
         Core::Until(iv, a, b) => {
+            // max over u of min(ρ_b(u), min ρ_a on [t, u]), the prefix minimum kept
+            // running: linear in the window per t
             let (sa, sb) = (rob_signal(a, x), rob_signal(b, x));
             (0..n)
                 .map(|t| {
-                    max_of((t + iv.a..=t + iv.b).map(|u| {
-                        let prefix = min_of((t..=u).map(|v| sa[v].clone()));
-                        sb[u].clone().min(prefix)
-                    }))
+                    let (mut prefix, mut best) = (Ext::PosInf, Ext::NegInf);
+                    for u in t..=t + iv.b {
+                        if sa[u] < prefix {
+                            prefix = sa[u].clone();
+                        }
+                        if u >= t + iv.a {
+                            let v = if sb[u] < prefix { &sb[u] } else { &prefix };
+                            if *v > best {
+                                best = v.clone();
+                            }
+                        }
+                    }
+                    best
                 })
                 .collect()
         }
@@ -199,10 +260,19 @@ pub(super) fn rob_signal(f: &Core, x: &[Vec<Rat>]) -> Vec<Ext> {
             let (sa, sb) = (rob_signal(a, x), rob_signal(b, x));
             (0..n)
                 .map(|t| {
-                    min_of((t + iv.a..=t + iv.b).map(|u| {
-                        let prefix = max_of((t..=u).map(|v| sa[v].clone()));
-                        sb[u].clone().max(prefix)
-                    }))
+                    let (mut prefix, mut best) = (Ext::NegInf, Ext::PosInf);
+                    for u in t..=t + iv.b {
+                        if sa[u] > prefix {
+                            prefix = sa[u].clone();
+                        }
+                        if u >= t + iv.a {
+                            let v = if sb[u] > prefix { &sb[u] } else { &prefix };
+                            if *v < best {
+                                best = v.clone();
+                            }
+                        }
+                    }
+                    best
                 })
                 .collect()
         }
@@ -358,6 +428,81 @@ mod tests {
             let gt = satisfied(n.with_strict_margin(&m).core(), &tr(&xs), 0).unwrap();
             assert_eq!(ge, r >= Ext::Fin(m.clone()), "margin {m}");
             assert_eq!(gt, r > Ext::Fin(m.clone()), "strict margin {m}");
+        }
+    }
+
+    /// The windowed operators (sliding extremes, window counts, the running prefix of
+    /// until/release) against their definitions, on every window of pseudo-random traces.
+    #[test]
+    fn windows_match_their_definitions() {
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 33) % 7) as i64 - 3
+        };
+        for _ in 0..40 {
+            let xs: Vec<i64> = (0..24).map(|_| next()).collect();
+            let x = tr(&xs);
+            for (a, b) in [(0, 0), (0, 3), (1, 4), (2, 2), (0, 9)] {
+                for text in [
+                    format!("F[{a},{b}] x >= 0"),
+                    format!("G[{a},{b}] x > 0"),
+                    format!("(x >= -1) U[{a},{b}] (x >= 2)"),
+                    format!("(x >= 1) R[{a},{b}] (x > -2)"),
+                ] {
+                    let f = core(&text);
+                    let fast_rob = rob_signal(&f, &x);
+                    let fast_sat = bool_signal(&f, &x);
+                    let (p, q) = match &f {
+                        Core::Until(_, p, q) | Core::Release(_, p, q) => {
+                            ((**p).clone(), (**q).clone())
+                        }
+                        Core::Eventually(_, g) | Core::Always(_, g) => {
+                            ((**g).clone(), (**g).clone())
+                        }
+                        _ => unreachable!(),
+                    };
+                    let (ra, rb) = (rob_signal(&p, &x), rob_signal(&q, &x));
+                    let (ba, bb) = (bool_signal(&p, &x), bool_signal(&q, &x));
+                    for t in 0..fast_rob.len() {
+                        let w = t + a..=t + b;
+                        let (rob, sat) = match &f {
+                            Core::Eventually(..) => (
+                                w.clone().map(|u| ra[u].clone()).max().unwrap(),
+                                w.clone().any(|u| ba[u]),
+                            ),
+                            Core::Always(..) => (
+                                w.clone().map(|u| ra[u].clone()).min().unwrap(),
+                                w.clone().all(|u| ba[u]),
+                            ),
+                            Core::Until(..) => (
+                                w.clone()
+                                    .map(|u| {
+                                        let pre = (t..=u).map(|v| ra[v].clone()).min().unwrap();
+                                        rb[u].clone().min(pre)
+                                    })
+                                    .max()
+                                    .unwrap(),
+                                w.clone().any(|u| bb[u] && (t..=u).all(|v| ba[v])),
+                            ),
+                            _ => (
+                                w.clone()
+                                    .map(|u| {
+                                        let pre = (t..=u).map(|v| ra[v].clone()).max().unwrap();
+                                        rb[u].clone().max(pre)
+                                    })
+                                    .min()
+                                    .unwrap(),
+                                w.clone().all(|u| bb[u] || (t..=u).any(|v| ba[v])),
+                            ),
+                        };
+                        assert_eq!(fast_rob[t], rob, "{text} at {t} on {xs:?}");
+                        assert_eq!(fast_sat[t], sat, "{text} at {t} on {xs:?}");
+                    }
+                }
+            }
         }
     }
 }
