@@ -353,7 +353,7 @@ pub(crate) struct VerifyArgs {
     #[arg(long)]
     pub(crate) second_opinion: bool,
     /// Where to write the SMT-LIB2 files of the UNSAT claims (default:
-    /// `stackstl-verify-PID` in the system's temporary folder).
+    /// a folder in the system's temporary folder, removed afterwards).
     #[arg(long)]
     pub(crate) smt2_dir: Option<PathBuf>,
     /// Write the certificate with the second opinions recorded (`confirmed_by`).

@@ -101,7 +101,8 @@ impl Session {
         if let Some(dir) = &self.emit {
             std::fs::create_dir_all(dir).map_err(|e| CheckError::Io(e.to_string()))?;
             let path = dir.join(format!("{:02}-{name}.smt2", self.queries));
-            std::fs::write(&path, format!("(set-logic QF_LRA)\n{}", s.to_smt2()))
+            let text = format!("(set-logic QF_LRA)\n{}", s.to_smt2());
+            crate::io::write_atomic(&path, text.as_bytes())
                 .map_err(|e| CheckError::Io(format!("{}: {e}", path.display())))?;
         }
         Ok(())

@@ -32,7 +32,7 @@ mod verifier;
 use formula::Enc;
 use terms::{and, num, or, set_facts, sum};
 use verdict::verify_claims;
-use verifier::{smt2_dir, Verifier};
+use verifier::{own_smt2_dir, smt2_dir, RemoveOnDrop, Verifier};
 
 pub use load::load_certificate;
 pub use locate::{locate_problem, problem_candidates, Located};
@@ -41,6 +41,20 @@ pub use verifier::cvc5_version;
 
 /// Verifies a certificate against a problem.
 pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verification {
+    // the default SMT-LIB2 folder is this re-check's own: removed however it ends
+    let own = (opts.second_opinion && opts.smt2_dir.is_none()).then(own_smt2_dir);
+    let _remove = RemoveOnDrop(own.clone());
+    let with_own;
+    let opts = match own {
+        Some(d) => {
+            with_own = VerifyOptions {
+                smt2_dir: Some(d),
+                ..opts.clone()
+            };
+            &with_own
+        }
+        None => opts,
+    };
     let mut v = verify_claims(p, cert, opts);
     let mut bv = Verifier {
         p,

@@ -76,7 +76,7 @@ impl Verifier<'_> {
         std::fs::create_dir_all(&self.smt2_dir).map_err(|e| e.to_string())?;
         let path = self.smt2_dir.join(format!("claim-{tag}.smt2"));
         let script = format!("(set-logic {logic})\n{}", s.to_smt2());
-        std::fs::write(&path, &script).map_err(|e| e.to_string())?;
+        crate::io::write_atomic(&path, script.as_bytes()).map_err(|e| e.to_string())?;
         match crate::cvc5::check(&script, Duration::from_secs(600))? {
             crate::cvc5::Cvc5Answer::Unsat => Ok(Some(format!("cvc5 {}", cvc5_version()))),
             _ => Ok(None),
@@ -89,9 +89,29 @@ pub fn cvc5_version() -> String {
     crate::cvc5::version()
 }
 
-/// Where the SMT-LIB2 files of `--second-opinion` go.
+/// A folder removed when dropped (`None`: nothing to remove): the default SMT-LIB2
+/// folder of a re-check, so that no `stackstl-verify-*` folder is left behind, after an
+/// error or a panic too.
+pub(super) struct RemoveOnDrop(pub(super) Option<PathBuf>);
+
+impl Drop for RemoveOnDrop {
+    fn drop(&mut self) {
+        if let Some(d) = &self.0 {
+            let _ = std::fs::remove_dir_all(d);
+        }
+    }
+}
+
+/// Where the SMT-LIB2 files of `--second-opinion` go: `--smt2-dir`, else (a re-check
+/// run by [`super::verify`] always has one) a fresh folder.
 pub(super) fn smt2_dir(opts: &VerifyOptions) -> PathBuf {
-    opts.smt2_dir.clone().unwrap_or_else(|| {
-        std::env::temp_dir().join(format!("stackstl-verify-{}", std::process::id()))
-    })
+    opts.smt2_dir.clone().unwrap_or_else(own_smt2_dir)
+}
+
+/// A fresh folder name for one re-check's SMT-LIB2 files: `stackstl-verify-PID-N` in the
+/// system's temporary folder (`N` counts the re-checks of the process).
+pub(super) fn own_smt2_dir() -> PathBuf {
+    static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    std::env::temp_dir().join(format!("stackstl-verify-{}-{n}", std::process::id()))
 }
