@@ -303,6 +303,17 @@ impl<'p> Encoder<'p> {
         )
     }
 
+    /// The play lies in X's closure (its strict constraints made non-strict): states
+    /// `1..=N`, as [`Encoder::admissible`].
+    pub fn admissible_closure(&self, play: &Play) -> Bool {
+        let closed = self.p.state_set.closure();
+        conjunction(
+            (1..=self.p.horizon)
+                .flat_map(|t| self.in_set(&closed, &play.states[t]))
+                .collect(),
+        )
+    }
+
     /// The exact values of a grid in a model (variables the model leaves free read as 0).
     pub fn values(&self, model: &Model, grid: &Inputs) -> Result<Sequence, String> {
         grid.iter()

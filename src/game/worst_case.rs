@@ -295,14 +295,17 @@ impl Checker<'_> {
         )
     }
 
-    /// `cx.base` with the follower spec's strict atoms made non-strict (rational mode).
+    /// `cx.base` closed: the follower spec's strict atoms (rational mode) and the strict
+    /// constraints of `U_F` and `X` made non-strict.
     fn closure_base(&self, cx: &Ctx, rational: bool) -> Vec<Bool> {
         let p = self.p;
         let closed = |f: &Nnf| close(f);
         let mut out = cx.play.facts.clone();
+        // the sets' strict constraints closed too: optimizing over an open set, Z3 gives
+        // a point that is no optimum, and the candidate was then no lower bound
         out.extend([
-            cx.enc.inputs_in(&p.follower_set, &cx.uf),
-            cx.enc.admissible(&cx.play),
+            cx.enc.inputs_in(&p.follower_set.closure(), &cx.uf),
+            cx.enc.admissible_closure(&cx.play),
         ]);
         if rational {
             out.push(

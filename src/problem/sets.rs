@@ -32,6 +32,16 @@ pub struct LinearSet {
 }
 
 impl LinearSet {
+    /// The closure: the same set with every strict constraint made non-strict (the box's
+    /// ends are closed already).
+    pub fn closure(&self) -> LinearSet {
+        let mut c = self.clone();
+        for k in &mut c.constraints {
+            k.strict = false;
+        }
+        c
+    }
+
     /// Whether no point satisfies the bounds and constraints (decided exactly by Z3;
     /// `unknown` counts as non-empty).
     pub fn is_empty(&self) -> bool {
