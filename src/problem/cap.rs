@@ -25,6 +25,94 @@ impl Problem {
     /// [`Problem::robustness_cap`] without the floor at 0 (`None` = unbounded). `False`
     /// has robustness −∞; it is read as any finite value below its siblings.
     fn cap(&self, f: &Core) -> Option<Rat> {
+        let (lower, upper) = self.cap_box();
+        self.cap_in(f, &lower, &upper)
+    }
+
+    /// The box the cap is taken over: the state bounds, and where a state has none, the
+    /// hull of what the dynamics can reach from the initial state with inputs in their
+    /// boxes within the horizon (`None`: no bound either way). A state without bounds
+    /// that the leader spec mentions is still bounded by the dynamics when the inputs
+    /// are: its cap then keeps the margin bisection of `--engine qe` going.
+    fn cap_box(&self) -> (Vec<Option<Rat>>, Vec<Option<Rat>>) {
+        let x = &self.state_set;
+        if x.lower.iter().chain(&x.upper).all(Option::is_some) {
+            return (x.lower.clone(), x.upper.clone());
+        }
+        let (lo, hi) = self.reach_hull();
+        let pick = |own: &[Option<Rat>], reach: Vec<Option<Rat>>| -> Vec<Option<Rat>> {
+            own.iter()
+                .zip(reach)
+                .map(|(o, r)| o.clone().or(r))
+                .collect()
+        };
+        (pick(&x.lower, lo), pick(&x.upper, hi))
+    }
+
+    /// Per state, the least and the greatest value it takes over steps `0..=N` by
+    /// interval arithmetic on `x[t+1] = A x[t] + B_L uL[t] + B_F uF[t] + c` (the inputs in
+    /// their boxes; `None`: unbounded that way).
+    fn reach_hull(&self) -> (Vec<Option<Rat>>, Vec<Option<Rat>>) {
+        type End = Option<Rat>;
+        // `k·[lo, hi]` as an interval
+        let scale = |k: &Rat, lo: &End, hi: &End| -> (End, End) {
+            if k.is_zero() {
+                return (Some(Rat::zero()), Some(Rat::zero()));
+            }
+            let (a, b) = (lo.as_ref().map(|v| k * v), hi.as_ref().map(|v| k * v));
+            if k > &Rat::zero() {
+                (a, b)
+            } else {
+                (b, a)
+            }
+        };
+        let add = |a: End, b: End| Some(a? + b?);
+        let n = self.state.len();
+        let mut lo: Vec<End> = self.initial.iter().cloned().map(Some).collect();
+        let mut hi = lo.clone();
+        let (mut least, mut most) = (lo.clone(), hi.clone());
+        for _ in 0..self.horizon {
+            let mut next_lo = Vec::with_capacity(n);
+            let mut next_hi = Vec::with_capacity(n);
+            for i in 0..n {
+                let (mut l, mut h) = (Some(self.c[i].clone()), Some(self.c[i].clone()));
+                let mut term = |k: &Rat, a: &End, b: &End| {
+                    let (tl, th) = scale(k, a, b);
+                    l = add(l.take(), tl);
+                    h = add(h.take(), th);
+                };
+                for j in 0..n {
+                    term(&self.a[(i, j)], &lo[j], &hi[j]);
+                }
+                for (j, _) in self.leader_inputs.iter().enumerate() {
+                    let s = &self.leader_set;
+                    term(&self.b_leader[(i, j)], &s.lower[j], &s.upper[j]);
+                }
+                for (j, _) in self.follower_inputs.iter().enumerate() {
+                    let s = &self.follower_set;
+                    term(&self.b_follower[(i, j)], &s.lower[j], &s.upper[j]);
+                }
+                next_lo.push(l);
+                next_hi.push(h);
+            }
+            lo = next_lo;
+            hi = next_hi;
+            for i in 0..n {
+                least[i] = match (&least[i], &lo[i]) {
+                    (Some(a), Some(b)) => Some(a.clone().min(b.clone())),
+                    _ => None,
+                };
+                most[i] = match (&most[i], &hi[i]) {
+                    (Some(a), Some(b)) => Some(a.clone().max(b.clone())),
+                    _ => None,
+                };
+            }
+        }
+        (least, most)
+    }
+
+    /// [`Problem::cap`] over the box `[lower, upper]`.
+    fn cap_in(&self, f: &Core, lower: &[Option<Rat>], upper: &[Option<Rat>]) -> Option<Rat> {
         let max_on_box = |mu: &stl::Affine| -> Option<Rat> {
             let mut m = mu.constant.clone();
             for (i, c) in mu.coefs.iter().enumerate() {
@@ -32,9 +120,9 @@ impl Problem {
                     continue;
                 }
                 let end = if c > &Rat::zero() {
-                    &self.state_set.upper[i]
+                    &upper[i]
                 } else {
-                    &self.state_set.lower[i]
+                    &lower[i]
                 };
                 m += c * end.as_ref()?;
             }
@@ -53,7 +141,7 @@ impl Problem {
             Core::And(fs) => {
                 let mut cap: Option<Rat> = None;
                 for g in fs {
-                    cap = min(cap, self.cap(g));
+                    cap = min(cap, self.cap_in(g, lower, upper));
                 }
                 // min(μ_i, μ_j) ≤ (μ_i + μ_j)/2 ≤ max over the box of (μ_i + μ_j)/2, over
                 // the pairs of atoms of distinct directions, each the one of least constant
@@ -73,18 +161,21 @@ impl Problem {
                 cap
             }
             // (empty: `false`, the floor)
-            Core::Or(fs) => fs
-                .iter()
-                .try_fold(Rat::zero(), |cap, g| Some(cap.max(self.cap(g)?))),
+            Core::Or(fs) => fs.iter().try_fold(Rat::zero(), |cap, g| {
+                Some(cap.max(self.cap_in(g, lower, upper)?))
+            }),
             // not in negation normal form; only atoms are bounded here
             Core::Not(g) => match &**g {
                 Core::Atom { mu, .. } => max_on_box(&mu.neg()),
                 _ => None,
             },
-            Core::Eventually(_, g) | Core::Always(_, g) => self.cap(g),
+            Core::Eventually(_, g) | Core::Always(_, g) => self.cap_in(g, lower, upper),
             // ρ(φ U ψ) ≤ ρ(ψ) somewhere; ρ(φ R ψ) ≤ max(ρ(φ), ρ(ψ))
-            Core::Until(_, _, b) => self.cap(b),
-            Core::Release(_, a, b) => Some(self.cap(a)?.max(self.cap(b)?)),
+            Core::Until(_, _, b) => self.cap_in(b, lower, upper),
+            Core::Release(_, a, b) => Some(
+                self.cap_in(a, lower, upper)?
+                    .max(self.cap_in(b, lower, upper)?),
+            ),
         }
     }
 }
