@@ -382,9 +382,20 @@ pub enum Progress<'a> {
 pub fn run(
     p: &Problem,
     opts: &SynthOptions,
-    mut progress: impl FnMut(Progress<'_>),
+    progress: impl FnMut(Progress<'_>),
 ) -> Result<SynthRun, SynthError> {
     let start = Instant::now();
+    // SIGINT and the deadline cut the query in flight (crate::interrupt::watched)
+    let deadline = opts.timeout.and_then(|t| start.checked_add(t));
+    crate::interrupt::watched(deadline, || run_watched(p, opts, start, progress))
+}
+
+fn run_watched(
+    p: &Problem,
+    opts: &SynthOptions,
+    start: Instant,
+    mut progress: impl FnMut(Progress<'_>),
+) -> Result<SynthRun, SynthError> {
     let kinds = opts.solution.kinds();
     let n = kinds.len();
     let mut runs = Vec::new();

@@ -1,4 +1,4 @@
-//! SIGINT during `synth` (issue #8, item 5): the run stops after the current step, writes
+//! SIGINT during `synth`: the run stops — the query in flight cut — and writes
 //! its certificate — the best certified plan if any, else the last plan, *uncertified*
 //! (verdict `unknown`, exit 3) — and exits cleanly; a second SIGINT quits at once (130).
 
@@ -49,8 +49,9 @@ fn sigint_stops_synth_cleanly_with_the_plan() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     let code = out.status.code().expect("exited, not killed by the signal");
+    // (the query in flight is cut: within moments)
     assert!(
-        t.elapsed() < Duration::from_secs(60),
+        t.elapsed() < Duration::from_secs(10),
         "took {:?}",
         t.elapsed()
     );
@@ -61,9 +62,11 @@ fn sigint_stops_synth_cleanly_with_the_plan() {
         3 => {
             assert_eq!(c["verdict"], "unknown");
             assert_eq!(c["certified"], false);
+            // the last plan, uncertified, when a step had found one before the signal;
+            // none when the signal cut the first step's query
             assert!(
-                c["leader_plan"].is_array(),
-                "the uncertified plan is written"
+                c["leader_plan"].is_array() || c["leader_plan"].is_null(),
+                "{c}"
             );
         }
         // (a fast machine certified a plan before the signal: it is reported, certified)
@@ -90,4 +93,71 @@ fn a_second_sigint_quits_at_once() {
     let code = out.status.code().expect("exited, not killed by the signal");
     assert!(matches!(code, 130 | 3 | 0), "exit {code}");
     assert!(t.elapsed() < Duration::from_secs(60));
+}
+
+/// `synth ARGS -q -o CERT` on the horizon-50 double integrator with `--engine qe`: its
+/// first exists-forall query runs for minutes, longer than any test waits.
+fn spawn_long(cert: &str, extra: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_stackstl"))
+        .args([
+            "synth",
+            "problems/scaling/double_integrator_h50.toml",
+            "--engine",
+            "qe",
+            "-q",
+            "-o",
+            cert,
+        ])
+        .args(extra)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs")
+}
+
+/// What a run cut in its first query reports: exit 3, the certificate `unknown` with no
+/// plan, the stop named on stdout.
+fn assert_cut(out: &std::process::Output, cert: &str, stop: &str) {
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stdout}{stderr}");
+    assert!(stdout.contains(stop), "{stdout}{stderr}");
+    let c = json(cert);
+    assert_eq!(c["verdict"], "unknown", "{stdout}");
+    assert_eq!(c["certified"], false);
+}
+
+#[test]
+fn sigint_cuts_the_query_in_flight() {
+    let dir = tmp();
+    let cert = dir.path().join("c.json").display().to_string();
+    let child = spawn_long(&cert, &[]);
+    // well inside the first query (it was not cut: the run went on for minutes)
+    std::thread::sleep(Duration::from_millis(1500));
+    sigint(&child);
+    let t = Instant::now();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        t.elapsed() < Duration::from_secs(10),
+        "took {:?} after the signal",
+        t.elapsed()
+    );
+    assert_cut(&out, &cert, "interrupted");
+}
+
+#[test]
+fn the_deadline_cuts_the_query_in_flight() {
+    let dir = tmp();
+    let cert = dir.path().join("c.json").display().to_string();
+    let t = Instant::now();
+    let out = spawn_long(&cert, &["--timeout", "2", "--solution", "cooperative"])
+        .wait_with_output()
+        .unwrap();
+    assert!(
+        t.elapsed() < Duration::from_secs(12),
+        "took {:?}",
+        t.elapsed()
+    );
+    assert_cut(&out, &cert, "timeout");
 }

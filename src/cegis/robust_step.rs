@@ -199,9 +199,11 @@ impl<'p> Synth<'p> {
     ) -> R {
         let (p, kind, rlimit) = (self.p, self.kind, self.rlimit);
         z3::with_z3_config(&z3::Config::new(), move || {
-            let mut s = Synth::new(p, kind, rlimit);
-            let rc = std::rc::Rc::new(tight.clone());
-            f(&mut s, &rc)
+            crate::interrupt::watching(|| {
+                let mut s = Synth::new(p, kind, rlimit);
+                let rc = std::rc::Rc::new(tight.clone());
+                f(&mut s, &rc)
+            })
         })
     }
 

@@ -659,7 +659,9 @@ impl<'p, B: Backend> Run<'p, B> {
             self.checker.check(plan, &opts)
         } else {
             let p = self.p;
-            z3::with_z3_config(&z3::Config::new(), || Checker::new(p).check(plan, &opts))
+            z3::with_z3_config(&z3::Config::new(), || {
+                crate::interrupt::watching(|| Checker::new(p).check(plan, &opts))
+            })
         };
         let Ok(r) = checked else {
             return;
