@@ -6,7 +6,7 @@
 //! rectangle **exactly** (Sutherland–Hodgman over rationals); only the final vertices
 //! become `f64`, for drawing. Nothing here decides anything about a plan.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 
 use num_traits::{ToPrimitive, Zero};
 
@@ -232,13 +232,34 @@ pub(crate) struct RegionRef {
 }
 
 fn temporal_free(f: &Formula, scope: &Scope, depth: usize) -> bool {
+    temporal_free_in(f, scope, depth, &mut BTreeMap::new())
+}
+
+/// [`temporal_free`], each region's answer found once (`known`): regions named by
+/// regions would otherwise be walked once per path to them, exponentially many.
+fn temporal_free_in(
+    f: &Formula,
+    scope: &Scope,
+    depth: usize,
+    known: &mut BTreeMap<String, bool>,
+) -> bool {
     match &f.kind {
         Kind::Eventually(..) | Kind::Always(..) | Kind::Until(..) | Kind::Release(..) => false,
-        Kind::Region(name) => match scope.regions.get(name) {
-            Some(body) if depth < 64 => temporal_free(body, scope, depth + 1),
-            _ => false,
-        },
-        _ => f.children().iter().all(|c| temporal_free(c, scope, depth)),
+        Kind::Region(name) => {
+            if let Some(&k) = known.get(name) {
+                return k;
+            }
+            let k = match scope.regions.get(name) {
+                Some(body) if depth < 64 => temporal_free_in(body, scope, depth + 1, known),
+                _ => false,
+            };
+            known.insert(name.clone(), k);
+            k
+        }
+        _ => f
+            .children()
+            .iter()
+            .all(|c| temporal_free_in(c, scope, depth, known)),
     }
 }
 
@@ -257,7 +278,7 @@ pub(crate) fn spec_regions(
     out: &mut Vec<RegionRef>,
 ) -> Result<(), String> {
     let scope = p.scope();
-    collect(f, &scope, leader, out, 0)
+    collect(f, &scope, leader, out, 0, &mut BTreeSet::new())
 }
 
 fn collect(
@@ -266,6 +287,8 @@ fn collect(
     leader: bool,
     out: &mut Vec<RegionRef>,
     depth: usize,
+    // the regions whose formulas were walked: walked again they add nothing
+    walked: &mut BTreeSet<String>,
 ) -> Result<(), String> {
     if depth > 64 {
         return Ok(());
@@ -297,16 +320,18 @@ fn collect(
             let body = scope.regions.get(name).ok_or("unknown region")?;
             if temporal_free(body, scope, depth) {
                 push(name.clone(), true, f)
+            } else if walked.insert(name.clone()) {
+                collect(body, scope, leader, out, depth + 1, walked)
             } else {
-                collect(body, scope, leader, out, depth + 1)
+                Ok(())
             }
         }
         Kind::Atom { .. } | Kind::In { .. } => push(stl::print(f), false, f),
-        Kind::Not(g) => collect(g, scope, leader, out, depth),
+        Kind::Not(g) => collect(g, scope, leader, out, depth, walked),
         _ if temporal_free(f, scope, depth) && !mentions_region(f) => push(stl::print(f), false, f),
         _ => {
             for c in f.children() {
-                collect(c, scope, leader, out, depth)?;
+                collect(c, scope, leader, out, depth, walked)?;
             }
             Ok(())
         }

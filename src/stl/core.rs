@@ -350,6 +350,16 @@ pub enum ResolveErrorKind {
     /// Regions nested deeper than `MAX_REGION_DEPTH` (64).
     #[error("regions refer to regions more than {0} levels deep")]
     TooDeep(usize),
+    /// Regions that copy each other past [`MAX_EXPANDED`] formula nodes.
+    #[error(
+        "the formula grows past {limit} nodes through the regions {chain}: each copy of a region counts its whole formula (a region named twice in another doubles it)"
+    )]
+    TooLarge {
+        /// The limit ([`MAX_EXPANDED`]).
+        limit: usize,
+        /// The regions being resolved when the limit was reached, outermost first.
+        chain: String,
+    },
     /// `x in [lo, hi]` with `lo > hi` (or an empty open range).
     #[error("empty range: {0}")]
     EmptyRange(String),
@@ -368,116 +378,230 @@ pub struct ResolveError {
     pub region: Option<String>,
 }
 
+/// How many formula nodes resolving one formula may build, counting every copy of a
+/// region where it is named: a region named twice in the next, and so on, doubles at
+/// each level (24 levels: sixteen million copies of the first). Past this, resolution
+/// stops with [`ResolveErrorKind::TooLarge`] naming the regions that multiply.
+pub const MAX_EXPANDED: usize = 200_000;
+
 /// Resolves a surface formula against a scope: inlines regions, indexes variables,
 /// rewrites `->`, `<->` and `in` into the core operators.
+///
+/// Each region is resolved once and copied where it is named again; a region named
+/// more than once in one conjunction or disjunction is kept once (`R ∧ R ≡ R`, exact
+/// for truth and robustness: `min(ρ, ρ) = ρ`). The copies count towards
+/// [`MAX_EXPANDED`].
 pub fn resolve(f: &Formula, scope: &Scope) -> Result<Core, ResolveError> {
-    let mut stack = Vec::new();
-    go(f, scope, &mut stack)
-}
-
-fn go(f: &Formula, scope: &Scope, stack: &mut Vec<String>) -> Result<Core, ResolveError> {
-    let here = |kind| ResolveError {
-        kind,
-        span: f.span,
-        region: stack.last().cloned(),
+    let mut r = Resolver {
+        scope,
+        stack: Vec::new(),
+        done: BTreeMap::new(),
+        built: 0,
     };
-    let sub = |g: &Formula, stack: &mut Vec<String>| go(g, scope, stack).map(Box::new);
-    Ok(match &f.kind {
-        Kind::True => Core::True,
-        Kind::False => Core::False,
-        Kind::Atom { expr, strict } => Core::Atom {
-            mu: affine(expr, scope).map_err(here)?,
-            strict: *strict,
-        },
-        Kind::In {
-            var,
-            lo,
-            hi,
-            lo_open,
-            hi_open,
-        } => {
-            if lo > hi || (lo == hi && (*lo_open || *hi_open)) {
-                return Err(here(ResolveErrorKind::EmptyRange(format!(
-                    "`{var}` cannot lie in {}{}, {}{}",
-                    if *lo_open { '(' } else { '[' },
-                    crate::rational::format_rational(lo),
-                    crate::rational::format_rational(hi),
-                    if *hi_open { ')' } else { ']' }
-                ))));
-            }
-            let x = affine(&LinExpr::var(var), scope).map_err(here)?;
-            let lower = Core::Atom {
-                mu: x.shifted(lo),
-                strict: *lo_open,
-            };
-            let upper = Core::Atom {
-                mu: x.neg().shifted(&-hi.clone()),
-                strict: *hi_open,
-            };
-            Core::And(vec![lower, upper])
-        }
-        Kind::Region(name) => {
-            let Some(body) = scope.regions.get(name) else {
-                return Err(here(ResolveErrorKind::UnknownRegion {
-                    name: name.clone(),
-                    known: list(scope.regions.keys()),
-                }));
-            };
-            if stack.len() >= MAX_REGION_DEPTH {
-                return Err(here(ResolveErrorKind::TooDeep(MAX_REGION_DEPTH)));
-            }
-            if let Some(i) = stack.iter().position(|r| r == name) {
-                let mut path = stack[i..].to_vec();
-                path.push(name.clone());
-                return Err(here(ResolveErrorKind::Cycle(path.join(" -> "))));
-            }
-            stack.push(name.clone());
-            let r = go(body, scope, stack);
-            stack.pop();
-            r?
-        }
-        Kind::Not(g) => Core::Not(sub(g, stack)?),
-        // A chain `a & b & c & …` parses left-nested, as deep as it is long: walk its left
-        // spine in a loop into one n-ary node (conjunction is associative, so the meaning
-        // and the robustness are the same), which keeps every later pass (NNF, the
-        // semantics, the encoders) shallow on a 10,000-atom conjunction.
-        Kind::And(..) => Core::And(chain(f, true, scope, stack)?),
-        Kind::Or(..) => Core::Or(chain(f, false, scope, stack)?),
-        Kind::Implies(a, b) => Core::Or(vec![Core::Not(sub(a, stack)?), *sub(b, stack)?]),
-        Kind::Iff(a, b) => {
-            let (a, b) = (sub(a, stack)?, sub(b, stack)?);
-            Core::And(vec![
-                Core::Or(vec![Core::Not(a.clone()), (*b).clone()]),
-                Core::Or(vec![Core::Not(b), *a]),
-            ])
-        }
-        Kind::Eventually(iv, g) => Core::Eventually(*iv, sub(g, stack)?),
-        Kind::Always(iv, g) => Core::Always(*iv, sub(g, stack)?),
-        Kind::Until(iv, a, b) => Core::Until(*iv, sub(a, stack)?, sub(b, stack)?),
-        Kind::Release(iv, a, b) => Core::Release(*iv, sub(a, stack)?, sub(b, stack)?),
-    })
+    r.go(f)
 }
 
-/// The operands of the maximal left-nested chain of `&` (`and = true`) or `|` at `f`,
-/// resolved, in written order; found without recursion along the chain.
-fn chain(
-    f: &Formula,
-    and: bool,
-    scope: &Scope,
-    stack: &mut Vec<String>,
-) -> Result<Vec<Core>, ResolveError> {
-    let mut rights = Vec::new();
-    let mut at = f;
-    while let (Kind::And(a, b), true) | (Kind::Or(a, b), false) = (&at.kind, and) {
-        rights.push(&**b);
-        at = a;
+/// The state of one resolution: the regions being resolved (outermost first), those
+/// resolved (their formula, node count and how many levels of regions they nest), and
+/// how many nodes were built.
+struct Resolver<'a> {
+    scope: &'a Scope,
+    stack: Vec<String>,
+    done: BTreeMap<String, (Core, usize, usize)>,
+    built: usize,
+}
+
+impl Resolver<'_> {
+    fn go(&mut self, f: &Formula) -> Result<Core, ResolveError> {
+        let here = |stack: &[String], kind| ResolveError {
+            kind,
+            span: f.span,
+            region: stack.last().cloned(),
+        };
+        self.built += 1;
+        if self.built > MAX_EXPANDED {
+            return Err(here(&self.stack, self.too_large(None)));
+        }
+        let scope = self.scope;
+        Ok(match &f.kind {
+            Kind::True => Core::True,
+            Kind::False => Core::False,
+            Kind::Atom { expr, strict } => Core::Atom {
+                mu: affine(expr, scope).map_err(|k| here(&self.stack, k))?,
+                strict: *strict,
+            },
+            Kind::In {
+                var,
+                lo,
+                hi,
+                lo_open,
+                hi_open,
+            } => {
+                if lo > hi || (lo == hi && (*lo_open || *hi_open)) {
+                    return Err(here(
+                        &self.stack,
+                        ResolveErrorKind::EmptyRange(format!(
+                            "`{var}` cannot lie in {}{}, {}{}",
+                            if *lo_open { '(' } else { '[' },
+                            crate::rational::format_rational(lo),
+                            crate::rational::format_rational(hi),
+                            if *hi_open { ')' } else { ']' }
+                        )),
+                    ));
+                }
+                let x = affine(&LinExpr::var(var), scope).map_err(|k| here(&self.stack, k))?;
+                let lower = Core::Atom {
+                    mu: x.shifted(lo),
+                    strict: *lo_open,
+                };
+                let upper = Core::Atom {
+                    mu: x.neg().shifted(&-hi.clone()),
+                    strict: *hi_open,
+                };
+                Core::And(vec![lower, upper])
+            }
+            Kind::Region(name) => {
+                let Some(body) = scope.regions.get(name) else {
+                    return Err(here(
+                        &self.stack,
+                        ResolveErrorKind::UnknownRegion {
+                            name: name.clone(),
+                            known: list(scope.regions.keys()),
+                        },
+                    ));
+                };
+                // resolved before, and its nesting fits here: a copy (else resolved
+                // again below, which finds the same error at the same place as ever)
+                if let Some((core, size, levels)) = self.done.get(name) {
+                    if self.stack.len() + levels <= MAX_REGION_DEPTH {
+                        self.built += size;
+                        if self.built > MAX_EXPANDED {
+                            return Err(here(&self.stack, self.too_large(Some(name))));
+                        }
+                        return Ok(core.clone());
+                    }
+                }
+                if self.stack.len() >= MAX_REGION_DEPTH {
+                    return Err(here(
+                        &self.stack,
+                        ResolveErrorKind::TooDeep(MAX_REGION_DEPTH),
+                    ));
+                }
+                if let Some(i) = self.stack.iter().position(|r| r == name) {
+                    let mut path = self.stack[i..].to_vec();
+                    path.push(name.clone());
+                    return Err(here(
+                        &self.stack,
+                        ResolveErrorKind::Cycle(path.join(" -> ")),
+                    ));
+                }
+                self.stack.push(name.clone());
+                let r = self.go(body);
+                self.stack.pop();
+                let core = r?;
+                let levels = 1 + region_levels(body, &self.done);
+                self.done
+                    .insert(name.clone(), (core.clone(), core.size(), levels));
+                core
+            }
+            Kind::Not(g) => Core::Not(self.sub(g)?),
+            // A chain `a & b & c & …` parses left-nested, as deep as it is long: walk its
+            // left spine in a loop into one n-ary node (conjunction is associative, so the
+            // meaning and the robustness are the same), which keeps every later pass (NNF,
+            // the semantics, the encoders) shallow on a 10,000-atom conjunction.
+            Kind::And(..) => self.chain(f, true)?,
+            Kind::Or(..) => self.chain(f, false)?,
+            Kind::Implies(a, b) => Core::Or(vec![Core::Not(self.sub(a)?), *self.sub(b)?]),
+            Kind::Iff(a, b) => {
+                let (a, b) = (self.sub(a)?, self.sub(b)?);
+                Core::And(vec![
+                    Core::Or(vec![Core::Not(a.clone()), (*b).clone()]),
+                    Core::Or(vec![Core::Not(b), *a]),
+                ])
+            }
+            Kind::Eventually(iv, g) => Core::Eventually(*iv, self.sub(g)?),
+            Kind::Always(iv, g) => Core::Always(*iv, self.sub(g)?),
+            Kind::Until(iv, a, b) => Core::Until(*iv, self.sub(a)?, self.sub(b)?),
+            Kind::Release(iv, a, b) => Core::Release(*iv, self.sub(a)?, self.sub(b)?),
+        })
     }
-    let mut out = Vec::with_capacity(rights.len() + 1);
-    out.push(go(at, scope, stack)?);
-    for g in rights.into_iter().rev() {
-        out.push(go(g, scope, stack)?);
+
+    fn sub(&mut self, g: &Formula) -> Result<Box<Core>, ResolveError> {
+        self.go(g).map(Box::new)
     }
-    Ok(out)
+
+    /// The maximal left-nested chain of `&` (`and = true`) or `|` at `f`, resolved into
+    /// one n-ary node, operands in written order, found without recursion along the
+    /// chain; a region named again in the chain is not repeated, and a chain left with
+    /// one operand is that operand.
+    fn chain(&mut self, f: &Formula, and: bool) -> Result<Core, ResolveError> {
+        let mut rights = Vec::new();
+        let mut at = f;
+        while let (Kind::And(a, b), true) | (Kind::Or(a, b), false) = (&at.kind, and) {
+            rights.push(&**b);
+            at = a;
+        }
+        let mut named = std::collections::BTreeSet::new();
+        let mut out = Vec::with_capacity(rights.len() + 1);
+        for g in std::iter::once(at).chain(rights.into_iter().rev()) {
+            if let Kind::Region(name) = &g.kind {
+                if !named.insert(name.as_str()) {
+                    continue;
+                }
+            }
+            out.push(self.go(g)?);
+        }
+        Ok(match out.len() {
+            1 => out.pop().unwrap_or(Core::True),
+            _ if and => Core::And(out),
+            _ => Core::Or(out),
+        })
+    }
+
+    /// The error past [`MAX_EXPANDED`]: the regions being resolved, outermost first, and
+    /// `then`, the one copied when the count ran out.
+    fn too_large(&self, then: Option<&String>) -> ResolveErrorKind {
+        let mut chain: Vec<&str> = self.stack.iter().chain(then).map(String::as_str).collect();
+        // on from the copied region, down the largest region each one names
+        while let Some(body) = chain.last().and_then(|r| self.scope.regions.get(*r)) {
+            let mut largest: Option<(&str, usize)> = None;
+            let mut work = vec![body];
+            while let Some(g) = work.pop() {
+                if let Kind::Region(n) = &g.kind {
+                    if let Some((_, size, _)) = self.done.get(n) {
+                        if largest.is_none_or(|(_, s)| *size > s) {
+                            largest = Some((n.as_str(), *size));
+                        }
+                    }
+                }
+                work.extend(g.children());
+            }
+            match largest {
+                Some((n, _)) if chain.len() <= MAX_REGION_DEPTH && !chain.contains(&n) => {
+                    chain.push(n)
+                }
+                _ => break,
+            }
+        }
+        ResolveErrorKind::TooLarge {
+            limit: MAX_EXPANDED,
+            chain: chain.join(" -> "),
+        }
+    }
+}
+
+/// How many levels of regions `f` nests, given the levels of the regions in `done`
+/// (a region not there counts as none: `f` resolved, so every region it names is).
+fn region_levels(f: &Formula, done: &BTreeMap<String, (Core, usize, usize)>) -> usize {
+    let mut most = 0;
+    let mut work = vec![f];
+    while let Some(g) = work.pop() {
+        if let Kind::Region(n) = &g.kind {
+            most = most.max(done.get(n).map_or(0, |d| d.2));
+        }
+        work.extend(g.children());
+    }
+    most
 }
 
 fn affine(e: &LinExpr, scope: &Scope) -> Result<Affine, ResolveErrorKind> {
