@@ -670,6 +670,68 @@ mod tests {
         assert!(matches!(e.kind, ResolveErrorKind::EmptyRange(_)));
     }
 
+    /// A scope of `levels + 1` regions, `R0 = x >= 1` and `R{i}` = `body(i)`.
+    fn chain(levels: usize, body: impl Fn(usize) -> String) -> Scope {
+        let mut s = Scope {
+            vars: vec!["x".into()],
+            ..Scope::default()
+        };
+        s.regions.insert("R0".into(), parse("x >= 1").unwrap());
+        for i in 1..=levels {
+            s.regions.insert(format!("R{i}"), parse(&body(i)).unwrap());
+        }
+        s
+    }
+
+    #[test]
+    fn a_region_named_twice_is_kept_once() {
+        let s = chain(40, |i| format!("R{} & R{}", i - 1, i - 1));
+        let c = resolve(&parse("R40").unwrap(), &s).unwrap();
+        assert_eq!(c, resolve(&parse("x >= 1").unwrap(), &s).unwrap());
+        let s = chain(40, |i| format!("R{} | R{} | R{}", i - 1, i - 1, i - 1));
+        assert_eq!(resolve(&parse("R40").unwrap(), &s).unwrap().size(), 1);
+        // not an operand of the same chain: both stay
+        let c = resolve(&parse("R1 & F[0,1] R1").unwrap(), &s).unwrap();
+        assert_eq!(c.size(), 4);
+        // copies keep their meaning: a region resolved once, named again elsewhere
+        let s = chain(3, |i| format!("(R{} | x >= {i}) & !R{}", i - 1, i - 1));
+        let once = resolve(&parse("R3 & G[0,1] R3").unwrap(), &s).unwrap();
+        let Core::And(parts) = &once else {
+            panic!("{once:?}")
+        };
+        assert_eq!(
+            Core::Always(Interval { a: 0, b: 1 }, Box::new(parts[0].clone())),
+            parts[1]
+        );
+    }
+
+    #[test]
+    fn regions_that_multiply_stop_at_the_limit_named() {
+        let s = chain(30, |i| format!("(R{} | x >= {i}) & R{}", i - 1, i - 1));
+        let e = resolve(&parse("G[0,1] R30").unwrap(), &s).unwrap_err();
+        let ResolveErrorKind::TooLarge { limit, chain } = &e.kind else {
+            panic!("{e}")
+        };
+        assert_eq!(*limit, MAX_EXPANDED);
+        assert!(chain.starts_with("R30 -> R29 -> "), "{chain}");
+        assert!(chain.ends_with(" -> R1 -> R0"), "{chain}");
+        // below the limit: the full copy, as before
+        let c = resolve(&parse("R10").unwrap(), &s).unwrap();
+        assert!(c.size() > 1 << 10, "{}", c.size());
+    }
+
+    #[test]
+    fn copied_regions_keep_the_depth_limit() {
+        // R64 nests 65 levels: too deep whether R63 was resolved before or not
+        let s = chain(MAX_REGION_DEPTH, |i| format!("R{}", i - 1));
+        let deep = format!("R{MAX_REGION_DEPTH}");
+        let e = resolve(&parse(&deep).unwrap(), &s).unwrap_err();
+        assert_eq!(e.kind, ResolveErrorKind::TooDeep(MAX_REGION_DEPTH));
+        let e2 = resolve(&parse(&format!("R63 & {deep}")).unwrap(), &s).unwrap_err();
+        assert_eq!(e2, e);
+        assert!(resolve(&parse("R63 & R63").unwrap(), &s).is_ok());
+    }
+
     #[test]
     fn error_inside_region_names_the_region() {
         let mut s = scope();
