@@ -55,7 +55,8 @@ pub fn reset() {
 }
 
 /// Runs `f`, a whole run that ends at `deadline`, [`watching`] its Z3 queries: each is
-/// interrupted once a stop is requested or the deadline has passed.
+/// interrupted once a stop is requested or the deadline has passed. Inside a watched
+/// run, the earlier of the two deadlines holds.
 pub fn watched<R>(deadline: Option<Instant>, f: impl FnOnce() -> R) -> R {
     struct Restore(Option<Instant>);
     impl Drop for Restore {
@@ -63,6 +64,11 @@ pub fn watched<R>(deadline: Option<Instant>, f: impl FnOnce() -> R) -> R {
             DEADLINE.with(|d| d.set(self.0));
         }
     }
+    let outer = DEADLINE.with(std::cell::Cell::get);
+    let deadline = match (outer, deadline) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    };
     let _restore = Restore(DEADLINE.with(|d| d.replace(deadline)));
     watching(f)
 }

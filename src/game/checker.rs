@@ -65,7 +65,10 @@ impl<'p> Checker<'p> {
             queries: 0,
             elapsed: Duration::ZERO,
         };
-        self.decide(plan, opts.follower, opts.states, &mut session, &mut r)?;
+        // the deadline cuts the query in flight too (crate::interrupt::watched)
+        crate::interrupt::watched(session.deadline, || {
+            self.decide(plan, opts.follower, opts.states, &mut session, &mut r)
+        })?;
         r.queries = session.queries;
         r.elapsed = start.elapsed();
         Ok(r)

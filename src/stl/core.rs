@@ -357,7 +357,8 @@ pub enum ResolveErrorKind {
     TooLarge {
         /// The limit ([`MAX_EXPANDED`]).
         limit: usize,
-        /// The regions being resolved when the limit was reached, outermost first.
+        /// The regions being resolved when the limit was reached, outermost first, and on
+        /// down the largest copies.
         chain: String,
     },
     /// `x in [lo, hi]` with `lo > hi` (or an empty open range).
@@ -378,10 +379,11 @@ pub struct ResolveError {
     pub region: Option<String>,
 }
 
-/// How many formula nodes resolving one formula may build, counting every copy of a
-/// region where it is named: a region named twice in the next, and so on, doubles at
+/// How many formula nodes resolving one formula may copy from regions resolved before,
+/// where they are named again: a region named twice in the next, and so on, doubles at
 /// each level (24 levels: sixteen million copies of the first). Past this, resolution
-/// stops with [`ResolveErrorKind::TooLarge`] naming the regions that multiply.
+/// stops with [`ResolveErrorKind::TooLarge`] naming the regions that multiply. (What is
+/// written out in the text is not counted: its size is the file's.)
 pub const MAX_EXPANDED: usize = 200_000;
 
 /// Resolves a surface formula against a scope: inlines regions, indexes variables,
@@ -403,7 +405,7 @@ pub fn resolve(f: &Formula, scope: &Scope) -> Result<Core, ResolveError> {
 
 /// The state of one resolution: the regions being resolved (outermost first), those
 /// resolved (their formula, node count and how many levels of regions they nest), and
-/// how many nodes were built.
+/// how many nodes were copied from them.
 struct Resolver<'a> {
     scope: &'a Scope,
     stack: Vec<String>,
@@ -418,10 +420,6 @@ impl Resolver<'_> {
             span: f.span,
             region: stack.last().cloned(),
         };
-        self.built += 1;
-        if self.built > MAX_EXPANDED {
-            return Err(here(&self.stack, self.too_large(None)));
-        }
         let scope = self.scope;
         Ok(match &f.kind {
             Kind::True => Core::True,
@@ -476,7 +474,7 @@ impl Resolver<'_> {
                     if self.stack.len() + levels <= MAX_REGION_DEPTH {
                         self.built += size;
                         if self.built > MAX_EXPANDED {
-                            return Err(here(&self.stack, self.too_large(Some(name))));
+                            return Err(here(&self.stack, self.too_large(name)));
                         }
                         return Ok(core.clone());
                     }
@@ -558,10 +556,12 @@ impl Resolver<'_> {
         })
     }
 
-    /// The error past [`MAX_EXPANDED`]: the regions being resolved, outermost first, and
-    /// `then`, the one copied when the count ran out.
-    fn too_large(&self, then: Option<&String>) -> ResolveErrorKind {
-        let mut chain: Vec<&str> = self.stack.iter().chain(then).map(String::as_str).collect();
+    /// The error past [`MAX_EXPANDED`]: the regions being resolved, outermost first,
+    /// `then`, the one copied when the count ran out, and on down the largest region each
+    /// names.
+    fn too_large(&self, then: &str) -> ResolveErrorKind {
+        let mut chain: Vec<&str> = self.stack.iter().map(String::as_str).collect();
+        chain.push(then);
         // on from the copied region, down the largest region each one names
         while let Some(body) = chain.last().and_then(|r| self.scope.regions.get(*r)) {
             let mut largest: Option<(&str, usize)> = None;
