@@ -122,10 +122,10 @@ mod tests {
         for row in &p {
             s.assert(Bool::or(row));
         }
-        for h in 0..n {
-            for i in 0..=n {
-                for j in i + 1..=n {
-                    s.assert(Bool::or(&[p[i][h].not(), p[j][h].not()]));
+        for (i, a) in p.iter().enumerate() {
+            for b in &p[i + 1..] {
+                for (x, y) in a.iter().zip(b) {
+                    s.assert(Bool::or(&[x.not(), y.not()]));
                 }
             }
         }
