@@ -389,10 +389,10 @@ pub const MAX_EXPANDED: usize = 200_000;
 /// Resolves a surface formula against a scope: inlines regions, indexes variables,
 /// rewrites `->`, `<->` and `in` into the core operators.
 ///
-/// Each region is resolved once and copied where it is named again; a region named
-/// more than once in one conjunction or disjunction is kept once (`R ∧ R ≡ R`, exact
-/// for truth and robustness: `min(ρ, ρ) = ρ`). The copies count towards
-/// [`MAX_EXPANDED`].
+/// Each region is resolved once and copied where it is named again; an operand that
+/// names a region, written more than once in one conjunction or disjunction, is kept
+/// once (`R ∧ R ≡ R`, `F R ∧ F R ≡ F R`; exact for truth and robustness:
+/// `min(ρ, ρ) = ρ`). The copies count towards [`MAX_EXPANDED`].
 pub fn resolve(f: &Formula, scope: &Scope) -> Result<Core, ResolveError> {
     let mut r = Resolver {
         scope,
@@ -530,8 +530,8 @@ impl Resolver<'_> {
 
     /// The maximal left-nested chain of `&` (`and = true`) or `|` at `f`, resolved into
     /// one n-ary node, operands in written order, found without recursion along the
-    /// chain; a region named again in the chain is not repeated, and a chain left with
-    /// one operand is that operand.
+    /// chain; an operand naming a region written again in the chain is not repeated
+    /// (`φ ∧ φ ≡ φ`), and a chain left with one operand is that operand.
     fn chain(&mut self, f: &Formula, and: bool) -> Result<Core, ResolveError> {
         let mut rights = Vec::new();
         let mut at = f;
@@ -539,13 +539,13 @@ impl Resolver<'_> {
             rights.push(&**b);
             at = a;
         }
-        let mut named = std::collections::BTreeSet::new();
+        // operands that name a region, as written (the printer round-trips: equal text,
+        // equal formula); those without one are as large as their text already
+        let mut seen = std::collections::HashSet::new();
         let mut out = Vec::with_capacity(rights.len() + 1);
         for g in std::iter::once(at).chain(rights.into_iter().rev()) {
-            if let Kind::Region(name) = &g.kind {
-                if !named.insert(name.as_str()) {
-                    continue;
-                }
+            if names_region(g) && !seen.insert(super::printer::print(g)) {
+                continue;
             }
             out.push(self.go(g)?);
         }
@@ -588,6 +588,18 @@ impl Resolver<'_> {
             chain: chain.join(" -> "),
         }
     }
+}
+
+/// Whether `f` names a region.
+fn names_region(f: &Formula) -> bool {
+    let mut work = vec![f];
+    while let Some(g) = work.pop() {
+        if matches!(g.kind, Kind::Region(_)) {
+            return true;
+        }
+        work.extend(g.children());
+    }
+    false
 }
 
 /// How many levels of regions `f` nests, given the levels of the regions in `done`
@@ -693,6 +705,12 @@ mod tests {
         // not an operand of the same chain: both stay
         let c = resolve(&parse("R1 & F[0,1] R1").unwrap(), &s).unwrap();
         assert_eq!(c.size(), 4);
+        // an operand written twice, as text (spaces and parentheses aside)
+        let s = chain(40, |i| format!("F[0,1] R{} & (F[0, 1] R{})", i - 1, i - 1));
+        assert_eq!(resolve(&parse("R40").unwrap(), &s).unwrap().horizon(), 40);
+        // without a region, as written
+        let c = resolve(&parse("F[0,1] x >= 1 & F[0,1] x >= 1").unwrap(), &s).unwrap();
+        assert_eq!(c.size(), 5);
         // copies keep their meaning: a region resolved once, named again elsewhere
         let s = chain(3, |i| format!("(R{} | x >= {i}) & !R{}", i - 1, i - 1));
         let once = resolve(&parse("R3 & G[0,1] R3").unwrap(), &s).unwrap();
