@@ -45,6 +45,16 @@ impl<'p> Checker<'p> {
 
     /// Decides the Stackelberg semantics (or the adversarial one) for `plan`.
     pub fn check(&self, plan: &Sequence, opts: &CheckOptions) -> Result<CheckResult, CheckError> {
+        // the deadline cuts the query in flight too (crate::interrupt::watched)
+        let deadline = opts.timeout.map(|d| Instant::now() + d);
+        crate::interrupt::watched(deadline, || self.check_watched(plan, opts))
+    }
+
+    fn check_watched(
+        &self,
+        plan: &Sequence,
+        opts: &CheckOptions,
+    ) -> Result<CheckResult, CheckError> {
         let start = Instant::now();
         let p = self.p;
         dynamics::check_shape(p, plan, "leader", &p.leader_inputs)?;
@@ -65,10 +75,7 @@ impl<'p> Checker<'p> {
             queries: 0,
             elapsed: Duration::ZERO,
         };
-        // the deadline cuts the query in flight too (crate::interrupt::watched)
-        crate::interrupt::watched(session.deadline, || {
-            self.decide(plan, opts.follower, opts.states, &mut session, &mut r)
-        })?;
+        self.decide(plan, opts.follower, opts.states, &mut session, &mut r)?;
         r.queries = session.queries;
         r.elapsed = start.elapsed();
         Ok(r)
