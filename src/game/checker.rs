@@ -46,6 +46,16 @@ impl<'p> Checker<'p> {
 
     /// Decides the Stackelberg semantics (or the adversarial one) for `plan`.
     pub fn check(&self, plan: &Sequence, opts: &CheckOptions) -> Result<CheckResult, CheckError> {
+        // the deadline cuts the query in flight too (crate::interrupt::watched)
+        let deadline = opts.timeout.map(|d| Instant::now() + d);
+        crate::interrupt::watched(deadline, || self.check_watched(plan, opts))
+    }
+
+    fn check_watched(
+        &self,
+        plan: &Sequence,
+        opts: &CheckOptions,
+    ) -> Result<CheckResult, CheckError> {
         let start = Instant::now();
         let p = self.p;
         dynamics::check_shape(p, plan, "leader", &p.leader_inputs)?;

@@ -350,6 +350,17 @@ pub enum ResolveErrorKind {
     /// Regions nested deeper than `MAX_REGION_DEPTH` (64).
     #[error("regions refer to regions more than {0} levels deep")]
     TooDeep(usize),
+    /// Regions that copy each other past [`MAX_EXPANDED`] formula nodes.
+    #[error(
+        "the formula grows past {limit} nodes through the regions {chain}: each copy of a region counts its whole formula (a region named twice in another doubles it)"
+    )]
+    TooLarge {
+        /// The limit ([`MAX_EXPANDED`]).
+        limit: usize,
+        /// The regions being resolved when the limit was reached, outermost first, and on
+        /// down the largest copies.
+        chain: String,
+    },
     /// `x in [lo, hi]` with `lo > hi` (or an empty open range).
     #[error("empty range: {0}")]
     EmptyRange(String),
@@ -368,116 +379,241 @@ pub struct ResolveError {
     pub region: Option<String>,
 }
 
+/// How many formula nodes resolving one formula may copy from regions resolved before,
+/// where they are named again: a region named twice in the next, and so on, doubles at
+/// each level (24 levels: sixteen million copies of the first). Past this, resolution
+/// stops with [`ResolveErrorKind::TooLarge`] naming the regions that multiply. (What is
+/// written out in the text is not counted: its size is the file's.)
+pub const MAX_EXPANDED: usize = 200_000;
+
 /// Resolves a surface formula against a scope: inlines regions, indexes variables,
 /// rewrites `->`, `<->` and `in` into the core operators.
+///
+/// Each region is resolved once and copied where it is named again; an operand that
+/// names a region, written more than once in one conjunction or disjunction, is kept
+/// once (`R ∧ R ≡ R`, `F R ∧ F R ≡ F R`; exact for truth and robustness:
+/// `min(ρ, ρ) = ρ`). The copies count towards [`MAX_EXPANDED`].
 pub fn resolve(f: &Formula, scope: &Scope) -> Result<Core, ResolveError> {
-    let mut stack = Vec::new();
-    go(f, scope, &mut stack)
-}
-
-fn go(f: &Formula, scope: &Scope, stack: &mut Vec<String>) -> Result<Core, ResolveError> {
-    let here = |kind| ResolveError {
-        kind,
-        span: f.span,
-        region: stack.last().cloned(),
+    let mut r = Resolver {
+        scope,
+        stack: Vec::new(),
+        done: BTreeMap::new(),
+        built: 0,
     };
-    let sub = |g: &Formula, stack: &mut Vec<String>| go(g, scope, stack).map(Box::new);
-    Ok(match &f.kind {
-        Kind::True => Core::True,
-        Kind::False => Core::False,
-        Kind::Atom { expr, strict } => Core::Atom {
-            mu: affine(expr, scope).map_err(here)?,
-            strict: *strict,
-        },
-        Kind::In {
-            var,
-            lo,
-            hi,
-            lo_open,
-            hi_open,
-        } => {
-            if lo > hi || (lo == hi && (*lo_open || *hi_open)) {
-                return Err(here(ResolveErrorKind::EmptyRange(format!(
-                    "`{var}` cannot lie in {}{}, {}{}",
-                    if *lo_open { '(' } else { '[' },
-                    crate::rational::format_rational(lo),
-                    crate::rational::format_rational(hi),
-                    if *hi_open { ')' } else { ']' }
-                ))));
-            }
-            let x = affine(&LinExpr::var(var), scope).map_err(here)?;
-            let lower = Core::Atom {
-                mu: x.shifted(lo),
-                strict: *lo_open,
-            };
-            let upper = Core::Atom {
-                mu: x.neg().shifted(&-hi.clone()),
-                strict: *hi_open,
-            };
-            Core::And(vec![lower, upper])
-        }
-        Kind::Region(name) => {
-            let Some(body) = scope.regions.get(name) else {
-                return Err(here(ResolveErrorKind::UnknownRegion {
-                    name: name.clone(),
-                    known: list(scope.regions.keys()),
-                }));
-            };
-            if stack.len() >= MAX_REGION_DEPTH {
-                return Err(here(ResolveErrorKind::TooDeep(MAX_REGION_DEPTH)));
-            }
-            if let Some(i) = stack.iter().position(|r| r == name) {
-                let mut path = stack[i..].to_vec();
-                path.push(name.clone());
-                return Err(here(ResolveErrorKind::Cycle(path.join(" -> "))));
-            }
-            stack.push(name.clone());
-            let r = go(body, scope, stack);
-            stack.pop();
-            r?
-        }
-        Kind::Not(g) => Core::Not(sub(g, stack)?),
-        // A chain `a & b & c & …` parses left-nested, as deep as it is long: walk its left
-        // spine in a loop into one n-ary node (conjunction is associative, so the meaning
-        // and the robustness are the same), which keeps every later pass (NNF, the
-        // semantics, the encoders) shallow on a 10,000-atom conjunction.
-        Kind::And(..) => Core::And(chain(f, true, scope, stack)?),
-        Kind::Or(..) => Core::Or(chain(f, false, scope, stack)?),
-        Kind::Implies(a, b) => Core::Or(vec![Core::Not(sub(a, stack)?), *sub(b, stack)?]),
-        Kind::Iff(a, b) => {
-            let (a, b) = (sub(a, stack)?, sub(b, stack)?);
-            Core::And(vec![
-                Core::Or(vec![Core::Not(a.clone()), (*b).clone()]),
-                Core::Or(vec![Core::Not(b), *a]),
-            ])
-        }
-        Kind::Eventually(iv, g) => Core::Eventually(*iv, sub(g, stack)?),
-        Kind::Always(iv, g) => Core::Always(*iv, sub(g, stack)?),
-        Kind::Until(iv, a, b) => Core::Until(*iv, sub(a, stack)?, sub(b, stack)?),
-        Kind::Release(iv, a, b) => Core::Release(*iv, sub(a, stack)?, sub(b, stack)?),
-    })
+    r.go(f)
 }
 
-/// The operands of the maximal left-nested chain of `&` (`and = true`) or `|` at `f`,
-/// resolved, in written order; found without recursion along the chain.
-fn chain(
-    f: &Formula,
-    and: bool,
-    scope: &Scope,
-    stack: &mut Vec<String>,
-) -> Result<Vec<Core>, ResolveError> {
-    let mut rights = Vec::new();
-    let mut at = f;
-    while let (Kind::And(a, b), true) | (Kind::Or(a, b), false) = (&at.kind, and) {
-        rights.push(&**b);
-        at = a;
+/// The state of one resolution: the regions being resolved (outermost first), those
+/// resolved (their formula, node count and how many levels of regions they nest), and
+/// how many nodes were copied from them.
+struct Resolver<'a> {
+    scope: &'a Scope,
+    stack: Vec<String>,
+    done: BTreeMap<String, (Core, usize, usize)>,
+    built: usize,
+}
+
+impl Resolver<'_> {
+    fn go(&mut self, f: &Formula) -> Result<Core, ResolveError> {
+        let here = |stack: &[String], kind| ResolveError {
+            kind,
+            span: f.span,
+            region: stack.last().cloned(),
+        };
+        let scope = self.scope;
+        Ok(match &f.kind {
+            Kind::True => Core::True,
+            Kind::False => Core::False,
+            Kind::Atom { expr, strict } => Core::Atom {
+                mu: affine(expr, scope).map_err(|k| here(&self.stack, k))?,
+                strict: *strict,
+            },
+            Kind::In {
+                var,
+                lo,
+                hi,
+                lo_open,
+                hi_open,
+            } => {
+                if lo > hi || (lo == hi && (*lo_open || *hi_open)) {
+                    return Err(here(
+                        &self.stack,
+                        ResolveErrorKind::EmptyRange(format!(
+                            "`{var}` cannot lie in {}{}, {}{}",
+                            if *lo_open { '(' } else { '[' },
+                            crate::rational::format_rational(lo),
+                            crate::rational::format_rational(hi),
+                            if *hi_open { ')' } else { ']' }
+                        )),
+                    ));
+                }
+                let x = affine(&LinExpr::var(var), scope).map_err(|k| here(&self.stack, k))?;
+                let lower = Core::Atom {
+                    mu: x.shifted(lo),
+                    strict: *lo_open,
+                };
+                let upper = Core::Atom {
+                    mu: x.neg().shifted(&-hi.clone()),
+                    strict: *hi_open,
+                };
+                Core::And(vec![lower, upper])
+            }
+            Kind::Region(name) => {
+                let Some(body) = scope.regions.get(name) else {
+                    return Err(here(
+                        &self.stack,
+                        ResolveErrorKind::UnknownRegion {
+                            name: name.clone(),
+                            known: list(scope.regions.keys()),
+                        },
+                    ));
+                };
+                // resolved before, and its nesting fits here: a copy (else resolved
+                // again below, which finds the same error at the same place as ever)
+                if let Some((core, size, levels)) = self.done.get(name) {
+                    if self.stack.len() + levels <= MAX_REGION_DEPTH {
+                        self.built += size;
+                        if self.built > MAX_EXPANDED {
+                            return Err(here(&self.stack, self.too_large(name)));
+                        }
+                        return Ok(core.clone());
+                    }
+                }
+                if self.stack.len() >= MAX_REGION_DEPTH {
+                    return Err(here(
+                        &self.stack,
+                        ResolveErrorKind::TooDeep(MAX_REGION_DEPTH),
+                    ));
+                }
+                if let Some(i) = self.stack.iter().position(|r| r == name) {
+                    let mut path = self.stack[i..].to_vec();
+                    path.push(name.clone());
+                    return Err(here(
+                        &self.stack,
+                        ResolveErrorKind::Cycle(path.join(" -> ")),
+                    ));
+                }
+                self.stack.push(name.clone());
+                let r = self.go(body);
+                self.stack.pop();
+                let core = r?;
+                let levels = 1 + region_levels(body, &self.done);
+                self.done
+                    .insert(name.clone(), (core.clone(), core.size(), levels));
+                core
+            }
+            Kind::Not(g) => Core::Not(self.sub(g)?),
+            // A chain `a & b & c & …` parses left-nested, as deep as it is long: walk its
+            // left spine in a loop into one n-ary node (conjunction is associative, so the
+            // meaning and the robustness are the same), which keeps every later pass (NNF,
+            // the semantics, the encoders) shallow on a 10,000-atom conjunction.
+            Kind::And(..) => self.chain(f, true)?,
+            Kind::Or(..) => self.chain(f, false)?,
+            Kind::Implies(a, b) => Core::Or(vec![Core::Not(self.sub(a)?), *self.sub(b)?]),
+            Kind::Iff(a, b) => {
+                let (a, b) = (self.sub(a)?, self.sub(b)?);
+                Core::And(vec![
+                    Core::Or(vec![Core::Not(a.clone()), (*b).clone()]),
+                    Core::Or(vec![Core::Not(b), *a]),
+                ])
+            }
+            Kind::Eventually(iv, g) => Core::Eventually(*iv, self.sub(g)?),
+            Kind::Always(iv, g) => Core::Always(*iv, self.sub(g)?),
+            Kind::Until(iv, a, b) => Core::Until(*iv, self.sub(a)?, self.sub(b)?),
+            Kind::Release(iv, a, b) => Core::Release(*iv, self.sub(a)?, self.sub(b)?),
+        })
     }
-    let mut out = Vec::with_capacity(rights.len() + 1);
-    out.push(go(at, scope, stack)?);
-    for g in rights.into_iter().rev() {
-        out.push(go(g, scope, stack)?);
+
+    fn sub(&mut self, g: &Formula) -> Result<Box<Core>, ResolveError> {
+        self.go(g).map(Box::new)
     }
-    Ok(out)
+
+    /// The maximal left-nested chain of `&` (`and = true`) or `|` at `f`, resolved into
+    /// one n-ary node, operands in written order, found without recursion along the
+    /// chain; an operand naming a region written again in the chain is not repeated
+    /// (`φ ∧ φ ≡ φ`), and a chain left with one operand is that operand.
+    fn chain(&mut self, f: &Formula, and: bool) -> Result<Core, ResolveError> {
+        let mut rights = Vec::new();
+        let mut at = f;
+        while let (Kind::And(a, b), true) | (Kind::Or(a, b), false) = (&at.kind, and) {
+            rights.push(&**b);
+            at = a;
+        }
+        // operands that name a region, as written (the printer round-trips: equal text,
+        // equal formula); those without one are as large as their text already
+        let mut seen = std::collections::HashSet::new();
+        let mut out = Vec::with_capacity(rights.len() + 1);
+        for g in std::iter::once(at).chain(rights.into_iter().rev()) {
+            if names_region(g) && !seen.insert(super::printer::print(g)) {
+                continue;
+            }
+            out.push(self.go(g)?);
+        }
+        Ok(match out.len() {
+            1 => out.pop().unwrap_or(Core::True),
+            _ if and => Core::And(out),
+            _ => Core::Or(out),
+        })
+    }
+
+    /// The error past [`MAX_EXPANDED`]: the regions being resolved, outermost first,
+    /// `then`, the one copied when the count ran out, and on down the largest region each
+    /// names.
+    fn too_large(&self, then: &str) -> ResolveErrorKind {
+        let mut chain: Vec<&str> = self.stack.iter().map(String::as_str).collect();
+        chain.push(then);
+        // on from the copied region, down the largest region each one names
+        while let Some(body) = chain.last().and_then(|r| self.scope.regions.get(*r)) {
+            let mut largest: Option<(&str, usize)> = None;
+            let mut work = vec![body];
+            while let Some(g) = work.pop() {
+                if let Kind::Region(n) = &g.kind {
+                    if let Some((_, size, _)) = self.done.get(n) {
+                        if largest.is_none_or(|(_, s)| *size > s) {
+                            largest = Some((n.as_str(), *size));
+                        }
+                    }
+                }
+                work.extend(g.children());
+            }
+            match largest {
+                Some((n, _)) if chain.len() <= MAX_REGION_DEPTH && !chain.contains(&n) => {
+                    chain.push(n)
+                }
+                _ => break,
+            }
+        }
+        ResolveErrorKind::TooLarge {
+            limit: MAX_EXPANDED,
+            chain: chain.join(" -> "),
+        }
+    }
+}
+
+/// Whether `f` names a region.
+fn names_region(f: &Formula) -> bool {
+    let mut work = vec![f];
+    while let Some(g) = work.pop() {
+        if matches!(g.kind, Kind::Region(_)) {
+            return true;
+        }
+        work.extend(g.children());
+    }
+    false
+}
+
+/// How many levels of regions `f` nests, given the levels of the regions in `done`
+/// (a region not there counts as none: `f` resolved, so every region it names is).
+fn region_levels(f: &Formula, done: &BTreeMap<String, (Core, usize, usize)>) -> usize {
+    let mut most = 0;
+    let mut work = vec![f];
+    while let Some(g) = work.pop() {
+        if let Kind::Region(n) = &g.kind {
+            most = most.max(done.get(n).map_or(0, |d| d.2));
+        }
+        work.extend(g.children());
+    }
+    most
 }
 
 fn affine(e: &LinExpr, scope: &Scope) -> Result<Affine, ResolveErrorKind> {
@@ -544,6 +680,74 @@ mod tests {
         assert_eq!(e.span, Span::new(0, 6));
         let e = resolve(&parse("x in [2, 1]").unwrap(), &s).unwrap_err();
         assert!(matches!(e.kind, ResolveErrorKind::EmptyRange(_)));
+    }
+
+    /// A scope of `levels + 1` regions, `R0 = x >= 1` and `R{i}` = `body(i)`.
+    fn chain(levels: usize, body: impl Fn(usize) -> String) -> Scope {
+        let mut s = Scope {
+            vars: vec!["x".into()],
+            ..Scope::default()
+        };
+        s.regions.insert("R0".into(), parse("x >= 1").unwrap());
+        for i in 1..=levels {
+            s.regions.insert(format!("R{i}"), parse(&body(i)).unwrap());
+        }
+        s
+    }
+
+    #[test]
+    fn a_region_named_twice_is_kept_once() {
+        let s = chain(40, |i| format!("R{} & R{}", i - 1, i - 1));
+        let c = resolve(&parse("R40").unwrap(), &s).unwrap();
+        assert_eq!(c, resolve(&parse("x >= 1").unwrap(), &s).unwrap());
+        let s = chain(40, |i| format!("R{} | R{} | R{}", i - 1, i - 1, i - 1));
+        assert_eq!(resolve(&parse("R40").unwrap(), &s).unwrap().size(), 1);
+        // not an operand of the same chain: both stay
+        let c = resolve(&parse("R1 & F[0,1] R1").unwrap(), &s).unwrap();
+        assert_eq!(c.size(), 4);
+        // an operand written twice, as text (spaces and parentheses aside)
+        let s = chain(40, |i| format!("F[0,1] R{} & (F[0, 1] R{})", i - 1, i - 1));
+        assert_eq!(resolve(&parse("R40").unwrap(), &s).unwrap().horizon(), 40);
+        // without a region, as written
+        let c = resolve(&parse("F[0,1] x >= 1 & F[0,1] x >= 1").unwrap(), &s).unwrap();
+        assert_eq!(c.size(), 5);
+        // copies keep their meaning: a region resolved once, named again elsewhere
+        let s = chain(3, |i| format!("(R{} | x >= {i}) & !R{}", i - 1, i - 1));
+        let once = resolve(&parse("R3 & G[0,1] R3").unwrap(), &s).unwrap();
+        let Core::And(parts) = &once else {
+            panic!("{once:?}")
+        };
+        assert_eq!(
+            Core::Always(Interval { a: 0, b: 1 }, Box::new(parts[0].clone())),
+            parts[1]
+        );
+    }
+
+    #[test]
+    fn regions_that_multiply_stop_at_the_limit_named() {
+        let s = chain(30, |i| format!("(R{} | x >= {i}) & R{}", i - 1, i - 1));
+        let e = resolve(&parse("G[0,1] R30").unwrap(), &s).unwrap_err();
+        let ResolveErrorKind::TooLarge { limit, chain } = &e.kind else {
+            panic!("{e}")
+        };
+        assert_eq!(*limit, MAX_EXPANDED);
+        assert!(chain.starts_with("R30 -> R29 -> "), "{chain}");
+        assert!(chain.ends_with(" -> R1 -> R0"), "{chain}");
+        // below the limit: the full copy, as before
+        let c = resolve(&parse("R10").unwrap(), &s).unwrap();
+        assert!(c.size() > 1 << 10, "{}", c.size());
+    }
+
+    #[test]
+    fn copied_regions_keep_the_depth_limit() {
+        // R64 nests 65 levels: too deep whether R63 was resolved before or not
+        let s = chain(MAX_REGION_DEPTH, |i| format!("R{}", i - 1));
+        let deep = format!("R{MAX_REGION_DEPTH}");
+        let e = resolve(&parse(&deep).unwrap(), &s).unwrap_err();
+        assert_eq!(e.kind, ResolveErrorKind::TooDeep(MAX_REGION_DEPTH));
+        let e2 = resolve(&parse(&format!("R63 & {deep}")).unwrap(), &s).unwrap_err();
+        assert_eq!(e2, e);
+        assert!(resolve(&parse("R63 & R63").unwrap(), &s).is_ok());
     }
 
     #[test]
