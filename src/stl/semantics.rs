@@ -234,49 +234,61 @@ pub(super) fn rob_signal(f: &Core, x: &[Vec<Rat>]) -> Vec<Ext> {
         }
         Core::Eventually(iv, g) => window_extreme(&rob_signal(g, x), iv.a, iv.b, n, true),
         Core::Always(iv, g) => window_extreme(&rob_signal(g, x), iv.a, iv.b, n, false),
-        Core::Until(iv, a, b) => {
-            // max over u of min(ρ_b(u), min ρ_a on [t, u]), the prefix minimum kept
-            // running: linear in the window per t
-            let (sa, sb) = (rob_signal(a, x), rob_signal(b, x));
-            (0..n)
-                .map(|t| {
-                    let (mut prefix, mut best) = (Ext::PosInf, Ext::NegInf);
-                    for u in t..=t + iv.b {
-                        if sa[u] < prefix {
-                            prefix = sa[u].clone();
-                        }
-                        if u >= t + iv.a {
-                            let v = if sb[u] < prefix { &sb[u] } else { &prefix };
-                            if *v > best {
-                                best = v.clone();
-                            }
-                        }
-                    }
-                    best
-                })
-                .collect()
-        }
+        Core::Until(iv, a, b) => until_signal(&rob_signal(a, x), &rob_signal(b, x), iv.a, iv.b, n),
         Core::Release(iv, a, b) => {
-            let (sa, sb) = (rob_signal(a, x), rob_signal(b, x));
-            (0..n)
-                .map(|t| {
-                    let (mut prefix, mut best) = (Ext::NegInf, Ext::PosInf);
-                    for u in t..=t + iv.b {
-                        if sa[u] > prefix {
-                            prefix = sa[u].clone();
-                        }
-                        if u >= t + iv.a {
-                            let v = if sb[u] > prefix { &sb[u] } else { &prefix };
-                            if *v < best {
-                                best = v.clone();
-                            }
-                        }
-                    }
-                    best
-                })
-                .collect()
+            // the dual: −ρ(¬a U ¬b)
+            let neg = |v: Vec<Ext>| v.into_iter().map(Ext::neg).collect::<Vec<_>>();
+            let (sa, sb) = (neg(rob_signal(a, x)), neg(rob_signal(b, x)));
+            neg(until_signal(&sa, &sb, iv.a, iv.b, n))
         }
     }
+}
+
+/// The robust until `ρ(t) = max_{u ∈ [t+a, t+b]} min(sb[u], min sa[t..=u])`, `t = 0..n`,
+/// in one backward pass. The part `min sa[t..t+a)` is a window minimum; for the rest, with
+/// `s = t + a`, a deque holds the candidates `u ∈ [s, s+b−a]` with their values
+/// `min(sb[u], min sa[s..=u])`, strictly increasing from the newest (front, smallest `u`)
+/// to the oldest: a new `u` drops every newer-valued one it matches (they leave the window
+/// first and every later cap keeps them no better), and the cap `sa[s]` that every older
+/// candidate takes merges the ones it reaches into the youngest of them. Linear in the trace.
+fn until_signal(sa: &[Ext], sb: &[Ext], a: usize, b: usize, n: usize) -> Vec<Ext> {
+    if n == 0 {
+        return Vec::new();
+    }
+    let prefix = if a == 0 {
+        vec![Ext::PosInf; n]
+    } else {
+        window_extreme(sa, 0, a - 1, n, false)
+    };
+    let w = b - a;
+    let mut tail = vec![Ext::NegInf; n];
+    let mut dq: std::collections::VecDeque<(usize, Ext)> = std::collections::VecDeque::new();
+    for s in (a..n + b).rev() {
+        while dq.back().is_some_and(|(u, _)| *u > s + w) {
+            dq.pop_back();
+        }
+        // every candidate u > s now needs sa[s] too
+        let mut merged = None;
+        while dq.back().is_some_and(|(_, e)| *e >= sa[s]) {
+            merged = dq.pop_back().map(|(u, _)| u);
+        }
+        if let Some(u) = merged {
+            dq.push_back((u, sa[s].clone()));
+        }
+        let e = sb[s].clone().min(sa[s].clone());
+        while dq.front().is_some_and(|(_, f)| *f <= e) {
+            dq.pop_front();
+        }
+        dq.push_front((s, e));
+        if s < n + a {
+            tail[s - a] = dq.back().map(|(_, e)| e.clone()).unwrap_or(Ext::NegInf);
+        }
+    }
+    prefix
+        .into_iter()
+        .zip(tail)
+        .map(|(p, f)| p.min(f))
+        .collect()
 }
 
 #[cfg(test)]
@@ -445,7 +457,16 @@ mod tests {
         for _ in 0..40 {
             let xs: Vec<i64> = (0..24).map(|_| next()).collect();
             let x = tr(&xs);
-            for (a, b) in [(0, 0), (0, 3), (1, 4), (2, 2), (0, 9)] {
+            for (a, b) in [
+                (0, 0),
+                (0, 3),
+                (1, 4),
+                (2, 2),
+                (0, 9),
+                (3, 7),
+                (1, 1),
+                (5, 12),
+            ] {
                 for text in [
                     format!("F[{a},{b}] x >= 0"),
                     format!("G[{a},{b}] x > 0"),
