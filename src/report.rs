@@ -327,8 +327,15 @@ impl SimulationReport {
 
 /// The human summary of a certificate.
 pub fn check_summary(p: &Problem, c: &crate::certificate::Certificate, plan: PlanFormat) -> String {
+    // plain synthesis keeps the certificate's verdict word (docs/DECISIONS.md "Plain
+    // synthesis") and says what it means here
+    let plain = if p.is_plain() && c.verdict == crate::certificate::CertVerdict::Cooperative {
+        " (plain synthesis: no follower; the plan's own play stays in X and meets the leader spec)"
+    } else {
+        ""
+    };
     let mut out = format!(
-        "problem: {} ({})\nverdict: {}\n  {}\n",
+        "problem: {} ({})\nverdict: {}{plain}\n  {}\n",
         p.name, p.source.path, c.verdict, c.reason
     );
     out.insert_str(out.find('\n').map_or(0, |i| i + 1), &p.spec_lines());
@@ -569,6 +576,41 @@ pub fn synth_summary(
     for k in &run.kinds {
         out.push_str(&kind_row(p, k));
     }
+    if let Some(lv) = &c.least_violating {
+        out.push_str(&least_violating_block(lv));
+    }
+    out
+}
+
+/// The least-violating section of a no-plan summary: its plan, worst case and bound.
+fn least_violating_block(lv: &crate::certificate::LeastViolatingOut) -> String {
+    let text = human_text;
+    let mut out = format!(
+        "least-violating plan (leader robustness raised by {} to solve it): {}\n",
+        lv.shift, lv.verdict
+    );
+    let Some(w) = &lv.worst_case else {
+        out.push_str("  no certified plan even with the leader spec relaxed\n");
+        return out;
+    };
+    out.push_str(&format!(
+        "  worst-case leader robustness {}{}\n  effort {}\n  cost {}\n",
+        if w.attained { "" } else { "inf " },
+        text(&w.leader_robustness),
+        text(&w.effort),
+        text(&w.cost)
+    ));
+    out.push_str(&match (lv.optimal, lv.cost_bound.as_deref()) {
+        (Some(true), _) => "  optimal: yes (proven)\n".to_string(),
+        (_, Some(b)) => format!("  optimal: not proven; cost bound {} (proven)\n", text(b)),
+        _ => "  optimal: not proven; no cost bound proven\n".to_string(),
+    });
+    if let Some(plan) = &lv.leader_plan {
+        out.push_str("  plan (t: leader inputs):\n");
+        for (t, row) in plan.iter().enumerate() {
+            out.push_str(&format!("    {t}: {}\n", row.join(", ")));
+        }
+    }
     out
 }
 
@@ -599,9 +641,14 @@ fn kind_row(p: &Problem, k: &crate::synth::KindRun) -> String {
         KindBound::AtLeast(b) => approx_decimal(&b, 8),
         _ => "-".into(),
     };
+    let name = if p.is_plain() && k.kind() == crate::cegis::Kind::Cooperative {
+        "plain"
+    } else {
+        k.kind().as_str()
+    };
     format!(
         "{:<13} {:>7} {:>6} {:>14} {:>14} {:>14} {:>9} {:>9}  {}\n",
-        k.kind().as_str(),
+        name,
         match (k.best(), k.stop()) {
             (Some(_), _) => "found",
             (None, Stop::NoPlan) => "no-plan",
@@ -677,6 +724,7 @@ fn optimality_line(c: &crate::certificate::Certificate, open: &[String]) -> Stri
     };
     let kinds = match c.solution.as_deref() {
         Some("auto") => "over both kinds",
+        Some("plain") => "plain synthesis",
         _ => "",
     };
     if optimal {

@@ -50,6 +50,17 @@ impl Solution {
             Solution::Adversarial => vec![Kind::Adversarial],
         }
     }
+
+    /// The kinds run on `p`: [`Solution::kinds`], except that `auto` on a plain problem
+    /// ([`Problem::is_plain`]) runs the cooperative kind only, the one that can have
+    /// plans (plain synthesis).
+    pub fn kinds_for(self, p: &Problem) -> Vec<Kind> {
+        if self == Solution::Auto && p.is_plain() {
+            vec![Kind::Cooperative]
+        } else {
+            self.kinds()
+        }
+    }
 }
 
 /// Which engine synthesizes.
@@ -385,7 +396,7 @@ pub fn run(
     mut progress: impl FnMut(Progress<'_>),
 ) -> Result<SynthRun, SynthError> {
     let start = Instant::now();
-    let kinds = opts.solution.kinds();
+    let kinds = opts.solution.kinds_for(p);
     let n = kinds.len();
     let mut runs = Vec::new();
     let mut samples = Vec::new();
@@ -438,4 +449,60 @@ pub fn run(
         samples,
         elapsed: start.elapsed(),
     })
+}
+
+/// A least-violating run (`synth --least-violating`, docs/DECISIONS.md "Least-violating
+/// plans"): the problem with the leader's robustness raised by `shift` and its synthesis
+/// run. A plan of that problem with worst-case robustness `m` is a plan of the original
+/// with worst-case robustness `m − shift` (and cost `+ w_r·shift`), its bound likewise:
+/// every claim carries over by the one exact identity `ρ(raised(φ, c)) = ρ(φ) + c`.
+#[derive(Debug, Clone)]
+pub struct LeastViolating {
+    /// `c`: how far the leader's robustness is raised.
+    pub shift: Rat,
+    /// The raised problem ([`Problem::with_leader_raised`]).
+    pub problem: Problem,
+    /// Its synthesis run.
+    pub run: SynthRun,
+}
+
+/// The largest the leader's robustness can fall below zero on an admissible play, plus
+/// one, when the state bounds say (the robustness cap of `¬φL`): raised by this, every
+/// admissible play meets the leader spec with margin ≥ 1, so the raised problem's plans
+/// are every plan whose fallback and responses are admissible.
+pub fn least_violating_shift(p: &Problem) -> Option<Rat> {
+    let neg = crate::stl::nnf(&crate::stl::Core::Not(Box::new(p.leader.core.clone())));
+    p.robustness_cap(neg.core())
+        .map(|c| c + Rat::from_integer(1.into()))
+}
+
+/// The plan maximizing the worst-case leader robustness, negative or not: synthesis on
+/// the problem raised by [`least_violating_shift`] (else by 1, 2, 4, … while that is
+/// proven to have no plan, at most 2⁴⁰), with `opts` (each run its own time limit).
+pub fn least_violating(
+    p: &Problem,
+    opts: &SynthOptions,
+    mut progress: impl FnMut(Progress<'_>),
+) -> Result<LeastViolating, SynthError> {
+    let capped = least_violating_shift(p);
+    let mut shift = capped
+        .clone()
+        .unwrap_or_else(|| Rat::from_integer(1.into()));
+    loop {
+        let raised = p.with_leader_raised(&shift);
+        let run = run(&raised, opts, &mut progress)?;
+        // with the cap's shift every admissible play already meets the raised spec: a
+        // "no plan" there is not the leader spec's doing, and raising further cannot help
+        let doubled = &shift * Rat::from_integer(2.into());
+        let again =
+            capped.is_none() && run.no_plan() && doubled <= Rat::from_integer((1u64 << 40).into());
+        if !again {
+            return Ok(LeastViolating {
+                shift,
+                problem: raised,
+                run,
+            });
+        }
+        shift = doubled;
+    }
 }

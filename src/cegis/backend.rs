@@ -37,8 +37,6 @@ pub(crate) enum Proof {
     Proven,
     Refuted,
     Unknown,
-    /// The engine cannot prove bounds (an MILP optimum is not a proof).
-    Unsupported,
 }
 
 /// A claim about the relaxation that a backend is asked to prove (by UNSAT).

@@ -15,7 +15,7 @@ pub use crate::synth::{combined_claims, KindBound};
 mod plays;
 mod synthesis;
 pub use plays::{deciding_play, plays, recorded, PlayName, PlayOut};
-pub use synthesis::{from_run, milp_record};
+pub use synthesis::{from_run, least_violating_out, lowered, milp_record};
 
 /// A certificate's verdict: the exact checker's ([`Verdict`]), or `no-plan` (proven).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -133,7 +133,8 @@ pub struct Certificate {
     /// Statistics (timings are redacted in snapshots).
     pub stats: StatsOut,
     /// Synthesis only: the kinds of plan asked for (`auto`, `cooperative`,
-    /// `antagonistic`, `adversarial`); a `no-plan` verdict is about these.
+    /// `antagonistic`, `adversarial`, or `plain`: `auto` on a problem without a follower,
+    /// which runs the cooperative kind only); a `no-plan` verdict is about these.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub solution: Option<String>,
     /// Synthesis only: whether the plan is certified (false: the best plan so far of an
@@ -169,6 +170,36 @@ pub struct Certificate {
     /// (`verify` re-derives each one).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub proofs: Vec<ProofOut>,
+    /// `synth --least-violating` on a problem with no plan: the plan of greatest
+    /// worst-case leader robustness though it is negative, certified (`verify` re-checks
+    /// it through the certificate it carries).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub least_violating: Option<Box<LeastViolatingOut>>,
+}
+
+/// The least-violating plan of a no-plan certificate (docs/DECISIONS.md
+/// "Least-violating plans"): the certificate of the problem with the leader's
+/// robustness raised by `shift`, and its plan's figures read back by subtracting it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LeastViolatingOut {
+    /// `c`: every atom of the leader spec raised by it (`ρ + c`).
+    pub shift: String,
+    /// The raised problem's verdict (`cooperative | antagonistic | adversarial`, or
+    /// `no-plan` / `unknown` when even the raised problem has no certified plan).
+    pub verdict: CertVerdict,
+    /// The plan.
+    pub leader_plan: Option<Vec<Vec<String>>>,
+    /// Its certified worst case over best responses, in the original problem's terms
+    /// (robustness `< 0`: it violates the leader spec).
+    pub worst_case: Option<WorstCaseOut>,
+    /// The proven lower bound on the cost of every plan of the kinds asked for, the
+    /// original's terms.
+    pub cost_bound: Option<String>,
+    /// Whether the plan is proven optimal (its cost equals `cost_bound`).
+    pub optimal: Option<bool>,
+    /// The raised problem's certificate (what `verify` re-checks).
+    pub certificate: Certificate,
 }
 
 /// One kind's proven claim about every plan of that kind, with its proof.
@@ -659,6 +690,7 @@ pub fn from_check(
         alternatives: None,
         milp: None,
         proofs: Vec::new(),
+        least_violating: None,
     };
     c.plays = plays(p, &c);
     c

@@ -41,6 +41,8 @@ pub fn from_run(p: &Problem, run: &SynthRun) -> Certificate {
         None => uncertified(p, run, follower, engine, steps),
     };
     cert.solution = Some(match run.options.solution {
+        // plain synthesis: `auto` ran the one kind that can have plans
+        Solution::Auto if p.is_plain() => "plain".to_string(),
         Solution::Auto => "auto".to_string(),
         _ => all
             .iter()
@@ -346,4 +348,39 @@ pub fn milp_record(cert: &Certificate, run: &SynthRun) -> Option<MilpOut> {
             })
             .collect(),
     })
+}
+
+/// The `least_violating` section from a least-violating run: the raised problem's
+/// certificate and its figures in the original problem's terms ([`lowered`]).
+pub fn least_violating_out(p: &Problem, lv: &crate::synth::LeastViolating) -> LeastViolatingOut {
+    let mut inner = from_run(&lv.problem, &lv.run);
+    inner.milp = milp_record(&inner, &lv.run);
+    lowered(p, &lv.shift, inner)
+}
+
+/// The section for the raised problem's certificate `inner` (raised by `shift`): its
+/// plan, and its worst case and cost bound with the shift taken back (robustness `− c`,
+/// cost `+ w_r·c`, where `w_r` is `p`'s robustness weight). `verify` recomputes it from
+/// the carried certificate and compares.
+pub fn lowered(p: &Problem, shift: &Rat, inner: Certificate) -> LeastViolatingOut {
+    let wr = &p.cost.robustness_weight;
+    let down = |s: &str| rat_in(s).map(|v| format_rational(&(v - shift)));
+    let up = |s: &str| rat_in(s).map(|v| format_rational(&(v + wr * shift)));
+    let worst_case = inner.worst_case.as_ref().map(|w| WorstCaseOut {
+        cost: up(&w.cost).unwrap_or_default(),
+        leader_robustness: down(&w.leader_robustness).unwrap_or_default(),
+        effort: w.effort.clone(),
+        attained: w.attained,
+        response: w.response.clone(),
+        upper: w.upper.as_deref().and_then(down),
+    });
+    LeastViolatingOut {
+        shift: format_rational(shift),
+        verdict: inner.verdict,
+        leader_plan: inner.leader_plan.clone(),
+        worst_case,
+        cost_bound: inner.cost_bound.as_deref().and_then(up),
+        optimal: inner.optimal,
+        certificate: inner,
+    }
 }

@@ -301,6 +301,11 @@ pub(crate) struct SynthArgs {
     /// its counterexample to the candidates and go on (default: stop and report).
     #[arg(long)]
     pub(crate) repair: bool,
+    /// When no plan meets the leader spec: also the plan of greatest worst-case leader
+    /// robustness though it is negative, certified with its bound proven (the
+    /// certificate's `least_violating`; every kind, and `--follower adversarial`).
+    #[arg(long)]
+    pub(crate) least_violating: bool,
 }
 
 /// The arguments of `stackstl check`.

@@ -130,6 +130,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
         mip_gap,
         emit_mps,
         repair,
+        least_violating,
     } = args;
     check_outputs(&[("-o", output.as_deref()), ("--svg", svg.as_deref())])?;
     if let Some(s) = &svg {
@@ -181,6 +182,14 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
     let run = synth::run(&p, &opts, progress).map_err(|e| BadInput(format!("error: {e}")))?;
     let mut cert = certificate::from_run(&p, &run);
     cert.milp = certificate::milp_record(&cert, &run);
+    if least_violating && cert.verdict == certificate::CertVerdict::NoPlan {
+        if !quiet {
+            note("no plan meets the leader spec: the least-violating plan (the leader spec's robustness raised)");
+        }
+        let lv = synth::least_violating(&p, &opts, progress)
+            .map_err(|e| BadInput(format!("error: {e}")))?;
+        cert.least_violating = Some(Box::new(certificate::least_violating_out(&p, &lv)));
+    }
     for d in cert.milp.iter().flat_map(|m| &m.disagreements) {
         note(&format!(
             "SOUNDNESS: MILP and exact check disagree ({}, iteration {}): {}",

@@ -29,6 +29,9 @@ pub struct Solve {
     pub binaries: usize,
     /// Wall time.
     pub time: Duration,
+    /// Synthesis: whether the exact LP over HiGHS' binaries had an optimum (its plan is
+    /// the one proposed), `None` when not tried.
+    pub exact_lp: Option<bool>,
 }
 
 /// The MILP backend of the CEGIS loop.
@@ -117,6 +120,7 @@ impl<'p> MilpSynth<'p> {
             objective: (solved.status == MilpStatus::Optimal).then_some(solved.objective),
             binaries: m.binaries(),
             time: t0.elapsed(),
+            exact_lp: None,
         });
         Ok(solved)
     }
@@ -135,6 +139,8 @@ impl Backend for MilpSynth<'_> {
                 true
             }
             Fact::TangentCut(plan) => {
+                // the exact relaxation proves the bounds: it gets the same cuts
+                crate::cegis::Backend::add_fact(&mut self.exact, f);
                 self.cuts.push(plan.clone());
                 true
             }
@@ -150,9 +156,10 @@ impl Backend for MilpSynth<'_> {
         }
     }
 
-    fn prove(&self, _claim: Claim<'_>, _deadline: Option<Instant>) -> Proof {
-        // an MILP optimum is not a proof (docs/DESIGN.md §2)
-        Proof::Unsupported
+    fn prove(&self, claim: Claim<'_>, deadline: Option<Instant>) -> Proof {
+        // an MILP optimum is not a proof (docs/DESIGN.md §2); the exact Z3 relaxation over
+        // the same candidates (and cuts) is one, whoever found the plan
+        crate::cegis::Backend::prove(&self.exact, claim, deadline)
     }
 
     fn mode(&self) -> Mode {

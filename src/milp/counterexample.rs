@@ -46,6 +46,11 @@ impl<'p> MilpSynth<'p> {
         deadline: Option<Instant>,
     ) -> Result<EngineCheck, MilpError> {
         let p = self.p;
+        if p.follower_inputs.is_empty() {
+            // one follower sequence, the empty one: nothing to search, and HiGHS'
+            // rounding would only report the plan's own play as a counterexample
+            return Ok(EngineCheck::Exact);
+        }
         let (mut m, mut enc, uf, play) = self.response_model(plan)?;
         // The paper's line 4: the most damaging response — the successful one of least
         // leader robustness (cooperative; adversarial: any admissible one), or the
@@ -84,7 +89,40 @@ impl<'p> MilpSynth<'p> {
                 return Ok(EngineCheck::Valid);
             }
         }
-        Ok(self.response_or_valid(&solved, &uf))
+        let found = self.response_or_valid(&solved, &uf);
+        if let (EngineCheck::Counterexample(c), Some(r)) = (&found, &threshold) {
+            if !self.damages(plan, c, r) {
+                // below the margin only in HiGHS' arithmetic: the exact checker decides
+                return Ok(EngineCheck::Exact);
+            }
+        }
+        Ok(found)
+    }
+
+    /// Whether the response `c` to `plan`, replayed exactly, is a counterexample at
+    /// `margin`: admissible, successful (except against adversarial followers), and
+    /// breaking `φL` or giving it robustness below `margin`.
+    fn damages(&self, plan: &Sequence, c: &Sequence, margin: &Rat) -> bool {
+        let p = self.p;
+        let Ok(traj) = crate::dynamics::simulate(p, plan, c) else {
+            return true;
+        };
+        if crate::dynamics::state_violation(p, &traj).is_some() {
+            // not a response at all; HiGHS' tolerance let it in
+            return false;
+        }
+        let holds = |f: &crate::stl::Core| crate::stl::satisfied(f, &traj, 0).unwrap_or(false);
+        if self.kind != Kind::Adversarial && !holds(&p.follower.core) {
+            return false;
+        }
+        if !holds(&p.leader.core) {
+            return true;
+        }
+        match crate::stl::robustness(&p.leader.core, &traj, 0) {
+            Ok(crate::stl::Ext::Fin(v)) => &v < margin,
+            Ok(crate::stl::Ext::NegInf) => true,
+            _ => false,
+        }
     }
 
     /// `Valid` when no response exists, the response HiGHS found otherwise.

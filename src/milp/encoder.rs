@@ -26,6 +26,8 @@ pub(super) struct Encoder<'p> {
     p: &'p Problem,
     maps: AffineMaps,
     memo: HashMap<(usize, usize, usize, usize), Ind>,
+    /// The one-way indicators ([`Encoder::positive`]).
+    pmemo: HashMap<(usize, usize, usize, usize), Ind>,
     rmemo: HashMap<(usize, usize, usize), Rob>,
 }
 
@@ -35,6 +37,7 @@ impl<'p> Encoder<'p> {
             p,
             maps: AffineMaps::new(p),
             memo: HashMap::new(),
+            pmemo: HashMap::new(),
             rmemo: HashMap::new(),
         }
     }
@@ -343,6 +346,168 @@ impl<'p> Encoder<'p> {
     }
 }
 
+impl Encoder<'_> {
+    /// States `1..=N` in X, required: hard rows, no binaries.
+    pub(super) fn require_admissible(&mut self, m: &mut Model, states: &[Vec<Lin>]) {
+        let rows: Vec<(Lin, bool)> = states
+            .iter()
+            .skip(1)
+            .flat_map(|x| crate::encode::set_rows(&self.p.state_set, x))
+            .collect();
+        for (e, strict) in rows {
+            m.hard_atom(&e, strict);
+        }
+    }
+
+    /// The atom `μ ⋈ 0` of `f` at `t` on `states`, shifted by `shift`: its expression and
+    /// strictness (a shifted atom is non-strict, docs/DESIGN.md §3).
+    fn atom_at(
+        states: &[Vec<Lin>],
+        mu: &crate::stl::Affine,
+        strict: bool,
+        t: usize,
+        shift: Option<&Lin>,
+    ) -> (Lin, bool) {
+        let mut e = Lin::constant(mu.constant.clone());
+        for (k, c) in mu.coefs.iter().enumerate() {
+            e.add_scaled(&states[t][k], c);
+        }
+        match shift {
+            None => (e, strict),
+            Some(r) => {
+                e.add_scaled(r, &-Rat::one());
+                (e, false)
+            }
+        }
+    }
+
+    /// `(x, t) ⊨ f` required (NNF `f`, atoms shifted by `shift`): conjunctions pushed
+    /// down to hard rows, the rest as one-way indicators ([`Encoder::positive`]) fixed
+    /// at 1.
+    pub(super) fn require(
+        &mut self,
+        m: &mut Model,
+        play: usize,
+        states: &[Vec<Lin>],
+        f: &Core,
+        t: usize,
+        shift: Option<&Lin>,
+    ) {
+        match f {
+            Core::True => {}
+            Core::False => m.require(Ind::Const(false), true),
+            Core::Atom { mu, strict } => {
+                let (e, strict) = Self::atom_at(states, mu, *strict, t, shift);
+                m.hard_atom(&e, strict);
+            }
+            Core::And(gs) => {
+                for g in gs {
+                    self.require(m, play, states, g, t, shift);
+                }
+            }
+            Core::Always(iv, g) => {
+                for u in t + iv.a..=t + iv.b {
+                    self.require(m, play, states, g, u, shift);
+                }
+            }
+            _ => {
+                let i = self.positive(m, play, states, f, t, shift);
+                m.require(i, true);
+            }
+        }
+    }
+
+    /// A one-way indicator of `(x, t) ⊨ f` (NNF): `z = 1 ⇒ f holds`, `z = 0` says
+    /// nothing. Sound where `f` occurs positively — required true, or implied by a
+    /// required implication — and about half the rows of [`Encoder::formula`].
+    pub(super) fn positive(
+        &mut self,
+        m: &mut Model,
+        play: usize,
+        states: &[Vec<Lin>],
+        f: &Core,
+        t: usize,
+        shift: Option<&Lin>,
+    ) -> Ind {
+        let key = (
+            play,
+            f as *const Core as usize,
+            t,
+            shift.map_or(0, |s| s as *const Lin as usize),
+        );
+        if let Some(i) = self.pmemo.get(&key) {
+            return *i;
+        }
+        let i = match f {
+            Core::True => Ind::Const(true),
+            Core::False => Ind::Const(false),
+            Core::Atom { mu, strict } => {
+                let (e, strict) = Self::atom_at(states, mu, *strict, t, shift);
+                m.atom_pos(&e, strict)
+            }
+            // NNF: no negation below the top; the two-way encoding is sound anywhere
+            Core::Not(_) => self.formula(m, play, states, f, t, shift),
+            Core::And(gs) | Core::Or(gs) => {
+                let parts = gs
+                    .iter()
+                    .map(|g| self.positive(m, play, states, g, t, shift))
+                    .collect();
+                m.junction_pos(parts, matches!(f, Core::And(_)))
+            }
+            Core::Eventually(iv, g) | Core::Always(iv, g) => {
+                let parts = (t + iv.a..=t + iv.b)
+                    .map(|u| self.positive(m, play, states, g, u, shift))
+                    .collect();
+                m.junction_pos(parts, matches!(f, Core::Always(..)))
+            }
+            Core::Until(iv, a, g) | Core::Release(iv, a, g) => {
+                let until = matches!(f, Core::Until(..));
+                let mut outer = Vec::new();
+                for u in t + iv.a..=t + iv.b {
+                    let mut inner = vec![self.positive(m, play, states, g, u, shift)];
+                    for v in t..=u {
+                        inner.push(self.positive(m, play, states, a, v, shift));
+                    }
+                    outer.push(m.junction_pos(inner, until));
+                }
+                m.junction_pos(outer, !until)
+            }
+        };
+        self.pmemo.insert(key, i);
+        i
+    }
+}
+
+/// `φL` itself required, where the margin copy does not already imply it (`r ≥ 0`, no
+/// strict atom).
+pub(super) fn require_boolean(
+    enc: &mut Encoder,
+    m: &mut Model,
+    play: usize,
+    states: &[Vec<Lin>],
+    leader: &Core,
+) {
+    if needs_boolean_copy(leader) {
+        enc.require(m, play, states, leader, 0, None);
+    }
+}
+
+/// `φL` itself as a one-way indicator ([`Encoder::positive`]), where the margin copy does
+/// not already imply it (`r ≥ 0`, no strict atom).
+pub(super) fn boolean_pos(
+    enc: &mut Encoder,
+    m: &mut Model,
+    play: usize,
+    states: &[Vec<Lin>],
+    leader: &Core,
+) -> Ind {
+    if needs_boolean_copy(leader) {
+        enc.positive(m, play, states, leader, 0, None)
+    } else {
+        Ind::Const(true)
+    }
+}
+
 /// Whether `f` has a strict atom (then `ρ ≥ 0` does not imply `f`).
 pub(super) fn needs_boolean_copy(f: &Core) -> bool {
     match f {
@@ -353,20 +518,5 @@ pub(super) fn needs_boolean_copy(f: &Core) -> bool {
         Core::Until(_, a, b) | Core::Release(_, a, b) => {
             needs_boolean_copy(a) || needs_boolean_copy(b)
         }
-    }
-}
-
-/// `φL` itself, where the margin copy does not already imply it (`r ≥ 0`, no strict atom).
-pub(super) fn boolean(
-    enc: &mut Encoder,
-    m: &mut Model,
-    play: usize,
-    states: &[Vec<Lin>],
-    leader: &Core,
-) -> Ind {
-    if needs_boolean_copy(leader) {
-        enc.formula(m, play, states, leader, 0, None)
-    } else {
-        Ind::Const(true)
     }
 }

@@ -35,6 +35,7 @@ use crate::rational::Rat;
 mod backend;
 mod counterexample;
 mod encoder;
+mod exact_lp;
 mod model;
 mod mps;
 mod solve;

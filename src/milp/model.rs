@@ -150,6 +150,87 @@ impl Model {
         Ind::Col(z)
     }
 
+    /// `e ≥ 0` (`e > 0` when strict: `e ≥ ε`) as a hard row: a required atom needs no
+    /// binary.
+    pub(super) fn hard_atom(&mut self, e: &Lin, strict: bool) {
+        let d1 = if strict {
+            self.opts.epsilon.clone()
+        } else {
+            Rat::zero()
+        };
+        self.row(e, Some(d1), None);
+    }
+
+    /// The one-way indicator of `e ≥ 0` (`e ≥ ε` when strict): `z = 1 ⇒ e ≥ d1`, one
+    /// big-M row; `z = 0` says nothing. Enough where the atom occurs positively (required
+    /// true, or on the right of a required implication), as in stlpy's and Raman et al.'s
+    /// encodings: half the rows of [`Model::atom`].
+    pub(super) fn atom_pos(&mut self, e: &Lin, strict: bool) -> Ind {
+        let d1 = if strict {
+            self.opts.epsilon.clone()
+        } else {
+            Rat::zero()
+        };
+        let (lo, hi) = self.range(e);
+        if lo.as_ref().is_some_and(|l| *l >= d1) {
+            return Ind::Const(true);
+        }
+        if hi.as_ref().is_some_and(|h| *h < d1) {
+            return Ind::Const(false);
+        }
+        let m1 = match (&self.opts.big_m, lo) {
+            (Some(m), _) => m.clone(),
+            (None, Some(l)) => &d1 - l,
+            (None, None) => {
+                self.infeasible = true;
+                return Ind::Const(false);
+            }
+        };
+        let z = self.binary();
+        let mut a = e.clone();
+        a.add_scaled(&Lin::var(z), &-m1.clone());
+        self.row(&a, Some(&d1 - &m1), None);
+        Ind::Col(z)
+    }
+
+    /// The one-way `⋀`/`⋁` of one-way indicators: `z ≤ cᵢ` each (`∧`), `z ≤ Σcᵢ` (`∨`).
+    pub(super) fn junction_pos(&mut self, parts: Vec<Ind>, conj: bool) -> Ind {
+        let mut cols = Vec::new();
+        for p in parts {
+            match p {
+                Ind::Const(b) if b != conj => return Ind::Const(b),
+                Ind::Const(_) => {}
+                Ind::Col(c) => {
+                    if !cols.contains(&c) {
+                        cols.push(c)
+                    }
+                }
+            }
+        }
+        match cols.len() {
+            0 => Ind::Const(conj),
+            1 => Ind::Col(cols[0]),
+            _ => {
+                let z = self.column(Some(Rat::zero()), Some(Rat::one()));
+                if conj {
+                    for &c in &cols {
+                        let mut e = Lin::var(c);
+                        e.add_scaled(&Lin::var(z), &-Rat::one());
+                        self.row(&e, Some(Rat::zero()), None);
+                    }
+                } else {
+                    let mut e = Lin::default();
+                    for &c in &cols {
+                        e.add_scaled(&Lin::var(c), &Rat::one());
+                    }
+                    e.add_scaled(&Lin::var(z), &-Rat::one());
+                    self.row(&e, Some(Rat::zero()), None);
+                }
+                Ind::Col(z)
+            }
+        }
+    }
+
     /// `⋀ parts`.
     pub fn and(&mut self, parts: Vec<Ind>) -> Ind {
         self.junction(parts, true)

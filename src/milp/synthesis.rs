@@ -5,7 +5,8 @@ use std::time::Instant;
 
 use num_traits::{One, Zero};
 
-use super::encoder::{boolean, Encoder};
+use super::encoder::{boolean_pos, require_boolean, Encoder};
+use super::exact_lp::eval_exact;
 use super::solve::{eval, exact};
 use super::{MilpError, MilpStatus, MilpSynth, Model};
 use crate::cegis::Step;
@@ -46,8 +47,7 @@ impl MilpSynth<'_> {
         let r = m.column(Some(rlo), Some(rhi));
         let rl = Lin::var(r);
         let fb = enc.play(&ul, &Encoder::known(&p.fallback));
-        let adm = enc.admissible(&mut m, &fb);
-        m.require(adm, true);
+        enc.require_admissible(&mut m, &fb);
         let leader = p.leader.nnf.core();
         let follower = p.follower.nnf.core();
         let mut plays = 0usize;
@@ -60,20 +60,16 @@ impl MilpSynth<'_> {
                 let w = enc.inputs(&mut m, &p.follower_set, "follower")?;
                 let wp = enc.play(&ul, &w);
                 let id = next();
-                let a = enc.admissible(&mut m, &wp);
-                let f = enc.formula(&mut m, id, &wp, follower, 0, None);
-                let l = boolean(&mut enc, &mut m, id, &wp, leader);
-                let lr = enc.formula(&mut m, id, &wp, leader, 0, Some(&rl));
-                for i in [a, f, l, lr] {
-                    m.require(i, true);
-                }
+                // required: hard rows and one-way indicators (encoder.rs `require`)
+                enc.require_admissible(&mut m, &wp);
+                enc.require(&mut m, id, &wp, follower, 0, None);
+                require_boolean(&mut enc, &mut m, id, &wp, leader);
+                enc.require(&mut m, id, &wp, leader, 0, Some(&rl));
             }
             Kind::Antagonistic => {
                 let id = next();
-                let l = boolean(&mut enc, &mut m, id, &fb, leader);
-                let lr = enc.formula(&mut m, id, &fb, leader, 0, Some(&rl));
-                m.require(l, true);
-                m.require(lr, true);
+                require_boolean(&mut enc, &mut m, id, &fb, leader);
+                enc.require(&mut m, id, &fb, leader, 0, Some(&rl));
             }
             Kind::Adversarial => {}
         }
@@ -89,9 +85,10 @@ impl MilpSynth<'_> {
                     } else {
                         a
                     };
-                    let l = boolean(&mut enc, &mut m, id, &cp, leader);
-                    let lr = enc.formula(&mut m, id, &cp, leader, 0, Some(&rl));
-                    let ok = m.and(vec![l, lr]);
+                    // `ok` occurs positively (implied): one-way indicators
+                    let l = boolean_pos(&mut enc, &mut m, id, &cp, leader);
+                    let lr = enc.positive(&mut m, id, &cp, leader, 0, Some(&rl));
+                    let ok = m.junction_pos(vec![l, lr], true);
                     m.require_implies(pre, ok);
                 }
                 Kind::Antagonistic => {
@@ -108,12 +105,28 @@ impl MilpSynth<'_> {
         let solved = self.run(&m, &objective, deadline, "synthesis")?;
         Ok(match solved.status {
             MilpStatus::Optimal => {
-                let plan: Sequence = ul
-                    .iter()
-                    .map(|row| row.iter().map(|u| eval(u, &solved.values)).collect())
-                    .collect();
-                let margin = exact(solved.values[r]);
-                let bound = eval(&objective, &solved.values);
+                // the exact optimum of the LP over HiGHS' binaries, when it has one
+                // (exact_lp.rs); else HiGHS' own values, judged exactly as they are
+                let repaired = m.exact_lp(&objective, &solved.values, deadline);
+                if let Some(s) = self.solves.last_mut() {
+                    s.exact_lp = Some(repaired.is_some());
+                }
+                let (plan, margin, bound): (Sequence, Rat, Rat) = match &repaired {
+                    Some(v) => (
+                        ul.iter()
+                            .map(|row| row.iter().map(|u| eval_exact(u, v)).collect())
+                            .collect(),
+                        v[r].clone(),
+                        eval_exact(&objective, v),
+                    ),
+                    None => (
+                        ul.iter()
+                            .map(|row| row.iter().map(|u| eval(u, &solved.values)).collect())
+                            .collect(),
+                        exact(solved.values[r]),
+                        eval(&objective, &solved.values),
+                    ),
+                };
                 Step::Plan {
                     plan,
                     margin,

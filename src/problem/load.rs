@@ -71,6 +71,15 @@ impl Problem {
 
         let horizon = cx.horizon(&raw.horizon)?;
         let system = cx.system(&raw.system)?;
+        if !raw.follower.is_written() && !system.follower_inputs.is_empty() {
+            return Err(cx.err(
+                ProblemErrorKind::Invalid(
+                    "a problem with follower inputs needs a [follower] table".into(),
+                ),
+                raw.system.follower_inputs.span(),
+                Some("add [follower] with its spec (and fallback), or leave follower_inputs out for plain synthesis".into()),
+            ));
+        }
         let (state_set, leader_set, follower_set) = cx.bounds(&raw, &system)?;
 
         // Regions, then specs

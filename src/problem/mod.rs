@@ -191,6 +191,26 @@ impl Problem {
     pub fn n(&self) -> usize {
         self.state.len()
     }
+
+    /// Plain STL synthesis: no follower inputs and the follower's spec `true` (or no
+    /// `[follower]` table). The one play is the plan's own; a plan is valid when that
+    /// play stays in X and meets `φL`, so only the cooperative kind can have plans (its
+    /// fallback play is the same play: an antagonistic plan would need it both outside
+    /// and inside X). docs/DECISIONS.md "Plain synthesis".
+    pub fn is_plain(&self) -> bool {
+        self.follower_inputs.is_empty() && matches!(self.follower.nnf.core(), Core::True)
+    }
+
+    /// The same problem with the leader's robustness raised by `c` (every atom of `φL`
+    /// shifted, [`stl::raised`]): a plan's worst-case robustness there is its own plus
+    /// `c`, its cost its own minus `w_r·c`. What `synth --least-violating` solves.
+    pub fn with_leader_raised(&self, c: &Rat) -> Problem {
+        let mut p = self.clone();
+        let core = stl::raised(&self.leader.core, c);
+        p.leader.nnf = stl::nnf(&core);
+        p.leader.core = core;
+        p
+    }
 }
 
 #[cfg(test)]

@@ -31,6 +31,9 @@ pub(super) struct RawProblem {
     #[serde(default)]
     pub(super) regions: BTreeMap<String, Spanned<String>>,
     pub(super) leader: RawSpec,
+    /// Optional: without it the follower's spec is `true` (plain synthesis, with no
+    /// follower inputs; docs/DECISIONS.md "Plain synthesis").
+    #[serde(default = "no_follower")]
     pub(super) follower: RawFollower,
     pub(super) cost: Option<Spanned<RawCost>>,
 }
@@ -85,6 +88,23 @@ pub(super) struct RawFollower {
     /// kept inside an untagged enum), see
     /// [`Ctx::fallback_num`](super::context::Ctx::fallback_num).
     pub(super) fallback: Option<Spanned<toml::Value>>,
+}
+
+/// The `[follower]` table a problem without one stands for: spec `true`, the zero
+/// fallback; its spec's empty span at 0 tells it from a written one
+/// ([`RawFollower::is_written`]).
+fn no_follower() -> RawFollower {
+    RawFollower {
+        spec: Spanned::new(0..0, "true".to_string()),
+        fallback: None,
+    }
+}
+
+impl RawFollower {
+    /// Whether the file has a `[follower]` table (a written spec has a non-empty span).
+    pub(super) fn is_written(&self) -> bool {
+        self.spec.span() != (0..0)
+    }
 }
 
 #[derive(Debug, Deserialize)]

@@ -33,6 +33,12 @@ impl Problem {
             let text = stl::shorten(&s.grouped(), stl::atom_count(&s.formula), REPORT_LINE);
             format!("{who} spec: {text}\n")
         };
+        if self.is_plain() {
+            return format!(
+                "{}follower: none (plain synthesis)\n",
+                line("leader", &self.leader)
+            );
+        }
         format!(
             "{}{}",
             line("leader", &self.leader),

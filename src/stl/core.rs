@@ -151,6 +151,28 @@ fn shift(f: &Core, r: &Rat, strict: bool) -> Core {
     }
 }
 
+/// `f` with its robustness raised by `c`: every atom `μ ⋈ 0` read positively becomes
+/// `μ + c ⋈ 0` (under a negation, `μ − c`), its strictness kept, so that
+/// `ρ(raised(f, c)) = ρ(f) + c` at every time (min, max and negation commute with the
+/// shift). What `synth --least-violating` solves (docs/DECISIONS.md "Least-violating plans").
+pub fn raised(f: &Core, c: &Rat) -> Core {
+    let go = |g: &Core| raised(g, c);
+    match f {
+        Core::True | Core::False => f.clone(),
+        Core::Atom { mu, strict } => Core::Atom {
+            mu: mu.shifted(&-c.clone()),
+            strict: *strict,
+        },
+        Core::Not(g) => Core::Not(Box::new(raised(g, &-c.clone()))),
+        Core::And(fs) => Core::And(fs.iter().map(go).collect()),
+        Core::Or(fs) => Core::Or(fs.iter().map(go).collect()),
+        Core::Eventually(iv, g) => Core::Eventually(*iv, Box::new(go(g))),
+        Core::Always(iv, g) => Core::Always(*iv, Box::new(go(g))),
+        Core::Until(iv, a, b) => Core::Until(*iv, Box::new(go(a)), Box::new(go(b))),
+        Core::Release(iv, a, b) => Core::Release(*iv, Box::new(go(a)), Box::new(go(b))),
+    }
+}
+
 impl std::ops::Deref for Nnf {
     type Target = Core;
     fn deref(&self) -> &Core {

@@ -16,7 +16,9 @@ mod printer;
 mod semantics;
 
 pub use self::ast::{Cmp, Formula, Interval, Kind, LinExpr};
-pub use self::core::{nnf, resolve, Affine, Core, Nnf, ResolveError, ResolveErrorKind, Scope};
+pub use self::core::{
+    nnf, raised, resolve, Affine, Core, Nnf, ResolveError, ResolveErrorKind, Scope,
+};
 pub use self::grouped::{atom_count, print_grouped, shorten};
 pub use self::parser::{
     is_reserved, parse, parse_with, ParseError, ParseErrorKind, ParseWarning, ParseWarningKind,

@@ -638,7 +638,7 @@ fn asked_kinds(cert: &Certificate) -> Vec<&'static str> {
         return vec!["adversarial"];
     }
     match cert.solution.as_deref() {
-        Some("cooperative") => vec!["cooperative"],
+        Some("cooperative") | Some("plain") => vec!["cooperative"],
         Some("antagonistic") => vec!["antagonistic"],
         Some("adversarial") => vec!["adversarial"],
         _ => vec!["cooperative", "antagonistic"],

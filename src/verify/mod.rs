@@ -53,6 +53,15 @@ pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verifica
     let (claims, problems) = bounds::check_bounds(&mut bv, cert);
     v.claims.extend(claims);
     v.problems.extend(problems);
+    if cert.solution.as_deref() == Some("plain") && !p.is_plain() {
+        // "plain" answers for the cooperative kind only: sound only without a follower
+        v.problems.push(
+            "the certificate is of plain synthesis, but the problem has a follower (inputs or a spec other than `true`)".into(),
+        );
+    }
+    if let Some(lv) = &cert.least_violating {
+        least_violating(p, cert, lv, opts, &mut v);
+    }
     let mut unchecked = Vec::new();
     let mut note = |present: bool, name: &str| {
         if present {
@@ -66,4 +75,62 @@ pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verifica
     note(cert.milp.is_some(), "milp");
     v.unchecked = unchecked;
     v
+}
+
+/// The `least_violating` section re-checked: its certificate verified against the problem
+/// raised by its shift (rebuilt here from the problem), every claim of it listed as
+/// `least-violating:…`, and its figures recomputed from that certificate
+/// ([`crate::certificate::lowered`]).
+fn least_violating(
+    p: &Problem,
+    cert: &Certificate,
+    lv: &crate::certificate::LeastViolatingOut,
+    opts: &VerifyOptions,
+    v: &mut Verification,
+) {
+    use crate::certificate::{lowered, rat_in, CertVerdict};
+    if cert.verdict != CertVerdict::NoPlan {
+        v.problems
+            .push("only a no-plan certificate carries a least-violating plan".into());
+    }
+    let Some(shift) = rat_in(&lv.shift).filter(|c| *c > Rat::zero()) else {
+        v.problems.push(format!(
+            "least_violating: the shift `{}` is not a positive number",
+            lv.shift
+        ));
+        return;
+    };
+    if lv.certificate.solution != cert.solution
+        || lv.certificate.follower_model != cert.follower_model
+    {
+        v.problems.push(
+            "least_violating: its certificate is about other kinds of plan than the no-plan verdict"
+                .into(),
+        );
+    }
+    let raised = p.with_leader_raised(&shift);
+    let inner = verify(&raised, &lv.certificate, opts);
+    for c in inner.claims {
+        v.claims.push(ClaimCheck {
+            claim: format!("least-violating:{}", c.claim),
+            ..c
+        });
+    }
+    v.problems.extend(
+        inner
+            .problems
+            .into_iter()
+            .map(|m| format!("least_violating: {m}")),
+    );
+    let again = lowered(p, &shift, lv.certificate.clone());
+    if again.verdict != lv.verdict
+        || again.leader_plan != lv.leader_plan
+        || again.worst_case != lv.worst_case
+        || again.cost_bound != lv.cost_bound
+        || again.optimal != lv.optimal
+    {
+        v.problems.push(
+            "least_violating: its plan, worst case or bound differ from its certificate's, less the shift".into(),
+        );
+    }
 }

@@ -241,7 +241,7 @@ pub(super) fn verify_no_plan(
         .collect();
     let need: &[&str] = match (cert.follower_model, cert.solution.as_deref()) {
         (FollowerModel::Adversarial, _) => &["no-adversarial-plan"],
-        (_, Some("cooperative")) => &["no-cooperative-plan"],
+        (_, Some("cooperative") | Some("plain")) => &["no-cooperative-plan"],
         (_, Some("antagonistic")) => &["no-antagonistic-plan"],
         _ => &["no-cooperative-plan", "no-antagonistic-plan"],
     };
