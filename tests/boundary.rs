@@ -190,6 +190,7 @@ fn milp_engine_agrees_on_the_hand_checked_problems() {
 fn disagreement_is_loud_and_repair_recovers() {
     let dir = tmp();
     let cert = dir.path().join("c.json").display().to_string();
+    // by default the plan is the exact LP's over HiGHS' binaries: inside U_L, certified
     let o = run(&[
         "synth",
         "problems/boundary/tiny_margin.toml",
@@ -201,7 +202,25 @@ fn disagreement_is_loud_and_repair_recovers() {
         "-o",
         &cert,
     ]);
-    // HiGHS' plan overshoots U_L by its tolerance: refuted, reported, not certified
+    assert_eq!(code(&o), 0, "{}{}", stdout(&o), stderr(&o));
+    let c = json(&cert);
+    assert_eq!(c["verdict"], "cooperative");
+    assert_eq!(c["worst_case"]["leader_robustness"], "0");
+    assert_eq!(c["milp"]["disagreements"], serde_json::json!([]));
+    assert_verifies(&cert);
+    let o = run(&[
+        "synth",
+        "problems/boundary/tiny_margin.toml",
+        "--engine",
+        "milp",
+        "--no-exact-lp",
+        "--solution",
+        "cooperative",
+        "-q",
+        "-o",
+        &cert,
+    ]);
+    // HiGHS' own plan overshoots U_L by its tolerance: refuted, reported, not certified
     assert_eq!(code(&o), 3, "{}", stdout(&o));
     assert!(stderr(&o).contains("SOUNDNESS"), "{}", stderr(&o));
     let c = json(&cert);
@@ -217,6 +236,7 @@ fn disagreement_is_loud_and_repair_recovers() {
         "problems/boundary/tiny_margin.toml",
         "--engine",
         "milp",
+        "--no-exact-lp",
         "--solution",
         "cooperative",
         "--repair",

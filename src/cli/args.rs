@@ -301,6 +301,10 @@ pub(crate) struct SynthArgs {
     /// its counterexample to the candidates and go on (default: stop and report).
     #[arg(long)]
     pub(crate) repair: bool,
+    /// `--engine milp`: take HiGHS' own floating-point plan, not the exact optimum of the
+    /// LP over the binaries it chose (the default repair; docs/DECISIONS.md).
+    #[arg(long)]
+    pub(crate) no_exact_lp: bool,
     /// When no plan meets the leader spec: also the plan of greatest worst-case leader
     /// robustness though it is negative, certified with its bound proven (the
     /// certificate's `least_violating`; every kind, and `--follower adversarial`).

@@ -67,6 +67,7 @@ pub(crate) fn milp_options(
         feasibility_tolerance: positive("--feasibility-tol", feasibility_tol)?,
         mip_rel_gap: positive("--mip-gap", mip_gap)?,
         emit_mps,
+        exact_lp: true,
     })
 }
 
@@ -130,6 +131,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
         mip_gap,
         emit_mps,
         repair,
+        no_exact_lp,
         least_violating,
     } = args;
     check_outputs(&[("-o", output.as_deref()), ("--svg", svg.as_deref())])?;
@@ -140,7 +142,8 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
         Engine::Cegis => synth::Engine::Cegis,
         Engine::Milp => {
             check_output_dir("--emit-mps", emit_mps.as_deref())?;
-            let opts = milp_options(big_m, &epsilon, feasibility_tol, mip_gap, emit_mps)?;
+            let mut opts = milp_options(big_m, &epsilon, feasibility_tol, mip_gap, emit_mps)?;
+            opts.exact_lp = !no_exact_lp;
             synth::Engine::Milp(opts)
         }
         Engine::Qe => synth::Engine::Qe {

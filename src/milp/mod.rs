@@ -61,6 +61,9 @@ pub struct MilpOptions {
     pub mip_rel_gap: f64,
     /// Write every MILP solved, as MPS, into this directory.
     pub emit_mps: Option<PathBuf>,
+    /// Replace HiGHS' synthesis answer by the exact optimum of the LP over the binaries
+    /// it chose (default `true`; `false`: HiGHS' own `f64` values, judged as they are).
+    pub exact_lp: bool,
 }
 
 impl Default for MilpOptions {
@@ -71,6 +74,7 @@ impl Default for MilpOptions {
             feasibility_tolerance: 1e-9,
             mip_rel_gap: 1e-9,
             emit_mps: None,
+            exact_lp: true,
         }
     }
 }

@@ -107,10 +107,15 @@ impl MilpSynth<'_> {
             MilpStatus::Optimal => {
                 // the exact optimum of the LP over HiGHS' binaries, when it has one
                 // (exact_lp.rs); else HiGHS' own values, judged exactly as they are
-                let repaired = m.exact_lp(&objective, &solved.values, deadline);
-                if let Some(s) = self.solves.last_mut() {
-                    s.exact_lp = Some(repaired.is_some());
-                }
+                let repaired = if self.opts.exact_lp {
+                    let r = m.exact_lp(&objective, &solved.values, deadline);
+                    if let Some(s) = self.solves.last_mut() {
+                        s.exact_lp = Some(r.is_some());
+                    }
+                    r
+                } else {
+                    None
+                };
                 let (plan, margin, bound): (Sequence, Rat, Rat) = match &repaired {
                     Some(v) => (
                         ul.iter()
