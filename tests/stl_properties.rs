@@ -407,6 +407,25 @@ proptest! {
         }
     }
 
+    /// `raised(φ, c)` (what `synth --least-violating` solves) has robustness `ρ(φ) + c` at
+    /// every valid time, on the core formula (negations inside) and on its NNF.
+    #[test]
+    fn raised_formulas_shift_robustness_exactly(s in sample(), c in value()) {
+        let (_, core) = load(&s)?;
+        let up = stackstl::stl::raised(&core, &c);
+        let up_nnf = nnf(&up);
+        for t in times(&core, &s.trace) {
+            let want = match rho(&core, &s.trace, t)? {
+                Ext::Fin(v) => Ext::Fin(v + &c),
+                other => other,
+            };
+            prop_assert_eq!(rho(&up, &s.trace, t)?, want.clone(),
+                "{} raised by {} at t={} on {}", s.text, c, t, show(&s.trace));
+            prop_assert_eq!(rho(up_nnf.core(), &s.trace, t)?, want,
+                "NNF of {} raised by {} at t={}", s.text, c, t);
+        }
+    }
+
     /// The library's semantics agree with a direct reference evaluator of the surface
     /// formula, and evaluation past the end of the trace is an error, not a guess.
     #[test]
