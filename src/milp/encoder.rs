@@ -347,6 +347,50 @@ impl<'p> Encoder<'p> {
 }
 
 impl Encoder<'_> {
+    /// [`Encoder::play`] with a column per state `x[t]`, `t ≥ 1`, tied to the one before by
+    /// the dynamics (`x[t+1] − A x[t] − B_L uL[t] − B_F uF[t] = c`): sparse rows, as in
+    /// stlpy's encoding, where the affine form's rows each read every earlier input (HiGHS
+    /// measured faster on these, docs/BENCHMARKS.md "stlpy's benchmarks"). Each column's
+    /// bounds are the exact range of its affine form, so big-M values are unchanged.
+    pub(super) fn play_sparse(
+        &self,
+        m: &mut Model,
+        leader: &[Vec<Lin>],
+        follower: &[Vec<Lin>],
+    ) -> Vec<Vec<Lin>> {
+        let dense = self.play(leader, follower);
+        let p = self.p;
+        let n = p.n();
+        let mut out: Vec<Vec<Lin>> = vec![dense[0].clone()];
+        for t in 0..p.horizon {
+            let mut next = Vec::with_capacity(n);
+            for i in 0..n {
+                let mut e = Lin::constant(p.c[i].clone());
+                for (j, x) in out[t].iter().enumerate() {
+                    e.add_scaled(x, &p.a[(i, j)]);
+                }
+                for (j, u) in leader[t].iter().enumerate() {
+                    e.add_scaled(u, &p.b_leader[(i, j)]);
+                }
+                for (j, u) in follower[t].iter().enumerate() {
+                    e.add_scaled(u, &p.b_follower[(i, j)]);
+                }
+                if e.terms.len() <= 1 {
+                    next.push(e);
+                    continue;
+                }
+                let (lo, hi) = m.range(&dense[t + 1][i]);
+                let x = m.column(lo, hi);
+                let mut row = Lin::var(x);
+                row.add_scaled(&e, &-Rat::one());
+                m.row(&row, Some(Rat::zero()), Some(Rat::zero()));
+                next.push(Lin::var(x));
+            }
+            out.push(next);
+        }
+        out
+    }
+
     /// States `1..=N` in X, required: hard rows, no binaries.
     pub(super) fn require_admissible(&mut self, m: &mut Model, states: &[Vec<Lin>]) {
         let rows: Vec<(Lin, bool)> = states

@@ -46,7 +46,7 @@ impl MilpSynth<'_> {
         let (rlo, rhi) = margin_range(p);
         let r = m.column(Some(rlo), Some(rhi));
         let rl = Lin::var(r);
-        let fb = enc.play(&ul, &Encoder::known(&p.fallback));
+        let fb = enc.play_sparse(&mut m, &ul, &Encoder::known(&p.fallback));
         enc.require_admissible(&mut m, &fb);
         let leader = p.leader.nnf.core();
         let follower = p.follower.nnf.core();
@@ -58,7 +58,7 @@ impl MilpSynth<'_> {
         match self.kind {
             Kind::Cooperative => {
                 let w = enc.inputs(&mut m, &p.follower_set, "follower")?;
-                let wp = enc.play(&ul, &w);
+                let wp = enc.play_sparse(&mut m, &ul, &w);
                 let id = next();
                 // required: hard rows and one-way indicators (encoder.rs `require`)
                 enc.require_admissible(&mut m, &wp);
@@ -74,7 +74,7 @@ impl MilpSynth<'_> {
             Kind::Adversarial => {}
         }
         for c in &self.candidates {
-            let cp = enc.play(&ul, &Encoder::known(c));
+            let cp = enc.play_sparse(&mut m, &ul, &Encoder::known(c));
             let id = next();
             let a = enc.admissible(&mut m, &cp);
             match self.kind {
