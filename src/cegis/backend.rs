@@ -37,6 +37,9 @@ pub(crate) enum Proof {
     Proven,
     Refuted,
     Unknown,
+    /// Not proven within the engine's proof budget (the MILP engine's exact relaxation):
+    /// the bound stays the engine's claim.
+    Unsupported,
 }
 
 /// A claim about the relaxation that a backend is asked to prove (by UNSAT).

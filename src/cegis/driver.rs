@@ -23,6 +23,8 @@ pub(super) fn close<B: Backend>(
         return None;
     }
     match synth.prove(Claim::CostAtLeast(bound), deadline) {
+        // certified, but the bound is only the engine's claim
+        Proof::Unsupported => Some(Stop::Gap),
         Proof::Proven => {
             out.proven_bound = Some(bound.clone());
             // optimal only when value and proven bound meet; within the tolerance

@@ -34,6 +34,9 @@ pub struct Solve {
     pub exact_lp: Option<bool>,
 }
 
+/// How long the MILP engine tries to prove a bound with its exact relaxation.
+const PROOF_BUDGET: Duration = Duration::from_secs(3);
+
 /// The MILP backend of the CEGIS loop.
 pub struct MilpSynth<'p> {
     pub(super) p: &'p Problem,
@@ -158,8 +161,14 @@ impl Backend for MilpSynth<'_> {
 
     fn prove(&self, claim: Claim<'_>, deadline: Option<Instant>) -> Proof {
         // an MILP optimum is not a proof (docs/DESIGN.md §2); the exact Z3 relaxation over
-        // the same candidates (and cuts) is one, whoever found the plan
-        crate::cegis::Backend::prove(&self.exact, claim, deadline)
+        // the same candidates (and cuts) is one, whoever found the plan — tried for at
+        // most PROOF_BUDGET, after which the bound stays HiGHS' claim
+        let cap = Instant::now() + PROOF_BUDGET;
+        let within = Some(deadline.map_or(cap, |d| d.min(cap)));
+        match crate::cegis::Backend::prove(&self.exact, claim, within) {
+            Proof::Unknown if !crate::deadline::Deadline(deadline).near() => Proof::Unsupported,
+            p => p,
+        }
     }
 
     fn mode(&self) -> Mode {

@@ -27,7 +27,7 @@ impl<'p> MilpSynth<'p> {
         let mut m = Model::new(&self.opts);
         let mut enc = Encoder::new(p);
         let uf = enc.inputs(&mut m, &p.follower_set, "follower")?;
-        let play = enc.play(&Encoder::known(plan), &uf);
+        let play = enc.play_sparse(&mut m, &Encoder::known(plan), &uf);
         let a = enc.admissible(&mut m, &play);
         m.require(a, true);
         if self.kind != Kind::Adversarial {
