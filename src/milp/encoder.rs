@@ -364,7 +364,7 @@ impl Encoder<'_> {
         let mut out: Vec<Vec<Lin>> = vec![dense[0].clone()];
         for t in 0..p.horizon {
             let mut next = Vec::with_capacity(n);
-            for i in 0..n {
+            for (i, affine) in dense[t + 1].iter().enumerate() {
                 let mut e = Lin::constant(p.c[i].clone());
                 for (j, x) in out[t].iter().enumerate() {
                     e.add_scaled(x, &p.a[(i, j)]);
@@ -379,7 +379,7 @@ impl Encoder<'_> {
                     next.push(e);
                     continue;
                 }
-                let (lo, hi) = m.range(&dense[t + 1][i]);
+                let (lo, hi) = m.range(affine);
                 let x = m.column(lo, hi);
                 let mut row = Lin::var(x);
                 row.add_scaled(&e, &-Rat::one());

@@ -61,10 +61,10 @@ impl Model {
                 }
                 (None, Some(x)) => {
                     if let Some(l) = &c.lo {
-                        o.assert(&x.ge(num(l)));
+                        o.assert(x.ge(num(l)));
                     }
                     if let Some(h) = &c.hi {
-                        o.assert(&x.le(num(h)));
+                        o.assert(x.le(num(h)));
                     }
                 }
                 (None, None) => unreachable!("a column is fixed or a variable"),
@@ -88,10 +88,10 @@ impl Model {
             match t {
                 Some(t) => {
                     if let Some(l) = &r.lo {
-                        o.assert(&t.ge(num(&(l - &k))));
+                        o.assert(t.ge(num(&(l - &k))));
                     }
                     if let Some(h) = &r.hi {
-                        o.assert(&t.le(num(&(h - &k))));
+                        o.assert(t.le(num(&(h - &k))));
                     }
                 }
                 None => {
