@@ -14,10 +14,10 @@ Needs the `stlpy` package (and scipy for `highs`), e.g. in a venv:
         stlpy's robustness function on the certificate's plan, replayed in floating point
         with stlpy's system, against the certificate's exact worst-case robustness
         (a plain certificate's worst case is its one play); exit 1 if they differ by > 1e-6.
-    stlpy_convert.py highs BENCH --T N ... [--time-limit S]
+    stlpy_convert.py highs BENCH --T N ... [--time-limit S] [--least-violating]
         stlpy's own MICP encoding (GurobiMICPSolver's: a binary per predicate and time,
-        big-M = 1000, rho >= 0, objective -rho) built for scipy.optimize.milp, which is
-        HiGHS; prints JSON {"status", "rho", "seconds"}.
+        big-M = 1000, rho >= 0 (dropped with --least-violating), objective -rho) built for
+        scipy.optimize.milp, which is HiGHS; prints JSON {"status", "rho", "solve_s", ...}.
 
 The formula is read from stlpy's STLTree exactly as stlpy evaluates it: each node is a
 conjunction or disjunction of sub-formulas at given time offsets; a run of offsets
@@ -253,7 +253,8 @@ def highs(args):
     x = [[col(-np.inf, np.inf) for _ in range(T)] for _ in range(n)]
     u = [[col(-np.inf, np.inf) for _ in range(T)] for _ in range(m)]
     y = [[col(-np.inf, np.inf) for _ in range(T)] for _ in range(p)]
-    rho = col(0.0, np.inf)
+    # AddRobustnessConstraint(rho_min=0); without it (--least-violating) rho is free
+    rho = col(-np.inf if args.least_violating else 0.0, np.inf)
     for i in range(n):
         rows.append(({x[i][0]: 1.0}, ex["x0"][i], ex["x0"][i]))
     for t in range(T):
@@ -343,6 +344,8 @@ def main():
             s.add_argument("--expected", default=None)
         else:
             s.add_argument("--time-limit", type=float, default=300.0)
+            s.add_argument("--least-violating", action="store_true",
+                           help="drop stlpy's rho >= 0 constraint (maximize rho, negative or not)")
     s = sp.add_parser("check")
     s.add_argument("problem")
     s.add_argument("cert")

@@ -27,8 +27,8 @@ const SHORT: &[(&str, &str, bool)] = &[
 const FULL: &[(&str, &str, bool)] = &[
     ("narrow_passage_t25", "2/5", true),
     ("either_or_t20_d5", "1/2", true),
-    ("multitarget_t25", "MULTITARGET25", true),
-    ("door_puzzle_t25_p2", "DOOR25", true),
+    ("multitarget_t25", "999999999999999/2000000000000000", true),
+    ("door_puzzle_t25_p2", "2/5", true),
 ];
 
 fn s(v: &Value) -> String {
