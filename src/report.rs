@@ -329,14 +329,18 @@ impl SimulationReport {
 pub fn check_summary(p: &Problem, c: &crate::certificate::Certificate, plan: PlanFormat) -> String {
     // plain synthesis keeps the certificate's verdict word (docs/DECISIONS.md "Plain
     // synthesis") and says what it means here
-    let plain = if p.is_plain() && c.verdict == crate::certificate::CertVerdict::Cooperative {
-        " (plain synthesis: no follower; the plan's own play stays in X and meets the leader spec)"
+    let plain = p.is_plain() && c.verdict == crate::certificate::CertVerdict::Cooperative;
+    let (note, reason) = if plain {
+        (
+            " (plain synthesis: no follower)",
+            "the plan's own play stays in X and meets the leader spec",
+        )
     } else {
-        ""
+        ("", c.reason.as_str())
     };
     let mut out = format!(
-        "problem: {} ({})\nverdict: {}{plain}\n  {}\n",
-        p.name, p.source.path, c.verdict, c.reason
+        "problem: {} ({})\nverdict: {}{note}\n  {reason}\n",
+        p.name, p.source.path, c.verdict
     );
     out.insert_str(out.find('\n').map_or(0, |i| i + 1), &p.spec_lines());
     if let Some(w) = &c.worst_case {
