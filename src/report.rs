@@ -510,6 +510,16 @@ pub fn progress(event: crate::synth::Progress<'_>) -> String {
     }
 }
 
+/// [`progress`], with a plain problem's one kind named `plain` (docs/DECISIONS.md "Plain
+/// synthesis").
+pub fn progress_of(p: &Problem, event: crate::synth::Progress<'_>) -> String {
+    let line = progress(event);
+    match line.strip_prefix("[cooperative]") {
+        Some(rest) if p.is_plain() => format!("[plain]{rest}"),
+        _ => line,
+    }
+}
+
 /// One progress line per answered `qe` query: the margin asked, the answer, the
 /// certified worst-case margin of a `sat` answer's plan.
 pub fn query_line(kind: crate::cegis::Kind, q: &crate::qe::Query) -> String {

@@ -64,6 +64,8 @@ fn plain_synthesis_runs_one_kind_and_says_so() {
         "the kind row is named plain: {out}"
     );
     assert!(!out.contains("antagonistic"), "{out}");
+    let o = run(&["synth", BOUND]);
+    assert!(stderr(&o).contains("[plain] iteration   1"), "{}", ctx(&o));
 }
 
 #[test]

@@ -179,7 +179,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
     };
     let progress = |event: synth::Progress<'_>| {
         if !quiet {
-            note(&report::progress(event));
+            note(&report::progress_of(&p, event));
         }
     };
     let run = synth::run(&p, &opts, progress).map_err(|e| BadInput(format!("error: {e}")))?;
@@ -187,7 +187,12 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
     cert.milp = certificate::milp_record(&cert, &run);
     if least_violating && cert.verdict == certificate::CertVerdict::NoPlan {
         if !quiet {
-            note("no plan meets the leader spec: the least-violating plan (the leader spec's robustness raised)");
+            let by = synth::least_violating_shift(&p).map_or("1, 2, 4, …".to_string(), |c| {
+                stackstl::rational::format_rational(&c)
+            });
+            note(&format!(
+                "no plan meets the leader spec: the least-violating plan, with the leader spec's robustness raised by {by} (the margins below are raised)"
+            ));
         }
         let lv = synth::least_violating(&p, &opts, progress)
             .map_err(|e| BadInput(format!("error: {e}")))?;

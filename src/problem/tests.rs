@@ -55,3 +55,29 @@ fn robustness_cap_of_a_long_conjunction_is_its_least_atoms() {
     );
     assert_eq!(p.robustness_cap(&f(&text)), Some(rat(1, 2)));
 }
+
+/// Plain synthesis: no follower inputs and (written or not) a follower spec `true`; the
+/// raised problem's leader robustness is the original's plus the shift.
+#[test]
+fn plain_problems_and_raised_leaders() {
+    let text = |follower: &str| {
+        format!(
+            "name = \"p\"\nhorizon = 2\n[system]\nstate = [\"x\"]\nleader_inputs = [\"u\"]\nA = [[1]]\nB_leader = [[1]]\ninitial = [0]\n[bounds]\nstate = {{ x = [-3, 3] }}\nleader = {{ u = [-1, 1] }}\n[leader]\nspec = \"F[2,2] x >= 1\"\n{follower}"
+        )
+    };
+    let load = |f: &str| Problem::from_toml("p.toml", &text(f)).expect("loads");
+    let p = load("");
+    assert!(p.is_plain());
+    assert!(p.fallback.iter().all(|row| row.is_empty()) && p.fallback.len() == 2);
+    assert!(load("[follower]\nspec = \"true\"\n").is_plain());
+    assert!(!load("[follower]\nspec = \"F[1,1] x >= 0\"\n").is_plain());
+    let up = p.with_leader_raised(&rat(5, 2));
+    let trace = vec![vec![rat(0, 1)], vec![rat(1, 1)], vec![rat(2, 1)]];
+    let rho = |q: &Problem| crate::stl::robustness(q.leader.nnf.core(), &trace, 0).unwrap();
+    assert_eq!(rho(&p), crate::stl::Ext::Fin(rat(1, 1)));
+    assert_eq!(rho(&up), crate::stl::Ext::Fin(rat(7, 2)));
+    assert_eq!(
+        crate::stl::robustness(&up.leader.core, &trace, 0).unwrap(),
+        crate::stl::Ext::Fin(rat(7, 2))
+    );
+}
