@@ -145,6 +145,8 @@ fn no_plan_claim(k: &KindRun) -> ClaimOut {
             value: None,
             method: "z3-unsat".into(),
             holds: true,
+            detail: None,
+            follower: None,
             confirmed_by: Vec::new(),
         };
     };
@@ -166,6 +168,8 @@ fn no_plan_claim(k: &KindRun) -> ClaimOut {
         value: None,
         method: "z3-unsat".into(),
         holds: true,
+        detail: None,
+        follower: None,
         confirmed_by,
     }
 }

@@ -47,7 +47,9 @@ impl MilpSynth<'_> {
         let r = m.column(Some(rlo), Some(rhi));
         let rl = Lin::var(r);
         let fb = enc.play_sparse(&mut m, &ul, &Encoder::known(&p.fallback));
-        enc.require_admissible(&mut m, &fb);
+        if self.kind.needs_admissible_fallback(p) {
+            enc.require_admissible(&mut m, &fb);
+        }
         let leader = p.leader.nnf.core();
         let follower = p.follower.nnf.core();
         let mut plays = 0usize;

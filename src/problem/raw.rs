@@ -88,6 +88,8 @@ pub(super) struct RawFollower {
     /// kept inside an untagged enum), see
     /// [`Ctx::fallback_num`](super::context::Ctx::fallback_num).
     pub(super) fallback: Option<Spanned<toml::Value>>,
+    /// `"always"` (default) or `"when-played"`.
+    pub(super) fallback_admissibility: Option<Spanned<String>>,
 }
 
 /// The `[follower]` table a problem without one stands for: spec `true`, the zero
@@ -97,6 +99,7 @@ fn no_follower() -> RawFollower {
     RawFollower {
         spec: Spanned::new(0..0, "true".to_string()),
         fallback: None,
+        fallback_admissibility: None,
     }
 }
 
