@@ -37,7 +37,8 @@ pub(crate) enum Proof {
     Proven,
     Refuted,
     Unknown,
-    /// The engine cannot prove bounds (an MILP optimum is not a proof).
+    /// Not proven within the engine's proof budget (the MILP engine's exact relaxation):
+    /// the bound stays the engine's claim.
     Unsupported,
 }
 

@@ -67,6 +67,7 @@ pub(crate) fn milp_options(
         feasibility_tolerance: positive("--feasibility-tol", feasibility_tol)?,
         mip_rel_gap: positive("--mip-gap", mip_gap)?,
         emit_mps,
+        exact_lp: true,
     })
 }
 
@@ -130,6 +131,8 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
         mip_gap,
         emit_mps,
         repair,
+        no_exact_lp,
+        least_violating,
     } = args;
     check_outputs(&[("-o", output.as_deref()), ("--svg", svg.as_deref())])?;
     if let Some(s) = &svg {
@@ -139,7 +142,8 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
         Engine::Cegis => synth::Engine::Cegis,
         Engine::Milp => {
             check_output_dir("--emit-mps", emit_mps.as_deref())?;
-            let opts = milp_options(big_m, &epsilon, feasibility_tol, mip_gap, emit_mps)?;
+            let mut opts = milp_options(big_m, &epsilon, feasibility_tol, mip_gap, emit_mps)?;
+            opts.exact_lp = !no_exact_lp;
             synth::Engine::Milp(opts)
         }
         Engine::Qe => synth::Engine::Qe {
@@ -175,12 +179,25 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
     };
     let progress = |event: synth::Progress<'_>| {
         if !quiet {
-            note(&report::progress(event));
+            note(&report::progress_of(&p, event));
         }
     };
     let run = synth::run(&p, &opts, progress).map_err(|e| BadInput(format!("error: {e}")))?;
     let mut cert = certificate::from_run(&p, &run);
     cert.milp = certificate::milp_record(&cert, &run);
+    if least_violating && cert.verdict == certificate::CertVerdict::NoPlan {
+        if !quiet {
+            let by = synth::least_violating_shift(&p).map_or("1, 2, 4, …".to_string(), |c| {
+                stackstl::rational::format_rational(&c)
+            });
+            note(&format!(
+                "no plan meets the leader spec: the least-violating plan, with the leader spec's robustness raised by {by} (the margins below are raised)"
+            ));
+        }
+        let lv = synth::least_violating(&p, &opts, progress)
+            .map_err(|e| BadInput(format!("error: {e}")))?;
+        cert.least_violating = Some(Box::new(certificate::least_violating_out(&p, &lv)));
+    }
     for d in cert.milp.iter().flat_map(|m| &m.disagreements) {
         note(&format!(
             "SOUNDNESS: MILP and exact check disagree ({}, iteration {}): {}",

@@ -29,7 +29,13 @@ pub struct Solve {
     pub binaries: usize,
     /// Wall time.
     pub time: Duration,
+    /// Synthesis: whether the exact LP over HiGHS' binaries had an optimum (its plan is
+    /// the one proposed), `None` when not tried.
+    pub exact_lp: Option<bool>,
 }
+
+/// How long the MILP engine tries to prove a bound with its exact relaxation.
+const PROOF_BUDGET: Duration = Duration::from_secs(3);
 
 /// The MILP backend of the CEGIS loop.
 pub struct MilpSynth<'p> {
@@ -117,6 +123,7 @@ impl<'p> MilpSynth<'p> {
             objective: (solved.status == MilpStatus::Optimal).then_some(solved.objective),
             binaries: m.binaries(),
             time: t0.elapsed(),
+            exact_lp: None,
         });
         Ok(solved)
     }
@@ -135,6 +142,8 @@ impl Backend for MilpSynth<'_> {
                 true
             }
             Fact::TangentCut(plan) => {
+                // the exact relaxation proves the bounds: it gets the same cuts
+                crate::cegis::Backend::add_fact(&mut self.exact, f);
                 self.cuts.push(plan.clone());
                 true
             }
@@ -150,9 +159,16 @@ impl Backend for MilpSynth<'_> {
         }
     }
 
-    fn prove(&self, _claim: Claim<'_>, _deadline: Option<Instant>) -> Proof {
-        // an MILP optimum is not a proof (docs/DESIGN.md §2)
-        Proof::Unsupported
+    fn prove(&self, claim: Claim<'_>, deadline: Option<Instant>) -> Proof {
+        // an MILP optimum is not a proof (docs/DESIGN.md §2); the exact Z3 relaxation over
+        // the same candidates (and cuts) is one, whoever found the plan — tried for at
+        // most PROOF_BUDGET, after which the bound stays HiGHS' claim
+        let cap = Instant::now() + PROOF_BUDGET;
+        let within = Some(deadline.map_or(cap, |d| d.min(cap)));
+        match crate::cegis::Backend::prove(&self.exact, claim, within) {
+            Proof::Unknown if !crate::deadline::Deadline(deadline).near() => Proof::Unsupported,
+            p => p,
+        }
     }
 
     fn mode(&self) -> Mode {

@@ -17,7 +17,7 @@ mod semantics;
 
 pub use self::ast::{Cmp, Formula, Interval, Kind, LinExpr};
 pub use self::core::{
-    nnf, resolve, Affine, Core, Nnf, ResolveError, ResolveErrorKind, Scope, MAX_EXPANDED,
+    nnf, raised, resolve, Affine, Core, Nnf, ResolveError, ResolveErrorKind, Scope, MAX_EXPANDED,
 };
 pub use self::grouped::{atom_count, print_grouped, shorten};
 pub use self::parser::{
