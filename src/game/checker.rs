@@ -238,22 +238,8 @@ impl<'p> Checker<'p> {
             Answer::Sat(m) => {
                 let c = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
                 let traj = self.replay_successful(plan, &c)?;
-                if stl::satisfied(&p.leader.core, &traj, 0).unwrap_or(true) {
-                    return Err(CheckError::ModelReplay(
-                        "the counterexample does not violate the leader spec".into(),
-                    ));
-                }
-                let rho = leader_rho(p, &traj)?;
-                let mut claim = Claim::replay(ClaimKind::NoSuccessfulBreaksLeader, false)
-                    .with_detail(counterexample_detail(p, &rho, &traj));
-                claim.amount = Some(rho.clone());
-                r.claims.push(claim);
-                r.counterexample = Some(c);
-                refuted.push(format!(
-                    "a successful follower response violates the leader spec (leader \
-                     robustness {} on it)",
-                    shown(&rho)
-                ));
+                let why = refutation(p, r, ClaimKind::NoSuccessfulBreaksLeader, c, &traj)?;
+                refuted.push(format!("a successful follower response {why}"));
                 if !full {
                     return finish(r, refuted);
                 }
@@ -297,22 +283,8 @@ impl<'p> Checker<'p> {
             Answer::Sat(m) => {
                 let c = cx.enc.values(&m, &cx.uf).map_err(CheckError::ModelReplay)?;
                 let traj = self.replay_admissible(plan, &c)?;
-                if stl::satisfied(&p.leader.core, &traj, 0).unwrap_or(true) {
-                    return Err(CheckError::ModelReplay(
-                        "the counterexample does not violate the leader spec".into(),
-                    ));
-                }
-                let rho = leader_rho(p, &traj)?;
-                let mut claim = Claim::replay(ClaimKind::NoAdmissibleBreaksLeader, false)
-                    .with_detail(counterexample_detail(p, &rho, &traj));
-                claim.amount = Some(rho.clone());
-                r.claims.push(claim);
-                r.counterexample = Some(c);
-                refuted.push(format!(
-                    "an admissible follower sequence violates the leader spec (leader \
-                     robustness {} on it)",
-                    shown(&rho)
-                ));
+                let why = refutation(p, r, ClaimKind::NoAdmissibleBreaksLeader, c, &traj)?;
+                refuted.push(format!("an admissible follower sequence {why}"));
                 if !full {
                     return finish(r, refuted);
                 }
@@ -509,6 +481,32 @@ fn counterexample_detail(p: &Problem, rho: &Rat, traj: &dynamics::Trajectory) ->
         Some(d) => format!("leader robustness {} on it, {d}", shown(rho)),
         None => format!("leader robustness {} on it", shown(rho)),
     })
+}
+
+/// A replayed counterexample refutes `kind` (a `no-…-breaks-leader` condition): it must
+/// violate φL; the failed claim with its leader robustness and where it is decided, and
+/// the counterexample recorded. Returns the reason's predicate.
+fn refutation(
+    p: &Problem,
+    r: &mut CheckResult,
+    kind: ClaimKind,
+    c: Sequence,
+    traj: &dynamics::Trajectory,
+) -> Result<String, CheckError> {
+    if stl::satisfied(&p.leader.core, traj, 0).unwrap_or(true) {
+        return Err(CheckError::ModelReplay(
+            "the counterexample does not violate the leader spec".into(),
+        ));
+    }
+    let rho = leader_rho(p, traj)?;
+    let mut claim = Claim::replay(kind, false).with_detail(counterexample_detail(p, &rho, traj));
+    claim.amount = Some(rho.clone());
+    r.claims.push(claim);
+    r.counterexample = Some(c);
+    Ok(format!(
+        "violates the leader spec (leader robustness {} on it)",
+        shown(&rho)
+    ))
 }
 
 /// Ends a refuted check: the verdict and every reason found.
