@@ -92,16 +92,7 @@ fn refuted_plan_has_a_replayable_counterexample() {
     assert!(cert["counterexample"].is_array());
     // the diagnosis: the failed condition with the counterexample's exact leader
     // robustness and where it is decided, and the worst case over the best responses
-    let claim = |id: &str| {
-        cert["claims"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|c| c["claim"] == id)
-            .unwrap_or_else(|| panic!("no claim {id}: {}", cert["claims"]))
-            .clone()
-    };
-    let breaks = claim("no-successful-response-breaks-leader");
+    let breaks = claim(&cert, "no-successful-response-breaks-leader");
     assert_eq!(breaks["holds"], false);
     assert_eq!(breaks["method"], "exact-replay");
     assert_eq!(s(&breaks, &["value"]), "-443/800");
@@ -109,7 +100,7 @@ fn refuted_plan_has_a_replayable_counterexample() {
         s(&breaks, &["detail"]).contains("decided by `x >= 8` at t = 22"),
         "{breaks}"
     );
-    assert_eq!(claim("successful-response-exists")["holds"], true);
+    assert_eq!(claim(&cert, "successful-response-exists")["holds"], true);
     let worst = s(&cert, &["worst_case", "leader_robustness"]);
     let worst = stackstl::rational::parse_rational(&worst).unwrap();
     assert!(worst <= stackstl::rational::parse_rational("-443/800").unwrap());

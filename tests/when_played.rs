@@ -17,17 +17,6 @@ fn s(v: &Value) -> String {
         .unwrap_or_else(|| v.to_string())
 }
 
-/// The claim `id` of a certificate.
-fn claim(cert: &Value, id: &str) -> Value {
-    cert["claims"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["claim"] == id)
-        .unwrap_or_else(|| panic!("no claim {id}: {}", cert["claims"]))
-        .clone()
-}
-
 /// Runs a command writing `-o cert.json`; (exit, certificate, its path, stdout).
 fn with_cert(args: &[&str], dir: &tempfile::TempDir) -> (i32, Value, String, String) {
     let cert = dir.path().join("cert.json").display().to_string();

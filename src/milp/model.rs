@@ -195,18 +195,10 @@ impl Model {
 
     /// The one-way `⋀`/`⋁` of one-way indicators: `z ≤ cᵢ` each (`∧`), `z ≤ Σcᵢ` (`∨`).
     pub(super) fn junction_pos(&mut self, parts: Vec<Ind>, conj: bool) -> Ind {
-        let mut cols = Vec::new();
-        for p in parts {
-            match p {
-                Ind::Const(b) if b != conj => return Ind::Const(b),
-                Ind::Const(_) => {}
-                Ind::Col(c) => {
-                    if !cols.contains(&c) {
-                        cols.push(c)
-                    }
-                }
-            }
-        }
+        let cols = match columns(parts, conj) {
+            Ok(cols) => cols,
+            Err(decided) => return decided,
+        };
         match cols.len() {
             0 => Ind::Const(conj),
             1 => Ind::Col(cols[0]),
@@ -245,18 +237,10 @@ impl Model {
     /// continuous `z ∈ [0, 1]` tied both ways — `∧`: `z ≤ cᵢ`, `z ≥ Σcᵢ − (k − 1)`;
     /// `∨`: `z ≥ cᵢ`, `z ≤ Σcᵢ`.
     pub(super) fn junction(&mut self, parts: Vec<Ind>, conj: bool) -> Ind {
-        let mut cols = Vec::new();
-        for p in parts {
-            match p {
-                Ind::Const(b) if b != conj => return Ind::Const(b),
-                Ind::Const(_) => {}
-                Ind::Col(c) => {
-                    if !cols.contains(&c) {
-                        cols.push(c)
-                    }
-                }
-            }
-        }
+        let cols = match columns(parts, conj) {
+            Ok(cols) => cols,
+            Err(decided) => return decided,
+        };
         match cols.len() {
             0 => Ind::Const(conj),
             1 => Ind::Col(cols[0]),
@@ -325,4 +309,22 @@ fn negate(e: &Lin) -> Lin {
     let mut n = Lin::default();
     n.add_scaled(e, &-Rat::one());
     n
+}
+
+/// The distinct columns of a `⋀` (`conj`) or `⋁` of indicators, constants folded:
+/// `Err` with the junction's value when a constant decides it.
+fn columns(parts: Vec<Ind>, conj: bool) -> Result<Vec<usize>, Ind> {
+    let mut cols = Vec::new();
+    for p in parts {
+        match p {
+            Ind::Const(b) if b != conj => return Err(Ind::Const(b)),
+            Ind::Const(_) => {}
+            Ind::Col(c) => {
+                if !cols.contains(&c) {
+                    cols.push(c)
+                }
+            }
+        }
+    }
+    Ok(cols)
 }

@@ -59,6 +59,17 @@ pub fn json(path: &str) -> serde_json::Value {
         .expect("certificate is JSON")
 }
 
+/// The claim `id` of a certificate (panics, naming the claims, when there is none).
+pub fn claim(cert: &serde_json::Value, id: &str) -> serde_json::Value {
+    cert["claims"]
+        .as_array()
+        .expect("a certificate has claims")
+        .iter()
+        .find(|c| c["claim"] == id)
+        .unwrap_or_else(|| panic!("no claim {id}: {}", cert["claims"]))
+        .clone()
+}
+
 /// Certificate (or report) text with its timings redacted (every `"…_ms": <digits>`
 /// field: `elapsed_ms`, `first_certified_ms`) and the problem's absolute path
 /// (`"canonical"`, machine-dependent): what determinism tests and snapshots compare.
