@@ -207,14 +207,35 @@ impl Ctx<'_> {
         })
     }
 
+    /// Where table `name` is first written (`[name]`, `[name.…]` or a `name = …` key):
+    /// the word's span, for errors about the table as a whole.
+    fn table_span(&self, name: &str) -> Range<usize> {
+        let mut at = 0;
+        for line in self.text.split_inclusive('\n') {
+            let body = line.trim_start();
+            let lead = line.len() - body.len();
+            let word = body
+                .strip_prefix('[')
+                .map_or((0, body), |b| (1, b.trim_start()));
+            if word.1.starts_with(name)
+                && !word.1[name.len()..].starts_with(|c: char| c.is_alphanumeric() || c == '_')
+            {
+                let start = at + lead + word.0 + (body.len() - word.0 - word.1.len());
+                return start..start + name.len();
+            }
+            at += line.len();
+        }
+        0..0
+    }
+
     /// `[bounds]`: the sets X, U_L and U_F; the initial state must lie in X.
     fn bounds(
         &self,
         raw: &RawProblem,
         system: &System,
     ) -> PResult<(LinearSet, LinearSet, LinearSet)> {
-        let b = raw.bounds.get_ref();
-        let bspan = raw.bounds.span();
+        let b = &raw.bounds;
+        let bspan = self.table_span("bounds");
         let state_set = self.set(
             &system.state,
             &b.state,
@@ -350,16 +371,16 @@ impl Ctx<'_> {
     }
 
     /// `[cost]`: the effort weight and norm, the robustness weight (both weights `>= 0`).
-    fn cost(&self, raw: Option<&Spanned<RawCost>>) -> PResult<Cost> {
+    fn cost(&self, raw: Option<&RawCost>) -> PResult<Cost> {
         let mut cost = Cost {
             effort_weight: Rat::zero(),
             norm: Norm::L1,
             robustness_weight: Rat::from_integer(1.into()),
         };
         if let Some(rc) = raw {
-            if let Some(e) = &rc.get_ref().effort {
-                cost.effort_weight = self.num(&e.get_ref().weight)?;
-                let norm = &e.get_ref().norm;
+            if let Some(e) = &rc.effort {
+                cost.effort_weight = self.num(&e.weight)?;
+                let norm = &e.norm;
                 cost.norm = match norm.get_ref().as_str() {
                     "l1" => Norm::L1,
                     "linf" => Norm::Linf,
@@ -375,12 +396,12 @@ impl Ctx<'_> {
                 if cost.effort_weight < Rat::zero() {
                     return Err(self.err(
                         ProblemErrorKind::Invalid("the effort weight is negative".into()),
-                        e.get_ref().weight.span(),
+                        e.weight.span(),
                         Some("expected a weight >= 0".into()),
                     ));
                 }
             }
-            if let Some(w) = &rc.get_ref().robustness_weight {
+            if let Some(w) = &rc.robustness_weight {
                 cost.robustness_weight = self.num(w)?;
                 if cost.robustness_weight < Rat::zero() {
                     return Err(self.err(

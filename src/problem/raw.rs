@@ -27,7 +27,9 @@ pub(super) struct RawProblem {
     pub(super) description: String,
     pub(super) horizon: Spanned<i64>,
     pub(super) system: RawSystem,
-    pub(super) bounds: Spanned<RawBounds>,
+    /// Not `Spanned`: toml's spans fail on a table defined only by its sub-tables
+    /// (`[bounds.state]` with no `[bounds]`); its span is found in the text instead.
+    pub(super) bounds: RawBounds,
     #[serde(default)]
     pub(super) regions: BTreeMap<String, Spanned<String>>,
     pub(super) leader: RawSpec,
@@ -35,7 +37,7 @@ pub(super) struct RawProblem {
     /// follower inputs; docs/DECISIONS.md "Plain synthesis").
     #[serde(default = "no_follower")]
     pub(super) follower: RawFollower,
-    pub(super) cost: Option<Spanned<RawCost>>,
+    pub(super) cost: Option<RawCost>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -113,7 +115,7 @@ impl RawFollower {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawCost {
-    pub(super) effort: Option<Spanned<RawEffort>>,
+    pub(super) effort: Option<RawEffort>,
     pub(super) robustness_weight: Option<SNum>,
 }
 

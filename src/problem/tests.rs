@@ -81,3 +81,31 @@ fn plain_problems_and_raised_leaders() {
         crate::stl::Ext::Fin(rat(7, 2))
     );
 }
+
+/// A table written only through its sub-tables (`[bounds.state]` with no `[bounds]`,
+/// `[cost.effort]`) reads as its inline form; an error about the table as a whole points
+/// at its first header.
+#[test]
+fn tables_written_as_sub_tables() {
+    let head = "name = \"p\"\nhorizon = 2\n[system]\nstate = [\"x\"]\nleader_inputs = [\"u\"]\nA = [[1]]\nB_leader = [[1]]\ninitial = [0]\n[leader]\nspec = \"F[2,2] x >= 1\"\n";
+    let inline = format!("{head}[bounds]\nstate = {{ x = [-3, 3] }}\nleader = {{ u = [-1, 1] }}\n[cost]\neffort = {{ weight = \"1/10\", norm = \"linf\" }}\n");
+    let split = format!("{head}[bounds.state]\nx = [-3, 3]\n[bounds.leader]\nu = [-1, 1]\n[cost.effort]\nweight = \"1/10\"\nnorm = \"linf\"\n");
+    let a = Problem::from_toml("a.toml", &inline).expect("inline tables load");
+    let b = Problem::from_toml("b.toml", &split).expect("sub-tables load");
+    assert_eq!(a.state_set, b.state_set);
+    assert_eq!(a.leader_set, b.leader_set);
+    assert_eq!(
+        (a.cost.norm, &a.cost.effort_weight),
+        (b.cost.norm, &b.cost.effort_weight)
+    );
+    assert_eq!(b.cost.norm, Norm::Linf);
+    // a leader input without bounds: the error points at `bounds` in the first header
+    let missing = split.replace("u = [-1, 1]\n", "");
+    let e = Problem::from_toml("c.toml", &missing).expect_err("u needs bounds");
+    let line = missing
+        .lines()
+        .position(|l| l.starts_with("[bounds.state]"))
+        .unwrap()
+        + 1;
+    assert_eq!((e.at.line, e.at.column), (line, 2), "{e}");
+}
