@@ -120,15 +120,20 @@ pub fn simulate(
     let mut out = Vec::with_capacity(p.horizon + 1);
     out.push(x.clone());
     for t in 0..p.horizon {
-        let ax = mat_vec(&p.a, &x);
-        let bl = mat_vec(&p.b_leader, &leader[t]);
-        let bf = mat_vec(&p.b_follower, &follower[t]);
-        x = (0..p.n())
-            .map(|i| &ax[i] + &bl[i] + &bf[i] + &p.c[i])
-            .collect();
+        x = step(p, &x, &leader[t], &follower[t]);
         out.push(x.clone());
     }
     Ok(out)
+}
+
+/// One step of the dynamics, `A·x + B_L·uL + B_F·uF + c`, exactly (shapes unchecked).
+pub fn step(p: &Problem, x: &[Rat], ul: &[Rat], uf: &[Rat]) -> Vec<Rat> {
+    let ax = mat_vec(&p.a, x);
+    let bl = mat_vec(&p.b_leader, ul);
+    let bf = mat_vec(&p.b_follower, uf);
+    (0..p.n())
+        .map(|i| &ax[i] + &bl[i] + &bf[i] + &p.c[i])
+        .collect()
 }
 
 /// A sequence with each entry replaced by the simplest rational within `tol` of it

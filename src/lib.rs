@@ -23,7 +23,7 @@
 //! | 10 | milp, qe | the MILP backend, the exists-forall engine |
 //! | 11 | synth | the library entry: one problem, one engine, the asked kinds |
 //! | 12 | certificate | the JSON documents |
-//! | 13 | verify | the independent re-check |
+//! | 13 | verify, mpc | the independent re-check; the closed loop (a certified commitment per step) |
 //! | 14 | report, plot, bench | what users read and measure |
 //!
 //! ```
@@ -81,6 +81,7 @@ pub mod game;
 pub mod interrupt;
 pub mod io;
 pub mod milp;
+pub mod mpc;
 pub mod plot;
 pub mod problem;
 pub mod qe;

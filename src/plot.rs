@@ -32,7 +32,7 @@ mod timeline;
 mod trajectories;
 
 pub use timeline::timeline_svg;
-pub use trajectories::trajectories_svg;
+pub use trajectories::{closed_loop_svg, trajectories_svg};
 
 use num_traits::ToPrimitive;
 use thiserror::Error;
@@ -159,6 +159,42 @@ pub fn svg_to_png(svg: &str) -> Result<(Vec<u8>, bool), PlotError> {
 
 pub(crate) fn f(r: &Rat) -> f64 {
     r.to_f64().unwrap_or(f64::NAN)
+}
+
+/// The picture of a closed-loop run (`stackstl mpc --svg`): the played trajectory, each
+/// commitment's plan faded behind it (the played past, then the commitment against the
+/// follower's answer to it), on the first commitment's scene. `None` when no commitment
+/// was made.
+pub fn mpc_svg(
+    p: &crate::problem::Problem,
+    run: &crate::mpc::MpcRun,
+) -> Option<Result<String, PlotError>> {
+    let first = run.steps.first()?.certificate.as_ref()?;
+    let mut commitments = Vec::new();
+    for s in run.steps.iter().filter(|s| s.certificate.is_some()) {
+        let mut x: Vec<Vec<Rat>> = run.states[..=s.k].to_vec();
+        let mut at = x[s.k].clone();
+        for (ul, uf) in s.commitment.iter().zip(&s.response) {
+            at = crate::dynamics::step(p, &at, ul, uf);
+            x.push(at.clone());
+        }
+        commitments.push((s.k, x));
+    }
+    let mut played = run.states.clone();
+    played.truncate(p.horizon + 1);
+    if played.len() < p.horizon + 1 {
+        // a run stopped early: the last commitment's plan completes the picture
+        return None;
+    }
+    let title = format!("{}: closed loop, follower policy {}", p.name, run.policy);
+    Some(closed_loop_svg(
+        p,
+        first,
+        played,
+        commitments,
+        &title,
+        &PlotOptions::default(),
+    ))
 }
 
 #[cfg(test)]

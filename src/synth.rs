@@ -102,6 +102,9 @@ pub struct LoopOptions {
     pub tracking: bool,
     /// MILP: clamp plans that overshoot U_L and go on after a disagreement (default `false`).
     pub repair: bool,
+    /// A plan judged before the first iteration, kept when certified (default none;
+    /// [`Cegis::with_warm_start`]).
+    pub warm_start: Option<Sequence>,
 }
 
 impl Default for LoopOptions {
@@ -116,6 +119,7 @@ impl Default for LoopOptions {
             local_search: true,
             tracking: true,
             repair: false,
+            warm_start: None,
         }
     }
 }
@@ -437,6 +441,7 @@ fn run_watched(
                 .with_local_search(l.local_search)
                 .with_tracking(l.tracking)
                 .with_repair(l.repair)
+                .with_warm_start(l.warm_start.clone())
                 .with_progress(move |k, it| progress(Progress::Iteration(k, it)));
             samples = engine.samples();
             runs = match &opts.engine {

@@ -186,6 +186,7 @@ pub struct Cegis<'p> {
     tracking: bool,
     budgets: Budgets,
     progress: Option<Progress<'p>>,
+    warm_start: Option<Sequence>,
 }
 
 impl std::fmt::Debug for Cegis<'_> {
@@ -213,6 +214,7 @@ impl<'p> Cegis<'p> {
             tracking: true,
             budgets: Budgets::DEFAULT,
             progress: None,
+            warm_start: None,
         }
     }
     /// At most `n` iterations per kind (default 100).
@@ -288,6 +290,14 @@ impl<'p> Cegis<'p> {
     /// on (default false: stop and report the disagreement).
     pub fn with_repair(mut self, on: bool) -> Self {
         self.repair = on;
+        self
+    }
+    /// A plan to judge before the first iteration (default none): when the exact checker
+    /// certifies it for the kind, it is the best plan from the start (iteration 0), so the
+    /// loop stops as soon as a bound meets its cost. `stackstl mpc` passes the previous
+    /// commitment's tail (docs/DESIGN.md §9). A plan of the wrong shape is ignored.
+    pub fn with_warm_start(mut self, plan: Option<Sequence>) -> Self {
+        self.warm_start = plan;
         self
     }
     /// A callback after each iteration (progress reporting).
@@ -421,6 +431,7 @@ mod relaxation;
 mod robust_step;
 mod run;
 mod samples;
+pub(crate) use samples::SplitMix;
 #[cfg(test)]
 mod tests;
 

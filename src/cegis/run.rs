@@ -183,12 +183,21 @@ impl<'p, B: Backend> Run<'p, B> {
         for f in &facts {
             synth.add_fact(f);
         }
-        let out = Outcome::empty(kind, synth.engine(), facts);
+        let mut out = Outcome::empty(kind, synth.engine(), facts);
+        let checker = Checker::new(p);
+        if let Some(plan) = &cegis.warm_start {
+            // judged exactly like any proposal; kept only when certified for this kind
+            if let Ok(r) = checker.check(plan, &check_options(kind, deadline)) {
+                if r.verdict == wanted(kind) {
+                    keep_if_better(&mut out, r, 0, start);
+                }
+            }
+        }
         Run {
             p,
             kind,
             synth,
-            checker: Checker::new(p),
+            checker,
             candidates,
             out,
             restricted: RobustStep::Pending,

@@ -319,7 +319,10 @@ pub fn milp_record(cert: &Certificate, run: &SynthRun) -> Option<MilpOut> {
             let index = o.best_iteration?;
             let synth: Vec<&crate::milp::Solve> =
                 solves.iter().filter(|s| s.step == "synthesis").collect();
-            synth.get(index - 1).and_then(|s| s.objective)
+            index
+                .checked_sub(1)
+                .and_then(|i| synth.get(i))
+                .and_then(|s| s.objective)
         });
     Some(MilpOut {
         big_m: opts

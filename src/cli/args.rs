@@ -192,6 +192,73 @@ pub(crate) enum Command {
     /// What was parsed: the specs and regions with every grouping in parentheses.
     #[command(after_help = format!("{PARSE_HELP}\n\n{LIMITS_HELP}"))]
     Parse(ParseArgs),
+    /// Receding-horizon play: the leader re-commits every step from the observed state,
+    /// each commitment certified; the follower plays from a policy.
+    #[command(after_help = format!("{MPC_HELP}\n\n{LIMITS_HELP}"))]
+    Mpc(MpcArgs),
+}
+
+pub(crate) const MPC_HELP: &str = "\
+At step k = 0..N-1 the leader commits to uL[k..N) by solving the step's game (the past
+fixed, both specs read over the whole trajectory: docs/DESIGN.md §9); the step's problem
+file and its certificate are written into --out (step-KKK.toml, step-KKK.cert.json), each
+re-checked by `stackstl verify DIR/step-KKK.cert.json`. The previous commitment's tail is
+judged first and is the engine's warm start.
+Follower policies:
+  worst        the certified worst best response to each commitment
+  random       a seeded (--seed) random best response: a vertex of the successful responses
+  replay FILE  a recorded sequence ({\"follower\": [[...], ...]}, or a certificate's play)
+  adversarial  the admissible sequence worst for the leader, successful or not
+Exit codes:
+  0  every step played and the leader's spec holds on the played trajectory
+  1  the leader's spec fails on the played trajectory, or a step's game has no plan
+     (after the follower left its best responses; the summary says where)
+  2  bad input or usage
+  3  a step's synthesis gave up (--timeout per commitment) with no certified plan";
+
+/// The arguments of `stackstl mpc`.
+#[derive(Args)]
+pub(crate) struct MpcArgs {
+    /// The problem file (TOML).
+    pub(crate) problem: PathBuf,
+    /// The follower's policy: `worst`, `random`, `replay FILE`, `adversarial`.
+    #[arg(long, num_args = 1..=2, value_names = ["POLICY", "FILE"], default_values_t = ["worst".to_string()])]
+    pub(crate) follower_policy: Vec<String>,
+    /// Which kind of solution each commitment is.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub(crate) solution: Solution,
+    /// The engine of every commitment.
+    #[arg(long, value_enum, default_value = "cegis")]
+    pub(crate) engine: Engine,
+    /// Rational followers (Stackelberg, default) or adversarial (robust baseline), for
+    /// the commitments.
+    #[arg(long, value_enum, default_value = "rational")]
+    pub(crate) follower: Follower,
+    /// Wall-clock limit per commitment in seconds (its best certified plan is then
+    /// committed; none certified: exit 3). Default: none.
+    #[arg(long)]
+    pub(crate) timeout: Option<f64>,
+    /// Iteration limit per commitment and kind.
+    #[arg(long, default_value_t = LoopOptions::default().max_iters, value_parser = at_least_one)]
+    pub(crate) max_iters: usize,
+    /// As `synth --patience`, per commitment.
+    #[arg(long, default_value_t = LoopOptions::default().patience)]
+    pub(crate) patience: usize,
+    /// The seed of `--follower-policy random`.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) seed: u64,
+    /// The folder for every step's problem file and certificate, and `mpc.json`.
+    #[arg(long, default_value = "mpc-out")]
+    pub(crate) out: PathBuf,
+    /// Draw the played trajectory, each commitment's plan faded behind it (SVG).
+    #[arg(long)]
+    pub(crate) svg: Option<PathBuf>,
+    /// Print the run (JSON, `stackstl-mpc/1`) instead of the summary.
+    #[arg(long)]
+    pub(crate) json: bool,
+    /// No per-step progress on stderr.
+    #[arg(long, short = 'q')]
+    pub(crate) quiet: bool,
 }
 
 /// The arguments of `stackstl parse`.

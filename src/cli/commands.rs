@@ -175,6 +175,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
             local_search: !no_local_search,
             tracking: !no_tracking,
             repair,
+            warm_start: None,
         },
     };
     let progress = |event: synth::Progress<'_>| {

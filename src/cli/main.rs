@@ -18,6 +18,7 @@
 mod args;
 mod commands;
 mod inputs;
+mod mpc;
 mod output;
 mod relevance;
 
@@ -38,7 +39,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
     if let Some(r) = cli.rlimit {
         z3::set_global_param("rlimit", &r.to_string());
     }
-    if matches!(cli.command, Command::Synth { .. }) {
+    if matches!(cli.command, Command::Synth { .. } | Command::Mpc { .. }) {
         // SIGINT: stop after the current step and report (stackstl::interrupt)
         let _ = stackstl::interrupt::install();
     }
@@ -51,6 +52,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
         Command::Robustness(args) => robustness(args),
         Command::Simulate(args) => simulate(args),
         Command::Parse(args) => parse(args),
+        Command::Mpc(args) => mpc::mpc(args),
     }
 }
 

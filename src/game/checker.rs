@@ -408,6 +408,49 @@ impl<'p> Checker<'p> {
         }
     }
 
+    /// A successful response chosen by `weights` (one per follower input and step): the
+    /// minimizer of `Σ w·uF` over the successful responses, a vertex of one of their
+    /// polytopes when the weights are generic (closed-loop play, `stackstl mpc
+    /// --follower-policy random`). Replayed exactly before it is returned; `None` when no
+    /// response succeeds, the minimum is unbounded or not attained (a strict atom), or the
+    /// solver gives up.
+    pub fn sample_success(
+        &self,
+        plan: &Sequence,
+        weights: &[Vec<Rat>],
+        timeout: Option<Duration>,
+    ) -> Result<Option<Sequence>, CheckError> {
+        let p = self.p;
+        let mut session = Session {
+            deadline: timeout.map(|d| Instant::now() + d),
+            queries: 0,
+            emit: None,
+        };
+        let mut enc = Encoder::new(p);
+        let uf = enc.fresh_follower("uF");
+        let play = enc.play(Encoder::known(plan), uf.clone());
+        let mut facts = play.facts.clone();
+        facts.extend([enc.inputs_in(&p.follower_set, &uf), enc.admissible(&play)]);
+        facts.push(enc.formula(&play, &p.follower.nnf, 0, &Margin::None));
+        let mut objective = Lin::default();
+        for (row, ws) in uf.iter().zip(weights) {
+            for (u, w) in row.iter().zip(ws) {
+                objective.add_scaled(&u.lin(), w);
+            }
+        }
+        let objective = enc.term(&objective);
+        match session.minimize(&facts, &objective)? {
+            Answer::Sat(m) => {
+                let s = enc.values(&m, &uf).map_err(CheckError::ModelReplay)?;
+                match self.replay_successful(plan, &s) {
+                    Ok(_) => Ok(Some(s)),
+                    Err(_) => Ok(None),
+                }
+            }
+            _ => Ok(None),
+        }
+    }
+
     /// Replays a follower sequence exactly: in `U_F`, admissible; returns the trajectory.
     pub(super) fn replay_admissible(
         &self,

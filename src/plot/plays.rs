@@ -14,6 +14,11 @@ pub(super) enum Role {
     Fallback,
     Worst,
     Counterexample,
+    /// The closed loop's played trajectory (`stackstl mpc --svg`).
+    Played,
+    /// A closed-loop commitment's plan: the played past, then the commitment against
+    /// the follower's chosen response (faded).
+    Commitment,
 }
 
 impl Role {
@@ -24,6 +29,8 @@ impl Role {
             Role::Fallback => "fallback",
             Role::Worst => "worst-case",
             Role::Counterexample => "counterexample",
+            Role::Played => "played",
+            Role::Commitment => "commitment",
         }
     }
     /// The legend's words; a cooperative plan's fallback play under `"when-played"` is
@@ -48,7 +55,21 @@ impl Role {
             Role::Fallback => "plan + follower fallback",
             Role::Worst => "plan + worst-case best response",
             Role::Counterexample => "counterexamples (by iteration) vs the final plan",
+            Role::Played => "the played trajectory (closed loop)",
+            Role::Commitment => "each step's commitment against the follower's answer (by step)",
         }
+    }
+}
+
+/// A play of given trajectory, drawn as `role` (tagged by `tag`).
+pub(super) fn drawn(role: Role, tag: Option<String>, exact: Trajectory) -> Play {
+    let traj = exact.iter().map(|x| x.iter().map(f).collect()).collect();
+    Play {
+        role,
+        tag,
+        follower: Sequence::new(),
+        exact,
+        traj,
     }
 }
 

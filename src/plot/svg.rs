@@ -137,16 +137,17 @@ pub(super) fn line_style(
         Role::Fallback if agent_colour.is_some() => "8 5",
         Role::Fallback => "",
         Role::Worst => "2 4",
-        Role::Counterexample => "",
+        Role::Counterexample | Role::Played | Role::Commitment => "",
     };
     let colour = agent_colour.unwrap_or(match role {
         Role::Witness => FOLLOWER,
         Role::Refuting | Role::Worst => WORST,
-        Role::Fallback => LEADER,
-        Role::Counterexample => GREY,
+        Role::Fallback | Role::Played => LEADER,
+        Role::Counterexample | Role::Commitment => GREY,
     });
     match role {
         Role::Counterexample => (agent_colour.unwrap_or(GREY), 1, dash, 0.3),
+        Role::Commitment => (colour, 2, dash, 0.25),
         Role::Worst => (colour, 2, dash, 1.0),
         _ => (colour, 3, dash, 1.0),
     }

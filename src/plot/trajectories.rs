@@ -14,6 +14,7 @@ use super::svg::{
 };
 use super::{f, PlotError, PlotOptions};
 use crate::certificate::Certificate;
+use crate::dynamics::Trajectory;
 use crate::problem::Problem;
 
 fn coord(traj: &[f64], t: usize, ax: Axis) -> f64 {
@@ -115,7 +116,34 @@ pub fn trajectories_svg(
     c: &Certificate,
     opts: &PlotOptions,
 ) -> Result<String, PlotError> {
-    let scene = Scene::new(p, c, opts)?;
+    draw(Scene::new(p, c, opts)?, opts, None)
+}
+
+/// The closed loop's picture (`stackstl mpc --svg`): the scene of the first commitment's
+/// certificate `c` (workspace, regions), with `plays` (the played trajectory first,
+/// then each commitment's plan) instead of the certificate's, under `title`.
+pub fn closed_loop_svg(
+    p: &Problem,
+    c: &Certificate,
+    played: Trajectory,
+    commitments: Vec<(usize, Trajectory)>,
+    title: &str,
+    opts: &PlotOptions,
+) -> Result<String, PlotError> {
+    let mut scene = Scene::new(p, c, opts)?;
+    scene.plays = std::iter::once(super::plays::drawn(Role::Played, None, played))
+        .chain(
+            commitments
+                .into_iter()
+                .map(|(k, x)| super::plays::drawn(Role::Commitment, Some(k.to_string()), x)),
+        )
+        .collect();
+    scene.view = view(p, &scene.plane, &scene.plays);
+    draw(scene, opts, Some(title))
+}
+
+fn draw(scene: Scene<'_>, opts: &PlotOptions, title: Option<&str>) -> Result<String, PlotError> {
+    let (p, c) = (scene.p, scene.c);
     let (w, h) = opts.size;
     // A square chart (equal units for equal ranges) and the legend beside it.
     let panel = w.saturating_sub(h * 77 / 80).max(w / 4);
@@ -125,7 +153,10 @@ pub fn trajectories_svg(
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         let (left, _) = root.split_horizontally(w - panel);
-        let (title, wc) = headline(p, c);
+        let (title, wc) = match title {
+            Some(t) => (t.to_string(), None),
+            None => headline(p, c),
+        };
         let mut pen = Pen {
             root: &root,
             chart: scene.chart(&left, &title)?,
@@ -303,6 +334,7 @@ impl<'p> Scene<'p> {
             let _ = write!(attrs, " stroke-dasharray=\"{dash}\"");
         }
         let title = match &play.tag {
+            Some(t) if play.role == Role::Commitment => format!("commitment of step {t}"),
             Some(t) => format!("counterexample {t}"),
             None => play
                 .role

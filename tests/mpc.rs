@@ -1,0 +1,241 @@
+//! `stackstl mpc`, the closed loop (docs/DESIGN.md §9): hand-checked runs (the files'
+//! descriptions derive every figure), every commitment's certificate re-checked by
+//! `verify`, the warm start's claim as a property (the certified margin never falls
+//! while the follower plays best responses), deviations named, bad input exit 2.
+
+mod common;
+
+use common::*;
+use serde_json::Value;
+
+/// Runs `mpc PROBLEM ARGS --out DIR` and returns the run's `mpc.json` and the output.
+fn mpc(problem: &str, args: &[&str]) -> (Value, std::process::Output, tempfile::TempDir) {
+    let dir = tmp();
+    let out = dir.path().join("run");
+    let out = out.to_str().expect("utf-8 path");
+    let mut all = vec!["mpc", problem, "--out", out, "-q"];
+    all.extend_from_slice(args);
+    let o = run(&all);
+    let doc = json(&format!("{out}/mpc.json"));
+    (doc, o, dir)
+}
+
+fn strs(v: &Value) -> Vec<String> {
+    v.as_array()
+        .expect("an array")
+        .iter()
+        .map(|x| x.as_str().map_or_else(|| x.to_string(), str::to_string))
+        .collect()
+}
+
+fn margins(doc: &Value) -> Vec<String> {
+    doc["steps"]
+        .as_array()
+        .expect("steps")
+        .iter()
+        .map(|s| s["margin"].as_str().expect("a margin").to_string())
+        .collect()
+}
+
+fn rat(s: &str) -> (i128, i128) {
+    match s.split_once('/') {
+        Some((a, b)) => (a.parse().unwrap(), b.parse().unwrap()),
+        None => (s.parse().unwrap(), 1),
+    }
+}
+
+/// `a <= b` for exact `p/q` strings.
+fn le(a: &str, b: &str) -> bool {
+    let ((p, q), (r, s)) = (rat(a), rat(b));
+    p * s <= r * q
+}
+
+/// Every commitment's certificate passes `verify` (its step's problem file found by the
+/// recorded path).
+fn all_verify(doc: &Value) {
+    for s in doc["steps"].as_array().expect("steps") {
+        if let Some(c) = s["certificate"].as_str() {
+            assert_verifies(c);
+        }
+    }
+}
+
+#[test]
+fn worst_follower_closed_loop_gains_exactly_one() {
+    let (doc, o, _d) = mpc("problems/tiny/mpc_1d.toml", &[]);
+    assert_eq!(code(&o), 0, "{}", ctx(&o));
+    assert_eq!(doc["format"], "stackstl-mpc/1");
+    assert_eq!(doc["policy"], "worst");
+    assert_eq!(margins(&doc), ["1", "2"]);
+    assert_eq!(doc["open_loop_margin"], "1");
+    assert_eq!(doc["played"]["leader_robustness"], "2");
+    assert_eq!(doc["played"]["leader_satisfied"], true);
+    assert_eq!(doc["stop"]["status"], "completed");
+    // the first commitment is (0, 0); the worst answer's push s is cancelled at step 1
+    assert_eq!(
+        doc["steps"][0]["commitment"],
+        serde_json::json!([["0"], ["0"]])
+    );
+    let s = rat(&strs(&doc["follower_inputs"][0])[0]).0;
+    assert!(s == 1 || s == -1);
+    assert_eq!(strs(&doc["leader_inputs"][1]), [(-s).to_string()]);
+    // the tail (0) judged in step 1's game: certified, margin 1, not kept
+    let w = &doc["steps"][1]["warm_start"];
+    assert_eq!(
+        (
+            w["verdict"].as_str(),
+            w["margin"].as_str(),
+            w["kept"].as_bool()
+        ),
+        (Some("cooperative"), Some("1"), Some(false))
+    );
+    assert_eq!(doc["commitments"].as_array().map(Vec::len), Some(2));
+    all_verify(&doc);
+    // the step's problem: horizon 1, x[1] as the initial state, the specs shifted
+    let step1 = doc["steps"][1]["problem"].as_str().expect("a path");
+    let text = std::fs::read_to_string(step1).expect("the step's problem file");
+    assert!(text.contains("horizon = 1"), "{text}");
+    assert!(text.contains(&format!("initial = [\"{s}\"]")), "{text}");
+    assert!(
+        text.contains("spec = \"G[1,1] (x >= -3 & -x >= -3)\""),
+        "{text}"
+    );
+    let human = stdout(&run(&[
+        "mpc",
+        "problems/tiny/mpc_1d.toml",
+        "--out",
+        &format!("{}/h", _d.path().display()),
+    ]));
+    assert!(
+        human.contains("the closed loop gains 1 (≈ 1.0000)"),
+        "{human}"
+    );
+}
+
+/// The warm start's claim (§9), on random best responses: the certified margin never
+/// falls, the played leader robustness is at least the last certified margin, the
+/// follower meets its task, no deviation is reported, every certificate verifies.
+#[test]
+fn random_best_responses_never_lower_the_certified_margin() {
+    for seed in ["0", "1", "2", "3"] {
+        let (doc, o, _d) = mpc(
+            "problems/tiny/mpc_follow_1d.toml",
+            &[
+                "--solution",
+                "cooperative",
+                "--follower-policy",
+                "random",
+                "--seed",
+                seed,
+            ],
+        );
+        assert_eq!(code(&o), 0, "seed {seed}: {}", ctx(&o));
+        let m = margins(&doc);
+        assert_eq!(m.len(), 3);
+        for w in m.windows(2) {
+            assert!(le(&w[0], &w[1]), "seed {seed}: the margin fell: {m:?}");
+        }
+        let played = doc["played"]["leader_robustness"].as_str().expect("finite");
+        assert!(
+            le(m.last().unwrap(), played),
+            "seed {seed}: played {played} < {m:?}"
+        );
+        assert_eq!(doc["played"]["follower_satisfied"], true, "seed {seed}");
+        for s in doc["steps"].as_array().unwrap() {
+            assert!(s["deviation"].is_null(), "seed {seed}: {s}");
+        }
+        all_verify(&doc);
+    }
+}
+
+#[test]
+fn a_replayed_follower_that_deviates_is_named() {
+    let (doc, o, _d) = mpc(
+        "problems/tiny/mpc_deviation_1d.toml",
+        &[
+            "--follower-policy",
+            "replay",
+            "problems/tiny/mpc_deviation_1d.follower.json",
+        ],
+    );
+    assert_eq!(code(&o), 0, "{}", ctx(&o));
+    assert_eq!(margins(&doc), ["4", "3"]);
+    assert_eq!(doc["played"]["leader_robustness"], "2");
+    assert_eq!(doc["states"], serde_json::json!([["0"], ["0"], ["0"]]));
+    let d0 = doc["steps"][0]["deviation"]
+        .as_str()
+        .expect("a deviation at step 0");
+    assert!(
+        d0.contains("best response is the fallback uF[0] = (0), but it played (1)"),
+        "{d0}"
+    );
+    assert!(doc["steps"][1]["deviation"].is_string());
+    assert_eq!(doc["steps"][1]["warm_start"]["kept"], true);
+    all_verify(&doc);
+}
+
+#[test]
+fn adversarial_policy_and_picture() {
+    let dir = tmp();
+    let svg = dir.path().join("loop.svg");
+    let (doc, o, _d) = mpc(
+        "problems/tiny/mpc_1d.toml",
+        &[
+            "--follower-policy",
+            "adversarial",
+            "--svg",
+            svg.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code(&o), 0, "{}", ctx(&o));
+    assert_eq!(doc["policy"], "adversarial");
+    // every follower sequence is a best response here: the same figures as `worst`
+    assert_eq!(margins(&doc), ["1", "2"]);
+    let picture = std::fs::read_to_string(&svg).expect("the picture");
+    assert!(
+        picture.contains("class=\"trajectory played\""),
+        "no played line"
+    );
+    assert!(
+        picture.contains("class=\"trajectory commitment\""),
+        "no commitment line"
+    );
+    assert!(picture.contains("closed loop, follower policy adversarial"));
+}
+
+#[test]
+fn bad_policies_are_usage_errors() {
+    let dir = tmp();
+    let out = dir.path().join("o");
+    let out = out.to_str().unwrap();
+    for (args, says) in [
+        (
+            vec!["--follower-policy", "sometimes"],
+            "unknown --follower-policy `sometimes`",
+        ),
+        (vec!["--follower-policy", "replay"], "needs the file"),
+        (
+            vec!["--follower-policy", "replay", "no/such/file.json"],
+            "no/such/file.json",
+        ),
+    ] {
+        let mut all = vec!["mpc", "problems/tiny/mpc_1d.toml", "--out", out];
+        all.extend(args);
+        let o = run(&all);
+        assert_eq!(code(&o), 2, "{}", ctx(&o));
+        assert!(stderr(&o).contains(says), "{}", ctx(&o));
+    }
+    // a recorded sequence of the wrong length
+    let f = write(dir.path(), "short.json", "{\"follower\": [[1]]}");
+    let o = run(&[
+        "mpc",
+        "problems/tiny/mpc_1d.toml",
+        "--out",
+        out,
+        "--follower-policy",
+        "replay",
+        &f,
+    ]);
+    assert_eq!(code(&o), 2, "{}", ctx(&o));
+    assert!(stderr(&o).contains("must have 2 steps"), "{}", ctx(&o));
+}
