@@ -161,40 +161,76 @@ pub(crate) fn f(r: &Rat) -> f64 {
     r.to_f64().unwrap_or(f64::NAN)
 }
 
-/// The picture of a closed-loop run (`stackstl mpc --svg`): the played trajectory, each
-/// commitment's plan faded behind it (the played past, then the commitment against the
-/// follower's answer to it), on the first commitment's scene. `None` when no commitment
-/// was made.
-pub fn mpc_svg(
+/// A commitment drawn: its step `k`, `uL[k..N)`, the follower's answer `uF[k..N)`.
+pub type Commitment<'a> = (usize, &'a [Vec<Rat>], &'a [Vec<Rat>]);
+
+/// What the picture of a closed-loop run draws (from an [`crate::mpc::MpcRun`], or read
+/// back from its `mpc.json`: [`crate::mpc::json::read_back`]).
+pub struct ClosedLoop<'a> {
+    /// The first commitment's certificate: the scene (workspace, regions).
+    pub first: &'a crate::certificate::Certificate,
+    /// The played states `x[0..=N]`.
+    pub states: &'a [Vec<Rat>],
+    /// Per commitment: its step, `uL[k..N)` and the follower's chosen answer `uF[k..N)`.
+    pub commitments: Vec<Commitment<'a>>,
+    /// The follower's policy.
+    pub policy: &'a str,
+}
+
+/// The picture of a closed-loop run (`stackstl mpc --svg`, `stackstl plot mpc.json`): the
+/// played trajectory, each commitment's plan faded behind it (the played past, then the
+/// commitment against the follower's answer to it), on the first commitment's scene.
+/// `None` when the run stopped before its last step.
+pub fn closed_loop(
     p: &crate::problem::Problem,
-    run: &crate::mpc::MpcRun,
+    run: &ClosedLoop<'_>,
 ) -> Option<Result<String, PlotError>> {
-    let first = run.steps.first()?.certificate.as_ref()?;
+    if run.states.len() < p.horizon + 1 {
+        return None;
+    }
     let mut commitments = Vec::new();
-    for s in run.steps.iter().filter(|s| s.certificate.is_some()) {
-        let mut x: Vec<Vec<Rat>> = run.states[..=s.k].to_vec();
-        let mut at = x[s.k].clone();
-        for (ul, uf) in s.commitment.iter().zip(&s.response) {
+    for &(k, plan, response) in &run.commitments {
+        let mut x: Vec<Vec<Rat>> = run.states.get(..=k)?.to_vec();
+        let mut at = x[k].clone();
+        for (ul, uf) in plan.iter().zip(response) {
             at = crate::dynamics::step(p, &at, ul, uf);
             x.push(at.clone());
         }
-        commitments.push((s.k, x));
+        if x.len() != p.horizon + 1 {
+            return None;
+        }
+        commitments.push((k, x));
     }
-    let mut played = run.states.clone();
-    played.truncate(p.horizon + 1);
-    if played.len() < p.horizon + 1 {
-        // a run stopped early: the last commitment's plan completes the picture
-        return None;
-    }
+    let played = run.states[..=p.horizon].to_vec();
     let title = format!("{}: closed loop, follower policy {}", p.name, run.policy);
     Some(closed_loop_svg(
         p,
-        first,
+        run.first,
         played,
         commitments,
         &title,
         &PlotOptions::default(),
     ))
+}
+
+/// [`closed_loop`] of a run.
+pub fn mpc_svg(
+    p: &crate::problem::Problem,
+    run: &crate::mpc::MpcRun,
+) -> Option<Result<String, PlotError>> {
+    let first = run.steps.first()?.certificate.as_ref()?;
+    let cl = ClosedLoop {
+        first,
+        states: &run.states,
+        commitments: run
+            .steps
+            .iter()
+            .filter(|s| s.certificate.is_some())
+            .map(|s| (s.k, s.commitment.as_slice(), s.response.as_slice()))
+            .collect(),
+        policy: run.policy,
+    };
+    closed_loop(p, &cl)
 }
 
 #[cfg(test)]

@@ -201,6 +201,21 @@ fn adversarial_policy_and_picture() {
         "no commitment line"
     );
     assert!(picture.contains("closed loop, follower policy adversarial"));
+    // `plot` draws the recorded run the same way
+    let again = dir.path().join("again.svg");
+    let run_json = format!("{}/run/mpc.json", _d.path().display());
+    let o = run(&["plot", &run_json, "-o", again.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", ctx(&o));
+    let drawn = std::fs::read_to_string(&again).expect("the picture");
+    assert!(drawn.contains("class=\"trajectory played\""));
+    let broken = write(
+        dir.path(),
+        "broken.json",
+        "{\"format\": \"stackstl-mpc/1\"}",
+    );
+    let o = run(&["plot", &broken, "-o", again.to_str().unwrap()]);
+    assert_eq!(code(&o), 2, "{}", ctx(&o));
+    assert!(stderr(&o).contains("no commitment"), "{}", ctx(&o));
 }
 
 #[test]

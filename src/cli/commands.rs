@@ -401,6 +401,9 @@ pub(crate) fn plot(args: PlotArgs) -> Result<u8, BadInput> {
     } = args;
     check_outputs(&[("-o", Some(&output))])?;
     check_picture("-o", &output)?;
+    if crate::inputs::holds(&cert) == crate::inputs::Holds::ClosedLoop {
+        return crate::mpc::plot_run(&cert, problem, &output);
+    }
     let (c, p) = if crate::inputs::holds(&cert) != crate::inputs::Holds::Plan {
         let c = load_certificate(&cert)?;
         let p = load_problem(&problem_of(&cert, problem, &c.problem)?)?;

@@ -17,6 +17,8 @@ use crate::output::BadInput;
 pub(crate) enum Holds {
     /// A JSON object with a `format` key.
     Certificate,
+    /// A closed-loop run (`stackstl-mpc/1`, `stackstl mpc`'s `mpc.json`).
+    ClosedLoop,
     /// Not JSON at all (a CSV plan), or a JSON object with a `leader` key and no `format`.
     Plan,
     /// Anything else (JSON of another shape, or unreadable): each reader gives its own
@@ -37,6 +39,9 @@ pub(crate) fn holds(path: &Path) -> Holds {
         return Holds::Plan;
     }
     match serde_json::from_str::<serde_json::Value>(&text) {
+        Ok(v) if v.get("format").and_then(|f| f.as_str()) == Some(stackstl::mpc::json::FORMAT) => {
+            Holds::ClosedLoop
+        }
         Ok(v) if v.get("format").is_some() => Holds::Certificate,
         Ok(v) if v.get("leader").is_some() => Holds::Plan,
         _ => Holds::Other,

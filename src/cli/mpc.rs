@@ -255,3 +255,48 @@ fn summary(p: &Problem, run: &MpcRun, record: &std::path::Path) -> String {
     ));
     s
 }
+
+/// `stackstl plot mpc.json -o OUT`: the closed-loop picture of a recorded run (its problem
+/// from `--problem`, else the path the run recorded).
+pub(crate) fn plot_run(
+    path: &std::path::Path,
+    problem: Option<std::path::PathBuf>,
+    output: &std::path::Path,
+) -> Result<u8, BadInput> {
+    let text = stackstl::io::read_input(path).map_err(|e| BadInput(format!("error: {e}")))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| located(path, format!("not JSON: {e}")))?;
+    let (first, states, commitments, policy) =
+        mpc::json::read_back(&v).map_err(|e| located(path, e))?;
+    let problem = match problem {
+        Some(p) => p,
+        None => std::path::PathBuf::from(v["problem"]["path"].as_str().ok_or_else(|| {
+            located(
+                path,
+                "the run records no problem path: give it with --problem",
+            )
+        })?),
+    };
+    let p = load_problem(&problem)?;
+    let cl = stackstl::plot::ClosedLoop {
+        first: &first,
+        states: &states,
+        commitments: commitments
+            .iter()
+            .map(|(k, plan, response)| (*k, plan.as_slice(), response.as_slice()))
+            .collect(),
+        policy: &policy,
+    };
+    let svg = match stackstl::plot::closed_loop(&p, &cl) {
+        Some(Ok(svg)) => svg,
+        Some(Err(e)) => return Err(located(path, e)),
+        None => return Err(located(
+            path,
+            "the run stopped before its last step (or does not fit the problem): nothing to draw",
+        )),
+    };
+    if let Err(m) = write_picture(output, &svg, "the picture is printed on stdout instead") {
+        return Err(instead(&svg, m));
+    }
+    Ok(0)
+}

@@ -177,3 +177,46 @@ pub fn document<'a>(p: &Problem, run: &'a MpcRun) -> MpcOut<'a> {
         },
     }
 }
+
+/// What a picture needs, read back from a `stackstl-mpc/1` document: the first
+/// commitment's certificate, the played states, each commitment's step, plan and
+/// follower answer, the policy. An error names what is missing or malformed.
+pub type ReadBack = (
+    Certificate,
+    Vec<Vec<crate::rational::Rat>>,
+    Vec<(usize, crate::dynamics::Sequence, crate::dynamics::Sequence)>,
+    String,
+);
+
+/// Reads a `stackstl-mpc/1` document back ([`ReadBack`]).
+pub fn read_back(v: &serde_json::Value) -> Result<ReadBack, String> {
+    if v.get("format").and_then(|f| f.as_str()) != Some(FORMAT) {
+        return Err(format!("not a `{FORMAT}` document"));
+    }
+    let seq = |x: &serde_json::Value, what: &str| -> Result<crate::dynamics::Sequence, String> {
+        let rows: Vec<Vec<String>> =
+            serde_json::from_value(x.clone()).map_err(|e| format!("`{what}`: {e}"))?;
+        crate::certificate::seq_in(&rows).ok_or_else(|| format!("`{what}` has a malformed number"))
+    };
+    let first = v
+        .get("commitments")
+        .and_then(|c| c.get(0))
+        .ok_or("the run made no commitment")?;
+    let first: Certificate =
+        serde_json::from_value(first.clone()).map_err(|e| format!("`commitments[0]`: {e}"))?;
+    let states = seq(&v["states"], "states")?;
+    let mut commitments = Vec::new();
+    for s in v["steps"].as_array().ok_or("`steps` is missing")? {
+        if s["certificate"].is_null() {
+            continue;
+        }
+        let k = s["step"].as_u64().ok_or("a step has no `step`")? as usize;
+        commitments.push((
+            k,
+            seq(&s["commitment"], "commitment")?,
+            seq(&s["response"], "response")?,
+        ));
+    }
+    let policy = v["policy"].as_str().unwrap_or("?").to_string();
+    Ok((first, states, commitments, policy))
+}
