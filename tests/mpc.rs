@@ -254,3 +254,15 @@ fn bad_policies_are_usage_errors() {
     assert_eq!(code(&o), 2, "{}", ctx(&o));
     assert!(stderr(&o).contains("must have 2 steps"), "{}", ctx(&o));
 }
+
+/// Every engine commits to the same certified margins on the hand-checked run.
+#[test]
+fn every_engine_gives_the_hand_checked_margins() {
+    for engine in ["qe", "milp"] {
+        let (doc, o, _d) = mpc("problems/tiny/mpc_1d.toml", &["--engine", engine]);
+        assert_eq!(code(&o), 0, "{engine}: {}", ctx(&o));
+        assert_eq!(margins(&doc), ["1", "2"], "{engine}");
+        assert_eq!(doc["played"]["leader_robustness"], "2", "{engine}");
+        all_verify(&doc);
+    }
+}

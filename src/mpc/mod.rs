@@ -328,42 +328,60 @@ pub fn run(
                         kept: false,
                         reason: r.reason.clone(),
                     },
+                    r,
                 ))
             }
             None => None,
         };
         let mut sopts = opts.synth.clone();
-        sopts.loop_options.warm_start = warm.as_ref().map(|(t, _)| t.clone());
+        sopts.loop_options.warm_start = warm.as_ref().map(|(t, ..)| t.clone());
         let sr: SynthRun = synth::run(&game, &sopts, |_| {}).map_err(|e| MpcError::Synth {
             step: k,
             why: e.to_string(),
         })?;
-        let Some(chosen) = sr.chosen() else {
-            let cert = certificate::from_run(&game, &sr);
-            let why = format!("{}: {}", cert.verdict, cert.reason);
-            let stop = if sr.no_plan() {
-                MpcStop::NoPlan { step: k, why }
-            } else {
-                MpcStop::Unknown { step: k, why }
-            };
-            return Ok(MpcRun {
-                policy: opts.policy.name(),
-                steps,
-                states,
-                stop,
-                played: None,
-            });
+        let tail_certified = warm
+            .as_ref()
+            .map(|(_, _, r)| r)
+            .filter(|r| certified_for(r.verdict, &opts.synth.solution));
+        let (best, cert) = match (sr.chosen(), tail_certified) {
+            (Some(chosen), _) => {
+                let best = chosen
+                    .best()
+                    .expect("a chosen run has a certified plan")
+                    .clone();
+                let mut cert = certificate::from_run(&game, &sr);
+                cert.milp = certificate::milp_record(&cert, &sr);
+                (best, cert)
+            }
+            // the engine certified nothing within its limit (or does not take a warm
+            // start): the tail, certified by the exact checker, is the commitment (§9)
+            (None, Some(r)) if !sr.no_plan() => {
+                let model = check_options(opts, &game).follower;
+                let cert =
+                    certificate::from_check(&game, r, model, certificate::EngineName::Check, 0);
+                (r.clone(), cert)
+            }
+            (None, _) => {
+                let cert = certificate::from_run(&game, &sr);
+                let why = format!("{}: {}", cert.verdict, cert.reason);
+                let stop = if sr.no_plan() {
+                    MpcStop::NoPlan { step: k, why }
+                } else {
+                    MpcStop::Unknown { step: k, why }
+                };
+                return Ok(MpcRun {
+                    policy: opts.policy.name(),
+                    steps,
+                    states,
+                    stop,
+                    played: None,
+                });
+            }
         };
-        let best = chosen
-            .best()
-            .expect("a chosen run has a certified plan")
-            .clone();
-        let mut cert = certificate::from_run(&game, &sr);
-        cert.milp = certificate::milp_record(&cert, &sr);
         let cert_path = opts.out_dir.join(format!("step-{k:03}.cert.json"));
         write(&cert_path, cert.to_json().as_bytes())?;
         let commitment = best.leader.clone();
-        let warm = warm.map(|(tail, mut w)| {
+        let warm = warm.map(|(tail, mut w, _)| {
             w.kept = tail == commitment;
             w
         });
@@ -508,6 +526,18 @@ fn respond(
                 .unwrap_or_else(worst)
         }
     })
+}
+
+/// Whether a checker's verdict is a plan of a kind `solution` asks for.
+fn certified_for(v: Verdict, solution: &synth::Solution) -> bool {
+    use synth::Solution as S;
+    matches!(
+        (solution, v),
+        (S::Auto, Verdict::Cooperative | Verdict::Antagonistic)
+            | (S::Cooperative, Verdict::Cooperative)
+            | (S::Antagonistic, Verdict::Antagonistic)
+            | (S::Adversarial, Verdict::Adversarial)
+    )
 }
 
 fn shown(u: &[Rat]) -> String {
