@@ -266,3 +266,29 @@ fn every_engine_gives_the_hand_checked_margins() {
         all_verify(&doc);
     }
 }
+
+/// Once every window of the leader's spec has closed, the last commitment plays on (no
+/// step game is made); a problem without a follower runs as plain synthesis.
+#[test]
+fn decided_leader_and_plain_problems() {
+    let dir = tmp();
+    let text = std::fs::read_to_string("problems/tiny/mpc_1d.toml")
+        .unwrap()
+        .replace("horizon = 2", "horizon = 3")
+        .replace(
+            "spec = \"G[2,2] x in [-3, 3]\"",
+            "spec = \"G[1,1] x in [-3, 3]\"",
+        );
+    let f = write(dir.path(), "decided.toml", &text);
+    let (doc, o, _d) = mpc(&f, &[]);
+    assert_eq!(code(&o), 0, "{}", ctx(&o));
+    let steps = doc["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 3);
+    assert!(steps[2]["certificate"].is_null() && steps[2]["margin"].is_null());
+    assert_eq!(doc["states"].as_array().map(Vec::len), Some(4));
+    all_verify(&doc);
+    let (doc, o, _d) = mpc("problems/plain/bound_1d.toml", &[]);
+    assert_eq!(code(&o), 0, "{}", ctx(&o));
+    assert_eq!(doc["played"]["follower_robustness"], "inf");
+    all_verify(&doc);
+}

@@ -145,7 +145,7 @@ fn progress_line(p: &Problem, e: &Progress<'_>, started: std::time::Instant) -> 
                     "; the previous tail kept".to_string()
                 } else {
                     match &w.margin {
-                        Some(m) => format!("; the previous tail had {}", approx_decimal(m, 4)),
+                        Some(m) => format!("; the previous tail: margin {}", approx_decimal(m, 4)),
                         None => format!(
                             "; the previous tail is {}",
                             stackstl::certificate::CertVerdict::from(w.verdict)
@@ -154,7 +154,8 @@ fn progress_line(p: &Problem, e: &Progress<'_>, started: std::time::Instant) -> 
                 }
             });
             Some(format!(
-                "step {}/{} ({:.1} s): {margin}{warm}; uL = {}, uF = {} -> x[{}] = {}{}",
+                "step {} ({} of {}, {:.1} s): {margin}{warm}; uL = {}, uF = {} -> x[{}] = {}{}",
+                rec.k,
                 rec.k + 1,
                 p.horizon,
                 started.elapsed().as_secs_f64(),
