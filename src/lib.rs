@@ -24,7 +24,7 @@
 //! | 11 | synth | the library entry: one problem, one engine, the asked kinds |
 //! | 12 | certificate | the JSON documents |
 //! | 13 | verify | the independent re-check |
-//! | 14 | report, plot, bench | what users read and measure |
+//! | 14 | report, plot, bench, why | what users read and measure; why there is no plan (modified problems re-run) |
 //!
 //! ```
 //! use stackstl::game::{CheckOptions, Checker, Verdict};
@@ -90,6 +90,7 @@ pub mod stl;
 pub mod stop;
 pub mod synth;
 pub mod verify;
+pub mod why;
 
 mod deadline;
 mod encode;

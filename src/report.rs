@@ -362,6 +362,9 @@ pub fn check_summary(p: &Problem, c: &crate::certificate::Certificate, plan: Pla
         out.push_str("counterexample: a successful response that breaks the leader spec (the certificate's `counterexample` play)\n");
     }
     out.push_str(&conditions(c));
+    if let Some(ex) = &c.explanation {
+        out.push_str(&explanation_lines(ex));
+    }
     out.push_str(&solver_line(c));
     out
 }
@@ -1019,4 +1022,158 @@ mod plan_tests {
         assert_eq!(cell("-1/3000000000"), "~0");
         assert_eq!(cell("0"), "0");
     }
+}
+
+/// Most defeating follower sequences shown (the certificate holds them all).
+const EXPLAINED_SHOWN: usize = 3;
+
+/// The explanation, a few lines: the conflict and its size, what dropping each conjunct
+/// gives, the least windows, the defeating sequences, the follower's task; or, for a
+/// refutation, which conjuncts the counterexample breaks.
+pub fn explanation_lines(ex: &crate::certificate::ExplanationOut) -> String {
+    let name = |k: usize| {
+        ex.conjuncts
+            .get(k)
+            .cloned()
+            .unwrap_or_else(|| format!("#{k}"))
+    };
+    let mut out = String::new();
+    if !ex.under_counterexample.is_empty() {
+        let part = |sat: bool| {
+            ex.under_counterexample
+                .iter()
+                .filter(|c| c.satisfied == sat)
+                .map(|c| {
+                    format!(
+                        "{} (robustness {})",
+                        name(c.conjunct),
+                        human_text(&c.robustness)
+                    )
+                })
+                .collect::<Vec<_>>()
+        };
+        let (broken, kept) = (part(false), part(true));
+        out.push_str("why refuted: on the counterexample's play\n");
+        if !broken.is_empty() {
+            out.push_str(&format!("  it breaks {}\n", broken.join(", ")));
+        }
+        if !kept.is_empty() {
+            out.push_str(&format!("  it keeps {}\n", kept.join(", ")));
+        }
+    }
+    if let Some(c) = &ex.conflict {
+        let m = &c.conflict.conjuncts;
+        out.push_str("why no plan:\n");
+        if m.is_empty() {
+            out.push_str(
+                "  no plan even with the leader spec `true`: the leader spec is not the cause\n",
+            );
+        } else {
+            let set = m.iter().map(|&k| name(k)).collect::<Vec<_>>().join(", ");
+            let alone = if m.len() == 1 {
+                "cannot be guaranteed on its own"
+            } else {
+                "cannot be guaranteed together"
+            };
+            let size = match c.size.as_str() {
+                "not-shown-minimal" => "not shown minimal",
+                s => s,
+            };
+            out.push_str(&format!(
+                "  {{{set}}} {alone} ({size}, of {} conjuncts)\n",
+                ex.conjuncts.len()
+            ));
+            let gives = |want: crate::certificate::Answer| {
+                c.drops
+                    .iter()
+                    .filter(|d| crate::certificate::answer_of(&d.certificate) == want)
+                    .filter_map(|d| dropped(m, d))
+                    .map(name)
+                    .collect::<Vec<_>>()
+            };
+            let plans = gives(crate::certificate::Answer::Plan);
+            let open = gives(crate::certificate::Answer::Undecided);
+            if !plans.is_empty() {
+                out.push_str(&format!(
+                    "  dropping {} of it gives a plan (certified)\n",
+                    if plans.len() == 1 && m.len() == 1 {
+                        plans[0].clone()
+                    } else if plans.len() == m.len() {
+                        "any one".to_string()
+                    } else {
+                        plans.join(" or ")
+                    }
+                ));
+            }
+            if !open.is_empty() {
+                out.push_str(&format!("  dropping {}: undecided\n", open.join(" or ")));
+            }
+        }
+        for w in &c.windows {
+            let Some(at) = w.conflict.window else {
+                continue;
+            };
+            out.push_str(&format!(
+                "  {} needs only [{},{}] of its window{}\n",
+                name(at.conjunct),
+                at.a,
+                at.b,
+                if w.tight && at.a == at.b {
+                    " (a single step)"
+                } else if w.tight {
+                    " (least: one step shorter at either end gives a plan)"
+                } else {
+                    " (not shown least)"
+                }
+            ));
+        }
+        if c.defeated_by.is_empty() {
+            out.push_str("  the proof names no follower sequence (the exists-forall formula, or the fallback alone)\n");
+        } else {
+            let shown: Vec<String> = c
+                .defeated_by
+                .iter()
+                .take(EXPLAINED_SHOWN)
+                .enumerate()
+                .map(|(i, s)| {
+                    let rows: Vec<String> = s
+                        .iter()
+                        .map(|r| {
+                            r.iter()
+                                .map(String::as_str)
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        })
+                        .collect();
+                    format!("#{} ({})", i + 1, rows.join("; "))
+                })
+                .collect();
+            let more = c.defeated_by.len().saturating_sub(EXPLAINED_SHOWN);
+            out.push_str(&format!(
+                "  defeated by follower sequence{} {}{}\n",
+                if c.defeated_by.len() == 1 { "" } else { "s" },
+                shown.join(", "),
+                if more > 0 {
+                    format!(" and {more} more (the certificate's `explanation`)")
+                } else {
+                    String::new()
+                }
+            ));
+        }
+    }
+    if let Some(t) = &ex.follower_task {
+        out.push_str(match t.answer.as_str() {
+            "infeasible" => {
+                "  the follower's task is infeasible on every plan: the fallback always plays\n"
+            }
+            "feasible" => "  the follower's task can succeed on some plan\n",
+            _ => "  whether the follower's task can succeed on some plan: undecided\n",
+        });
+    }
+    out
+}
+
+/// The conjunct of the conflict `m` that the drop `d` leaves out.
+fn dropped(m: &[usize], d: &crate::certificate::SubOut) -> Option<usize> {
+    m.iter().copied().find(|k| !d.conjuncts.contains(k))
 }

@@ -12,8 +12,13 @@ use crate::rational::{format_rational, parse_rational, Rat};
 pub use crate::stop::EngineName;
 pub use crate::synth::{combined_claims, KindBound};
 
+mod explanation;
 mod plays;
 mod synthesis;
+pub use explanation::{
+    answer_of, conjuncts_on, follower_succeeds, subsets, Answer, ConflictOut, ConjunctOut,
+    ExplanationOut, FollowerTaskOut, SubOut, WindowAt, WindowOut,
+};
 pub use plays::{deciding_play, plays, recorded, PlayName, PlayOut};
 pub use synthesis::{from_run, least_violating_out, lowered, milp_record};
 
@@ -180,6 +185,11 @@ pub struct Certificate {
     /// it through the certificate it carries).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub least_violating: Option<Box<LeastViolatingOut>>,
+    /// Why there is no plan (`synth --explain` on a no-plan verdict), or which of the
+    /// leader spec's top-level conjuncts the counterexample breaks (`check`, refuted):
+    /// docs/DECISIONS.md "Why there is no plan"; `verify` re-checks every stated fact.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub explanation: Option<Box<ExplanationOut>>,
 }
 
 /// The least-violating plan of a no-plan certificate (docs/DECISIONS.md
@@ -707,6 +717,7 @@ pub fn from_check(
         milp: None,
         proofs: Vec::new(),
         least_violating: None,
+        explanation: None,
     };
     c.plays = plays(p, &c);
     c

@@ -310,6 +310,13 @@ pub(crate) struct SynthArgs {
     /// certificate's `least_violating`; every kind, and `--follower adversarial`).
     #[arg(long)]
     pub(crate) least_violating: bool,
+    /// When no plan exists: say why. The least set of the leader spec's top-level
+    /// conjuncts that cannot be guaranteed together (each set judged by a synthesis
+    /// run of its own: one per conjunct, and up to 2^n more), the least `G` window
+    /// inside it, the follower sequences that defeat it, and whether the follower's task
+    /// can succeed on any plan (the certificate's `explanation`, re-checked by `verify`).
+    #[arg(long)]
+    pub(crate) explain: bool,
 }
 
 /// The arguments of `stackstl check`.

@@ -133,6 +133,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
         repair,
         no_exact_lp,
         least_violating,
+        explain,
     } = args;
     check_outputs(&[("-o", output.as_deref()), ("--svg", svg.as_deref())])?;
     if let Some(s) = &svg {
@@ -198,6 +199,14 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
             .map_err(|e| BadInput(format!("error: {e}")))?;
         cert.least_violating = Some(Box::new(certificate::least_violating_out(&p, &lv)));
     }
+    if explain && cert.verdict == certificate::CertVerdict::NoPlan {
+        if !quiet {
+            note("no plan: finding why (a synthesis run per set of the leader spec's conjuncts)");
+        }
+        let ex = stackstl::why::explain(&p, &cert, &opts)
+            .map_err(|e| BadInput(format!("error: {e}")))?;
+        cert.explanation = Some(Box::new(ex));
+    }
     for d in cert.milp.iter().flat_map(|m| &m.disagreements) {
         note(&format!(
             "SOUNDNESS: MILP and exact check disagree ({}, iteration {}): {}",
@@ -258,7 +267,8 @@ pub(crate) fn check(args: CheckArgs) -> Result<u8, BadInput> {
             stackstl::game::CheckError::Shape(s) => located(&plan_path, s),
             other => BadInput(format!("error: {other}")),
         })?;
-        let cert = certificate::from_check(&p, &r, model, certificate::EngineName::Check, 0);
+        let mut cert = certificate::from_check(&p, &r, model, certificate::EngineName::Check, 0);
+        cert.explanation = stackstl::why::refuted(&p, &cert).map(Box::new);
         Ok::<_, BadInput>((r.verdict, cert))
     };
     let (verdict, cert) = judge(&plan.leader)?;

@@ -29,6 +29,7 @@ use crate::stl::{self, Core, Formula, Nnf, Scope};
 mod bounds;
 mod builder;
 mod cap;
+mod conjuncts;
 mod context;
 mod error;
 mod load;
@@ -38,6 +39,7 @@ mod shown;
 mod specs;
 
 pub use builder::ProblemBuilder;
+pub use conjuncts::Window;
 pub use error::{ProblemError, ProblemErrorKind, ProblemWarning};
 pub use sets::{LinearConstraint, LinearSet};
 pub use shown::{ParsedProblem, ParsedRegion, ParsedSpec, WarningOut};

@@ -18,6 +18,7 @@ use crate::rational::Rat;
 mod affine;
 mod bounds;
 mod claim;
+mod explained;
 mod formula;
 mod load;
 mod locate;
@@ -75,6 +76,9 @@ pub fn verify(p: &Problem, cert: &Certificate, opts: &VerifyOptions) -> Verifica
     }
     if let Some(lv) = &cert.least_violating {
         least_violating(p, cert, lv, opts, &mut v);
+    }
+    if let Some(ex) = &cert.explanation {
+        explained::check(p, cert, ex, opts, &mut v);
     }
     let mut unchecked = Vec::new();
     let mut note = |present: bool, name: &str| {
