@@ -1095,11 +1095,11 @@ pub fn explanation_lines(ex: &crate::certificate::ExplanationOut) -> String {
             let open = gives(crate::certificate::Answer::Undecided);
             if !plans.is_empty() {
                 out.push_str(&format!(
-                    "  dropping {} of it gives a plan (certified)\n",
+                    "  dropping {} gives a plan (certified)\n",
                     if plans.len() == 1 && m.len() == 1 {
-                        plans[0].clone()
+                        "it".to_string()
                     } else if plans.len() == m.len() {
-                        "any one".to_string()
+                        "any one of it".to_string()
                     } else {
                         plans.join(" or ")
                     }
@@ -1138,12 +1138,7 @@ pub fn explanation_lines(ex: &crate::certificate::ExplanationOut) -> String {
                 .map(|(i, s)| {
                     let rows: Vec<String> = s
                         .iter()
-                        .map(|r| {
-                            r.iter()
-                                .map(String::as_str)
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        })
+                        .map(|r| r.iter().map(String::as_str).collect::<Vec<_>>().join(", "))
                         .collect();
                     format!("#{} ({})", i + 1, rows.join("; "))
                 })
