@@ -1128,7 +1128,9 @@ pub fn explanation_lines(ex: &crate::certificate::ExplanationOut) -> String {
             ));
         }
         if c.defeated_by.is_empty() {
-            out.push_str("  the proof names no follower sequence (the exists-forall formula, or the fallback alone)\n");
+            out.push_str(
+                "  its proof names no follower sequence (none was needed, or the engine is qe)\n",
+            );
         } else {
             let shown: Vec<String> = c
                 .defeated_by

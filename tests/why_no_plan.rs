@@ -75,7 +75,11 @@ fn push_conflict_minimum_with_least_window() {
 #[test]
 fn push_conflict_cegis_names_defeating_sequences() {
     let d = tmp();
-    let (cert, v, out) = explained("problems/tiny/why_push_1d.toml", &[], d.path());
+    let (cert, v, out) = explained(
+        "problems/tiny/why_push_1d.toml",
+        &["--max-iters", "20"],
+        d.path(),
+    );
     let c = &v["explanation"]["conflict"];
     assert_eq!(c["conflict"]["conjuncts"], serde_json::json!([0, 1]));
     assert_eq!(c["size"], "minimum");
