@@ -694,6 +694,8 @@ fn annotation_only(base: &Value, mv: &Value) -> bool {
     // `plays` only write out the recorded sequences' states: without them nothing is
     // claimed (a changed play is another matter: verify replays it)
     let plays_removed = |k: &str| k == "plays" && m.get("plays").is_none();
+    // likewise an `explanation` removed claims nothing (a changed one is re-checked)
+    let explanation_removed = |k: &str| k == "explanation" && m.get(k).is_none();
     // `fallback_admissibility` reads as `always` when absent (certificates from before it)
     let default_setting = |k: &str| {
         k == "fallback_admissibility"
@@ -706,6 +708,7 @@ fn annotation_only(base: &Value, mv: &Value) -> bool {
             || plan_solution(k)
             || free_proofs(k)
             || plays_removed(k)
+            || explanation_removed(k)
             || same(k)
             || (k.as_str() == "worst_case" && wc_null_removed)
     })
