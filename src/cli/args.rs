@@ -314,7 +314,8 @@ pub(crate) struct SynthArgs {
     /// conjuncts that cannot be guaranteed together (each set judged by a synthesis
     /// run of its own: one per conjunct, and up to 2^n more), the least `G` window
     /// inside it, the follower sequences that defeat it, and whether the follower's task
-    /// can succeed on any plan (the certificate's `explanation`, re-checked by `verify`).
+    /// can succeed on any plan (the certificate's `explanation`, re-checked by `verify`);
+    /// `--timeout` limits each run.
     #[arg(long)]
     pub(crate) explain: bool,
 }

@@ -79,8 +79,8 @@ pub(super) fn check(
             if let Some(prev) = seen.get(&key) {
                 if *prev != s {
                     v.problems.push(format!(
-                        "explanation: two different certificates for the conjuncts {:?}",
-                        s.conjuncts
+                        "explanation: two different certificates for the conjuncts {}",
+                        set_text(&s.conjuncts)
                     ));
                 }
                 continue;
@@ -121,8 +121,8 @@ pub(super) fn check(
                 .collect();
             if missing.len() != 1 || d.window.is_some() {
                 v.problems.push(format!(
-                    "explanation: the drop {:?} does not leave out exactly one conjunct of the conflict",
-                    d.conjuncts
+                    "explanation: the drop {} does not leave out exactly one conjunct of the conflict",
+                    set_text(&d.conjuncts)
                 ));
                 continue;
             }
@@ -292,8 +292,14 @@ fn sub(
                 if iv.a <= w.a && w.a <= w.b && w.b <= iv.b)
     });
     let label = match s.window {
-        Some(w) => format!("{:?}:G{}[{},{}]", s.conjuncts, w.conjunct, w.a, w.b),
-        None => format!("{:?}", s.conjuncts),
+        Some(w) => format!(
+            "{}:G{}[{},{}]",
+            set_text(&s.conjuncts),
+            w.conjunct,
+            w.a,
+            w.b
+        ),
+        None => set_text(&s.conjuncts),
     };
     if sorted.len() != s.conjuncts.len() || sorted.iter().any(|&k| k >= n) || !window_ok {
         v.problems.push(format!(
@@ -335,6 +341,12 @@ fn sub(
     } else {
         Answer::Undecided
     }
+}
+
+/// A set of conjuncts as `[0, 2]`.
+fn set_text(k: &[usize]) -> String {
+    let items: Vec<String> = k.iter().map(usize::to_string).collect();
+    format!("[{}]", items.join(", "))
 }
 
 impl Verifier<'_> {
