@@ -1123,7 +1123,7 @@ pub fn explanation_lines(ex: &crate::certificate::ExplanationOut) -> String {
                 } else if w.tight {
                     " (least: one step shorter at either end gives a plan)"
                 } else {
-                    " (not shown least)"
+                    " (not shown least: a shorter window is undecided)"
                 }
             ));
         }

@@ -255,12 +255,12 @@ pub fn explain(
             }
         }
     }
-    let defeated_by = conflict
-        .certificate
-        .counterexamples
-        .iter()
-        .map(|c| c.follower.clone())
-        .collect();
+    let mut defeated_by: Vec<Vec<Vec<String>>> = Vec::new();
+    for c in &conflict.certificate.counterexamples {
+        if !defeated_by.contains(&c.follower) {
+            defeated_by.push(c.follower.clone());
+        }
+    }
     Ok(ExplanationOut {
         conjuncts: conjuncts.into_iter().map(|(t, _)| t).collect(),
         under_counterexample: Vec::new(),
