@@ -165,3 +165,27 @@ fn refuted_check_names_the_broken_conjuncts() {
     });
     assert_rejected(&bad, "a conjunct's robustness changed");
 }
+
+#[test]
+fn paper_case_1_with_a_weak_leader() {
+    // the paper's case 1, accelerations bounded by 1: from A1 by t = 10 the leader cannot
+    // be in A2 at t = 14 (one CEGIS iteration per run certifies each answer here)
+    let d = tmp();
+    let (cert, v, out) = explained(
+        "problems/paper/no_plan/double_integrator_weak_leader.toml",
+        &["--max-iters", "1"],
+        d.path(),
+    );
+    let c = &v["explanation"]["conflict"];
+    assert_eq!(c["conflict"]["conjuncts"], serde_json::json!([0, 1]));
+    assert_eq!(c["size"], "minimum");
+    assert_eq!(
+        c["windows"][0]["conflict"]["window"],
+        serde_json::json!({"conjunct": 1, "a": 14, "b": 14})
+    );
+    assert!(
+        out.contains("{F[1,10] A1, G[14,16] A2} cannot be guaranteed together (minimum"),
+        "{out}"
+    );
+    assert_verifies(&cert);
+}
