@@ -1080,8 +1080,9 @@ pub fn explanation_lines(ex: &crate::certificate::ExplanationOut) -> String {
                 s => s,
             };
             out.push_str(&format!(
-                "  {{{set}}} {alone} ({size}, of {} conjuncts)\n",
-                ex.conjuncts.len()
+                "  {{{set}}} {alone} ({size}, of {} conjunct{})\n",
+                ex.conjuncts.len(),
+                if ex.conjuncts.len() == 1 { "" } else { "s" }
             ));
             let gives = |want: crate::certificate::Answer| {
                 c.drops

@@ -189,3 +189,20 @@ fn paper_case_1_with_a_weak_leader() {
     );
     assert_verifies(&cert);
 }
+
+/// A spec of one conjunct that no plan guarantees: the conflict is that conjunct alone,
+/// minimum, since the empty spec (always true) has a certified plan.
+#[test]
+fn a_single_conjunct_conflict_is_minimum() {
+    let d = tmp();
+    let (cert, v, out) = explained("problems/small/no_plan_1d.toml", &[], d.path());
+    let c = &v["explanation"]["conflict"];
+    assert_eq!(c["size"], "minimum", "{out}");
+    assert_eq!(c["drops"][0]["conjuncts"], serde_json::json!([]));
+    assert_eq!(c["drops"][0]["certificate"]["verdict"], "cooperative");
+    assert!(
+        out.contains("cannot be guaranteed on its own (minimum, of 1 conjunct)"),
+        "{out}"
+    );
+    assert_verifies(&cert);
+}

@@ -4,6 +4,9 @@
 //! plan"). Built here so that synthesis (`crate::why`) and `verify` rebuild the same one.
 
 use super::{Problem, Spec};
+use num_traits::{One, Zero};
+
+use crate::rational::Rat;
 use crate::stl::{self, Core, Formula, Interval, Kind};
 
 /// A window put on one conjunct: `G[a,b]` in place of the conjunct's own `G` window.
@@ -58,7 +61,15 @@ impl Problem {
             }
         }
         let core = match cores.len() {
-            0 => Core::True,
+            // no conjunct left: a leader spec that always holds, with the finite
+            // robustness 1 (the engines' objective needs one; `true`'s is +∞)
+            0 => Core::Atom {
+                mu: crate::stl::Affine {
+                    coefs: vec![Rat::zero(); self.n()],
+                    constant: Rat::one(),
+                },
+                strict: false,
+            },
             1 => cores.pop().unwrap_or(Core::True),
             _ => Core::And(cores),
         };
