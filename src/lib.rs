@@ -25,6 +25,7 @@
 //! | 12 | certificate | the JSON documents |
 //! | 13 | verify | the independent re-check |
 //! | 14 | report, plot, bench | what users read and measure |
+//! | 15 | sweep | parameter synthesis: bisection over a placeholder |
 //!
 //! ```
 //! use stackstl::game::{CheckOptions, Checker, Verdict};
@@ -88,6 +89,7 @@ pub mod rational;
 pub mod report;
 pub mod stl;
 pub mod stop;
+pub mod sweep;
 pub mod synth;
 pub mod verify;
 

@@ -72,6 +72,23 @@ Exit codes:
   0  the problem file is valid (warnings do not change this)
   2  bad input or usage (the error is located in the file)";
 
+pub(crate) const SWEEP_HELP: &str = "\
+The problem file holds `{NAME}` where the parameter goes (a follower bound, a deadline,
+a region's edge); each value is written there exactly (`p/q` inside a quoted string, an
+integer or `\"p/q\"` as a bare value). LO and HI are synthesized first; when their
+answers differ, exact bisection keeps a certified plan at one end and a no-plan proof
+at the other until the bracket is at most --precision wide. Monotonicity is not assumed:
+the bracket holds *a* switching point. Each value's problem file and certificate go into
+--out (`stackstl verify CERT` re-checks each); an undecided value (timeout, iteration
+limit) is never a bracket end.
+
+Exit codes:
+  0  a proven bracket at most --precision wide
+  1  both ends of [LO, HI] have the same answer (plan at both, or no plan at both)
+  2  bad input or usage (bad --param, no placeholder, a substituted file that is invalid)
+  3  an end of [LO, HI] is undecided, or undecided values kept the bracket wider than
+     --precision (the bracket proven so far is reported)";
+
 #[derive(Parser)]
 #[command(
     name = "stackstl",
@@ -192,6 +209,9 @@ pub(crate) enum Command {
     /// What was parsed: the specs and regions with every grouping in parentheses.
     #[command(after_help = format!("{PARSE_HELP}\n\n{LIMITS_HELP}"))]
     Parse(ParseArgs),
+    /// Parameter synthesis: bisect a `{NAME}` placeholder to where plans stop existing.
+    #[command(after_help = format!("{SWEEP_HELP}\n\n{LIMITS_HELP}"))]
+    Sweep(SweepArgs),
 }
 
 /// The arguments of `stackstl parse`.
@@ -483,6 +503,73 @@ pub(crate) struct SimulateArgs {
     /// Print JSON.
     #[arg(long)]
     pub(crate) json: bool,
+}
+
+/// The arguments of `stackstl sweep`.
+#[derive(Args)]
+pub(crate) struct SweepArgs {
+    /// The problem file (TOML) with `{NAME}` placeholders.
+    pub(crate) problem: PathBuf,
+    /// The parameter and its range, `NAME=LO..HI` (exact numbers: `a=0..3`,
+    /// `b=1/100..0.25`).
+    #[arg(long)]
+    pub(crate) param: String,
+    /// Bisect over integers (automatic when the placeholder is on the `horizon` line or in
+    /// a temporal operator's interval, e.g. `F[0,{T}]`).
+    #[arg(long)]
+    pub(crate) integer: bool,
+    /// Stop when the bracket is at most this wide (integers: at width 1).
+    #[arg(long, default_value = "1/100")]
+    pub(crate) precision: String,
+    /// "Plan" means a certified plan of worst-case leader robustness at least M; "no
+    /// plan" a no-plan proof, or a proven bound below M (docs/DECISIONS.md "Parameter
+    /// sweeps"). The threshold is then where such plans stop existing.
+    #[arg(long, value_name = "M")]
+    pub(crate) margin: Option<String>,
+    /// Which kind of solution.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub(crate) solution: Solution,
+    /// The engine.
+    #[arg(long, value_enum, default_value = "cegis")]
+    pub(crate) engine: Engine,
+    /// Rational followers (Stackelberg, default) or adversarial (robust baseline).
+    #[arg(long, value_enum, default_value = "rational")]
+    pub(crate) follower: Follower,
+    /// Seed of the random initial follower candidates.
+    #[arg(long, default_value_t = LoopOptions::default().seed)]
+    pub(crate) seed: u64,
+    /// Number of random initial follower candidates.
+    #[arg(long, default_value_t = LoopOptions::default().samples)]
+    pub(crate) samples: usize,
+    /// Iteration limit per kind and value (as synth's).
+    #[arg(long, default_value_t = LoopOptions::default().max_iters, value_parser = at_least_one)]
+    pub(crate) max_iters: usize,
+    /// As synth's `--patience`, per value.
+    #[arg(long, default_value_t = LoopOptions::default().patience)]
+    pub(crate) patience: usize,
+    /// Wall-clock limit of each value's synthesis, seconds (an undecided value is never
+    /// a bracket end). Default: none.
+    #[arg(long)]
+    pub(crate) timeout: Option<f64>,
+    /// Stop bisecting after this many undecided values.
+    #[arg(long, default_value_t = 4)]
+    pub(crate) max_undecided: usize,
+    /// `--engine qe`: the margin bisection's precision.
+    #[arg(long, default_value = "1/1000")]
+    pub(crate) qe_precision: String,
+    /// The folder for each value's problem file and certificate (default:
+    /// `sweep-STEM-NAME` in the current folder).
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
+    /// Also draw the certified margin against the parameter (SVG, or PNG for `.png`).
+    #[arg(long)]
+    pub(crate) svg: Option<PathBuf>,
+    /// Print the `stackstl-sweep/1` document instead of the summary.
+    #[arg(long)]
+    pub(crate) json: bool,
+    /// No per-value progress on stderr.
+    #[arg(long, short = 'q')]
+    pub(crate) quiet: bool,
 }
 
 /// A count of at least 1 (`--max-iters 0` would stop before the first iteration).

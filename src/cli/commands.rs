@@ -566,3 +566,112 @@ pub(crate) fn parse(args: ParseArgs) -> Result<u8, BadInput> {
     }
     Ok(0)
 }
+
+/// `stackstl sweep`.
+pub(crate) fn sweep(args: SweepArgs) -> Result<u8, BadInput> {
+    use stackstl::sweep::{self, Status};
+    let SweepArgs {
+        problem,
+        param,
+        integer,
+        precision,
+        margin,
+        solution,
+        engine,
+        follower,
+        seed,
+        samples,
+        max_iters,
+        patience,
+        timeout: t,
+        max_undecided,
+        qe_precision,
+        out,
+        svg,
+        json,
+        quiet,
+    } = args;
+    let param = sweep::parse_param(&param).map_err(|e| BadInput(format!("error: {e}")))?;
+    let precision = positive_rational("--precision", &precision)?;
+    let margin = margin
+        .map(|m| {
+            stackstl::rational::parse_rational(&m)
+                .map_err(|e| BadInput(format!("error: --margin `{m}`: {e}")))
+        })
+        .transpose()?;
+    check_outputs(&[("--svg", svg.as_deref())])?;
+    if let Some(s) = &svg {
+        check_picture("--svg", s)?;
+    }
+    let engine = match engine {
+        Engine::Cegis => synth::Engine::Cegis,
+        Engine::Milp => synth::Engine::Milp(stackstl::milp::MilpOptions::default()),
+        Engine::Qe => synth::Engine::Qe {
+            strategy: stackstl::qe::Strategy::Qsat,
+            precision: positive_rational("--qe-precision", &qe_precision)?,
+        },
+    };
+    let text = io::read_input(&problem).map_err(|e| BadInput(e.to_string()))?;
+    let stem = problem
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("problem")
+        .to_string();
+    let template = sweep::Template::new(&text, &param.name)
+        .map_err(|e| BadInput(format!("error: {e}\n  --> {}", problem.display())))?;
+    let out_dir = out.unwrap_or_else(|| PathBuf::from(format!("sweep-{stem}-{}", param.name)));
+    let opts = sweep::SweepOptions {
+        integer: integer || template.integer_place,
+        param,
+        precision,
+        margin,
+        synth: synth::SynthOptions {
+            solution: match (follower, solution) {
+                (Follower::Adversarial, _) => synth::Solution::Adversarial,
+                (Follower::Rational, Solution::Auto) => synth::Solution::Auto,
+                (Follower::Rational, Solution::Cooperative) => synth::Solution::Cooperative,
+                (Follower::Rational, Solution::Antagonistic) => synth::Solution::Antagonistic,
+            },
+            engine,
+            timeout: timeout(t)?,
+            loop_options: synth::LoopOptions {
+                seed,
+                samples,
+                max_iters,
+                patience,
+                ..synth::LoopOptions::default()
+            },
+        },
+        out_dir,
+        stem,
+        max_undecided,
+    };
+    let name = opts.param.name.clone();
+    let s = sweep::run(&text, &opts, |p| {
+        if !quiet {
+            let mark = match p.status {
+                Status::Plan => "plan   ",
+                Status::NoPlan => "no plan",
+                Status::Undecided => "?      ",
+            };
+            note(&format!(
+                "[sweep] {name} = {:<20} {mark}  {:.2} s  {}",
+                sweep::show(&p.value),
+                p.elapsed.as_secs_f64(),
+                p.why
+            ));
+        }
+    })
+    .map_err(|e| BadInput(e.0))?;
+    if let Some(path) = &svg {
+        if let Err(m) = write_picture(path, &s.svg(), "the picture is printed on stdout instead") {
+            return Err(instead(&s.svg(), m));
+        }
+    }
+    if json {
+        print_json(&s.json())?;
+    } else {
+        say(&s.human())?;
+    }
+    Ok(s.exit_code())
+}

@@ -51,6 +51,7 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
         Command::Robustness(args) => robustness(args),
         Command::Simulate(args) => simulate(args),
         Command::Parse(args) => parse(args),
+        Command::Sweep(args) => sweep(args),
     }
 }
 
