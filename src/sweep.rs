@@ -17,7 +17,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use num_traits::{Signed, Zero};
+use num_traits::{One, Signed, Zero};
 use serde::Serialize;
 
 use crate::certificate::{self, CertVerdict, Certificate};
@@ -546,7 +546,9 @@ impl Sweep {
                     show(&p.value),
                     show(&q.value),
                     show(&w),
-                    if *narrow {
+                    if *narrow && o.integer && w.is_one() {
+                        ", adjacent integers".to_string()
+                    } else if *narrow {
                         format!(" <= precision {}", format_rational(&o.precision))
                     } else {
                         format!(
