@@ -406,7 +406,7 @@ fn next_value(a: &Rat, b: &Rat, undecided: &[Rat], o: &SweepOptions) -> Option<R
     let widest = cuts
         .windows(2)
         .map(|w| (w[1] - w[0], w[0], w[1]))
-        .max_by(|x, y| x.0.cmp(&y.0))?;
+        .min_by(|x, y| y.0.cmp(&x.0))?; // the widest, the first of equals
     let (width, l, r) = widest;
     if o.integer {
         (width >= two).then(|| ((l + r) / &two).floor())

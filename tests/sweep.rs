@@ -293,3 +293,17 @@ fn undecided_values_are_never_bracket_ends() {
     assert_verifies(b["plan_certificate_file"].as_str().unwrap());
     assert_verifies(b["no_plan_certificate_file"].as_str().unwrap());
 }
+
+#[test]
+fn paper_case1_deadline_threshold() {
+    // problems/paper/sweeps/double_integrator_deadline_sweep.toml: x climbs from 2 to 8 no
+    // sooner than t = 5 (its description), so F[1,T] A1 has plans exactly from T = 5
+    let (c, doc, _d) = sweep(
+        "problems/paper/sweeps/double_integrator_deadline_sweep.toml",
+        "T=3..6",
+        &["--solution", "antagonistic", "--max-iters", "1"],
+    );
+    assert_eq!(c, 0, "{doc}");
+    let (p, q) = bracket(&doc, "1");
+    assert_eq!((p, q), (rat("5"), rat("4")));
+}
