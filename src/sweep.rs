@@ -174,6 +174,8 @@ pub struct SweepOptions {
     pub out_dir: PathBuf,
     /// The problem file's stem, naming the files written.
     pub stem: String,
+    /// The problem file (with its placeholders) as given, for the reports.
+    pub source: String,
     /// Stop after this many undecided values (default 4).
     pub max_undecided: usize,
 }
@@ -527,6 +529,7 @@ impl Sweep {
             Some(m) => format!("a plan of worst-case margin >= {}", show(m)),
             None => "a plan".to_string(),
         };
+        s.push_str(&format!("problem: {}\n", o.source));
         s.push_str(&format!(
             "parameter: {n} in [{}, {}]{}, \"plan\" = {plan}\n",
             format_rational(&o.param.lo),
@@ -663,7 +666,7 @@ impl Sweep {
             .map(|p| p.certificate.problem.name.clone());
         json!({
             "format": "stackstl-sweep/1",
-            "problem": { "name": problem, "stem": o.stem },
+            "problem": { "name": problem, "path": o.source },
             "param": o.param.name,
             "range": { "lo": format_rational(&o.param.lo), "hi": format_rational(&o.param.hi) },
             "integer": o.integer,
@@ -898,6 +901,7 @@ mod tests {
             synth: SynthOptions::default(),
             out_dir: PathBuf::from("."),
             stem: "p".into(),
+            source: "p.toml".into(),
             max_undecided: 4,
         }
     }

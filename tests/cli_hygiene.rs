@@ -569,6 +569,7 @@ fn every_help_lists_the_exit_codes() {
         "robustness",
         "simulate",
         "parse",
+        "sweep",
     ] {
         let o = run(&[cmd, "--help"]);
         assert_eq!(code(&o), 0, "{cmd}: {}", ctx(&o));
@@ -579,7 +580,7 @@ fn every_help_lists_the_exit_codes() {
         }
         assert!(h.contains("STACKSTL_MAX_INPUT"), "{cmd} --help:\n{h}");
     }
-    for cmd in ["synth", "check", "verify"] {
+    for cmd in ["synth", "check", "verify", "sweep"] {
         let h = stdout(&run(&[cmd, "--help"]));
         for c in ["  1  ", "  3  "] {
             assert!(h.contains(c), "{cmd} --help lacks exit code {c:?}:\n{h}");

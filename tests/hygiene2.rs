@@ -255,6 +255,7 @@ fn every_help_states_its_defaults() {
         "--emit-mps",
         "--emit-smt2",
         "--trace",
+        "--param",
         "--help",
         "--version",
     ];
@@ -266,6 +267,7 @@ fn every_help_states_its_defaults() {
         "bench",
         "robustness",
         "simulate",
+        "sweep",
     ] {
         let o = run(&[cmd, "--help"]);
         assert_eq!(code(&o), 0, "{}", ctx(&o));

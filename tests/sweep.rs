@@ -307,3 +307,24 @@ fn paper_case1_deadline_threshold() {
     let (p, q) = bracket(&doc, "1");
     assert_eq!((p, q), (rat("5"), rat("4")));
 }
+
+#[test]
+fn two_switches_are_not_assumed_away() {
+    // plans exactly for -5 <= a <= 5 (the file's description)
+    let f = "problems/tiny/sweep_window_1d.toml";
+    let (c, doc, _d) = sweep(f, "a=-6..6", &[]);
+    assert_eq!(c, 1, "{doc}");
+    assert_eq!(doc["outcome"], "same-no-plan");
+    // each side's switch, found from either direction (the plan at HI, then at LO)
+    let (c, doc, _d) = sweep(f, "a=-6..0", &["--precision", "1/16"]);
+    assert_eq!(c, 0, "{doc}");
+    let (p, q) = bracket(&doc, "1/16");
+    assert!(
+        q < rat("-5") && rat("-5") <= p,
+        "plan at {p}, no plan at {q}"
+    );
+    let (c, doc, _d) = sweep(f, "a=0..6", &["--precision", "1/16"]);
+    assert_eq!(c, 0, "{doc}");
+    let (p, q) = bracket(&doc, "1/16");
+    assert!(p <= rat("5") && rat("5") < q, "plan at {p}, no plan at {q}");
+}

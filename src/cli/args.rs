@@ -523,7 +523,8 @@ pub(crate) struct SweepArgs {
     pub(crate) precision: String,
     /// "Plan" means a certified plan of worst-case leader robustness at least M; "no
     /// plan" a no-plan proof, or a proven bound below M (docs/DECISIONS.md "Parameter
-    /// sweeps"). The threshold is then where such plans stop existing.
+    /// sweeps"). The threshold is then where such plans stop existing. Default: none
+    /// (plan existence).
     #[arg(long, value_name = "M")]
     pub(crate) margin: Option<String>,
     /// Which kind of solution.

@@ -644,6 +644,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<u8, BadInput> {
         },
         out_dir,
         stem,
+        source: problem.display().to_string(),
         max_undecided,
     };
     let name = opts.param.name.clone();
