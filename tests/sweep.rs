@@ -328,3 +328,32 @@ fn two_switches_are_not_assumed_away() {
     let (p, q) = bracket(&doc, "1/16");
     assert!(p <= rat("5") && rat("5") < q, "plan at {p}, no plan at {q}");
 }
+
+#[test]
+fn cooperative_and_antagonistic_thresholds() {
+    // cooperative (and auto): plans exactly for a <= 2; antagonistic: exactly for a < 1
+    let f = "problems/tiny/sweep_coop_1d.toml";
+    for solution in ["cooperative", "auto"] {
+        let (c, doc, _d) = sweep(
+            f,
+            "a=0..3",
+            &["--solution", solution, "--precision", "1/32"],
+        );
+        assert_eq!(c, 0, "{solution}: {doc}");
+        let (p, q) = bracket(&doc, "1/32");
+        assert!(
+            p <= rat("2") && rat("2") < q,
+            "{solution}: plan at {p}, no plan at {q}"
+        );
+        assert_eq!(doc["plan_certificate"]["verdict"], "cooperative");
+    }
+    let (c, doc, _d) = sweep(
+        f,
+        "a=0..3",
+        &["--solution", "antagonistic", "--precision", "1/32"],
+    );
+    assert_eq!(c, 0, "{doc}");
+    let (p, q) = bracket(&doc, "1/32");
+    assert!(p < rat("1") && rat("1") <= q, "plan at {p}, no plan at {q}");
+    assert_eq!(doc["plan_certificate"]["verdict"], "antagonistic");
+}
