@@ -396,9 +396,11 @@ pub fn show(r: &Rat) -> String {
 }
 
 /// The next value to try in the bracket `[a, b]` (either order), avoiding the undecided
-/// values: the midpoint of the widest gap between `a`, the undecided values inside and
-/// `b`; none when no gap can be split further (wider than `precision`; integers: at
-/// least 2 apart).
+/// values: in the widest gap between `a`, the undecided values inside and `b`, the
+/// simplest rational of its middle third (so a simple threshold such as `2` or `1/4` is
+/// met exactly, and each step still keeps at most 2/3 of the gap); integers: the floor of
+/// the midpoint. None when no gap can be split further (wider than `precision`;
+/// integers: at least 2 apart).
 fn next_value(a: &Rat, b: &Rat, undecided: &[Rat], o: &SweepOptions) -> Option<Rat> {
     let (lo, hi) = if a < b { (a, b) } else { (b, a) };
     let mut cuts: Vec<&Rat> = vec![lo, hi];
@@ -413,8 +415,32 @@ fn next_value(a: &Rat, b: &Rat, undecided: &[Rat], o: &SweepOptions) -> Option<R
     if o.integer {
         (width >= two).then(|| ((l + r) / &two).floor())
     } else {
-        (width > o.precision).then(|| (l + r) / &two)
+        let third = &width / Rat::from_integer(3.into());
+        (width > o.precision).then(|| simplest_between(&(l + &third), &(r - &third)))
     }
+}
+
+/// The simplest rational in `[lo, hi]` (`lo <= hi`): the least denominator, then the
+/// least absolute numerator (continued fractions, as in the Stern–Brocot tree).
+pub fn simplest_between(lo: &Rat, hi: &Rat) -> Rat {
+    if !lo.is_positive() && !hi.is_negative() {
+        return Rat::zero();
+    }
+    if hi.is_negative() {
+        return -simplest_between(&-hi, &-lo);
+    }
+    // 0 < lo <= hi
+    let fl = lo.floor();
+    if &fl == lo {
+        return fl;
+    }
+    let up = &fl + Rat::one();
+    if &up <= hi {
+        return up;
+    }
+    // fl < lo <= hi < fl + 1: lo = fl + 1/t with t in [1/(hi − fl), 1/(lo − fl)]
+    let t = simplest_between(&(hi - &fl).recip(), &(lo - &fl).recip());
+    fl + t.recip()
 }
 
 /// Whether the bracket `[a, b]` is narrow enough.
@@ -909,15 +935,48 @@ mod tests {
     #[test]
     fn bisection_avoids_undecided_values() {
         let o = opts(false);
-        assert_eq!(next_value(&int(0), &int(8), &[], &o), Some(int(4)));
-        // 4 undecided: the widest gap's midpoint (the first of equals)
+        // the simplest value of the middle third [8/3, 16/3]
+        assert_eq!(next_value(&int(0), &int(8), &[], &o), Some(int(3)));
+        // 4 undecided: the widest gap's (the first of equals), within [4/3, 8/3]
         assert_eq!(next_value(&int(8), &int(0), &[int(4)], &o), Some(int(2)));
-        assert_eq!(next_value(&int(0), &int(8), &[int(2)], &o), Some(int(5)));
+        assert_eq!(next_value(&int(0), &int(8), &[int(2)], &o), Some(int(4)));
         assert_eq!(next_value(&int(0), &rat(1, 4), &[], &o), None);
+        assert_eq!(next_value(&int(2), &int(3), &[], &o), Some(rat(5, 2)));
         let o = opts(true);
         assert_eq!(next_value(&int(0), &int(3), &[], &o), Some(int(1)));
         assert_eq!(next_value(&int(0), &int(2), &[int(1)], &o), None);
         assert!(narrow(&int(3), &int(4), &o));
+    }
+
+    #[test]
+    fn simplest_rationals() {
+        let s = |a: Rat, b: Rat| simplest_between(&a, &b);
+        assert_eq!(s(rat(-1, 2), rat(1, 3)), int(0));
+        assert_eq!(s(rat(1, 3), rat(1, 2)), rat(1, 2));
+        assert_eq!(s(rat(3, 10), rat(2, 5)), rat(1, 3));
+        assert_eq!(s(rat(13, 6), rat(7, 3)), rat(7, 3));
+        assert_eq!(s(rat(13, 6), rat(9, 4)), rat(9, 4));
+        assert_eq!(s(rat(13, 6), rat(11, 5)), rat(11, 5));
+        assert_eq!(s(rat(-11, 5), rat(-13, 6)), rat(-11, 5));
+        assert_eq!(s(rat(5, 3), rat(7, 3)), int(2));
+        assert_eq!(s(rat(7, 4), rat(7, 4)), rat(7, 4));
+        // against a brute force over small denominators
+        for (a, b) in [
+            (rat(31, 100), rat(33, 100)),
+            (rat(101, 7), rat(102, 7)),
+            (rat(1, 1000), rat(1, 999)),
+        ] {
+            let got = s(a.clone(), b.clone());
+            assert!(got >= a && got <= b);
+            let q = got.denom().clone();
+            for d in 1..q.to_string().parse::<i64>().unwrap() {
+                let n = (a.clone() * int(d)).ceil();
+                assert!(
+                    Rat::new(n.to_integer(), d.into()) > b,
+                    "{a}..{b}: {got}, but denominator {d} fits"
+                );
+            }
+        }
     }
 
     #[test]

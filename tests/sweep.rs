@@ -77,6 +77,8 @@ fn reach_threshold_is_bracketed_and_both_ends_verify() {
     assert_eq!(c, 0, "{doc}");
     let (p, q) = bracket(&doc, "1/64");
     assert!(p <= rat("2") && rat("2") < q, "plan at {p}, no plan at {q}");
+    // the probes are the simplest rationals of each gap's middle third: 2 itself is one
+    assert_eq!(p, rat("2"));
     assert_eq!(doc["monotone_assumed"], false);
     // every evaluated value has its problem file and certificate written
     for pt in doc["points"].as_array().unwrap() {
@@ -99,6 +101,7 @@ fn adversarial_follower_bound_threshold() {
         p <= rat("1/4") && rat("1/4") < q,
         "plan at {p}, no plan at {q}"
     );
+    assert_eq!(p, rat("1/4"));
 }
 
 #[test]
@@ -115,6 +118,7 @@ fn margin_form_threshold() {
         p <= rat("3/2") && rat("3/2") < q,
         "plan at {p}, no plan at {q}"
     );
+    assert_eq!(p, rat("3/2"));
     assert!(
         rat(doc["plan_certificate"]["worst_case"]["leader_robustness"]
             .as_str()
@@ -323,6 +327,7 @@ fn two_switches_are_not_assumed_away() {
         q < rat("-5") && rat("-5") <= p,
         "plan at {p}, no plan at {q}"
     );
+    assert_eq!(p, rat("-5"));
     let (c, doc, _d) = sweep(f, "a=0..6", &["--precision", "1/16"]);
     assert_eq!(c, 0, "{doc}");
     let (p, q) = bracket(&doc, "1/16");
@@ -355,5 +360,6 @@ fn cooperative_and_antagonistic_thresholds() {
     assert_eq!(c, 0, "{doc}");
     let (p, q) = bracket(&doc, "1/32");
     assert!(p < rat("1") && rat("1") <= q, "plan at {p}, no plan at {q}");
+    assert_eq!(q, rat("1"));
     assert_eq!(doc["plan_certificate"]["verdict"], "antagonistic");
 }
