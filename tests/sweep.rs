@@ -363,3 +363,17 @@ fn cooperative_and_antagonistic_thresholds() {
     assert_eq!(q, rat("1"));
     assert_eq!(doc["plan_certificate"]["verdict"], "antagonistic");
 }
+
+#[test]
+fn paper_case2_follower_bound_bracket() {
+    // measured (docs/BENCHMARKS.md): a cooperative plan at b = 5/11, none at b = 9/20
+    let (c, doc, _d) = sweep(
+        "problems/paper/sweeps/multi_agent_sweep.toml",
+        "b=9/20..5/11",
+        &["--solution", "cooperative", "--timeout", "60"],
+    );
+    assert_eq!(c, 0, "{doc}");
+    let (p, q) = bracket(&doc, "1/100");
+    assert_eq!((p, q), (rat("5/11"), rat("9/20")));
+    assert_eq!(doc["points"].as_array().unwrap().len(), 2);
+}
