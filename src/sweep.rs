@@ -259,6 +259,107 @@ pub struct Sweep {
     pub elapsed: Duration,
 }
 
+/// The `stackstl-sweep/1` document.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepDoc {
+    /// Always `stackstl-sweep/1`.
+    pub format: &'static str,
+    /// The problem file swept (with its placeholders).
+    pub problem: ProblemOut,
+    /// The parameter's name.
+    pub param: String,
+    /// `[LO, HI]`.
+    pub range: RangeOut,
+    /// Whether the values are integers.
+    pub integer: bool,
+    /// `--precision`.
+    pub precision: String,
+    /// `--margin`, if given.
+    pub margin: Option<String>,
+    /// The kinds asked for (the certificates' `solution`).
+    pub solution: Option<String>,
+    /// `rational` or `adversarial`.
+    pub follower_model: Option<crate::game::FollowerModel>,
+    /// `bracket`, `bracket-wide`, `same-plan`, `same-no-plan` or `end-undecided`.
+    pub outcome: &'static str,
+    /// Always false: the bracket holds *a* switching point.
+    pub monotone_assumed: bool,
+    /// The proven bracket, if any.
+    pub bracket: Option<BracketOut>,
+    /// The certificate at the bracket's plan end.
+    pub plan_certificate: Option<Certificate>,
+    /// The certificate at the bracket's no-plan end.
+    pub no_plan_certificate: Option<Certificate>,
+    /// Every value evaluated, in parameter order.
+    pub points: Vec<PointOut>,
+    /// Where the files are.
+    pub out_dir: String,
+    /// Wall time of the sweep.
+    pub elapsed_ms: u64,
+}
+
+/// The problem of a sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProblemOut {
+    /// Its name (as the first value's certificate records it).
+    pub name: Option<String>,
+    /// The file as given.
+    pub path: String,
+}
+
+/// `[LO, HI]`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RangeOut {
+    /// LO.
+    pub lo: String,
+    /// HI.
+    pub hi: String,
+}
+
+/// A proven bracket.
+#[derive(Debug, Clone, Serialize)]
+pub struct BracketOut {
+    /// The value with a certified plan.
+    pub plan_at: String,
+    /// The value with a no-plan proof.
+    pub no_plan_at: String,
+    /// `|plan_at − no_plan_at|`.
+    pub width: String,
+    /// Whether the width is at most the precision.
+    pub narrow: bool,
+    /// The plan end's problem file.
+    pub plan_problem_file: String,
+    /// The plan end's certificate.
+    pub plan_certificate_file: String,
+    /// The no-plan end's problem file.
+    pub no_plan_problem_file: String,
+    /// The no-plan end's certificate.
+    pub no_plan_certificate_file: String,
+}
+
+/// One value of a sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct PointOut {
+    /// The value.
+    pub value: String,
+    /// `plan | no-plan | undecided`.
+    pub status: Status,
+    /// The certificate's verdict.
+    pub verdict: CertVerdict,
+    /// The certified worst-case leader robustness of its plan.
+    pub margin: Option<String>,
+    /// The proven bound on every plan's worst-case robustness, if one follows.
+    pub margin_bound: Option<String>,
+    /// Why (one line).
+    pub why: String,
+    /// Its problem file.
+    pub problem_file: String,
+    /// Its certificate.
+    pub certificate_file: String,
+    /// Its synthesis' wall time.
+    pub elapsed_ms: u64,
+}
+
 /// Why a sweep could not go on: a substituted file that is not a valid problem, an
 /// output that cannot be written, a synthesis that cannot start.
 #[derive(Debug)]
@@ -640,25 +741,20 @@ impl Sweep {
         s
     }
 
-    /// The `stackstl-sweep/1` document.
-    pub fn json(&self) -> serde_json::Value {
-        use serde_json::{json, Value};
+    /// The `stackstl-sweep/1` document (docs/DESIGN.md §9), fields in a fixed order.
+    pub fn json(&self) -> SweepDoc {
         let o = &self.options;
-        let point = |p: &Point| {
-            json!({
-                "value": format_rational(&p.value),
-                "status": p.status,
-                "verdict": p.certificate.verdict,
-                "margin": p.margin.as_ref().map(format_rational),
-                "margin_bound": p.margin_bound.as_ref().map(format_rational),
-                "why": p.why,
-                "problem_file": p.problem_file.display().to_string(),
-                "certificate_file": p.certificate_file.display().to_string(),
-                "elapsed_ms": p.elapsed.as_millis() as u64,
-            })
+        let point = |p: &Point| PointOut {
+            value: format_rational(&p.value),
+            status: p.status,
+            verdict: p.certificate.verdict,
+            margin: p.margin.as_ref().map(format_rational),
+            margin_bound: p.margin_bound.as_ref().map(format_rational),
+            why: p.why.clone(),
+            problem_file: p.problem_file.display().to_string(),
+            certificate_file: p.certificate_file.display().to_string(),
+            elapsed_ms: p.elapsed.as_millis() as u64,
         };
-        let cert =
-            |i: usize| serde_json::to_value(&self.points[i].certificate).unwrap_or(Value::Null);
         let (outcome, bracket, pc, nc) = match &self.outcome {
             Outcome::Bracket {
                 plan_at,
@@ -668,47 +764,50 @@ impl Sweep {
                 let (p, q) = (&self.points[*plan_at], &self.points[*no_plan_at]);
                 (
                     if *narrow { "bracket" } else { "bracket-wide" },
-                    json!({
-                        "plan_at": format_rational(&p.value),
-                        "no_plan_at": format_rational(&q.value),
-                        "width": format_rational(&(&p.value - &q.value).abs()),
-                        "narrow": narrow,
-                        "plan_problem_file": p.problem_file.display().to_string(),
-                        "plan_certificate_file": p.certificate_file.display().to_string(),
-                        "no_plan_problem_file": q.problem_file.display().to_string(),
-                        "no_plan_certificate_file": q.certificate_file.display().to_string(),
+                    Some(BracketOut {
+                        plan_at: format_rational(&p.value),
+                        no_plan_at: format_rational(&q.value),
+                        width: format_rational(&(&p.value - &q.value).abs()),
+                        narrow: *narrow,
+                        plan_problem_file: p.problem_file.display().to_string(),
+                        plan_certificate_file: p.certificate_file.display().to_string(),
+                        no_plan_problem_file: q.problem_file.display().to_string(),
+                        no_plan_certificate_file: q.certificate_file.display().to_string(),
                     }),
-                    cert(*plan_at),
-                    cert(*no_plan_at),
+                    Some(p.certificate.clone()),
+                    Some(q.certificate.clone()),
                 )
             }
-            Outcome::Same(Status::Plan) => ("same-plan", Value::Null, Value::Null, Value::Null),
-            Outcome::Same(_) => ("same-no-plan", Value::Null, Value::Null, Value::Null),
-            Outcome::EndUndecided => ("end-undecided", Value::Null, Value::Null, Value::Null),
+            Outcome::Same(Status::Plan) => ("same-plan", None, None, None),
+            Outcome::Same(_) => ("same-no-plan", None, None, None),
+            Outcome::EndUndecided => ("end-undecided", None, None, None),
         };
-        let problem = self
-            .points
-            .first()
-            .map(|p| p.certificate.problem.name.clone());
-        json!({
-            "format": "stackstl-sweep/1",
-            "problem": { "name": problem, "path": o.source },
-            "param": o.param.name,
-            "range": { "lo": format_rational(&o.param.lo), "hi": format_rational(&o.param.hi) },
-            "integer": o.integer,
-            "precision": format_rational(&o.precision),
-            "margin": o.margin.as_ref().map(format_rational),
-            "solution": self.points.first().and_then(|p| p.certificate.solution.clone()),
-            "follower_model": self.points.first().map(|p| p.certificate.follower_model),
-            "outcome": outcome,
-            "monotone_assumed": false,
-            "bracket": bracket,
-            "plan_certificate": pc,
-            "no_plan_certificate": nc,
-            "points": self.sorted().into_iter().map(point).collect::<Vec<_>>(),
-            "out_dir": o.out_dir.display().to_string(),
-            "elapsed_ms": self.elapsed.as_millis() as u64,
-        })
+        let first = self.points.first().map(|p| &p.certificate);
+        SweepDoc {
+            format: "stackstl-sweep/1",
+            problem: ProblemOut {
+                name: first.map(|c| c.problem.name.clone()),
+                path: o.source.clone(),
+            },
+            param: o.param.name.clone(),
+            range: RangeOut {
+                lo: format_rational(&o.param.lo),
+                hi: format_rational(&o.param.hi),
+            },
+            integer: o.integer,
+            precision: format_rational(&o.precision),
+            margin: o.margin.as_ref().map(format_rational),
+            solution: first.and_then(|c| c.solution.clone()),
+            follower_model: first.map(|c| c.follower_model),
+            outcome,
+            monotone_assumed: false,
+            bracket,
+            plan_certificate: pc,
+            no_plan_certificate: nc,
+            points: self.sorted().into_iter().map(point).collect(),
+            out_dir: o.out_dir.display().to_string(),
+            elapsed_ms: self.elapsed.as_millis() as u64,
+        }
     }
 
     /// The certified margin against the parameter (SVG): a dot per plan at its margin,

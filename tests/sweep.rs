@@ -59,6 +59,15 @@ fn bracket(doc: &serde_json::Value, precision: &str) -> (Rat, Rat) {
         let v = json(f)["verdict"].as_str().unwrap().to_string();
         assert!(verdicts.contains(&v.as_str()), "{file}: {v}");
     }
+    // the embedded certificates are the files'
+    assert_eq!(
+        doc["plan_certificate"],
+        json(b["plan_certificate_file"].as_str().unwrap())
+    );
+    assert_eq!(
+        doc["no_plan_certificate"],
+        json(b["no_plan_certificate_file"].as_str().unwrap())
+    );
     assert!(doc["plan_certificate"]["verdict"].as_str().unwrap() != "no-plan");
     if !margin {
         assert_eq!(doc["no_plan_certificate"]["verdict"], "no-plan");
