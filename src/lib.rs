@@ -25,6 +25,7 @@
 //! | 12 | certificate | the JSON documents |
 //! | 13 | verify, mpc | the independent re-check; the closed loop (a certified commitment per step) |
 //! | 14 | report, plot, bench, why | what users read and measure; why there is no plan (modified problems re-run) |
+//! | 15 | sweep | parameter synthesis: bisection over a placeholder |
 //!
 //! ```
 //! use stackstl::game::{CheckOptions, Checker, Verdict};
@@ -89,6 +90,7 @@ pub mod rational;
 pub mod report;
 pub mod stl;
 pub mod stop;
+pub mod sweep;
 pub mod synth;
 pub mod verify;
 pub mod why;
