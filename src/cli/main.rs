@@ -39,7 +39,10 @@ fn run(cli: Cli) -> Result<u8, BadInput> {
     if let Some(r) = cli.rlimit {
         z3::set_global_param("rlimit", &r.to_string());
     }
-    if matches!(cli.command, Command::Synth { .. } | Command::Mpc { .. } | Command::Sweep { .. }) {
+    if matches!(
+        cli.command,
+        Command::Synth { .. } | Command::Mpc { .. } | Command::Sweep { .. }
+    ) {
         // SIGINT: stop after the current step and report (stackstl::interrupt)
         let _ = stackstl::interrupt::install();
     }
