@@ -627,11 +627,11 @@ fn bounds_with_three_entries() {
 
 #[test]
 fn follower_input_without_bounds() {
-    // Reported at the `[bounds]` table (line 21).
+    // Reported at the `[bounds]` table's name (line 21, `bounds` from column 2).
     check(Case::problem(
         "follower_input_without_bounds",
         edit("follower = { uF = [-1, 1] }\n", ""),
-        At::Exact(21, 1),
+        At::Exact(21, 2),
         &["follower input `uF` has no bounds", "finite bounds"],
     ));
 }

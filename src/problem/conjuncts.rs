@@ -164,6 +164,13 @@ spec = "{spec}"
             panic!("a conjunction")
         };
         assert!(matches!(&v[1], Core::Always(iv, _) if *iv == Interval { a: 1, b: 2 }));
-        assert_eq!(p.with_leader_conjuncts(&[], None).leader.core, Core::True);
+        // no conjunct: a spec that always holds, with the finite robustness 1 (a
+        // constant atom `1 >= 0`), not `true` (robustness +inf, which no engine optimizes)
+        let empty = p.with_leader_conjuncts(&[], None).leader.core;
+        let Core::Atom { mu, strict: false } = &empty else {
+            panic!("a constant atom, got {empty:?}")
+        };
+        assert!(mu.coefs.iter().all(Zero::is_zero));
+        assert_eq!(mu.constant, Rat::one());
     }
 }
