@@ -54,6 +54,12 @@ pub fn reset() {
     REQUESTED.store(false, Ordering::SeqCst);
 }
 
+/// The deadline of the run being [`watched`] on this thread, if any (read by solvers
+/// that stop themselves: HiGHS' interrupt callback).
+pub fn current_deadline() -> Option<Instant> {
+    DEADLINE.with(std::cell::Cell::get)
+}
+
 /// Runs `f`, a whole run that ends at `deadline`, [`watching`] its Z3 queries: each is
 /// interrupted once a stop is requested or the deadline has passed. Inside a watched
 /// run, the earlier of the two deadlines holds.

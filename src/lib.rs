@@ -62,7 +62,8 @@
 //! assert_eq!(format_rational(&w.leader_robustness), "1");
 //! ```
 #![deny(missing_docs)]
-// One `unsafe` call in the crate: HiGHS' MPS writer (`milp/mps.rs`, `write_mps`), allowed there.
+// `unsafe` only for HiGHS' C API, allowed where it is called: its MPS writer and version
+// (`milp/mps.rs`) and its interrupt callback (`milp/callback.rs`).
 #![deny(unsafe_code)]
 // Errors carry a located, rendered diagnostic; they are built once on a cold path, so their
 // size does not matter and boxing them would only add noise.

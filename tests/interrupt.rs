@@ -161,3 +161,38 @@ fn the_deadline_cuts_the_query_in_flight() {
     );
     assert_cut(&out, &cert, "timeout");
 }
+
+/// SIGINT during one HiGHS solve: `problems/plain/market_split_milp.toml`'s first
+/// MILP runs for minutes (branch and bound cannot decide a market-split instance), and
+/// HiGHS' interrupt callback ends it at the signal (before, the signal waited for the
+/// solve: a `--timeout` bounded it, nothing else).
+#[test]
+fn sigint_cuts_a_highs_solve_in_flight() {
+    let dir = tmp();
+    let cert = dir.path().join("c.json").display().to_string();
+    let child = Command::new(env!("CARGO_BIN_EXE_stackstl"))
+        .args([
+            "synth",
+            "problems/plain/market_split_milp.toml",
+            "--engine",
+            "milp",
+            "-q",
+            "-o",
+            &cert,
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    std::thread::sleep(Duration::from_millis(1500));
+    sigint(&child);
+    let t = Instant::now();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        t.elapsed() < Duration::from_secs(5),
+        "took {:?} after the signal",
+        t.elapsed()
+    );
+    assert_cut(&out, &cert, "interrupted");
+}

@@ -543,7 +543,7 @@ fn expand(
     let one = |i: usize| -> Vec<(usize, Vec<(usize, robust::Lagrange)>)> {
         let mut out = Vec::new();
         for (j, (_, _, c)) in binding.iter().enumerate().skip(i).step_by(workers) {
-            if deadline.is_some_and(|d| Instant::now() >= d) {
+            if crate::interrupt::requested() || deadline.is_some_and(|d| Instant::now() >= d) {
                 break;
             }
             let found = open
@@ -565,7 +565,7 @@ fn expand(
         })
     };
     done.sort_by_key(|(j, _)| *j);
-    // past the deadline a worker stops early: keep the atoms before the first gap
+    // past the deadline (or at a SIGINT) a worker stops early: keep the atoms before the first gap
     for (n, (j, found)) in done.into_iter().enumerate() {
         if j != n {
             break;

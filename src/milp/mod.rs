@@ -33,6 +33,7 @@ use thiserror::Error;
 use crate::rational::Rat;
 
 mod backend;
+mod callback;
 mod counterexample;
 mod encoder;
 mod exact_lp;

@@ -26,6 +26,8 @@ pub enum MilpStatus {
     UnboundedOrInfeasible,
     /// The time limit was reached.
     TimeLimit,
+    /// Stopped by the interrupt callback: a SIGINT, or the watched run's deadline.
+    Interrupted,
     /// Anything else (the HiGHS status, spelled out).
     Other(String),
 }
@@ -40,6 +42,7 @@ impl MilpStatus {
             MilpStatus::Unbounded => "unbounded".into(),
             MilpStatus::UnboundedOrInfeasible => "unbounded-or-infeasible".into(),
             MilpStatus::TimeLimit => "time-limit".into(),
+            MilpStatus::Interrupted => "interrupted".into(),
             MilpStatus::Other(s) => s.clone(),
         }
     }
@@ -110,6 +113,8 @@ impl Model {
         if let Some(dir) = &self.opts.emit_mps {
             write_mps(&mut model, &dir.join(format!("{name}.mps")))?;
         }
+        // read by HiGHS' interrupt callback until the solve returns
+        let _watch = super::callback::install(&mut model, deadline)?;
         let solved = model.try_solve().map_err(|s| MilpError::Highs(words(&s)))?;
         use highs::HighsModelStatus as H;
         let status = match solved.status() {
@@ -118,6 +123,7 @@ impl Model {
             H::Unbounded => MilpStatus::Unbounded,
             H::UnboundedOrInfeasible => MilpStatus::UnboundedOrInfeasible,
             H::ReachedTimeLimit => MilpStatus::TimeLimit,
+            H::ReachedInterrupt => MilpStatus::Interrupted,
             other => MilpStatus::Other(words(&other)),
         };
         let values = if status == MilpStatus::Optimal {

@@ -82,3 +82,61 @@ fn and_or_follow_their_children() {
     assert_eq!(s.status, MilpStatus::Optimal);
     assert!((s.objective + (1.0 - 1e-6)).abs() < 1e-7, "{}", s.objective);
 }
+
+/// A market-split instance (Cornuéjols and Dawande): `rows` equations `Σⱼ aᵢⱼ zⱼ = bᵢ`
+/// over binaries `zⱼ`, `aᵢⱼ ∈ [0, 99]` pseudo-random, `bᵢ = ⌊Σⱼ aᵢⱼ / 2⌋`. Almost always
+/// infeasible, and branch-and-bound cannot tell: 4 × 40 takes HiGHS far longer than any
+/// test may.
+fn market_split(rows: usize, cols: usize) -> Model {
+    let opts = MilpOptions::default();
+    let mut m = Model::new(&opts);
+    let z: Vec<usize> = (0..cols)
+        .map(|_| {
+            let x = m.column(Some(int(0)), Some(int(1)));
+            let mut e = Lin::var(x);
+            e.constant = Rat::new((-1).into(), 2.into());
+            match m.atom(&e, false) {
+                Ind::Col(c) => c,
+                Ind::Const(_) => unreachable!("x in [0, 1] against 1/2 is undecided"),
+            }
+        })
+        .collect();
+    let mut seed: u64 = 0x5eed;
+    for _ in 0..rows {
+        let mut e = Lin::default();
+        let mut sum = 0i64;
+        for &c in &z {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let a = ((seed >> 33) % 100) as i64;
+            sum += a;
+            e.add_scaled(&Lin::var(c), &int(a));
+        }
+        m.row(&e, Some(int(sum / 2)), Some(int(sum / 2)));
+    }
+    m
+}
+
+#[test]
+fn the_watched_deadline_cuts_a_highs_solve_in_flight() {
+    let m = market_split(4, 40);
+    let t = std::time::Instant::now();
+    let deadline = Some(t + std::time::Duration::from_millis(300));
+    // no deadline of the solve's own (so no HiGHS time_limit): only the callback stops it
+    let s = crate::interrupt::watched(deadline, || m.solve(&Lin::default(), None, "t")).unwrap();
+    assert_eq!(s.status, MilpStatus::Interrupted);
+    assert!(
+        t.elapsed() < std::time::Duration::from_secs(5),
+        "{:?}",
+        t.elapsed()
+    );
+    // outside the watched run nothing cuts a solve: a small one answers
+    let small = market_split(1, 4);
+    let s = small.solve(&Lin::default(), None, "t").unwrap();
+    assert!(
+        matches!(s.status, MilpStatus::Optimal | MilpStatus::Infeasible),
+        "{:?}",
+        s.status
+    );
+}
