@@ -292,3 +292,120 @@ fn decided_leader_and_plain_problems() {
     assert_eq!(doc["played"]["follower_robustness"], "inf");
     all_verify(&doc);
 }
+
+/// Once the leader's spec is decided, the last commitment plays on with the rest of the
+/// response to it, step by step (two decided steps here: the response's third and
+/// fourth inputs, not its second again); hand-checked in the file's description.
+#[test]
+fn a_decided_leader_plays_the_rest_of_its_last_response() {
+    for policy in ["worst", "random"] {
+        let (doc, o, _d) = mpc(
+            "problems/tiny/mpc_decided_1d.toml",
+            &["--follower-policy", policy],
+        );
+        assert_eq!(code(&o), 0, "{policy}: {}", ctx(&o));
+        let steps = doc["steps"].as_array().unwrap();
+        assert_eq!(
+            (steps[0]["margin"].as_str(), steps[1]["margin"].as_str()),
+            (Some("4"), Some("4"))
+        );
+        assert!(steps[2]["margin"].is_null() && steps[3]["margin"].is_null());
+        let played: Vec<String> = (0..4)
+            .map(|t| strs(&doc["follower_inputs"][t])[0].clone())
+            .collect();
+        assert_eq!(played, ["1", "0", "-1", "1"], "{policy}");
+        let states: Vec<String> = (0..5).map(|t| strs(&doc["states"][t])[0].clone()).collect();
+        assert_eq!(states, ["0", "1", "1", "0", "1"], "{policy}");
+        assert_eq!(doc["played"]["leader_robustness"], "4");
+        assert_eq!(doc["played"]["follower_robustness"], "0");
+        assert_eq!(doc["played"]["follower_satisfied"], true);
+        for s in doc["steps"].as_array().unwrap() {
+            assert!(s["deviation"].is_null(), "{policy}: {s}");
+        }
+        all_verify(&doc);
+    }
+}
+
+/// A step's problem file keeps every number as written: a TOML float with more digits
+/// than a double holds is read exactly in every step's game, and the played states are
+/// stepped with the exact dynamics.
+#[test]
+fn step_games_keep_the_numbers_as_written() {
+    let dir = tmp();
+    let text = std::fs::read_to_string("problems/tiny/mpc_1d.toml")
+        .unwrap()
+        .replace("B_leader = [[1]]", "B_leader = [[1.00000000000000000001]]");
+    let f = write(dir.path(), "long_float.toml", &text);
+    let (doc, o, _d) = mpc(&f, &[]);
+    assert_eq!(code(&o), 0, "{}", ctx(&o));
+    let step1 = doc["steps"][1]["problem"].as_str().unwrap();
+    let game = std::fs::read_to_string(step1).unwrap();
+    assert!(
+        game.contains("B_leader = [[1.00000000000000000001]]"),
+        "{game}"
+    );
+    // the leader cancels the follower's push exactly: uL[1] = -s / (1 + 10^-20)
+    let s = strs(&doc["follower_inputs"][0])[0].clone();
+    let u = strs(&doc["leader_inputs"][1])[0].clone();
+    let want = format!(
+        "{}100000000000000000000/100000000000000000001",
+        if s == "1" { "-" } else { "" }
+    );
+    assert_eq!(u, want);
+    assert_eq!(doc["played"]["leader_robustness"], "2");
+    all_verify(&doc);
+}
+
+/// A replayed follower input outside U_F is bad input; a replay that drives the state
+/// out of X ends the run there (exit 1, stop `left-states`, the record written); the
+/// record's file is checked before the run; files of an earlier run are removed.
+#[test]
+fn replays_outside_the_game_and_the_output_folder() {
+    let dir = tmp();
+    let out = dir.path().join("o");
+    let out_s = out.to_str().unwrap();
+    let big = write(dir.path(), "big.json", "{\"follower\": [[5], [1]]}");
+    let o = run(&[
+        "mpc",
+        "problems/tiny/mpc_1d.toml",
+        "--out",
+        out_s,
+        "--follower-policy",
+        "replay",
+        &big,
+    ]);
+    assert_eq!(code(&o), 2, "{}", ctx(&o));
+    assert!(
+        stderr(&o).contains("uF[0] = (5), is outside the follower's input set U_F"),
+        "{}",
+        ctx(&o)
+    );
+    // X = [-1/2, 10]: the replayed uF[0] = -1 leaves it at t = 1
+    let text = std::fs::read_to_string("problems/tiny/mpc_1d.toml")
+        .unwrap()
+        .replace("x = [-10, 10]", "x = [\"-1/2\", 10]");
+    let f = write(dir.path(), "narrow.toml", &text);
+    let away = write(dir.path(), "away.json", "{\"follower\": [[-1], [0]]}");
+    let (doc, o, _d) = mpc(&f, &["--follower-policy", "replay", &away]);
+    assert_eq!(code(&o), 1, "{}", ctx(&o));
+    assert_eq!(doc["stop"]["status"], "left-states");
+    assert_eq!(doc["stop"]["step"], 1);
+    assert!(doc["played"].is_null());
+    assert!(
+        stdout(&o).contains("x[1] = (-1) is outside the state set X"),
+        "{}",
+        ctx(&o)
+    );
+    // an earlier run's step files are removed; the record's path checked first
+    std::fs::create_dir_all(&out).unwrap();
+    let stale = write(&out, "step-009.toml", "stale");
+    let o = run(&["mpc", "problems/tiny/mpc_1d.toml", "--out", out_s, "-q"]);
+    assert_eq!(code(&o), 0, "{}", ctx(&o));
+    assert!(!std::path::Path::new(&stale).exists());
+    assert!(out.join("step-001.toml").exists());
+    std::fs::remove_file(out.join("mpc.json")).unwrap();
+    std::fs::create_dir(out.join("mpc.json")).unwrap();
+    let o = run(&["mpc", "problems/tiny/mpc_1d.toml", "--out", out_s, "-q"]);
+    assert_eq!(code(&o), 2, "{}", ctx(&o));
+    assert!(stderr(&o).contains("nothing was run"), "{}", ctx(&o));
+}

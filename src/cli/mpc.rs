@@ -29,6 +29,11 @@ pub(crate) fn mpc(args: MpcArgs) -> Result<u8, BadInput> {
         quiet,
     } = args;
     check_outputs(&[("--svg", svg.as_deref())])?;
+    check_output_dir("--out", Some(&out))?;
+    let record = out.join("mpc.json");
+    if record.exists() {
+        check_outputs(&[("--out", Some(&record))])?;
+    }
     if let Some(s) = &svg {
         check_picture("--svg", s)?;
     }
@@ -88,13 +93,7 @@ pub(crate) fn mpc(args: MpcArgs) -> Result<u8, BadInput> {
     .map_err(|e| BadInput(format!("error: {e}")))?;
     let doc = mpc::json::document(&p, &run);
     let text = format!("{}\n", serde_json::to_string_pretty(&doc)?);
-    let record = out.join("mpc.json");
-    if let Err(e) = stackstl::io::write_atomic(&record, text.as_bytes()) {
-        return Err(BadInput(format!(
-            "error: cannot write {}: {e}",
-            record.display()
-        )));
-    }
+    let written = stackstl::io::write_atomic(&record, text.as_bytes());
     if let Some(path) = &svg {
         match stackstl::plot::mpc_svg(&p, &run) {
             Some(Ok(picture)) => {
@@ -106,6 +105,14 @@ pub(crate) fn mpc(args: MpcArgs) -> Result<u8, BadInput> {
             None => note("no picture: the run stopped before its last step"),
         }
     }
+    if let Err(e) = written {
+        // the record is not thrown away: it goes to stdout
+        say(&text)?;
+        return Err(BadInput(format!(
+            "error: cannot write {}: {e}\n  = note: the record is on stdout",
+            record.display()
+        )));
+    }
     if json {
         say(&text)?;
     } else {
@@ -116,7 +123,7 @@ pub(crate) fn mpc(args: MpcArgs) -> Result<u8, BadInput> {
             Some(pl) if pl.leader_satisfied => 0,
             _ => 1,
         },
-        MpcStop::NoPlan { .. } => 1,
+        MpcStop::NoPlan { .. } | MpcStop::LeftStates { .. } => 1,
         MpcStop::Unknown { .. } => 3,
     })
 }
@@ -216,6 +223,9 @@ fn summary(p: &Problem, run: &MpcRun, record: &std::path::Path) -> String {
         MpcStop::Completed => {}
         MpcStop::NoPlan { step, why } => s.push_str(&format!(
             "stopped at step {step}: the step's game has no plan ({why})\n"
+        )),
+        MpcStop::LeftStates { step, why } => s.push_str(&format!(
+            "stopped at step {step}: {why}; the game is not defined from there, nothing is guaranteed\n"
         )),
         MpcStop::Unknown { step, why } => s.push_str(&format!(
             "stopped at step {step}: no certified commitment ({why})\n"

@@ -169,6 +169,11 @@ pub fn document<'a>(p: &Problem, run: &'a MpcRun) -> MpcOut<'a> {
                 step: Some(*step),
                 why: Some(why.clone()),
             },
+            MpcStop::LeftStates { step, why } => StopOut {
+                status: "left-states",
+                step: Some(*step),
+                why: Some(why.clone()),
+            },
             MpcStop::Unknown { step, why } => StopOut {
                 status: "unknown",
                 step: Some(*step),

@@ -116,6 +116,14 @@ pub enum MpcStop {
         /// Why.
         why: String,
     },
+    /// The played state left the state set `X` (a replayed or adversarial follower):
+    /// the game is not defined from there, so nothing is guaranteed.
+    LeftStates {
+        /// The time step of the state outside `X`.
+        step: usize,
+        /// Which bound or constraint it breaks.
+        why: String,
+    },
     /// A step's synthesis gave up (time limit, solver) with no certified commitment.
     Unknown {
         /// The step.
@@ -229,6 +237,12 @@ pub fn run(
                 seq.len()
             )));
         }
+        if let Some(t) = seq.iter().position(|u| !p.follower_set.contains(u)) {
+            return Err(MpcError::Replay(format!(
+                "the replayed follower input at step {t}, uF[{t}] = {}, is outside the follower's input set U_F",
+                shown(&seq[t])
+            )));
+        }
     }
     let text = std::fs::read_to_string(path).map_err(|e| MpcError::Step {
         step: 0,
@@ -238,21 +252,22 @@ pub fn run(
         path: opts.out_dir.display().to_string(),
         why: e.to_string(),
     })?;
+    remove_earlier_steps(&opts.out_dir);
     let mut states: Trajectory = vec![p.initial.iter().cloned().collect()];
     let mut steps: Vec<StepRecord> = Vec::new();
-    // the last game and its commitment, response (the follower plays on them once the
-    // leader's spec is decided)
-    let mut last: Option<(Problem, Sequence, Sequence, bool)> = None;
+    // the last commitment made: its step, the commitment and the response to it (played
+    // on once the leader's spec is decided), whether a successful response existed
+    let mut last: Option<(usize, Sequence, Sequence, bool)> = None;
     let rational = !matches!(opts.synth.solution, synth::Solution::Adversarial);
     for k in 0..n {
         let leader_rest = residual::residual(&p.leader.core, &states, k);
         if k > 0 && !mentions_state(&leader_rest) {
             // every window of the leader's spec has closed: nothing left to commit to
-            let (g, commit, response, _) = last.clone().expect("a step before this one");
-            let shift = k - steps.last().map_or(0, |s| s.k);
+            let (at, commit, response, _) = last.clone().expect("a step before this one");
+            let shift = k - at;
             let rec = StepRecord {
                 k,
-                problem: steps.last().map(|s| s.problem.clone()).unwrap_or_default(),
+                problem: steps[at].problem.clone(),
                 certificate_path: None,
                 certificate: None,
                 commitment: commit[shift..].to_vec(),
@@ -267,10 +282,13 @@ pub fn run(
                     _ => response[shift].clone(),
                 },
             };
-            let next = dynamics::step(&g, &states[k], &rec.leader_input, &rec.follower_input);
+            let next = dynamics::step(p, &states[k], &rec.leader_input, &rec.follower_input);
             progress(Progress::Step(&rec, &next));
             steps.push(rec);
             states.push(next);
+            if let Some(stop) = left_states(p, &states) {
+                return Ok(stopped(opts, steps, states, stop));
+            }
             continue;
         }
         progress(Progress::Planning(k));
@@ -298,12 +316,14 @@ pub fn run(
                         why: e.to_string(),
                     })?;
                 let prev_success = last.as_ref().is_some_and(|l| l.3);
+                // (a tail the checker could not judge in time says nothing of the follower)
+                let judged = r.verdict != Verdict::Unknown;
                 let now_success = r.witness.is_some()
                     || r.claims.iter().any(|c| {
                         c.kind == crate::game::ClaimKind::SuccessfulResponseExists && c.holds
                     });
                 // a best response played leaves a successful continuation (§9)
-                if prev_success && !now_success && rational {
+                if prev_success && judged && !now_success && rational {
                     let prev = steps.last_mut().expect("a step before this one");
                     prev.deviation.get_or_insert_with(|| {
                         format!(
@@ -369,13 +389,7 @@ pub fn run(
                 } else {
                     MpcStop::Unknown { step: k, why }
                 };
-                return Ok(MpcRun {
-                    policy: opts.policy.name(),
-                    steps,
-                    states,
-                    stop,
-                    played: None,
-                });
+                return Ok(stopped(opts, steps, states, stop));
             }
         };
         let cert_path = opts.out_dir.join(format!("step-{k:03}.cert.json"));
@@ -413,11 +427,14 @@ pub fn run(
             follower_input: response[0].clone(),
             certificate: Some(cert),
         };
-        let next = dynamics::step(&game, &states[k], &rec.leader_input, &rec.follower_input);
+        let next = dynamics::step(p, &states[k], &rec.leader_input, &rec.follower_input);
         progress(Progress::Step(&rec, &next));
         steps.push(rec);
         states.push(next);
-        last = Some((game, commitment, response, success));
+        last = Some((k, commitment, response, success));
+        if let Some(stop) = left_states(p, &states) {
+            return Ok(stopped(opts, steps, states, stop));
+        }
     }
     // the last step's input: the whole played follower sequence must meet φF when a
     // successful response was its best response
@@ -558,60 +575,89 @@ fn mentions_state(c: &Core) -> bool {
     }
 }
 
-/// The problem file of step `k`: the original's text with the horizon, the initial state,
-/// both specs (their past parts evaluated on `states[..k]`) and the fallback's tail
-/// replaced; everything else (dynamics, bounds, regions, cost) as written.
+/// A run that ended before its last step (no played robustness: the trajectory is cut).
+fn stopped(opts: &MpcOptions, steps: Vec<StepRecord>, states: Trajectory, stop: MpcStop) -> MpcRun {
+    MpcRun {
+        policy: opts.policy.name(),
+        steps,
+        states,
+        stop,
+        played: None,
+    }
+}
+
+/// The stop when the last played state is outside `X`.
+fn left_states(p: &Problem, states: &Trajectory) -> Option<MpcStop> {
+    let t = states.len() - 1;
+    let x = &states[t];
+    (!p.state_set.contains(x)).then(|| MpcStop::LeftStates {
+        step: t,
+        why: format!(
+            "the played state x[{t}] = {} is outside the state set X",
+            shown(x)
+        ),
+    })
+}
+
+/// Removes the step files an earlier run left in `dir` (`step-KKK.toml`,
+/// `step-KKK.cert.json`, for any `KKK`), so that the folder holds this run's only.
+fn remove_earlier_steps(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let stem = name
+            .strip_suffix(".cert.json")
+            .or_else(|| name.strip_suffix(".toml"));
+        let ours = stem
+            .and_then(|s| s.strip_prefix("step-"))
+            .is_some_and(|d| d.len() >= 3 && d.bytes().all(|b| b.is_ascii_digit()));
+        if ours && e.path().is_file() {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
+/// The problem file of step `k`: the original's text edited in place — the name, the
+/// description, the horizon, the initial state, both specs (their past parts evaluated
+/// on `states[..k]`) and the fallback's tail replaced; everything else (dynamics, bounds,
+/// regions, cost, comments) exactly as written, so that its numbers read as the
+/// original's (a TOML float is read from its text, DESIGN §4).
 fn step_problem(p: &Problem, text: &str, states: &Trajectory, k: usize) -> Result<String, String> {
-    use toml::Value;
-    let mut doc: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string())?;
-    let s = |r: &Rat| Value::String(format_rational(r));
+    use toml_edit::{value, Array, DocumentMut, Item};
+    let mut doc: DocumentMut = text
+        .parse()
+        .map_err(|e: toml_edit::TomlError| e.to_string())?;
+    let exact = |v: &[Rat]| -> Array { v.iter().map(format_rational).collect() };
     let names = &p.state;
     let spec_text =
         |c: &Core| stl::print(&residual::surface(&residual::residual(c, states, k), names));
-    doc.insert("name".into(), Value::String(format!("{}-step{k}", p.name)));
-    doc.insert(
-        "description".into(),
-        Value::String(format!(
-            "Step {k} of the closed loop on `{}` (docs/DESIGN.md §9): the state x[{k}] observed and the past fixed; both specs are the original ones read over the whole trajectory, their parts before t = {k} evaluated exactly on the played states {}.",
-            p.name,
-            states[..k]
-                .iter()
-                .map(|x| format!("({})", x.iter().map(format_rational).collect::<Vec<_>>().join(", ")))
-                .collect::<Vec<_>>()
-                .join(" ")
-        )),
-    );
-    doc.insert("horizon".into(), Value::Integer((p.horizon - k) as i64));
-    let system = doc
-        .get_mut("system")
-        .and_then(Value::as_table_mut)
-        .ok_or("the problem has no [system] table")?;
-    system.insert(
-        "initial".into(),
-        Value::Array(states[k].iter().map(s).collect()),
-    );
-    let leader = doc
-        .get_mut("leader")
-        .and_then(Value::as_table_mut)
-        .ok_or("the problem has no [leader] table")?;
-    leader.insert("spec".into(), Value::String(spec_text(&p.leader.core)));
-    if let Some(f) = doc.get_mut("follower").and_then(Value::as_table_mut) {
-        f.insert("spec".into(), Value::String(spec_text(&p.follower.core)));
+    doc["name"] = value(format!("{}-step{k}", p.name));
+    doc["description"] = value(format!(
+        "Step {k} of the closed loop on `{}` (docs/DESIGN.md §9): the state x[{k}] observed and the past fixed; both specs are the original ones read over the whole trajectory, their parts before t = {k} evaluated exactly on the played states {}.",
+        p.name,
+        states[..k].iter().map(|x| shown(x)).collect::<Vec<_>>().join(" ")
+    ));
+    doc["horizon"] = value((p.horizon - k) as i64);
+    let table = |doc: &DocumentMut, name: &str| match doc.get(name) {
+        Some(i) if i.is_table_like() => Ok(()),
+        _ => Err(format!("the problem has no [{name}] table")),
+    };
+    table(&doc, "system")?;
+    doc["system"]["initial"] = value(exact(&states[k]));
+    table(&doc, "leader")?;
+    doc["leader"]["spec"] = value(spec_text(&p.leader.core));
+    if doc.get("follower").is_some_and(Item::is_table_like) {
+        doc["follower"]["spec"] = value(spec_text(&p.follower.core));
         let tail = &p.fallback[k..];
-        f.insert(
-            "fallback".into(),
-            if tail.iter().flatten().all(Zero::is_zero) {
-                Value::String("zero".into())
-            } else {
-                Value::Array(
-                    tail.iter()
-                        .map(|u| Value::Array(u.iter().map(s).collect()))
-                        .collect(),
-                )
-            },
-        );
+        doc["follower"]["fallback"] = if tail.iter().flatten().all(Zero::is_zero) {
+            value("zero")
+        } else {
+            value(tail.iter().map(|u| exact(u)).collect::<Array>())
+        };
     }
-    toml::to_string(&doc).map_err(|e| e.to_string())
+    Ok(doc.to_string())
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<(), MpcError> {
