@@ -100,6 +100,17 @@ pub(crate) fn exit_code(v: Verdict) -> u8 {
     }
 }
 
+/// The kind of solution the command line asks for: `--follower adversarial` is the robust
+/// baseline whatever `--solution` says.
+pub(crate) fn solution_of(follower: Follower, solution: Solution) -> synth::Solution {
+    match (follower, solution) {
+        (Follower::Adversarial, _) => synth::Solution::Adversarial,
+        (Follower::Rational, Solution::Auto) => synth::Solution::Auto,
+        (Follower::Rational, Solution::Cooperative) => synth::Solution::Cooperative,
+        (Follower::Rational, Solution::Antagonistic) => synth::Solution::Antagonistic,
+    }
+}
+
 /// `stackstl synth`.
 pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
     // `--timeout` counts from here: reading the problem is part of the run
@@ -158,12 +169,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
     };
     let p = load_problem(&problem)?;
     let opts = synth::SynthOptions {
-        solution: match (follower, solution) {
-            (Follower::Adversarial, _) => synth::Solution::Adversarial,
-            (Follower::Rational, Solution::Auto) => synth::Solution::Auto,
-            (Follower::Rational, Solution::Cooperative) => synth::Solution::Cooperative,
-            (Follower::Rational, Solution::Antagonistic) => synth::Solution::Antagonistic,
-        },
+        solution: solution_of(follower, solution),
         engine,
         timeout: timeout(t)?.map(|t| t.saturating_sub(t0.elapsed())),
         loop_options: synth::LoopOptions {
@@ -640,12 +646,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<u8, BadInput> {
         precision,
         margin,
         synth: synth::SynthOptions {
-            solution: match (follower, solution) {
-                (Follower::Adversarial, _) => synth::Solution::Adversarial,
-                (Follower::Rational, Solution::Auto) => synth::Solution::Auto,
-                (Follower::Rational, Solution::Cooperative) => synth::Solution::Cooperative,
-                (Follower::Rational, Solution::Antagonistic) => synth::Solution::Antagonistic,
-            },
+            solution: solution_of(follower, solution),
             engine,
             timeout: timeout(t)?,
             loop_options: synth::LoopOptions {

@@ -5,8 +5,8 @@ use stackstl::problem::Problem;
 use stackstl::rational::{approx_decimal, format_rational, Rat};
 use stackstl::synth;
 
-use crate::args::{Engine, Follower, MpcArgs, Solution};
-use crate::commands::timeout;
+use crate::args::{Engine, MpcArgs};
+use crate::commands::{solution_of, timeout};
 use crate::inputs::follower_of;
 use crate::load_problem;
 use crate::output::*;
@@ -65,12 +65,7 @@ pub(crate) fn mpc(args: MpcArgs) -> Result<u8, BadInput> {
     let p = load_problem(&problem)?;
     let opts = MpcOptions {
         synth: synth::SynthOptions {
-            solution: match (follower, solution) {
-                (Follower::Adversarial, _) => synth::Solution::Adversarial,
-                (Follower::Rational, Solution::Auto) => synth::Solution::Auto,
-                (Follower::Rational, Solution::Cooperative) => synth::Solution::Cooperative,
-                (Follower::Rational, Solution::Antagonistic) => synth::Solution::Antagonistic,
-            },
+            solution: solution_of(follower, solution),
             engine,
             timeout: timeout(t)?,
             loop_options: synth::LoopOptions {

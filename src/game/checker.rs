@@ -35,6 +35,15 @@ pub(super) struct Ctx<'e, 'p> {
     pub(super) base: Vec<Bool>,
     pub(super) session: &'e mut Session,
 }
+/// What [`Checker::successes`] builds: the query of a plan's successful responses.
+struct Successes<'p> {
+    session: Session,
+    enc: Encoder<'p>,
+    uf: Inputs,
+    play: Play,
+    facts: Vec<Bool>,
+}
+
 impl<'p> Checker<'p> {
     /// A checker for `p`.
     pub fn new(p: &'p Problem) -> Checker<'p> {
@@ -362,6 +371,31 @@ impl<'p> Checker<'p> {
         Ok(None)
     }
 
+    /// The query of the successful responses to `plan`: a session ending at `timeout`,
+    /// the follower's inputs `uf` and their play, and the facts that make a response
+    /// successful (inputs in `U_F`, states in `X`, `φF`), for an objective to be added.
+    fn successes(&self, plan: &Sequence, timeout: Option<Duration>) -> Successes<'p> {
+        let p = self.p;
+        let session = Session {
+            deadline: timeout.map(|d| Instant::now() + d),
+            queries: 0,
+            emit: None,
+        };
+        let mut enc = Encoder::new(p);
+        let uf = enc.fresh_follower("uF");
+        let play = enc.play(Encoder::known(plan), uf.clone());
+        let mut facts = play.facts.clone();
+        facts.extend([enc.inputs_in(&p.follower_set, &uf), enc.admissible(&play)]);
+        facts.push(enc.formula(&play, &p.follower.nnf, 0, &Margin::None));
+        Successes {
+            session,
+            enc,
+            uf,
+            play,
+            facts,
+        }
+    }
+
     /// The successful response with the largest follower robustness, if any (`None` also
     /// when the solver gives up). CEGIS uses it as the antagonistic counterexample: the
     /// most robust success stays successful for the most plans, so excluding it cuts the
@@ -372,18 +406,14 @@ impl<'p> Checker<'p> {
         timeout: Option<Duration>,
     ) -> Result<Option<Sequence>, CheckError> {
         let p = self.p;
-        let mut session = Session {
-            deadline: timeout.map(|d| Instant::now() + d),
-            queries: 0,
-            emit: None,
-        };
-        let mut enc = Encoder::new(p);
-        let uf = enc.fresh_follower("uF");
-        let play = enc.play(Encoder::known(plan), uf.clone());
+        let Successes {
+            mut session,
+            mut enc,
+            uf,
+            play,
+            mut facts,
+        } = self.successes(plan, timeout);
         let r = enc.fresh("rhoF".into());
-        let mut facts = play.facts.clone();
-        facts.extend([enc.inputs_in(&p.follower_set, &uf), enc.admissible(&play)]);
-        facts.push(enc.formula(&play, &p.follower.nnf, 0, &Margin::None));
         facts.push(enc.formula(
             &play,
             &p.follower.nnf,
@@ -420,18 +450,13 @@ impl<'p> Checker<'p> {
         weights: &[Vec<Rat>],
         timeout: Option<Duration>,
     ) -> Result<Option<Sequence>, CheckError> {
-        let p = self.p;
-        let mut session = Session {
-            deadline: timeout.map(|d| Instant::now() + d),
-            queries: 0,
-            emit: None,
-        };
-        let mut enc = Encoder::new(p);
-        let uf = enc.fresh_follower("uF");
-        let play = enc.play(Encoder::known(plan), uf.clone());
-        let mut facts = play.facts.clone();
-        facts.extend([enc.inputs_in(&p.follower_set, &uf), enc.admissible(&play)]);
-        facts.push(enc.formula(&play, &p.follower.nnf, 0, &Margin::None));
+        let Successes {
+            mut session,
+            enc,
+            uf,
+            facts,
+            ..
+        } = self.successes(plan, timeout);
         let mut objective = Lin::default();
         for (row, ws) in uf.iter().zip(weights) {
             for (u, w) in row.iter().zip(ws) {

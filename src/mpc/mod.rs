@@ -261,7 +261,7 @@ pub fn run(
     let rational = !matches!(opts.synth.solution, synth::Solution::Adversarial);
     for k in 0..n {
         let leader_rest = residual::residual(&p.leader.core, &states, k);
-        if k > 0 && !mentions_state(&leader_rest) {
+        if k > 0 && !leader_rest.mentions_state() {
             // every window of the leader's spec has closed: nothing left to commit to
             let (at, commit, response, _) = last.clone().expect("a step before this one");
             let shift = k - at;
@@ -562,17 +562,6 @@ fn shown(u: &[Rat]) -> String {
         "({})",
         u.iter().map(format_rational).collect::<Vec<_>>().join(", ")
     )
-}
-
-/// Whether some atom of `c` depends on the state.
-fn mentions_state(c: &Core) -> bool {
-    match c {
-        Core::True | Core::False => false,
-        Core::Atom { mu, .. } => !mu.is_constant(),
-        Core::Not(f) | Core::Eventually(_, f) | Core::Always(_, f) => mentions_state(f),
-        Core::And(fs) | Core::Or(fs) => fs.iter().any(mentions_state),
-        Core::Until(_, f, g) | Core::Release(_, f, g) => mentions_state(f) || mentions_state(g),
-    }
 }
 
 /// A run that ended before its last step (no played robustness: the trajectory is cut).

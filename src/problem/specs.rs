@@ -97,7 +97,7 @@ impl Ctx<'_> {
                 Some("write a leader spec that mentions the state, e.g. \"F[0,5] x >= 1\"".into()),
             ));
         }
-        if who == "leader" && !mentions_state(nnf.core()) {
+        if who == "leader" && !nnf.core().mentions_state() {
             return Err(self.err(
                 ProblemErrorKind::Invalid(
                     "the leader spec mentions no state variable: its truth and robustness are constants that no plan could change".into(),
@@ -112,16 +112,5 @@ impl Ctx<'_> {
             core,
             nnf,
         })
-    }
-}
-
-/// Whether some atom of `c` has a non-zero coefficient on a state variable.
-fn mentions_state(c: &Core) -> bool {
-    match c {
-        Core::True | Core::False => false,
-        Core::Atom { mu, .. } => !mu.is_constant(),
-        Core::Not(f) | Core::Eventually(_, f) | Core::Always(_, f) => mentions_state(f),
-        Core::And(fs) | Core::Or(fs) => fs.iter().any(mentions_state),
-        Core::Until(_, f, g) | Core::Release(_, f, g) => mentions_state(f) || mentions_state(g),
     }
 }

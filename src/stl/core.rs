@@ -88,6 +88,20 @@ pub enum Core {
 }
 
 impl Core {
+    /// Whether some atom has a non-zero coefficient on a state variable (a formula without
+    /// one is a constant no plan changes).
+    pub fn mentions_state(&self) -> bool {
+        match self {
+            Core::True | Core::False => false,
+            Core::Atom { mu, .. } => !mu.is_constant(),
+            Core::Not(f) | Core::Eventually(_, f) | Core::Always(_, f) => f.mentions_state(),
+            Core::And(fs) | Core::Or(fs) => fs.iter().any(Core::mentions_state),
+            Core::Until(_, f, g) | Core::Release(_, f, g) => {
+                f.mentions_state() || g.mentions_state()
+            }
+        }
+    }
+
     /// The formula's horizon: how many steps past `t` its truth at `t` depends on.
     pub fn horizon(&self) -> usize {
         match self {
