@@ -17,7 +17,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use num_traits::{One, Signed, Zero};
+use num_traits::{One, Signed, ToPrimitive, Zero};
 use serde::Serialize;
 
 use crate::certificate::{self, CertVerdict, Certificate};
@@ -75,20 +75,75 @@ pub fn parse_param(text: &str) -> Result<Param, String> {
     })
 }
 
+/// Where a placeholder stands, which decides how a value is written there.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Place {
+    /// A bare TOML value (`x = [0, {a}]`).
+    Bare,
+    /// Inside a string that is a number (`"-{b}"`, `"{w}/10"`): read by the number reader.
+    NumberString,
+    /// Inside a formula (`"x >= {a}"`, `"F[0,{T}] Goal"`): read by the STL parser.
+    Formula,
+}
+
 /// A problem file's text with its `{NAME}` placeholders located.
 #[derive(Debug, Clone)]
 pub struct Template {
     text: String,
     name: String,
-    /// Byte offsets of the placeholders, each with whether it lies inside a quoted string.
-    at: Vec<(usize, bool)>,
+    /// Byte offsets of the placeholders (outside comments), each with its place.
+    at: Vec<(usize, Place)>,
     /// Whether some placeholder sits where only an integer can (the `horizon` line, a
     /// temporal operator's interval such as `F[0,{T}]`).
     pub integer_place: bool,
 }
 
+/// The quoted string of `line` around byte `i`, if any: its content, for a basic
+/// (`"…"`) or a literal (`'…'`) TOML string; `Err(())` when `i` is inside a comment.
+fn string_around(line: &str, i: usize) -> Result<Option<&str>, ()> {
+    let mut open: Option<(char, usize)> = None;
+    let mut escaped = false;
+    for (j, c) in line.char_indices() {
+        if j >= i {
+            break;
+        }
+        match open {
+            Some(('"', _)) if escaped => escaped = false,
+            Some(('"', _)) if c == '\\' => escaped = true,
+            Some((q, _)) if c == q => open = None,
+            Some(_) => {}
+            None if c == '"' || c == '\'' => open = Some((c, j + 1)),
+            None if c == '#' => return Err(()),
+            None => {}
+        }
+    }
+    Ok(open.map(|(q, start)| {
+        let end = line[i..].find(q).map_or(line.len(), |k| i + k);
+        &line[start..end]
+    }))
+}
+
+/// Whether the text before a `[` ends in a temporal operator (`F[`, `G [`, `U[`,
+/// `always [`, …), whose interval takes natural numbers, rather than in `in` (`x in [a,
+/// b]`, whose ends are any numbers).
+fn temporal(before: &str) -> bool {
+    let trimmed = before.trim_end();
+    let word_start = trimmed
+        .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .map_or(0, |k| k + 1);
+    let word = &trimmed[word_start..];
+    match word {
+        "" | "in" => false,
+        "F" | "G" | "U" | "R" | "always" | "eventually" | "until" | "release" | "alw_" | "ev_" => {
+            true
+        }
+        // an operator written against its bracket (`F[`, an alias `alw_[`)
+        _ => trimmed.len() == before.len(),
+    }
+}
+
 impl Template {
-    /// Locates `{name}` in `text`; an error when it does not occur.
+    /// Locates `{name}` in `text` (not in comments); an error when it does not occur.
     pub fn new(text: &str, name: &str) -> Result<Template, String> {
         let needle = format!("{{{name}}}");
         let mut at = Vec::new();
@@ -98,27 +153,30 @@ impl Template {
             let mut from = 0;
             while let Some(i) = line[from..].find(&needle) {
                 let i = from + i;
+                from = i + needle.len();
                 let before = &line[..i];
-                // quoted when an odd number of `"` precede it on its line
-                let quotes = before.matches('"').count() - before.matches("\\\"").count();
-                at.push((line_start + i, quotes % 2 == 1));
-                let interval = before.rfind('[').is_some_and(|j| {
-                    !before[j..].contains(']')
-                        && before[..j]
-                            .chars()
-                            .last()
-                            .is_some_and(|c| c.is_ascii_alphanumeric() || c == '_')
-                });
+                let place = match string_around(line, i) {
+                    Err(()) => continue,
+                    Ok(None) => Place::Bare,
+                    // a number string when it reads as a number with the placeholders at 1
+                    Ok(Some(content)) if parse_rational(&content.replace(&needle, "1")).is_ok() => {
+                        Place::NumberString
+                    }
+                    Ok(Some(_)) => Place::Formula,
+                };
+                at.push((line_start + i, place));
+                let interval = before
+                    .rfind('[')
+                    .is_some_and(|j| !before[j..].contains(']') && temporal(&before[..j]));
                 if interval || line.trim_start().starts_with("horizon") {
                     integer_place = true;
                 }
-                from = i + needle.len();
             }
             line_start += line.len();
         }
         if at.is_empty() {
             return Err(format!(
-                "the problem file has no placeholder `{needle}` (write `{needle}` where the parameter goes, e.g. `spec = \"F[0,3] x >= {needle}\"`)"
+                "the problem file has no placeholder `{needle}` outside comments (write `{needle}` where the parameter goes, e.g. `spec = \"F[0,3] x >= {needle}\"`)"
             ));
         }
         Ok(Template {
@@ -134,12 +192,19 @@ impl Template {
         self.at.len()
     }
 
-    /// The text with every placeholder replaced by `v`, exactly: `p/q` inside a quoted
-    /// string (a number string or a formula reads it), an integer or a quoted `"p/q"`
-    /// outside one (a bare TOML value).
+    /// The text with every placeholder replaced by `v`, exactly: in a formula `p/q` in
+    /// parentheses (so that `6/{a}` reads `6/(11/5)`; a natural number as it is, as an
+    /// interval bound needs), in a number string `p/q`, as a bare TOML value an integer
+    /// (within 64 bits) or a quoted `"p/q"`.
     pub fn at(&self, v: &Rat) -> String {
         let exact = format_rational(v);
-        let bare = if v.is_integer() {
+        let natural = v.is_integer() && !v.is_negative();
+        let formula = if natural {
+            exact.clone()
+        } else {
+            format!("({exact})")
+        };
+        let bare = if v.is_integer() && v.numer().to_i64().is_some() {
             exact.clone()
         } else {
             format!("\"{exact}\"")
@@ -147,9 +212,13 @@ impl Template {
         let len = self.name.len() + 2;
         let mut out = String::with_capacity(self.text.len() + 16);
         let mut last = 0;
-        for &(i, quoted) in &self.at {
+        for &(i, place) in &self.at {
             out.push_str(&self.text[last..i]);
-            out.push_str(if quoted { &exact } else { &bare });
+            out.push_str(match place {
+                Place::Bare => &bare,
+                Place::NumberString => &exact,
+                Place::Formula => &formula,
+            });
             last = i + len;
         }
         out.push_str(&self.text[last..]);
@@ -712,7 +781,7 @@ impl Sweep {
                 format_rational(&o.param.hi)
             )),
             Outcome::EndUndecided => s.push_str(
-                "no bracket: an end of the range is undecided (raise --timeout or --max-iters)\n",
+                "no bracket: an end of the range is undecided (its point says why: a time or iteration limit, or with --margin a certified margin below M without a proof that no plan reaches it)\n",
             ),
         }
         s.push_str(&format!(
@@ -997,7 +1066,7 @@ mod tests {
         assert!(!t.integer_place);
         assert_eq!(
             t.at(&rat(-1, 3)),
-            "horizon = 2\nx = [0, \"-1/3\"]\nspec = \"F[0,2] x >= -1/3\"\n"
+            "horizon = 2\nx = [0, \"-1/3\"]\nspec = \"F[0,2] x >= (-1/3)\"\n"
         );
         assert_eq!(
             t.at(&int(2)),
@@ -1010,6 +1079,29 @@ mod tests {
                 .integer_place
         );
         assert!(Template::new("horizon = {N}", "N").unwrap().integer_place);
+        // a space before the interval's bracket is still an interval
+        assert!(
+            Template::new("spec = \"F [0,{T}] x >= 1\"", "T")
+                .unwrap()
+                .integer_place
+        );
+        // in a formula a fraction is parenthesized: `6/{a}` at 11/5 is 6/(11/5), not 6/11/5;
+        // in a number string it is the number itself; beyond 64 bits a bare integer is quoted
+        let t = Template::new(
+            "a = \"x >= 6/{a}\"\nb = \"-{a}\"\nc = {a}\nd = 'x >= {a}'\n",
+            "a",
+        )
+        .unwrap();
+        assert_eq!(
+            t.at(&rat(11, 5)),
+            "a = \"x >= 6/(11/5)\"\nb = \"-11/5\"\nc = \"11/5\"\nd = 'x >= (11/5)'\n"
+        );
+        let big = Rat::from_integer(num_bigint::BigInt::from(10).pow(30));
+        assert!(t.at(&big).contains(&format!("c = \"1{}\"", "0".repeat(30))));
+        // a placeholder in a comment is not one
+        assert!(Template::new("x = 1 # was {a}\n", "a").is_err());
+        let t = Template::new("s = \"x # {a}\" # {a}\n", "a").unwrap();
+        assert_eq!(t.occurrences(), 1);
         assert!(
             !Template::new("s = \"x in [0, {a}]\"", "a")
                 .unwrap()

@@ -386,3 +386,41 @@ fn paper_case2_follower_bound_bracket() {
     assert_eq!((p, q), (rat("5/11"), rat("9/20")));
     assert_eq!(doc["points"].as_array().unwrap().len(), 2);
 }
+
+/// A value substituted into a formula is a number of its own: `6/{a}` at `a = 11/5` is
+/// `6/(11/5)`, not `6/11/5` (which reads 6/55). On the reach problem (x[2] <= 2) plans
+/// exist exactly for 6/a <= 2, a >= 3: the bracket holds 3, each end verifies against its
+/// own substituted file. A placeholder only in a comment is none; `F [0,{T}]` is an
+/// interval (integers) although a space precedes its bracket.
+#[test]
+fn substituted_values_keep_their_meaning() {
+    let dir = tmp();
+    let text = std::fs::read_to_string("problems/tiny/sweep_reach_1d.toml").unwrap();
+    let div = write(
+        dir.path(),
+        "div.toml",
+        &text.replace("x >= {a}\"", "x >= 6/{a}\""),
+    );
+    let (c, doc, _d) = sweep(&div, "a=2..12", &["--precision", "1/64"]);
+    assert_eq!(c, 0, "{doc}");
+    let (p, q) = bracket(&doc, "1/64");
+    assert!(q < rat("3") && rat("3") <= p, "plan at {p}, no plan at {q}");
+    let commented = write(
+        dir.path(),
+        "commented.toml",
+        &text.replace("x >= {a}\"", "x >= 1\" # was {a}"),
+    );
+    let o = run(&["sweep", &commented, "--param", "a=0..3", "-q"]);
+    assert_eq!(code(&o), 2, "{}", ctx(&o));
+    assert!(stderr(&o).contains("outside comments"), "{}", ctx(&o));
+    let spaced = write(
+        dir.path(),
+        "spaced.toml",
+        &text.replace("F[2,2] x >= {a}", "F [0,{T}] x >= 2"),
+    );
+    let (c, doc, _d) = sweep(&spaced, "T=0..2", &[]);
+    assert_eq!(c, 0, "{doc}");
+    assert_eq!(doc["integer"], true, "{doc}");
+    let (p, q) = bracket(&doc, "1");
+    assert_eq!((p, q), (rat("2"), rat("1")));
+}

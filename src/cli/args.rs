@@ -213,7 +213,7 @@ pub(crate) enum Command {
     /// each commitment certified; the follower plays from a policy.
     #[command(after_help = format!("{MPC_HELP}\n\n{LIMITS_HELP}"))]
     Mpc(MpcArgs),
-    /// Parameter synthesis: bisect a `{NAME}` placeholder to where plans stop existing.
+    /// Parameter synthesis: bisect a `{NAME}` placeholder to a proven bracket where plans stop (or start) existing.
     #[command(after_help = format!("{SWEEP_HELP}\n\n{LIMITS_HELP}"))]
     Sweep(SweepArgs),
 }
