@@ -1122,9 +1122,9 @@ pub fn explanation_lines(ex: &crate::certificate::ExplanationOut) -> String {
                 if w.tight && at.a == at.b {
                     " (a single step)"
                 } else if w.tight {
-                    " (least: one step shorter at either end gives a plan)"
+                    " (minimal: one step shorter at either end gives a plan)"
                 } else {
-                    " (not shown least: a shorter window is undecided)"
+                    " (not shown minimal: a shorter window is undecided)"
                 }
             ));
         }
@@ -1162,10 +1162,10 @@ pub fn explanation_lines(ex: &crate::certificate::ExplanationOut) -> String {
     if let Some(t) = &ex.follower_task {
         out.push_str(match t.answer.as_str() {
             "infeasible" => {
-                "  the follower's task is infeasible on every plan: the fallback always plays\n"
+                "  the follower's task is infeasible on every leader sequence: a rational follower always plays its fallback\n"
             }
-            "feasible" => "  the follower's task can succeed on some plan\n",
-            _ => "  whether the follower's task can succeed on some plan: undecided\n",
+            "feasible" => "  the follower's task can succeed against some leader sequence\n",
+            _ => "  whether the follower's task can succeed against some leader sequence: undecided\n",
         });
     }
     out

@@ -2,7 +2,7 @@
 //! the smallest set of the leader spec's top-level conjuncts that cannot be guaranteed
 //! together, found by re-running the same engine on modified problems (the leader spec
 //! cut down to some conjuncts, [`Problem::with_leader_conjuncts`]), each answer a proven
-//! one carried with its certificate; within each `G` conjunct of it the least window that
+//! one carried with its certificate; within each `G` conjunct of it a minimal window that
 //! still conflicts; the follower sequences that defeat it; and whether the follower's own
 //! task can succeed on any plan at all (one exact query).
 //!
@@ -91,7 +91,7 @@ impl Search<'_> {
         Ok((conflict, drops))
     }
 
-    /// The least window of the `G` conjunct `x` (window `iv`) of `conflict` that still
+    /// A minimal window of the `G` conjunct `x` (window `iv`) of `conflict` that still
     /// conflicts: the earliest end, then the latest start, by bisection; `tight` when
     /// both one-step-shorter windows give certified plans.
     fn window(
@@ -162,7 +162,7 @@ fn window_of(w: WindowAt) -> Window {
 }
 
 /// Why `p` has no plan (`cert`: its no-plan certificate, made with `opts`): a minimal (or
-/// minimum) conflict of the leader spec's conjuncts with its proofs, the least windows of
+/// minimum) conflict of the leader spec's conjuncts with its proofs, minimal windows of
 /// its `G` conjuncts, the follower sequences that defeat it, and whether the follower's
 /// task can succeed at all. Every run uses `opts` (each its own time limit).
 pub fn explain(

@@ -91,6 +91,20 @@ fn push_conflict_cegis_names_defeating_sequences() {
             serde_json::json!([[["1/3"], ["1/3"], ["1/3"]]]);
     });
     assert_rejected(&bad, "a defeating sequence not in the proof");
+    // forged: the list emptied (the report would say the proof needed none), or one
+    // sequence written twice
+    let bad = forge(&cert, d.path(), "e.json", |v| {
+        v["explanation"]["conflict"]["defeated_by"] = serde_json::json!([]);
+    });
+    assert_rejected(&bad, "the defeating sequences left out");
+    let bad = forge(&cert, d.path(), "t.json", |v| {
+        let list = v["explanation"]["conflict"]["defeated_by"]
+            .as_array_mut()
+            .unwrap();
+        let first = list[0].clone();
+        list.push(first);
+    });
+    assert_rejected(&bad, "a defeating sequence twice");
 }
 
 #[test]
@@ -106,7 +120,7 @@ fn fallback_always_plays() {
     );
     assert_eq!(v["explanation"]["follower_task"]["answer"], "infeasible");
     assert!(
-        out.contains("the follower's task is infeasible on every plan: the fallback always plays"),
+        out.contains("the follower's task is infeasible on every leader sequence: a rational follower always plays its fallback"),
         "{out}"
     );
     assert_verifies(&cert);

@@ -214,12 +214,21 @@ pub(super) fn check(
             .iter()
             .map(|x| &x.follower)
             .collect();
-        let ok = c.defeated_by.iter().all(|d| cxs.contains(&d));
+        // the list is the proof's counterexamples, each once: none left out (an empty or
+        // short list would read "none was needed"), none added, none twice
+        let listed: Vec<&Vec<Vec<String>>> = c.defeated_by.iter().collect();
+        let once = listed
+            .iter()
+            .enumerate()
+            .all(|(i, d)| !listed[..i].contains(d));
+        let ok = once
+            && listed.iter().all(|d| cxs.contains(d))
+            && cxs.iter().all(|x| listed.contains(x));
         claim(
             v,
             "defeated-by",
             ok,
-            "each defeating follower sequence is a counterexample of the conflict's proof",
+            "the defeating follower sequences are the counterexamples of the conflict's proof, each once",
         );
     }
     if let Some(t) = &ex.follower_task {
