@@ -9,12 +9,28 @@
 //! from another thread) as soon as a stop is requested or the run's deadline passes, so
 //! a long query ends within [`POLL`] of either; the engine then reads the query's
 //! `unknown` as the interruption's or the deadline's. A second SIGINT ends the process
-//! at once with exit code 130.
+//! at once with exit code 130. A run still going [`HARD_SLACK`] past its deadline (in a
+//! phase that cannot be interrupted) ends the process with exit code 3.
+//!
+//! The same watcher holds the process to a memory limit ([`memory_limit`]: the
+//! environment variable [`MEMORY_ENV`], by default half the machine's memory): once the
+//! resident set passes it, a stop is requested as for a SIGINT, and the run ends
+//! `unknown` (stop `memory-limit`) or with its best certified plan, instead of growing
+//! until the system kills it. A phase that builds without a solver call (an encoding's
+//! construction) cannot be cut; if it grows a quarter past the limit, the process ends
+//! at once with exit code 3 and nothing more written.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);
+static OVER_MEMORY: AtomicBool = AtomicBool::new(false);
+/// The memory limit in bytes; 0: not set (the default applies).
+static MEMORY_LIMIT: AtomicU64 = AtomicU64::new(0);
+
+/// The environment variable from which the command line takes [`memory_limit`]: a size
+/// with an optional binary suffix (`STACKSTL_MAX_MEMORY=8G`).
+pub const MEMORY_ENV: &str = "STACKSTL_MAX_MEMORY";
 
 thread_local! {
     /// The deadline of the run being [`watched`] on this thread; `None`: none.
@@ -23,6 +39,11 @@ thread_local! {
 
 /// How often the watcher looks at the flag and the deadline.
 pub const POLL: Duration = Duration::from_millis(20);
+
+/// How long past its deadline a watched run may go on in a phase that cannot be
+/// interrupted (an encoding's construction) before the watcher ends the process with
+/// exit code 3: the bound on `--timeout`'s overrun.
+pub const HARD_SLACK: Duration = Duration::from_secs(10);
 
 /// Installs the SIGINT handler (first signal: request a stop; second: exit 130).
 /// Calling it twice is an error of the `ctrlc` crate, reported as text.
@@ -39,9 +60,70 @@ pub fn install() -> Result<(), String> {
     .map_err(|e| e.to_string())
 }
 
-/// Whether a stop was requested.
+/// Whether a stop was requested (by SIGINT, [`request`], or the memory limit).
 pub fn requested() -> bool {
-    REQUESTED.load(Ordering::Relaxed)
+    REQUESTED.load(Ordering::Relaxed) || OVER_MEMORY.load(Ordering::Relaxed)
+}
+
+/// Whether the stop requested is the memory limit's.
+pub fn over_memory() -> bool {
+    OVER_MEMORY.load(Ordering::Relaxed)
+}
+
+/// Sets [`memory_limit`] (process-wide).
+pub fn set_memory_limit(bytes: u64) {
+    MEMORY_LIMIT.store(bytes, Ordering::Relaxed);
+}
+
+/// The resident memory above which a watched run is stopped: as set, else half the
+/// machine's memory (`MemTotal`; no limit where it cannot be read).
+pub fn memory_limit() -> u64 {
+    match MEMORY_LIMIT.load(Ordering::Relaxed) {
+        0 => {
+            let total = kib_field("/proc/meminfo", "MemTotal:").map_or(u64::MAX, |k| k << 10);
+            let limit = total / 2;
+            MEMORY_LIMIT.store(limit, Ordering::Relaxed);
+            limit
+        }
+        l => l,
+    }
+}
+
+/// This process's resident memory in bytes (`VmRSS`), where the system tells it.
+pub fn resident_bytes() -> Option<u64> {
+    kib_field("/proc/self/status", "VmRSS:").map(|k| k << 10)
+}
+
+/// A `NAME: N kB` field of a `/proc` file, in KiB.
+fn kib_field(file: &str, name: &str) -> Option<u64> {
+    let text = std::fs::read_to_string(file).ok()?;
+    let line = text.lines().find(|l| l.starts_with(name))?;
+    line[name.len()..].split_whitespace().next()?.parse().ok()
+}
+
+/// Checks the resident memory against [`memory_limit`]. Past it, requests the stop
+/// (once, with a note on stderr); past it by a quarter more (a phase that builds without
+/// a solver call went on growing), ends the process at once with exit code 3
+/// (`unknown`; nothing more is written, and an output file written atomically keeps its
+/// earlier content).
+fn check_memory() {
+    let limit = memory_limit();
+    let Some(rss) = resident_bytes().filter(|&r| r > limit) else {
+        return;
+    };
+    if !OVER_MEMORY.swap(true, Ordering::SeqCst) {
+        eprintln!(
+            "memory: the process holds {} MiB, over its limit of {} MiB ({MEMORY_ENV}): stopping",
+            rss >> 20,
+            limit >> 20
+        );
+    } else if rss > limit.saturating_add(limit / 4) {
+        eprintln!(
+            "memory: {} MiB and still growing in a phase that cannot be interrupted: exiting (unknown, exit 3; no certificate written)",
+            rss >> 20
+        );
+        std::process::exit(3);
+    }
 }
 
 /// Requests a stop (what the handler does; for embedding and tests).
@@ -49,9 +131,10 @@ pub fn request() {
     REQUESTED.store(true, Ordering::SeqCst);
 }
 
-/// Clears a request (for embedding: before the next run).
+/// Clears a request, the memory limit's too (for embedding: before the next run).
 pub fn reset() {
     REQUESTED.store(false, Ordering::SeqCst);
+    OVER_MEMORY.store(false, Ordering::SeqCst);
 }
 
 /// The deadline of the run being [`watched`] on this thread, if any (read by solvers
@@ -91,6 +174,14 @@ pub fn watching<R>(f: impl FnOnce() -> R) -> R {
     std::thread::scope(|s| {
         let watcher = s.spawn(|| {
             while !done.load(Ordering::SeqCst) {
+                check_memory();
+                if deadline.is_some_and(|d| Instant::now() >= d + HARD_SLACK) {
+                    eprintln!(
+                        "timeout: still running {} s past the time limit in a phase that cannot be interrupted: exiting (unknown, exit 3; no certificate written)",
+                        HARD_SLACK.as_secs()
+                    );
+                    std::process::exit(3);
+                }
                 if requested() || deadline.is_some_and(|d| Instant::now() >= d) {
                     handle.interrupt();
                 }
@@ -150,6 +241,16 @@ mod tests {
         let q = z3::Solver::new();
         q.assert(Bool::from_bool(true));
         assert_eq!(q.check(), z3::SatResult::Sat);
+    }
+
+    #[test]
+    fn memory_is_read_from_the_system() {
+        // this process holds some memory, less than the default limit (half the machine)
+        let rss = resident_bytes().expect("VmRSS on Linux");
+        assert!(rss > 1 << 20, "{rss}");
+        let total = kib_field("/proc/meminfo", "MemTotal:").expect("MemTotal") << 10;
+        assert!(rss < total / 2);
+        assert_eq!(kib_field("/proc/meminfo", "NoSuchField:"), None);
     }
 
     #[test]

@@ -302,7 +302,7 @@ impl<'q, 'p> Bisection<'q, 'p> {
             return ControlFlow::Break(());
         }
         if crate::interrupt::requested() {
-            self.out.stop = Stop::Interrupted;
+            self.out.stop = Stop::requested(crate::interrupt::over_memory());
             return ControlFlow::Break(());
         }
         let (f, enc, ul) = self
@@ -336,7 +336,11 @@ impl<'q, 'p> Bisection<'q, 'p> {
     fn unknown(&mut self, s: &Solver, q: Query) -> ControlFlow<()> {
         let why = s.get_reason_unknown().unwrap_or_else(|| "unknown".into());
         let expired = crate::deadline::Deadline(self.deadline).near();
-        self.out.stop = Stop::of_unknown(crate::interrupt::requested(), expired, why);
+        self.out.stop = Stop::of_unknown(
+            crate::interrupt::requested().then(|| Stop::requested(crate::interrupt::over_memory())),
+            expired,
+            why,
+        );
         self.out.queries.push(q);
         ControlFlow::Break(())
     }

@@ -58,6 +58,8 @@ pub enum Stop {
     Timeout,
     /// Interrupted (SIGINT; [`crate::interrupt`]).
     Interrupted,
+    /// Stopped at the memory limit ([`crate::interrupt::memory_limit`]).
+    MemoryLimit,
     /// A solver answered `unknown`.
     SolverUnknown(String),
     /// The engine claimed a plan valid and the exact checker refuted it (MILP engine
@@ -82,17 +84,19 @@ impl Stop {
             Stop::Stalled(k) => format!("stalled: no better cost or bound in {k} iteration(s)"),
             Stop::Timeout => "timeout".into(),
             Stop::Interrupted => "interrupted".into(),
+            Stop::MemoryLimit => "memory-limit".into(),
             Stop::SolverUnknown(w) => format!("solver-unknown: {w}"),
             Stop::Refuted(w) => format!("refuted-by-exact-check: {w}"),
             Stop::Disputed(w) => format!("infeasibility-disputed: {w}"),
         }
     }
 
-    /// The one reading of a solver's `unknown`: the user's interrupt (`interrupted`), the
-    /// deadline's (`expired`: at or near it, `Deadline::near`), or the solver's own `why`.
-    pub fn of_unknown(interrupted: bool, expired: bool, why: impl Into<String>) -> Stop {
-        if interrupted {
-            Stop::Interrupted
+    /// The one reading of a solver's `unknown`: a requested stop (`requested`: the
+    /// interrupt's or the memory limit's, [`Stop::requested`]), the deadline's
+    /// (`expired`: at or near it, `Deadline::near`), or the solver's own `why`.
+    pub fn of_unknown(requested: Option<Stop>, expired: bool, why: impl Into<String>) -> Stop {
+        if let Some(stop) = requested {
+            stop
         } else if expired {
             Stop::Timeout
         } else {
@@ -100,12 +104,22 @@ impl Stop {
         }
     }
 
+    /// The stop a request means (`crate::interrupt::requested`): the memory limit's when
+    /// `over_memory`, else the user's interrupt.
+    pub fn requested(over_memory: bool) -> Stop {
+        if over_memory {
+            Stop::MemoryLimit
+        } else {
+            Stop::Interrupted
+        }
+    }
+
     /// Whether the run ended without an answer of its own: the deadline, the interrupt,
-    /// or a solver's `unknown`.
+    /// the memory limit, or a solver's `unknown`.
     pub fn unanswered(&self) -> bool {
         matches!(
             self,
-            Stop::Timeout | Stop::Interrupted | Stop::SolverUnknown(_)
+            Stop::Timeout | Stop::Interrupted | Stop::MemoryLimit | Stop::SolverUnknown(_)
         )
     }
 }

@@ -196,3 +196,85 @@ fn sigint_cuts_a_highs_solve_in_flight() {
     );
     assert_cut(&out, &cert, "interrupted");
 }
+
+/// The memory limit (`STACKSTL_MAX_MEMORY`): a horizon-1,000 problem, whose encoding
+/// grows past 300 MiB within seconds (its states substituted as affine functions of
+/// every earlier input), ends with exit 3 and says why, instead of growing for a minute
+/// to gigabytes (docs/BENCHMARKS.md "Long horizons").
+/// A 1-D problem of horizon 1,000 with a one-atom leader spec: its CEGIS encoding takes
+/// gigabytes and tens of seconds to build.
+fn long_problem(dir: &std::path::Path) -> String {
+    common::write(
+        dir,
+        "long.toml",
+        "name = \"long-1d\"\nhorizon = 1000\n\n[system]\nstate = [\"x\"]\nleader_inputs = [\"uL\"]\n\
+         follower_inputs = [\"uF\"]\nA = [[1]]\nB_leader = [[1]]\nB_follower = [[1]]\ninitial = [0]\n\n\
+         [bounds]\nstate = { x = [-100, 100] }\nleader = { uL = [-1, 1] }\nfollower = { uF = [-1, 1] }\n\n\
+         [leader]\nspec = \"G[1000,1000] x >= -10\"\n\n[follower]\nspec = \"G[1,1] x >= -100\"\n",
+    )
+}
+
+/// `--timeout` holds within its documented slack even where a phase cannot be
+/// interrupted: the long problem's first iteration (41–44 s under `--timeout 20` before)
+/// ends within the limit plus `HARD_SLACK` (10 s), exit 3.
+#[test]
+fn the_timeout_holds_through_a_long_build() {
+    let dir = tmp();
+    let problem = long_problem(dir.path());
+    let t = Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_stackstl"))
+        .args([
+            "synth",
+            &problem,
+            "--timeout",
+            "2",
+            "--solution",
+            "cooperative",
+            "--max-iters",
+            "1",
+            "-q",
+        ])
+        .output()
+        .expect("the binary runs");
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // 2 s + 10 s of slack, and the machine's noise
+    assert!(t.elapsed() < Duration::from_secs(20), "{:?}", t.elapsed());
+}
+
+#[test]
+fn the_memory_limit_stops_a_run() {
+    let dir = tmp();
+    let problem = long_problem(dir.path());
+    let t = Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_stackstl"))
+        .args(["synth", &problem, "--timeout", "120", "-q"])
+        .env("STACKSTL_MAX_MEMORY", "300M")
+        .output()
+        .expect("the binary runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stdout}{stderr}");
+    assert!(
+        stderr.contains("over its limit of 300 MiB (STACKSTL_MAX_MEMORY)"),
+        "{stderr}"
+    );
+    // stopped as at a timeout (the summary names the stop), or at once in a build
+    assert!(
+        stdout.contains("memory-limit") || stderr.contains("exiting (unknown, exit 3"),
+        "{stdout}{stderr}"
+    );
+    assert!(t.elapsed() < Duration::from_secs(60), "{:?}", t.elapsed());
+    // a bad limit is bad input
+    let o = Command::new(env!("CARGO_BIN_EXE_stackstl"))
+        .args(["synth", &problem, "-q"])
+        .env("STACKSTL_MAX_MEMORY", "lots")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("STACKSTL_MAX_MEMORY"));
+}

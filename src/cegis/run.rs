@@ -14,7 +14,11 @@ type Flow<T> = Result<T, Stop>;
 
 /// An `unknown` answer read by [`Stop::of_unknown`].
 fn triage(deadline: Option<Instant>, why: impl Into<String>) -> Stop {
-    Stop::of_unknown(crate::interrupt::requested(), expired(deadline), why)
+    Stop::of_unknown(
+        crate::interrupt::requested().then(|| Stop::requested(crate::interrupt::over_memory())),
+        expired(deadline),
+        why,
+    )
 }
 
 /// What a synthesis step proposes: a plan, its synthesis margin and the step's bound.
@@ -100,7 +104,7 @@ impl<'p> Cegis<'p> {
             let start = Instant::now();
             let share = end.map(|e| start + e.saturating_duration_since(start) / (n - i) as u32);
             let stop = if crate::interrupt::requested() {
-                Some(Stop::Interrupted)
+                Some(Stop::requested(crate::interrupt::over_memory()))
             } else {
                 let left = Deadline(share).left();
                 left.is_some_and(|l| l.is_zero() || l < built)
@@ -257,7 +261,7 @@ impl<'p, B: Backend> Run<'p, B> {
             return Err(Stop::Timeout);
         }
         if crate::interrupt::requested() {
-            return Err(Stop::Interrupted);
+            return Err(Stop::requested(crate::interrupt::over_memory()));
         }
         let room = (&mut self.endgame, true);
         let best = &self.best_bound;

@@ -11,7 +11,11 @@ Input files (problems, plans, traces, certificates) are read up to 64 MiB each; 
 STACKSTL_MAX_INPUT (bytes, or with K, M, G: e.g. STACKSTL_MAX_INPUT=512M) to change it.
 Output files are checked before the run and written atomically (a temporary file
 renamed into place); one that cannot be written leaves the previous file unchanged,
-its content is printed on stdout instead, and the exit code is 2.";
+its content is printed on stdout instead, and the exit code is 2.
+A run is stopped when the process holds more memory than half the machine's (set
+STACKSTL_MAX_MEMORY, e.g. STACKSTL_MAX_MEMORY=8G): it ends as at a timeout (stop
+memory-limit), or at once with exit 3 if a phase that cannot be interrupted grows a
+quarter past the limit.";
 
 pub(crate) const TOP_HELP: &str = "\
 Exit codes: 0 certified / check passed, 1 proven no plan / plan refuted,

@@ -131,18 +131,23 @@ fn main() -> ExitCode {
     }
 }
 
-/// Sets the input size limit from `STACKSTL_MAX_INPUT` (default 64 MiB).
+/// Sets the input size limit from `STACKSTL_MAX_INPUT` (default 64 MiB) and the memory
+/// limit from `STACKSTL_MAX_MEMORY` (default half the machine's memory).
 fn input_limit() -> Result<(), BadInput> {
-    match std::env::var(io::INPUT_LIMIT_ENV) {
-        Err(std::env::VarError::NotPresent) => Ok(()),
-        Err(e) => Err(BadInput(format!("error: {}: {e}", io::INPUT_LIMIT_ENV))),
-        Ok(v) => {
-            let b = io::parse_size(&v)
-                .map_err(|e| BadInput(format!("error: {}: {e}", io::INPUT_LIMIT_ENV)))?;
-            io::set_input_limit(b);
-            Ok(())
+    for (var, set) in [
+        (io::INPUT_LIMIT_ENV, io::set_input_limit as fn(u64)),
+        (
+            stackstl::interrupt::MEMORY_ENV,
+            stackstl::interrupt::set_memory_limit,
+        ),
+    ] {
+        match std::env::var(var) {
+            Err(std::env::VarError::NotPresent) => {}
+            Err(e) => return Err(BadInput(format!("error: {var}: {e}"))),
+            Ok(v) => set(io::parse_size(&v).map_err(|e| BadInput(format!("error: {var}: {e}")))?),
         }
     }
+    Ok(())
 }
 
 /// Ignores `SIGXFSZ`, so that a write past the file-size limit (`ulimit -f`) fails with
