@@ -2,7 +2,7 @@
 #   make deps     system packages (cmake, libclang-dev, cvc5) + the pinned Z3 5.4.1 in .deps/z3
 #   make demo     deps + release build + the paper's first case study
 #   make test     fmt check, clippy -D warnings, cargo test --release
-#   make soak     long property, differential and metamorphic runs; stlpy's benchmarks at full size
+#   make soak     long property, differential and metamorphic runs; stlpy's benchmarks at full size; the long horizons
 #   make fuzz-smoke   a few seconds per fuzz target (needs cargo-fuzz; not in CI)
 #   make deps Z3=system   use the system's libz3 (Debian: libz3-dev) instead of the pinned build
 #   make install [PREFIX=~/.local]   deps + release build, then PREFIX/bin/stackstl and the
@@ -98,6 +98,7 @@ soak: deps
 	PROPTEST_CASES=20000 $(CARGO) test $(PROFILE) --test stl_properties
 	PROPTEST_CASES=2000 $(CARGO) test $(PROFILE) --test differential -- --nocapture
 	PROPTEST_CASES=200 $(CARGO) test $(PROFILE) --test metamorphic -- --nocapture
+	$(CARGO) test $(PROFILE) --test interrupt -- --ignored
 	$(CARGO) test $(PROFILE) --test stlpy -- --ignored
 
 # A few seconds of each fuzz target from its seed corpus (docs/RELIABILITY.md). Needs

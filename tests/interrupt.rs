@@ -278,3 +278,34 @@ fn the_memory_limit_stops_a_run() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("STACKSTL_MAX_MEMORY"));
 }
+
+/// The large rows of the long-horizon table (docs/BENCHMARKS.md "Long horizons"), for
+/// `make soak`: horizon 10,000 with `G[0,10000]`, and `G[0,3000] F[0,3000] G[0,3000]` over
+/// 9,000 steps, each under `--timeout 30`, end with exit 3 within the limit and its
+/// 10 s slack (before: still running at 100 s with 16 GB).
+#[test]
+#[ignore = "minutes and gigabytes: make soak"]
+fn large_horizons_end_within_the_timeout() {
+    let dir = tmp();
+    for (n, spec) in [
+        (10_000, "G[0,10000] x >= -10"),
+        (9_000, "G[0,3000] F[0,3000] G[0,3000] x >= -10"),
+    ] {
+        let text = std::fs::read_to_string(long_problem(dir.path()))
+            .unwrap()
+            .replace("horizon = 1000", &format!("horizon = {n}"))
+            .replace("G[1000,1000] x >= -10", spec);
+        let problem = common::write(dir.path(), &format!("large_{n}.toml"), &text);
+        let t = Instant::now();
+        let out = Command::new(env!("CARGO_BIN_EXE_stackstl"))
+            .args(["synth", &problem, "--timeout", "30", "-q"])
+            .output()
+            .expect("the binary runs");
+        assert_eq!(out.status.code(), Some(3), "{spec}");
+        assert!(
+            t.elapsed() < Duration::from_secs(50),
+            "{spec}: {:?}",
+            t.elapsed()
+        );
+    }
+}
