@@ -332,18 +332,10 @@ fn sub(
         }),
     );
     let inner = super::verify(&q, &s.certificate, opts);
-    let accepted = inner.accepted();
-    for c in inner.claims {
-        v.claims.push(ClaimCheck {
-            claim: format!("explanation:{label}:{}", c.claim),
-            ..c
-        });
-    }
-    v.problems.extend(
-        inner
-            .problems
-            .into_iter()
-            .map(|m| format!("explanation: {label}: {m}")),
+    let accepted = v.absorb(
+        inner,
+        &format!("explanation:{label}:"),
+        &format!("explanation: {label}: "),
     );
     if accepted {
         answer_of(&s.certificate)

@@ -128,18 +128,7 @@ fn least_violating(
     }
     let raised = p.with_leader_raised(&shift);
     let inner = verify(&raised, &lv.certificate, opts);
-    for c in inner.claims {
-        v.claims.push(ClaimCheck {
-            claim: format!("least-violating:{}", c.claim),
-            ..c
-        });
-    }
-    v.problems.extend(
-        inner
-            .problems
-            .into_iter()
-            .map(|m| format!("least_violating: {m}")),
-    );
+    v.absorb(inner, "least-violating:", "least_violating: ");
     let again = lowered(p, &shift, lv.certificate.clone());
     if again.verdict != lv.verdict
         || again.leader_plan != lv.leader_plan

@@ -37,6 +37,30 @@ impl Verification {
     pub fn accepted(&self) -> bool {
         self.problems.is_empty() && self.claims.iter().all(|c| c.ok)
     }
+
+    /// Takes in the verification of a certificate embedded in this one (a least-violating
+    /// plan's, an explanation's sub-problem): its claims named `{claim_prefix}{claim}`,
+    /// its problems `{problem_prefix}{problem}`. Returns whether it was accepted.
+    pub(crate) fn absorb(
+        &mut self,
+        inner: Verification,
+        claim_prefix: &str,
+        problem_prefix: &str,
+    ) -> bool {
+        let accepted = inner.accepted();
+        self.claims
+            .extend(inner.claims.into_iter().map(|c| ClaimCheck {
+                claim: format!("{claim_prefix}{}", c.claim),
+                ..c
+            }));
+        self.problems.extend(
+            inner
+                .problems
+                .into_iter()
+                .map(|m| format!("{problem_prefix}{m}")),
+        );
+        accepted
+    }
 }
 
 /// Options of a verification.
