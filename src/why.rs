@@ -46,8 +46,7 @@ impl Search<'_> {
         }
         let q = self.p.with_leader_conjuncts(kept, window.map(window_of));
         let run = synth::run(&q, self.opts, |_| {})?;
-        let mut cert = certificate::from_run(&q, &run);
-        cert.milp = certificate::milp_record(&cert, &run);
+        let cert = certificate::from_run(&q, &run);
         let s = SubOut {
             conjuncts: kept.to_vec(),
             window,

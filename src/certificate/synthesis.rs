@@ -10,7 +10,8 @@ use crate::qe::QeOutcome;
 use crate::synth::{EngineRun, KindRun, Solution, Stop, SynthRun};
 
 /// The certificate of a synthesis run: the cheapest certified plan (under `auto`, over
-/// both kinds), the claims over every kind asked for, each kind's proof.
+/// both kinds), the claims over every kind asked for, each kind's proof, and the MILP
+/// engine's record when it ran ([`milp_record`]).
 pub fn from_run(p: &Problem, run: &SynthRun) -> Certificate {
     let all = &run.kinds;
     let follower = if all.iter().any(|k| k.kind() == Kind::Adversarial) {
@@ -61,6 +62,7 @@ pub fn from_run(p: &Problem, run: &SynthRun) -> Certificate {
             .flat_map(bisection)
             .collect();
     }
+    cert.milp = milp_record(&cert, run);
     cert
 }
 
@@ -360,9 +362,7 @@ pub fn milp_record(cert: &Certificate, run: &SynthRun) -> Option<MilpOut> {
 /// The `least_violating` section from a least-violating run: the raised problem's
 /// certificate and its figures in the original problem's terms ([`lowered`]).
 pub fn least_violating_out(p: &Problem, lv: &crate::synth::LeastViolating) -> LeastViolatingOut {
-    let mut inner = from_run(&lv.problem, &lv.run);
-    inner.milp = milp_record(&inner, &lv.run);
-    lowered(p, &lv.shift, inner)
+    lowered(p, &lv.shift, from_run(&lv.problem, &lv.run))
 }
 
 /// The section for the raised problem's certificate `inner` (raised by `shift`): its

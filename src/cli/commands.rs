@@ -192,7 +192,6 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
     };
     let run = synth::run(&p, &opts, progress).map_err(|e| BadInput(format!("error: {e}")))?;
     let mut cert = certificate::from_run(&p, &run);
-    cert.milp = certificate::milp_record(&cert, &run);
     if least_violating && cert.verdict == certificate::CertVerdict::NoPlan {
         if !quiet {
             let by = synth::least_violating_shift(&p).map_or("1, 2, 4, …".to_string(), |c| {

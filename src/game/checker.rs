@@ -35,6 +35,7 @@ pub(super) struct Ctx<'e, 'p> {
     pub(super) base: Vec<Bool>,
     pub(super) session: &'e mut Session,
 }
+
 /// What [`Checker::successes`] builds: the query of a plan's successful responses.
 struct Successes<'p> {
     session: Session,

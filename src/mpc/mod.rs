@@ -310,7 +310,7 @@ pub fn run(
             Some(prev) => {
                 let tail = prev.commitment[1..].to_vec();
                 let r = Checker::new(&game)
-                    .check(&tail, &check_options(opts, &game))
+                    .check(&tail, &check_options(opts))
                     .map_err(|e| MpcError::Synth {
                         step: k,
                         why: e.to_string(),
@@ -369,14 +369,13 @@ pub fn run(
                     .best()
                     .expect("a chosen run has a certified plan")
                     .clone();
-                let mut cert = certificate::from_run(&game, &sr);
-                cert.milp = certificate::milp_record(&cert, &sr);
+                let cert = certificate::from_run(&game, &sr);
                 (best, cert)
             }
             // the engine certified nothing within its limit (or does not take a warm
             // start): the tail, certified by the exact checker, is the commitment (§9)
             (None, Some(r)) if !sr.no_plan() => {
-                let model = check_options(opts, &game).follower;
+                let model = check_options(opts).follower;
                 let cert =
                     certificate::from_check(&game, r, model, certificate::EngineName::Check, 0);
                 (r.clone(), cert)
@@ -471,7 +470,7 @@ pub fn run(
     })
 }
 
-fn check_options(opts: &MpcOptions, _game: &Problem) -> CheckOptions {
+fn check_options(opts: &MpcOptions) -> CheckOptions {
     CheckOptions {
         follower: if matches!(opts.synth.solution, synth::Solution::Adversarial) {
             FollowerModel::Adversarial
