@@ -467,8 +467,7 @@ fn evaluate(t: &Template, o: &SweepOptions, v: &Rat) -> Result<Point, SweepError
     })?;
     let start = Instant::now();
     let run = synth::run(&p, &o.synth, |_| {}).map_err(|e| SweepError(format!("error: {e}")))?;
-    let mut cert = certificate::from_run(&p, &run);
-    cert.milp = certificate::milp_record(&cert, &run);
+    let cert = certificate::from_run(&p, &run);
     let elapsed = start.elapsed();
     write(&certificate_file, cert.to_json().as_bytes())?;
     let certified = cert.verdict.certifies() && cert.certified == Some(true);
@@ -556,12 +555,13 @@ fn judge(
     }
 }
 
-/// `p/q (≈ d)`, or `n`.
+/// `n`, or a fraction as every summary shows one (`crate::rational::human_rational`:
+/// `p/q (≈ d)`, a long one decimal first).
 pub fn show(r: &Rat) -> String {
     if r.is_integer() {
         format_rational(r)
     } else {
-        format!("{} (≈ {})", format_rational(r), approx_decimal(r, 6))
+        crate::rational::human_rational(r)
     }
 }
 

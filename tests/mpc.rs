@@ -107,7 +107,7 @@ fn worst_follower_closed_loop_gains_exactly_one() {
         &format!("{}/h", _d.path().display()),
     ]));
     assert!(
-        human.contains("the closed loop gains 1 (≈ 1.0000)"),
+        human.contains("the closed loop gains 1 (≈ 1.000000)"),
         "{human}"
     );
 }

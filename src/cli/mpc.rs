@@ -2,7 +2,7 @@
 
 use stackstl::mpc::{self, MpcOptions, MpcRun, MpcStop, Policy, Progress};
 use stackstl::problem::Problem;
-use stackstl::rational::{approx_decimal, format_rational, Rat};
+use stackstl::rational::{approx_decimal, format_rational, human_rational, Rat};
 use stackstl::synth;
 
 use crate::args::{Engine, MpcArgs};
@@ -130,17 +130,18 @@ fn vector(v: &[Rat]) -> String {
     )
 }
 
-fn value(r: &Rat) -> String {
-    format!("{} (≈ {})", format_rational(r), approx_decimal(r, 4))
-}
-
 fn progress_line(p: &Problem, e: &Progress<'_>, started: std::time::Instant) -> Option<String> {
     match e {
         Progress::Planning(_) => None,
         Progress::Step(rec, next) => {
             let margin = rec.margin.as_ref().map_or(
                 "the leader's spec is decided: the last commitment plays on".to_string(),
-                |m| format!("commitment certified, worst-case margin {}", value(m)),
+                |m| {
+                    format!(
+                        "commitment certified, worst-case margin {}",
+                        human_rational(m)
+                    )
+                },
             );
             let warm = rec.warm.as_ref().map_or(String::new(), |w| {
                 if w.kept {
@@ -228,7 +229,7 @@ fn summary(p: &Problem, run: &MpcRun, record: &std::path::Path) -> String {
     }
     if let Some(pl) = &run.played {
         let show = |e: &stackstl::stl::Ext| match e.finite() {
-            Some(r) => value(r),
+            Some(r) => human_rational(r),
             None => e.to_string(),
         };
         s.push_str(&format!(
@@ -249,8 +250,8 @@ fn summary(p: &Problem, run: &MpcRun, record: &std::path::Path) -> String {
         if let (Some(open), Some(r)) = (run.open_loop_margin(), pl.leader_robustness.finite()) {
             s.push_str(&format!(
                 "open-loop guarantee (step 0's certified worst case): {}; the closed loop gains {}\n",
-                value(open),
-                value(&(r - open))
+                human_rational(open),
+                human_rational(&(r - open))
             ));
         }
     }
