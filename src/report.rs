@@ -778,6 +778,44 @@ fn optimality_line(c: &crate::certificate::Certificate, open: &[String]) -> Stri
             if kinds.is_empty() { "" } else { " " }
         );
     }
+    let mut line = cost_line(c, open);
+    line.push_str(&margin_claim_line(c));
+    line
+}
+
+/// The margin's line of a plan not proven optimal: its optimum (proven), or the proven
+/// margin bound and the gap; nothing when no bound was proven through the margin.
+fn margin_claim_line(c: &crate::certificate::Certificate) -> String {
+    // `qe`'s bracket says it already
+    let Some(m) = c
+        .margin_bound
+        .as_deref()
+        .filter(|_| c.margin_bracket.is_none())
+    else {
+        return String::new();
+    };
+    if c.margin_optimal == Some(true) {
+        return format!(
+            "margin: optimal, {} (proven: no plan's worst case is higher)\n",
+            human_text(m)
+        );
+    }
+    let gap = c.worst_case.as_ref().and_then(|w| {
+        let r = crate::certificate::rat_in(&w.leader_robustness)?;
+        Some(crate::certificate::rat_in(m)? - r)
+    });
+    match gap {
+        Some(g) => format!(
+            "margin: bound {} (proven), gap {}\n",
+            human_text(m),
+            gap_text(&g)
+        ),
+        None => format!("margin: bound {} (proven)\n", human_text(m)),
+    }
+}
+
+/// The cost's part of [`optimality_line`].
+fn cost_line(c: &crate::certificate::Certificate, open: &[String]) -> String {
     let bound = c.cost_bound.as_deref().and_then(crate::certificate::rat_in);
     let cost = c
         .worst_case

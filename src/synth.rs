@@ -26,6 +26,7 @@ use crate::problem::Problem;
 use crate::qe::{Qe, QeOutcome, Query, Strategy};
 use crate::rational::Rat;
 pub use crate::stop::{EngineName, Stop};
+use num_traits::{Signed, Zero};
 
 /// Which plans are asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -100,6 +101,9 @@ pub struct LoopOptions {
     pub local_search: bool,
     /// Moving counterexamples (default `true`).
     pub tracking: bool,
+    /// KKT candidates as soon as a certified plan's worst response is seen (default
+    /// `true`; `false`: only at a stall's end-game).
+    pub eager_kkt: bool,
     /// MILP: clamp plans that overshoot U_L and go on after a disagreement (default `false`).
     pub repair: bool,
     /// A plan judged before the first iteration, kept when certified (default none;
@@ -118,6 +122,7 @@ impl Default for LoopOptions {
             robust_step: true,
             local_search: true,
             tracking: true,
+            eager_kkt: true,
             repair: false,
             warm_start: None,
         }
@@ -226,6 +231,50 @@ impl KindRun {
             EngineRun::Qe(o) => qe_bound(p, o),
         }
     }
+
+    /// The proven upper bound on the worst-case margin of every plan of the kind, when
+    /// its cost bound was proven through the margin: a margin-first step's, `qe`'s last
+    /// unsat margin query, or any bound when the cost has no effort term (then the cost
+    /// is `−w_r` times the margin).
+    pub fn margin_bound(&self, p: &Problem) -> Option<Rat> {
+        let (bound, query) = self.bound(p);
+        let KindBound::AtLeast(b) = bound else {
+            return None;
+        };
+        let wr = &p.cost.robustness_weight;
+        if let Some((m, _)) = query {
+            return Some(m);
+        }
+        let o = self.loop_outcome()?;
+        if let Some(m) = &o.proven_margin {
+            return Some(m.clone());
+        }
+        (p.cost.effort_weight.is_zero() && wr.is_positive()).then(|| -(b / wr))
+    }
+}
+
+/// The margin claims over every kind asked for: the largest of the kinds' proven margin
+/// bounds (when every kind is decided, each bound proven through the margin, and some
+/// kind has a plan) and whether the returned plan's worst-case margin meets it. Each
+/// entry is a kind's cost bound and its margin bound ([`KindRun::margin_bound`]).
+pub fn combined_margin(
+    bounds: &[(KindBound, Option<Rat>)],
+    chosen_margin: Option<&Rat>,
+) -> (Option<Rat>, bool) {
+    let mut largest: Option<Rat> = None;
+    for (b, m) in bounds {
+        match (b, m) {
+            (KindBound::NoPlan, _) => {}
+            (KindBound::AtLeast(_), Some(m)) => {
+                if largest.as_ref().is_none_or(|l| m > l) {
+                    largest = Some(m.clone());
+                }
+            }
+            _ => return (None, false),
+        }
+    }
+    let optimal = matches!((&largest, chosen_margin), (Some(m), Some(c)) if m == c);
+    (largest, optimal)
 }
 
 /// What a CEGIS or MILP run proved about its kind.
@@ -440,6 +489,7 @@ fn run_watched(
                 .with_robust_step(l.robust_step)
                 .with_local_search(l.local_search)
                 .with_tracking(l.tracking)
+                .with_eager_kkt(l.eager_kkt)
                 .with_repair(l.repair)
                 .with_warm_start(l.warm_start.clone())
                 .with_progress(move |k, it| progress(Progress::Iteration(k, it)));

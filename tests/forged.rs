@@ -919,6 +919,9 @@ fn forged_bounds_are_rejected() {
         Value::Bool(true),
         "chase_2d is proven optimal"
     );
+    // and its margin optimum 1, proven through the margin
+    assert_eq!(base["margin_bound"], Value::from("1"));
+    assert_eq!(base["margin_optimal"], Value::Bool(true));
     let bound = parse_rational(base["cost_bound"].as_str().unwrap()).unwrap();
     let eps = Rat::new(1.into(), 1000.into());
     let edit = |f: &dyn Fn(&mut Value)| {
@@ -934,6 +937,23 @@ fn forged_bounds_are_rejected() {
         (
             "proofs removed",
             edit(&|m| m["proofs"] = Value::Array(Vec::new())),
+        ),
+        (
+            "margin_bound lowered",
+            edit(&|m| {
+                m["margin_bound"] =
+                    Value::from(format_rational(&(Rat::from_integer(1.into()) - &eps)))
+            }),
+        ),
+        (
+            "margin_bound raised, margin_optimal kept",
+            edit(&|m| m["margin_bound"] = Value::from("2")),
+        ),
+        (
+            "margin_optimal without a margin_bound",
+            edit(&|m| {
+                m.as_object_mut().unwrap().remove("margin_bound");
+            }),
         ),
         (
             "the antagonistic no-plan proof removed",

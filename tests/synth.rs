@@ -346,8 +346,8 @@ fn paper_cooperative_case_is_certified_below_the_papers_cost() {
 
 #[test]
 fn a_run_that_stops_improving_stops_with_its_bound_proven() {
-    // Case 1 cooperative improves on iteration 1 only (the robust step's 47/128; the
-    // relaxation's bound stays at 607/1600 until the stall's KKT candidate).
+    // Case 1 cooperative improves on iteration 1 only (the robust step's 47/128; without
+    // eager KKT candidates the relaxation's bound stays at 607/1600 until the stall's).
     let case1 = |max_iters: &str, patience: &str| {
         let extra = [
             "--solution",
@@ -356,20 +356,20 @@ fn a_run_that_stops_improving_stops_with_its_bound_proven() {
             max_iters,
             "--patience",
             patience,
+            "--no-eager-kkt",
         ];
         synth("problems/paper/double_integrator.toml", &extra)
     };
     // with patience 1 it stalls after iteration 2; the end-game adds the KKT candidate of
     // the worst response and runs iteration 3, whose bound is 47/128, the certified
-    // margin (the margin optimum; the effort term is the gap left): proven, plan certified
+    // margin: the margin optimum is attained, proven, and the run stops there (the effort
+    // term is the gap left)
     let (code, cert, _, out) = case1("4", "1");
     assert_eq!(code, 0);
     assert_eq!(s(&cert["verdict"]), "cooperative");
     assert_eq!(cert["history"].as_array().unwrap().len(), 3, "{out}");
-    assert!(
-        out.contains("stalled: no better cost or bound in 1 iteration(s)"),
-        "{out}"
-    );
+    assert!(out.contains("  gap\n"), "{out}");
+    assert_eq!(cert["margin_optimal"], Value::Bool(true));
     assert_eq!(s(&cert["cost_bound"]), "-47/128");
     assert_eq!(s(&cert["worst_case"]["leader_robustness"]), "47/128");
     assert_eq!(cert["optimal"], Value::Bool(false));
@@ -389,4 +389,35 @@ fn a_run_that_stops_improving_stops_with_its_bound_proven() {
         assert_eq!(cert["history"].as_array().unwrap().len(), 2, "{out}");
         assert!(out.contains("iteration-limit"), "{out}");
     }
+}
+
+#[test]
+fn case1s_margin_optimum_is_proven_by_the_default_run() {
+    // The KKT candidate of iteration 1's worst response (the follower's least x at t = 9
+    // on its path) is added at once: iteration 2's bound is 47/128, the robust step's
+    // certified margin, so the margin optimum is attained and proven, and the run stops
+    // (the effort term is the gap left, so the cost is not proven optimal).
+    let (code, cert, _, out) = synth(
+        "problems/paper/double_integrator.toml",
+        &["--solution", "cooperative"],
+    );
+    assert_eq!(code, 0, "{out}");
+    assert_eq!(cert["history"].as_array().unwrap().len(), 2, "{out}");
+    assert_eq!(s(&cert["worst_case"]["leader_robustness"]), "47/128");
+    assert_eq!(s(&cert["margin_bound"]), "47/128");
+    assert_eq!(cert["margin_optimal"], Value::Bool(true));
+    assert_eq!(s(&cert["cost_bound"]), "-47/128");
+    assert_eq!(cert["optimal"], Value::Bool(false));
+    let facts = cert["proofs"][0]["facts"].as_array().unwrap();
+    assert_eq!(
+        facts.iter().filter(|f| f["fact"] == "kkt").count(),
+        1,
+        "{out}"
+    );
+    assert!(
+        out.contains(
+            "margin: optimal, 47/128 (≈ 0.367188) (proven: no plan's worst case is higher)"
+        ),
+        "{out}"
+    );
 }

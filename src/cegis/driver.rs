@@ -58,6 +58,9 @@ pub(super) fn prove_gap<B: Backend>(
     let proven = synth.prove(claim, deadline);
     if proven == Proof::Proven {
         out.proven_bound = Some(bound.clone());
+        if synth.mode().lexicographic {
+            out.proven_margin = Some(margin.clone());
+        }
     }
 }
 
@@ -206,6 +209,28 @@ pub(super) fn moving_fact(tr: &robust::Tracking) -> Fact {
         pivots: tr.pivots.clone(),
     }
 }
+/// The KKT candidates a run added, with the worst responses they were chosen from
+/// (re-chosen after a `--no-incremental` rebuild), and whether the stall's end-game has
+/// begun.
+#[derive(Default)]
+pub(super) struct KktLog {
+    pub(super) endgame: bool,
+    pub(super) added: Vec<Worst>,
+}
+
+impl KktLog {
+    /// The KKT candidate of a worst response ([`Synth::add_kkt`]), recorded as a fact:
+    /// whether one was added (none for a path and atom already taken).
+    pub(super) fn add<B: Backend>(&mut self, synth: &mut B, out: &mut Outcome, w: Worst) -> bool {
+        let Some(fact) = synth.add_kkt(&w.0, &w.1, &w.2) else {
+            return false;
+        };
+        out.facts.push(fact);
+        self.added.push(w);
+        true
+    }
+}
+
 impl<'p> Cegis<'p> {
     /// Whether the run has stalled before iteration `index` ([`Cegis::with_patience`]): a
     /// certified plan, and `patience` iterations since the best cost or the bound last
@@ -220,7 +245,7 @@ impl<'p> Cegis<'p> {
         out: &mut Outcome,
         index: usize,
         best_bound: &Option<(Rat, usize)>,
-        (endgame, room): (&mut Option<Option<Worst>>, bool),
+        (kkt, room): (&mut KktLog, bool),
         deadline: Option<Instant>,
     ) -> bool {
         let (Some(k), Some(last), Some((_, at))) =
@@ -229,13 +254,13 @@ impl<'p> Cegis<'p> {
             return false;
         };
         // `last` and `at` are earlier iterations than `index`
-        if endgame.is_none() && index - last.max(*at) <= k {
+        if !kkt.endgame && index - last.max(*at) <= k {
             return false;
         }
-        if endgame.is_none() && room {
+        if !kkt.endgame && room {
             // The end-game: the KKT candidate of the best plan's worst response, then one
             // more iteration (its bound is the one proven below).
-            *endgame = Some(None);
+            kkt.endgame = true;
             let worst = out.best.as_ref().and_then(|b| {
                 let w = b.worst_case.as_ref().filter(|w| w.attained)?;
                 Some((
@@ -245,9 +270,7 @@ impl<'p> Cegis<'p> {
                 ))
             });
             if let Some((plan, response, rho)) = worst {
-                if let Some(fact) = synth.add_kkt(&plan, &response, &rho) {
-                    out.facts.push(fact);
-                    *endgame = Some(Some((plan, response, rho)));
+                if kkt.add(synth, out, (plan, response, rho)) {
                     return false;
                 }
             }

@@ -128,6 +128,20 @@ impl<'p> Synth<'p> {
             .filter(|(t, mu)| &mu.eval(&states[*t]) == robustness)
             .map(|(t, mu)| (self.enc.atom_lin(&play, mu, *t), (*t, mu.clone())))
             .find(|(e, _)| vs.iter().any(|v| e.terms.contains_key(v)))?;
+        let row = |t: usize, mu: &crate::stl::Affine| relax::Row {
+            t,
+            mu: mu.clone(),
+            strict: false,
+        };
+        let fact = Fact::Kkt {
+            rows: rows.iter().map(|r| row(r.t, &r.mu)).collect(),
+            objective: row(chosen.0, &chosen.1),
+        };
+        // one block per path and atom: a second is the same minimizer
+        if self.kkt_facts.contains(&fact) {
+            return None;
+        }
+        self.kkt_facts.push(fact.clone());
         self.kkts = tag;
         // the rows g ≥ 0: the path's (strict ones as ≥, their closure) and U_F's box
         let mut gs: Vec<Lin> = rows
@@ -183,15 +197,7 @@ impl<'p> Synth<'p> {
         // `Order::Untracked`
         self.assert_fact(&Bool::and(&guard).implies(Bool::and(&block)), false);
         self.add_grid(grid, true, false);
-        let row = |t: usize, mu: &crate::stl::Affine| relax::Row {
-            t,
-            mu: mu.clone(),
-            strict: false,
-        };
-        Some(Fact::Kkt {
-            rows: rows.iter().map(|r| row(r.t, &r.mu)).collect(),
-            objective: row(chosen.0, &chosen.1),
-        })
+        Some(fact)
     }
 
     /// The fact "no follower sequence in `U_F` meets every row of `rows` on its play"

@@ -111,6 +111,10 @@ pub struct Outcome {
     pub last_plan: Option<Sequence>,
     /// The proven lower bound on the cost (from the last synthesis step), if proven.
     pub proven_bound: Option<Rat>,
+    /// The proven upper bound on the worst-case margin of every plan of the kind, when
+    /// the bound was proven through the margin (a margin-first step: `proven_bound` is
+    /// `−w_r` times it).
+    pub proven_margin: Option<Rat>,
     /// Iteration records.
     pub history: Vec<Iteration>,
     /// Every counterexample, with the iteration that found it.
@@ -145,6 +149,7 @@ impl Outcome {
             best_iteration: None,
             last_plan: None,
             proven_bound: None,
+            proven_margin: None,
             history: Vec::new(),
             counterexamples: Vec::new(),
             disagreements: Vec::new(),
@@ -184,6 +189,7 @@ pub struct Cegis<'p> {
     robust_step: bool,
     local_search: bool,
     tracking: bool,
+    eager_kkt: bool,
     budgets: Budgets,
     progress: Option<Progress<'p>>,
     warm_start: Option<Sequence>,
@@ -212,6 +218,7 @@ impl<'p> Cegis<'p> {
             robust_step: true,
             local_search: true,
             tracking: true,
+            eager_kkt: true,
             budgets: Budgets::DEFAULT,
             progress: None,
             warm_start: None,
@@ -285,6 +292,13 @@ impl<'p> Cegis<'p> {
         self.tracking = on;
         self
     }
+    /// Add the KKT candidate of each certified plan's worst response as soon as it is
+    /// seen, one per path and atom, up to [`KKT_BLOCKS`] (default true; `false`: only
+    /// at a stall's end-game, [`Synth::add_kkt`]).
+    pub fn with_eager_kkt(mut self, on: bool) -> Self {
+        self.eager_kkt = on;
+        self
+    }
     /// When the exact checker refutes a plan the engine claimed valid (the MILP
     /// engine's soundness cross-check), add its counterexample to the candidates and go
     /// on (default false: stop and report the disagreement).
@@ -348,7 +362,7 @@ const MARGIN_BUDGET: u32 = 150_000_000;
 
 /// KKT candidates a run may add ([`Synth::add_kkt`]): each is a few hundred disjunctions
 /// (case 1: 300 rows with the box), and one closed case 1's gap.
-const KKT_BLOCKS: usize = 1;
+const KKT_BLOCKS: usize = 8;
 
 /// Default patience ([`Cegis::with_patience`]): iterations without a better certified
 /// cost or bound before a run with a certified plan stops. Case 1 cooperative improves
@@ -384,6 +398,8 @@ pub(crate) struct Synth<'p> {
     trackings: usize,
     /// KKT candidates added ([`Synth::add_kkt`]).
     kkts: usize,
+    /// The KKT candidates' facts, one per path and atom.
+    kkt_facts: Vec<Fact>,
     /// Empty-path facts added ([`Synth::add_empty_path`]), for unique variable names.
     empty_paths: usize,
     /// The witness's play (cooperative): the KKT candidates' guards are read on it.

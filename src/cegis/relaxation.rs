@@ -101,6 +101,7 @@ impl<'p> Synth<'p> {
             robust_cache: None,
             trackings: 0,
             kkts: 0,
+            kkt_facts: Vec::new(),
             empty_paths: 0,
             witness,
             nominal,
@@ -366,6 +367,36 @@ impl<'p> Synth<'p> {
             SatResult::Sat => Some(false),
             SatResult::Unknown => None,
         }
+    }
+
+    /// Whether the relaxation admits the plan `plan` at margin `r` (its facts with the
+    /// plan's inputs and the margin fixed): a valid plan at its true worst-case margin
+    /// must be admitted, whatever facts were added.
+    #[cfg(test)]
+    pub(super) fn admits(&self, plan: &Sequence, r: &Rat) -> SatResult {
+        let s = Solver::new();
+        for f in &self.facts {
+            s.assert(f);
+        }
+        for (row, values) in self.ul.iter().zip(plan) {
+            for (input, value) in row.iter().zip(values) {
+                if let Input::Var(v) = input {
+                    s.assert(
+                        &self
+                            .enc
+                            .var_term(*v)
+                            .eq(z3::ast::Real::from_big_rational(value)),
+                    );
+                }
+            }
+        }
+        s.assert(
+            &self
+                .enc
+                .var_term(self.r)
+                .eq(z3::ast::Real::from_big_rational(r)),
+        );
+        s.check()
     }
 
     /// `Some(true)` when UNSAT(relaxation ∧ objective < bound) — the bound is proven.

@@ -49,10 +49,9 @@ pub(super) struct Run<'p, B: Backend> {
     /// The backend's mode at the last synthesis step (a bound that falls is explained
     /// by a change of mode, or else by an optimum the step only approaches).
     last_mode: Option<Mode>,
-    /// The stall's end-game (one KKT candidate, one more iteration): not begun (`None`),
-    /// or begun, with the worst response whose KKT candidate it added (re-added after a
-    /// `--no-incremental` rebuild).
-    endgame: Option<Option<Worst>>,
+    /// The KKT candidates added (as soon as a certified plan's worst response is seen,
+    /// and at the stall's end-game) and whether the end-game has begun.
+    kkt: KktLog,
     /// When its clock started (moved on by the time it waited, when resumed).
     start: Instant,
     deadline: Option<Instant>,
@@ -209,7 +208,7 @@ impl<'p, B: Backend> Run<'p, B> {
             maps: AffineMaps::new(p),
             best_bound: None,
             last_mode: None,
-            endgame: None,
+            kkt: KktLog::default(),
             start,
             deadline,
             next: 1,
@@ -263,7 +262,7 @@ impl<'p, B: Backend> Run<'p, B> {
         if crate::interrupt::requested() {
             return Err(Stop::requested(crate::interrupt::over_memory()));
         }
-        let room = (&mut self.endgame, true);
+        let room = (&mut self.kkt, true);
         let best = &self.best_bound;
         if cegis.stalled(
             &mut self.synth,
@@ -292,7 +291,7 @@ impl<'p, B: Backend> Run<'p, B> {
         self.synth = fresh;
         for group in 0..5 {
             if group == 3 {
-                if let Some(Some((plan, response, rho))) = &self.endgame {
+                for (plan, response, rho) in &self.kkt.added {
                     self.synth.add_kkt(plan, response, rho);
                 }
                 continue;
@@ -387,13 +386,39 @@ impl<'p, B: Backend> Run<'p, B> {
         it.bound = Some(bound.clone());
         it.margin = Some(margin.clone());
         self.out.last_plan = Some(plan.clone());
-        // The best certified plan so far may already meet this iteration's bound.
+        // The best certified plan so far may already meet this iteration's bound, or
+        // (margin first) its margin.
         self.close(cegis, &bound)?;
+        self.margin_attained(&margin, it)?;
         Ok(Proposal {
             plan,
             margin,
             bound,
         })
+    }
+
+    /// Margin first: a stop once the best certified plan's worst case reaches the step's
+    /// margin, the relaxation's largest. The margin optimum is then attained, and only
+    /// the effort separates value and bound; more counterexamples could not raise the
+    /// margin. The least-effort plan at that margin is tried, the margin bound proven
+    /// ([`prove_gap`]), and the run stops at a gap.
+    fn margin_attained(&mut self, margin: &Rat, it: &mut Iteration) -> Flow<()> {
+        if !self.synth.mode().lexicographic {
+            return Ok(());
+        }
+        let reached = self
+            .out
+            .best
+            .as_ref()
+            .and_then(|b| b.worst_case.as_ref())
+            .is_some_and(|w| w.attained && &w.leader_robustness >= margin);
+        if !reached {
+            return Ok(());
+        }
+        self.polish(margin, it);
+        let bound = it.bound.clone().unwrap_or_else(|| -margin.clone());
+        prove_gap(&self.synth, &mut self.out, &bound, margin, self.deadline);
+        Err(Stop::Gap)
     }
 
     /// A stop when the best certified plan meets `bound` ([`close`]).
@@ -494,6 +519,10 @@ impl<'p, B: Backend> Run<'p, B> {
             if let (Some(v), Some(resp)) = (own, &w.response) {
                 if v < &proposal.margin && self.kind != Kind::Antagonistic {
                     next = Some((resp.clone(), Broke::CostBound));
+                    if w.attained && cegis.eager_kkt {
+                        let worst = (proposal.plan.clone(), resp.clone(), v.clone());
+                        self.kkt.add(&mut self.synth, &mut self.out, worst);
+                    }
                 }
             }
         }
@@ -747,7 +776,7 @@ impl<'p, B: Backend> Run<'p, B> {
     fn finish(mut self, cegis: &Cegis<'p>) -> (Outcome, B) {
         if self.out.stop == Stop::IterationLimit {
             let last = cegis.iter_limit + 1;
-            let room = (&mut self.endgame, false);
+            let room = (&mut self.kkt, false);
             let best = &self.best_bound;
             cegis.stalled(
                 &mut self.synth,

@@ -187,3 +187,130 @@ fn lp_max_holds_its_rows_at_the_slack() {
     let v = lp_max(&eq, 1, 0, None, true).expect("optimal");
     assert!((v[0] - 2.0).abs() < 1e-9, "{v:?}");
 }
+
+/// A 1-D game whose follower has three paths (reach 2 at t = 1, 2 or 3) and whose
+/// leader's robustness comes from different atoms along them.
+const THREE_PATHS: &str = r#"
+name = "three-paths-1d"
+horizon = 3
+[system]
+state = ["x"]
+leader_inputs = ["uL"]
+follower_inputs = ["uF"]
+A = [[1]]
+B_leader = [[1]]
+B_follower = [[1]]
+initial = [0]
+[bounds]
+state = { x = [-10, 10] }
+leader = { uL = [-2, 2] }
+follower = { uF = [-1, 1] }
+[leader]
+spec = "G[1,3] x <= 4 & F[3,3] x >= 1"
+[follower]
+spec = "F[1,3] x >= 2"
+[cost]
+effort = { weight = "1/100", norm = "l1" }
+robustness_weight = 1
+"#;
+
+fn three_paths() -> Problem {
+    let dir = std::env::temp_dir().join(format!("stackstl-kkt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("three_paths.toml");
+    std::fs::write(&path, THREE_PATHS).unwrap();
+    let p = Problem::load(&path).expect("loads");
+    std::fs::remove_dir_all(&dir).ok();
+    p
+}
+
+/// Random plans, deterministic: on a grid of U_L's box (eighths), or (`around`) within
+/// a plan, each entry scaled down by up to half a percent.
+fn random_plans(p: &Problem, n: usize, seed: u64, around: Option<&Sequence>) -> Vec<Sequence> {
+    let mut state = seed;
+    let mut next = move |k: i64| {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        Rat::from_integer((((state >> 33) as i64) % k).into())
+    };
+    let int = |k: i64| Rat::from_integer(k.into());
+    (0..n)
+        .map(|_| {
+            (0..p.horizon)
+                .map(|t| {
+                    (0..p.leader_inputs.len())
+                        .map(|j| {
+                            let lo = p.leader_set.lower[j].clone().unwrap();
+                            let hi = p.leader_set.upper[j].clone().unwrap();
+                            match around {
+                                None => &lo + (&hi - &lo) * next(9) / int(8),
+                                Some(base) => {
+                                    let v = &base[t][j] * (int(1) - next(11) / int(2_000));
+                                    v.clamp(lo, hi)
+                                }
+                            }
+                        })
+                        .collect()
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The certified cooperative plans among `plans`, with their attained worst cases.
+fn worst_cases(p: &Problem, plans: Vec<Sequence>) -> Vec<(Sequence, Sequence, Rat)> {
+    let checker = Checker::new(p);
+    let opts = check_options(Kind::Cooperative, None);
+    plans
+        .into_iter()
+        .filter_map(|plan| {
+            let r = checker.check(&plan, &opts).ok()?;
+            let w = r
+                .worst_case
+                .filter(|w| w.attained && r.verdict == Verdict::Cooperative)?;
+            Some((plan, w.response?, w.leader_robustness))
+        })
+        .collect()
+}
+
+#[test]
+fn kkt_candidates_keep_the_relaxation_a_relaxation() {
+    // Soundness of every KKT candidate, on random plans whose true worst case the exact
+    // checker computes: a valid plan at its worst-case margin stays admitted however
+    // many candidates were added; and each candidate binds at its own plan (no margin
+    // above the worst case there), so the test can fail.
+    let plan = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/paper/plans/cooperative.json"
+    );
+    let shipped = crate::io::load_plan(std::path::Path::new(plan))
+        .unwrap()
+        .leader;
+    for (name, p, around) in [
+        ("three paths", three_paths(), None),
+        ("case 1", case1(), Some(&shipped)),
+    ] {
+        let seen = worst_cases(&p, random_plans(&p, 40, 7, around));
+        assert!(seen.len() >= 4, "{name}: {} certified plans", seen.len());
+        let mut s = Synth::new(&p, Kind::Cooperative, 5_000_000);
+        let mut added = Vec::new();
+        for (plan, resp, rho) in &seen {
+            if s.add_kkt(plan, resp, rho).is_some() {
+                added.push((plan.clone(), rho.clone()));
+            }
+        }
+        assert!(!added.is_empty(), "{name}: no KKT candidate added");
+        for (plan, _, rho) in &seen {
+            assert_eq!(
+                s.admits(plan, rho),
+                SatResult::Sat,
+                "{name}: {plan:?} at {rho}"
+            );
+        }
+        for (plan, rho) in &added[..1] {
+            let above = rho + Rat::new(1.into(), 10.into());
+            assert_eq!(s.admits(plan, &above), SatResult::Unsat, "{name}: {plan:?}");
+        }
+    }
+}

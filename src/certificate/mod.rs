@@ -10,7 +10,7 @@ use crate::game::{CheckResult, FollowerModel, Kind, Verdict};
 use crate::problem::Problem;
 use crate::rational::{format_rational, parse_rational, Rat};
 pub use crate::stop::EngineName;
-pub use crate::synth::{combined_claims, KindBound};
+pub use crate::synth::{combined_claims, combined_margin, KindBound};
 
 mod explanation;
 mod plays;
@@ -160,6 +160,16 @@ pub struct Certificate {
     /// its bound proven, or "no plan" proven). Each kind's proof is in `proofs`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cost_bound: Option<String>,
+    /// Synthesis only: the proven upper bound on the worst-case leader robustness of
+    /// every plan of every kind asked for, when each kind's bound was proven through the
+    /// margin (`synth::combined_margin`; absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin_bound: Option<String>,
+    /// Synthesis only, with `margin_bound`: whether the plan's worst-case leader
+    /// robustness equals it (the margin optimum, proven; the cost may still lie above
+    /// `cost_bound` by the effort).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin_optimal: Option<bool>,
     /// Synthesis only: the CEGIS history.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub history: Vec<IterationOut>,
@@ -710,6 +720,8 @@ pub fn from_check(
         certified: None,
         optimal: None,
         cost_bound: None,
+        margin_bound: None,
+        margin_optimal: None,
         history: Vec::new(),
         margin_bracket: None,
         bisection: Vec::new(),

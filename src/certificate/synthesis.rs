@@ -31,6 +31,16 @@ pub fn from_run(p: &Problem, run: &SynthRun) -> Certificate {
             let (bound, optimal) = combined_claims(&bounds, k.cost());
             c.optimal = Some(optimal);
             c.cost_bound = bound.as_ref().map(format_rational);
+            let margins: Vec<(KindBound, Option<Rat>)> = all
+                .iter()
+                .map(|k| (k.bound(p).0, k.margin_bound(p)))
+                .collect();
+            let robustness = r.worst_case.as_ref().map(|w| &w.leader_robustness);
+            let (margin, margin_optimal) = combined_margin(&margins, robustness);
+            if let Some(m) = margin {
+                c.margin_bound = Some(format_rational(&m));
+                c.margin_optimal = Some(margin_optimal);
+            }
             if let Some(o) = k.qe_outcome() {
                 c.margin_bracket = o.lo.as_ref().map(|lo| Bracket {
                     lo: format_rational(lo),

@@ -372,6 +372,10 @@ pub(crate) struct SynthArgs {
     /// move with the plan (docs/GUIDE.md "How CEGIS converges"), for measurement.
     #[arg(long)]
     pub(crate) no_tracking: bool,
+    /// Add a KKT candidate only at a stall's end-game, not as soon as a certified plan's
+    /// worst response is seen (docs/GUIDE.md "How CEGIS converges"), for measurement.
+    #[arg(long)]
+    pub(crate) no_eager_kkt: bool,
     /// `--engine milp`: one global big-M (default: per row, the smallest value the
     /// variables' bounds allow).
     #[arg(long)]

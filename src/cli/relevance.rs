@@ -29,6 +29,7 @@ const LOOP_ONLY: &[&str] = &[
     "no_robust_step",
     "no_local_search",
     "no_tracking",
+    "no_eager_kkt",
 ];
 
 /// The warnings for `synth`'s matches: one per option given that the engine ignores.

@@ -17,8 +17,8 @@ use z3::ast::{Ast, Bool, Real};
 use super::affine::{known, AffinePlay, Form, Vars};
 use super::{and, num, or, set_facts, sum, Enc, Verifier};
 use crate::certificate::{
-    combined_claims, rat_in, seq_in, Certificate, FactOut, KindBound, MovingRowOut, PivotOut,
-    ProofOut, RowOut,
+    combined_claims, combined_margin, rat_in, seq_in, Certificate, FactOut, KindBound,
+    MovingRowOut, PivotOut, ProofOut, RowOut,
 };
 use crate::dynamics::{self, Sequence};
 use crate::problem::{Norm, Problem};
@@ -467,11 +467,12 @@ impl Verifier<'_> {
         Ok(())
     }
 
-    /// Re-derives one kind's proof; `Some(bound)` of what it proves.
-    pub(super) fn proof(&mut self, pr: &ProofOut) -> (Checked, KindBound) {
+    /// Re-derives one kind's proof: what it proves, the kind's cost bound and (when
+    /// proven through the margin) its margin bound.
+    pub(super) fn proof(&mut self, pr: &ProofOut) -> (Checked, KindBound, Option<Rat>) {
         let p = self.p;
         let bound = pr.bound.as_deref().and_then(rat_in);
-        let fail = |why: String| ((false, why, Vec::new()), KindBound::Open);
+        let fail = |why: String| ((false, why, Vec::new()), KindBound::Open, None);
         match pr.claim.as_str() {
             "no-plan" | "cost-at-least" => {
                 let relax = match self.relaxation(pr.kind.as_str(), &pr.facts) {
@@ -495,7 +496,7 @@ impl Verifier<'_> {
                     } else {
                         KindBound::Open
                     };
-                    return ((ok, note, confirmed), proven);
+                    return ((ok, note, confirmed), proven, None);
                 }
                 let Some(b) = bound else {
                     return fail("a cost-at-least proof needs its bound".into());
@@ -515,7 +516,8 @@ impl Verifier<'_> {
                             pr.facts.len(),
                             format_rational(&(-&b / wr))
                         );
-                        return ((true, note, checked.2), KindBound::AtLeast(b));
+                        let m = -&b / wr;
+                        return ((true, note, checked.2), KindBound::AtLeast(b), Some(m));
                     }
                 }
                 facts.extend(relax.effort_facts);
@@ -530,6 +532,7 @@ impl Verifier<'_> {
                     } else {
                         KindBound::Open
                     },
+                    None,
                 )
             }
             "no-plan-quantified" => {
@@ -542,6 +545,7 @@ impl Verifier<'_> {
                     } else {
                         KindBound::Open
                     },
+                    None,
                 )
             }
             "margin-at-most-quantified" => {
@@ -565,14 +569,11 @@ impl Verifier<'_> {
                 }
                 let checked = self.margin_quantified(pr.kind.as_str(), &m, strict);
                 let ok = checked.0;
-                (
-                    checked,
-                    if ok {
-                        KindBound::AtLeast(b)
-                    } else {
-                        KindBound::Open
-                    },
-                )
+                if ok {
+                    (checked, KindBound::AtLeast(b), Some(m))
+                } else {
+                    (checked, KindBound::Open, None)
+                }
             }
             other => fail(format!("unknown proof `{other}`")),
         }
@@ -657,8 +658,12 @@ pub(super) fn check_bounds(
     let mut claims = Vec::new();
     let mut problems = Vec::new();
     let mut proven: HashMap<String, KindBound> = HashMap::new();
+    let mut margins: HashMap<String, Rat> = HashMap::new();
     for pr in &cert.proofs {
-        let ((ok, note, confirmed), b) = v.proof(pr);
+        let ((ok, note, confirmed), b, m) = v.proof(pr);
+        if let (true, Some(m)) = (ok, m) {
+            margins.insert(pr.kind.as_str().to_string(), m);
+        }
         claims.push(super::ClaimCheck {
             claim: format!("{}-{}", pr.kind.as_str(), pr.claim),
             ok,
@@ -692,6 +697,13 @@ pub(super) fn check_bounds(
                 .map_or("none (a kind is open)".into(), format_rational)
         ));
     }
+    check_margin(
+        cert,
+        &asked_kinds(cert),
+        &kind_bound,
+        &margins,
+        &mut problems,
+    );
     if let Some(alt) = &cert.alternatives {
         for (k, a) in [
             ("cooperative", &alt.cooperative),
@@ -718,6 +730,52 @@ pub(super) fn check_bounds(
         }
     }
     (claims, problems)
+}
+
+/// `margin_bound` and `margin_optimal` against the re-derived proofs: the claimed bound
+/// no lower than the largest re-derived margin bound over the kinds asked for (each kind
+/// decided, every bound proven through the margin), and optimality only when the plan's
+/// worst-case robustness meets it.
+fn check_margin(
+    cert: &Certificate,
+    kinds: &[&str],
+    kind_bound: &dyn Fn(&str) -> KindBound,
+    margins: &HashMap<String, Rat>,
+    problems: &mut Vec<String>,
+) {
+    if cert.margin_bound.is_none() && cert.margin_optimal != Some(true) {
+        return;
+    }
+    let bounds: Vec<(KindBound, Option<Rat>)> = kinds
+        .iter()
+        .map(|k| (kind_bound(k), margins.get(*k).cloned()))
+        .collect();
+    let certified = cert.certified == Some(true);
+    let robustness = cert
+        .worst_case
+        .as_ref()
+        .and_then(|w| rat_in(&w.leader_robustness))
+        .filter(|_| certified);
+    let (largest, optimal) = combined_margin(&bounds, robustness.as_ref());
+    let backed =
+        |claimed: &str| matches!((rat_in(claimed), &largest), (Some(c), Some(l)) if &c >= l);
+    match cert.margin_bound.as_deref() {
+        Some(m) if !backed(m) => problems.push(format!(
+            "margin_bound {m} is not backed by proofs through the margin for every kind asked for ({})",
+            kinds.join(", ")
+        )),
+        None => problems.push("`margin_optimal` without a margin_bound".into()),
+        _ => {}
+    }
+    let stated = cert.margin_bound.as_deref().and_then(rat_in);
+    if cert.margin_optimal == Some(true) && (!optimal || stated != robustness) {
+        problems.push(format!(
+            "`margin_optimal` is not backed: the plan's worst-case robustness is {}, the margin_bound {}, the re-derived margin bound {}",
+            robustness.as_ref().map_or("none".into(), format_rational),
+            stated.as_ref().map_or("none".into(), format_rational),
+            largest.as_ref().map_or("none".into(), format_rational)
+        ));
+    }
 }
 
 #[cfg(test)]
