@@ -18,7 +18,7 @@
 //! | 5 | relax, robust, io | relaxation facts as data, Lagrangian bounds, plans and traces |
 //! | 6 | encode | STL and dynamics → Z3 terms |
 //! | 7 | game | the Stackelberg semantics and the exact checker |
-//! | 8 | cvc5 | the second solver, run as a process |
+//! | 8 | cvc5, external, portfolio | the second solver and the portfolio's (cvc5 from PyPI, Yices), run as processes; one query raced across them and Z3 |
 //! | 9 | cegis | the CEGIS loop, its backend trait and the Z3 relaxation |
 //! | 10 | milp, qe | the MILP backend, the exists-forall engine |
 //! | 11 | synth | the library entry: one problem, one engine, the asked kinds |
@@ -79,12 +79,14 @@ pub mod certificate;
 pub mod cvc5;
 pub mod diag;
 pub mod dynamics;
+pub mod external;
 pub mod game;
 pub mod interrupt;
 pub mod io;
 pub mod milp;
 pub mod mpc;
 pub mod plot;
+pub mod portfolio;
 pub mod problem;
 pub mod qe;
 pub mod rational;

@@ -28,9 +28,11 @@ use z3::ast::{forall_const, Ast, Bool, Real};
 use z3::{Params, SatResult, Solver, Tactic};
 
 use crate::dynamics::Sequence;
-use crate::encode::{conjunction, Encoder, Inputs, Lin, Margin};
+use crate::encode::{conjunction, Encoder, Input, Inputs, Lin, Margin};
+use crate::external::Program;
 use crate::game::Kind;
 use crate::game::{CheckOptions, CheckResult, Checker, FollowerModel, Verdict};
+use crate::portfolio::Racer;
 use crate::problem::Problem;
 use crate::rational::Rat;
 pub use crate::stop::Stop;
@@ -70,6 +72,9 @@ pub struct Query {
     pub strict: bool,
     /// For `sat`: the exact worst-case robustness the checker certified for the plan.
     pub certified: Option<Rat>,
+    /// With a portfolio ([`Qe::with_portfolio`]): the solver whose answer was taken
+    /// (`z3`, `cvc5`, `yices`), or `None` when nobody decided, and every solver's answer.
+    pub raced: Option<(Option<String>, String)>,
 }
 
 /// The result of one kind.
@@ -106,6 +111,10 @@ pub struct Qe<'p> {
     precision: Rat,
     timeout: Option<Duration>,
     cross_check_limit: Duration,
+    /// The external solvers raced against Z3 on every query (empty: Z3 alone).
+    portfolio: Vec<Program>,
+    /// Whether Z3 runs in the race (a portfolio of external solvers only, when not).
+    z3: bool,
 }
 
 impl std::fmt::Debug for Qe<'_> {
@@ -124,7 +133,18 @@ impl<'p> Qe<'p> {
             precision: Rat::new(1.into(), 1000.into()),
             timeout: None,
             cross_check_limit: Duration::from_secs(10),
+            portfolio: Vec::new(),
+            z3: true,
         }
+    }
+    /// Race every query across Z3 (when `z3`) and the external solvers `externals`
+    /// ([`crate::portfolio::race`]; default: Z3 alone). The first decisive answer is
+    /// taken: a `sat` answer's plan is certified by the exact checker as Z3's is, and a
+    /// "no plan" `unsat` is cross-checked by the other routes, as Z3's is.
+    pub fn with_portfolio(mut self, z3: bool, externals: Vec<Program>) -> Self {
+        self.z3 = z3 || externals.is_empty();
+        self.portfolio = externals;
+        self
     }
     /// The quantifier procedure (default `qsat`).
     pub fn with_strategy(mut self, s: Strategy) -> Self {
@@ -311,7 +331,24 @@ impl<'q, 'p> Bisection<'q, 'p> {
         let s = self.qe.solver(deadline);
         s.assert(&f);
         let t0 = Instant::now();
-        let res = s.check();
+        let (res, raced) = if self.qe.portfolio.is_empty() {
+            (s.check(), None)
+        } else {
+            let names: Vec<String> = ul
+                .iter()
+                .flatten()
+                .filter_map(|i| match i {
+                    Input::Var(v) => Some(enc.name(*v).to_string()),
+                    Input::Known(_) => None,
+                })
+                .collect();
+            // no time limit: a year, the deadline's watcher and SIGINT still stop it
+            let limit = crate::deadline::Deadline(deadline)
+                .left()
+                .unwrap_or(Duration::from_secs(365 * 24 * 3600));
+            let r = crate::portfolio::race(&s, self.qe.z3, &self.qe.portfolio, &names, limit);
+            (r.result, Some(r))
+        };
         let q = Query {
             margin: self.margin.clone(),
             answer: match res {
@@ -323,18 +360,45 @@ impl<'q, 'p> Bisection<'q, 'p> {
             time: t0.elapsed(),
             strict: self.strict,
             certified: None,
+            raced: raced.as_ref().map(|r| {
+                let who = r.winner.map(|w| match w {
+                    Racer::Z3 => "z3".to_string(),
+                    Racer::External(p) => p.as_str().to_string(),
+                });
+                (who, r.summary())
+            }),
+        };
+        let primary = match raced.as_ref().and_then(|r| r.winner) {
+            Some(Racer::External(p)) => Route::External(p),
+            _ => Route::Z3(self.qe.strategy),
         };
         match res {
-            SatResult::Unknown => self.unknown(&s, q),
-            SatResult::Unsat => self.unsat(&s, q),
-            SatResult::Sat => self.sat(&s, &enc, &ul, q),
+            SatResult::Unknown => self.unknown(&s, q, raced.as_ref()),
+            SatResult::Unsat => self.unsat(&s, q, primary),
+            SatResult::Sat => {
+                let plan = match raced.as_ref() {
+                    Some(r) if primary != Route::Z3(self.qe.strategy) => {
+                        plan_of(&r.values, &enc, &ul)
+                    }
+                    _ => s.get_model().and_then(|m| enc.values(&m, &ul).ok()),
+                };
+                self.sat(plan, q, primary)
+            }
         }?;
         self.next_margin()
     }
 
     /// `unknown`: the run stops (deadline, interrupt, or Z3's reason).
-    fn unknown(&mut self, s: &Solver, q: Query) -> ControlFlow<()> {
-        let why = s.get_reason_unknown().unwrap_or_else(|| "unknown".into());
+    fn unknown(
+        &mut self,
+        s: &Solver,
+        q: Query,
+        raced: Option<&crate::portfolio::Raced>,
+    ) -> ControlFlow<()> {
+        let why = match raced {
+            Some(r) => format!("no solver of the portfolio decided: {}", r.summary()),
+            None => s.get_reason_unknown().unwrap_or_else(|| "unknown".into()),
+        };
         let expired = crate::deadline::Deadline(self.deadline).near();
         self.out.stop = Stop::of_unknown(
             crate::interrupt::requested().then(|| Stop::requested(crate::interrupt::over_memory())),
@@ -347,20 +411,21 @@ impl<'q, 'p> Bisection<'q, 'p> {
 
     /// `unsat`: without a margin, the "no plan" claim (cross-checked; the run stops);
     /// at a margin, the new upper end `hi` (the strict query's: `lo` is optimal, stop).
-    fn unsat(&mut self, s: &Solver, q: Query) -> ControlFlow<()> {
+    fn unsat(&mut self, s: &Solver, q: Query, route: Route) -> ControlFlow<()> {
         let time = q.time;
         self.out.queries.push(q);
         match &self.margin {
             None => {
                 // The "no plan" claim: never on one procedure's word.
                 let primary = RouteAnswer {
-                    route: Route::Z3(self.qe.strategy),
+                    route,
                     answer: Answer::Unsat,
                     time,
                 };
-                let cc = cross_check(
+                let cc = cross_check_with(
                     &s.to_string(),
                     primary,
+                    &self.qe.portfolio,
                     self.qe.cross_check_limit,
                     self.deadline,
                 );
@@ -386,14 +451,17 @@ impl<'q, 'p> Bisection<'q, 'p> {
 
     /// `sat`: the model's plan certified by the exact checker, its worst case the new
     /// lower end `lo` when better; the run stops when the checker disagrees with Z3.
-    fn sat(&mut self, s: &Solver, enc: &Encoder, ul: &Inputs, mut q: Query) -> ControlFlow<()> {
-        let plan: Option<Sequence> = s.get_model().and_then(|m| enc.values(&m, ul).ok());
+    fn sat(&mut self, plan: Option<Sequence>, mut q: Query, route: Route) -> ControlFlow<()> {
         let Some(plan) = plan else {
-            self.out.stop = Stop::SolverUnknown("the model has no plan".into());
+            self.out.stop = Stop::SolverUnknown(format!(
+                "the model of {}'s sat answer has no plan",
+                route.as_str()
+            ));
             self.out.queries.push(q);
             return ControlFlow::Break(());
         };
-        let r = match self.certify(&plan) {
+        let who = route.solver();
+        let r = match self.certify(&plan, &who) {
             Ok(r) => r,
             Err(stop) => {
                 self.out.stop = stop;
@@ -414,7 +482,7 @@ impl<'q, 'p> Bisection<'q, 'p> {
             // (an unattained worst case equal to m still has every response > m)
             if value < *m || (strict && value == *m && attained) {
                 self.out.stop = Stop::Refuted(format!(
-                    "Z3 answered sat at margin {}{}, but the exact worst case of its plan is {}",
+                    "{who} answered sat at margin {}{}, but the exact worst case of its plan is {}",
                     if strict { ">" } else { ">=" },
                     crate::rational::format_rational(m),
                     crate::rational::format_rational(&value)
@@ -434,7 +502,7 @@ impl<'q, 'p> Bisection<'q, 'p> {
 
     /// The exact checker's check of a `sat` answer's plan, or why the run stops: the
     /// check failed or is undecided, or the plan is not a plan of the kind.
-    fn certify(&self, plan: &Sequence) -> Result<CheckResult, Stop> {
+    fn certify(&self, plan: &Sequence, who: &str) -> Result<CheckResult, Stop> {
         let kind = self.kind;
         let opts = CheckOptions {
             follower: if kind == Kind::Adversarial {
@@ -459,7 +527,7 @@ impl<'q, 'p> Bisection<'q, 'p> {
         }
         if r.verdict != wanted {
             return Err(Stop::Refuted(format!(
-                "Z3 answered sat at margin {}, but the exact checker refutes its plan: {}",
+                "{who} answered sat at margin {}, but the exact checker refutes its plan: {}",
                 self.margin
                     .as_ref()
                     .map_or("(none)".into(), crate::rational::format_rational),
@@ -501,6 +569,24 @@ impl<'q, 'p> Bisection<'q, 'p> {
     }
 }
 
+/// The plan of an external solver's `sat` answer: the values of the leader inputs, by
+/// name (`None` when one is missing).
+fn plan_of(values: &[(String, Rat)], enc: &Encoder, ul: &Inputs) -> Option<Sequence> {
+    ul.iter()
+        .map(|row| {
+            row.iter()
+                .map(|i| match i {
+                    Input::Var(v) => values
+                        .iter()
+                        .find(|(n, _)| n == enc.name(*v))
+                        .map(|(_, x)| x.clone()),
+                    Input::Known(x) => Some(x.clone()),
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// A rational with a small power-of-two denominator strictly inside `(lo, hi)`, close
 /// to `mid` (falls back to `mid`).
 fn round_between(lo: &Rat, hi: &Rat, mid: &Rat) -> Rat {
@@ -537,6 +623,8 @@ pub enum Route {
     Z3(Strategy),
     /// cvc5, run as a process on the SMT-LIB2 text: the one route sharing no code with Z3.
     Cvc5,
+    /// A portfolio solver ([`crate::external`]), run as a process on the SMT-LIB2 text.
+    External(Program),
 }
 
 impl Route {
@@ -547,11 +635,32 @@ impl Route {
         Route::Z3(Strategy::Mbqi),
         Route::Cvc5,
     ];
-    /// `qsat`, `qe`, `mbqi` or `cvc5`.
+    /// `qsat`, `qe`, `mbqi`, `cvc5` (the system's), or a portfolio solver's name
+    /// (`cvc5-pypi`, `yices`).
     pub fn as_str(&self) -> &'static str {
         match self {
             Route::Z3(s) => s.as_str(),
             Route::Cvc5 => "cvc5",
+            Route::External(Program::Cvc5) => "cvc5-pypi",
+            Route::External(Program::Yices) => "yices",
+        }
+    }
+
+    /// The solver in words: `Z3`, `cvc5 1.0.3`, `cvc5 1.4.2`, `yices 2.6.5`.
+    pub fn solver(&self) -> String {
+        match self {
+            Route::Z3(_) => "Z3".into(),
+            Route::Cvc5 => format!("cvc5 {}", crate::cvc5::version()),
+            Route::External(p) => p.label(),
+        }
+    }
+
+    /// The solvers that share code: Z3's strategies, and the two cvc5 builds.
+    fn family(&self) -> &'static str {
+        match self {
+            Route::Z3(_) => "z3",
+            Route::Cvc5 | Route::External(Program::Cvc5) => "cvc5",
+            Route::External(Program::Yices) => "yices",
         }
     }
 }
@@ -634,6 +743,7 @@ impl CrossCheck {
                 (Route::Cvc5, Answer::Sat | Answer::Unsat | Answer::Unknown(_)) => {
                     format!("cvc5 {} {}", crate::cvc5::version(), a.answer)
                 }
+                (Route::External(p), ans) => format!("{} {ans}", p.label()),
                 (r, ans) => format!("{} {ans}", r.as_str()),
             })
             .collect::<Vec<_>>()
@@ -643,21 +753,28 @@ impl CrossCheck {
 
 /// The combining policy, the whole of it: a `sat` from any route vetoes an `unsat` from
 /// any other ([`Combined::Conflict`]: one solver is wrong, so neither answer is used);
-/// an `unsat` is *confirmed* only by a route that shares no code with Z3 (cvc5). Z3's
-/// three strategies share its rewriter, arithmetic core and (`qsat`, `qe`) projection
-/// code, so their agreement is recorded but is not a confirmation.
+/// an `unsat` is *confirmed* only by a route that shares no code with the first route's
+/// solver (the primary: Z3, then cvc5 or Yices confirm; cvc5 or Yices, then Z3 or the
+/// other). Z3's three strategies share its rewriter, arithmetic core and (`qsat`, `qe`)
+/// projection code, and the two cvc5 builds their code, so their agreement is recorded
+/// but is not a confirmation.
 pub fn combine(answers: &[RouteAnswer]) -> Combined {
+    let primary = answers.first().map_or("z3", |a| a.route.family());
     let sat = answers.iter().any(|a| a.answer == Answer::Sat);
     let unsat = answers.iter().any(|a| a.answer == Answer::Unsat);
     match (sat, unsat) {
         (true, true) => Combined::Conflict,
         (true, false) => Combined::Sat,
         (false, true) => Combined::Unsat {
-            confirmed_by: answers
-                .iter()
-                .filter(|a| a.route == Route::Cvc5 && a.answer == Answer::Unsat)
-                .map(|_| format!("cvc5 {}", crate::cvc5::version()))
-                .collect(),
+            confirmed_by: {
+                let mut by: Vec<String> = answers
+                    .iter()
+                    .filter(|a| a.route.family() != primary && a.answer == Answer::Unsat)
+                    .map(|a| a.route.solver())
+                    .collect();
+                by.dedup();
+                by
+            },
         },
         (false, false) => Combined::Unknown,
     }
@@ -689,6 +806,17 @@ pub fn decide(route: Route, smt2: &str, limit: Duration) -> RouteAnswer {
             Ok(crate::cvc5::Cvc5Answer::Unknown(why)) => Answer::Unknown(why),
             Err(why) => Answer::NotRun(why),
         },
+        Route::External(p) => {
+            let never = std::sync::atomic::AtomicBool::new(false);
+            match crate::external::run(p, smt2, &[], limit, &never) {
+                Ok(r) => match r.word {
+                    crate::external::Word::Sat => Answer::Sat,
+                    crate::external::Word::Unsat => Answer::Unsat,
+                    crate::external::Word::Unknown(why) => Answer::Unknown(why),
+                },
+                Err(why) => Answer::NotRun(why),
+            }
+        }
     };
     RouteAnswer {
         route,
@@ -728,8 +856,22 @@ pub fn cross_check(
     limit: Duration,
     deadline: Option<Instant>,
 ) -> CrossCheck {
+    cross_check_with(smt2, primary, &[], limit, deadline)
+}
+
+/// [`cross_check`], with the portfolio's solvers `extra` after the usual routes.
+pub fn cross_check_with(
+    smt2: &str,
+    primary: RouteAnswer,
+    extra: &[Program],
+    limit: Duration,
+    deadline: Option<Instant>,
+) -> CrossCheck {
     let mut answers = vec![primary];
-    for r in CROSS_CHECK_ROUTES {
+    let routes = CROSS_CHECK_ROUTES
+        .into_iter()
+        .chain(extra.iter().map(|p| Route::External(*p)));
+    for r in routes {
         if r == answers[0].route {
             continue;
         }

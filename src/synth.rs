@@ -78,6 +78,9 @@ pub enum Engine {
         strategy: Strategy,
         /// The bisection's precision (positive).
         precision: Rat,
+        /// The solvers each query is raced across ([`Qe::with_portfolio`]): whether Z3
+        /// runs, and the external solvers (default: Z3 alone).
+        portfolio: (bool, Vec<crate::external::Program>),
     },
 }
 
@@ -468,12 +471,14 @@ fn run_watched(
         Engine::Qe {
             strategy,
             precision,
+            portfolio,
         } => {
             for (i, k) in kinds.into_iter().enumerate() {
                 let engine = Qe::new(p)
                     .with_precision(precision.clone())
                     .with_timeout(share(opts.timeout, start, i, n))
-                    .with_strategy(*strategy);
+                    .with_strategy(*strategy)
+                    .with_portfolio(portfolio.0, portfolio.1.clone());
                 let mut heard = |k: Kind, q: &Query| progress(Progress::Query(k, q));
                 runs.push(KindRun(EngineRun::Qe(engine.run_with(k, &mut heard))));
             }

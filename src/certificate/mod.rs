@@ -455,6 +455,12 @@ pub struct BisectionOut {
     pub answer: String,
     /// For `sat`: the certified worst-case robustness of the plan.
     pub certified: Option<String>,
+    /// With `--portfolio`: the solver whose answer was taken (absent: none decided).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solver: Option<String>,
+    /// With `--portfolio`: every solver's answer, in words.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub portfolio: Option<String>,
 }
 
 /// Both kinds' results under `--solution auto`.

@@ -356,6 +356,13 @@ pub(crate) struct SynthArgs {
     /// `--engine qe`: bisect the margin until the bracket is this narrow.
     #[arg(long, default_value = "1/1000")]
     pub(crate) precision: String,
+    /// `--engine qe`: the solvers each query is raced across, comma-separated: `z3` (the
+    /// `--qe-strategy` procedure), `cvc5` (PyPI's cvc5), `yices` (Yices' exists-forall
+    /// solver), or `all`. The first decisive answer is taken; a plan from `sat` is
+    /// certified exactly, a "no plan" `unsat` cross-checked (docs/GUIDE.md "The qe
+    /// portfolio").
+    #[arg(long, default_value = "z3")]
+    pub(crate) portfolio: String,
     /// Rebuild the synthesis solver every iteration instead of keeping it (for
     /// measurement: docs/BENCHMARKS.md "Incremental solving or a rebuild per iteration?").
     #[arg(long)]

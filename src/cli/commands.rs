@@ -41,6 +41,48 @@ pub(crate) fn positive_rational(
         })
 }
 
+/// `--portfolio`: whether Z3 runs and the external solvers, each installed (exit 2 for
+/// an unknown name, a repeated one, or a solver that is not installed).
+pub(crate) fn portfolio_of(
+    text: &str,
+) -> Result<(bool, Vec<stackstl::external::Program>), BadInput> {
+    use stackstl::external::Program;
+    let mut z3 = false;
+    let mut externals: Vec<Program> = Vec::new();
+    let names: Vec<&str> = text.split(',').map(str::trim).collect();
+    for name in &names {
+        let add: Vec<Option<Program>> = match *name {
+            "z3" => vec![None],
+            "cvc5" => vec![Some(Program::Cvc5)],
+            "yices" => vec![Some(Program::Yices)],
+            "all" => vec![None, Some(Program::Cvc5), Some(Program::Yices)],
+            other => {
+                return Err(BadInput(format!(
+                    "error: --portfolio: unknown solver `{other}` (z3, cvc5, yices or all)"
+                )))
+            }
+        };
+        for a in add {
+            let repeated = match a {
+                None => std::mem::replace(&mut z3, true),
+                Some(p) if externals.contains(&p) => true,
+                Some(p) => {
+                    p.available()
+                        .map_err(|why| BadInput(format!("error: --portfolio: {why}")))?;
+                    externals.push(p);
+                    false
+                }
+            };
+            if repeated && names.len() > 1 {
+                return Err(BadInput(format!(
+                    "error: --portfolio: `{text}` names a solver twice"
+                )));
+            }
+        }
+    }
+    Ok((z3, externals))
+}
+
 pub(crate) fn milp_options(
     big_m: Option<String>,
     epsilon: &str,
@@ -132,6 +174,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
         plan_format,
         qe_strategy,
         precision,
+        portfolio,
         no_incremental,
         no_robust_step,
         no_local_search,
@@ -166,6 +209,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
                 QeStrategy::Mbqi => stackstl::qe::Strategy::Mbqi,
             },
             precision: positive_rational("--precision", &precision)?,
+            portfolio: portfolio_of(&portfolio)?,
         },
     };
     let p = load_problem(&problem)?;
@@ -630,6 +674,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<u8, BadInput> {
         Engine::Qe => synth::Engine::Qe {
             strategy: stackstl::qe::Strategy::Qsat,
             precision: positive_rational("--qe-precision", &qe_precision)?,
+            portfolio: (true, Vec::new()),
         },
     };
     let text = io::read_input(&problem).map_err(|e| BadInput(e.to_string()))?;

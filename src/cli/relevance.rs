@@ -9,7 +9,7 @@ use clap::ArgMatches;
 use crate::args::{Engine, Follower};
 
 /// `synth` options of `--engine qe` only.
-const QE_ONLY: &[&str] = &["qe_strategy", "precision"];
+const QE_ONLY: &[&str] = &["qe_strategy", "precision", "portfolio"];
 /// `synth` options of `--engine milp` only.
 const MILP_ONLY: &[&str] = &[
     "big_m",

@@ -72,6 +72,11 @@ impl<'p> Encoder<'p> {
         self.vars.len() - 1
     }
 
+    /// The name of variable `v` (its Z3 constant's).
+    pub fn name(&self, v: usize) -> &str {
+        &self.names[v]
+    }
+
     /// The Z3 term of variable `v`.
     pub fn var_term(&self, v: usize) -> &Real {
         &self.vars[v]

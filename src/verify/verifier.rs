@@ -44,7 +44,13 @@ impl Verifier<'_> {
         for f in facts {
             s.assert(f);
         }
-        let (holds, note) = match s.check() {
+        let answer = s.check();
+        if answer == SatResult::Unknown && logic == "LRA" {
+            if let Some(r) = self.portfolio(&s) {
+                return r;
+            }
+        }
+        let (holds, note) = match answer {
             SatResult::Unsat => (
                 true,
                 "re-derived: fresh Z3 solver, state-variable encoding, UNSAT".to_string(),
@@ -70,6 +76,43 @@ impl Verifier<'_> {
             }
         }
         (holds, note, confirmed)
+    }
+
+    /// A quantified query Z3 left undecided, asked of the portfolio's installed solvers
+    /// ([`crate::external`]) on this verifier's own SMT-LIB2 text: re-derived when one
+    /// answers UNSAT and none SAT; `None` when none is installed or none decides.
+    fn portfolio(&self, s: &Solver) -> Option<(bool, String, Vec<String>)> {
+        use crate::external::{Program, Word};
+        let limit = self.opts.timeout.unwrap_or(Duration::from_secs(600));
+        let smt2 = s.to_string();
+        let never = std::sync::atomic::AtomicBool::new(false);
+        let mut unsat = Vec::new();
+        for p in Program::ALL {
+            let Ok(reply) = crate::external::run(p, &smt2, &[], limit, &never) else {
+                continue;
+            };
+            match reply.word {
+                Word::Sat => {
+                    return Some((
+                        false,
+                        format!("Z3 could not decide the query, and {} finds it SATISFIABLE: the claim is false", p.label()),
+                        Vec::new(),
+                    ))
+                }
+                Word::Unsat => unsat.push(p.label()),
+                Word::Unknown(_) => {}
+            }
+        }
+        (!unsat.is_empty()).then(|| {
+            (
+                true,
+                format!(
+                    "re-derived: Z3 could not decide it; {} UNSAT on the verifier's own encoding",
+                    unsat.join(" and ")
+                ),
+                unsat,
+            )
+        })
     }
 
     fn cvc5(&self, s: &Solver, tag: &str, logic: &str) -> Result<Option<String>, String> {
