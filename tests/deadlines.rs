@@ -156,6 +156,7 @@ fn clocked(
         best_iteration: None,
         last_plan: None,
         proven_bound: None,
+        proven_margin: None,
         history: Vec::new(),
         counterexamples: Vec::new(),
         disagreements: Vec::new(),

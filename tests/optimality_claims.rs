@@ -169,6 +169,7 @@ fn outcome(kind: Kind, stop: Stop, best: Option<&CheckResult>, bound: Option<&st
         best_iteration: best.map(|_| 1),
         last_plan: None,
         proven_bound: bound.map(q),
+        proven_margin: None,
         history: Vec::new(),
         counterexamples: Vec::new(),
         disagreements: Vec::new(),

@@ -382,8 +382,7 @@ impl<'p> Synth<'p> {
             for (input, value) in row.iter().zip(values) {
                 if let Input::Var(v) = input {
                     s.assert(
-                        &self
-                            .enc
+                        self.enc
                             .var_term(*v)
                             .eq(z3::ast::Real::from_big_rational(value)),
                     );
@@ -391,8 +390,7 @@ impl<'p> Synth<'p> {
             }
         }
         s.assert(
-            &self
-                .enc
+            self.enc
                 .var_term(self.r)
                 .eq(z3::ast::Real::from_big_rational(r)),
         );
