@@ -18,8 +18,8 @@
 //! | 5 | relax, robust, io | relaxation facts as data, Lagrangian bounds, plans and traces |
 //! | 6 | encode | STL and dynamics → Z3 terms |
 //! | 7 | game | the Stackelberg semantics and the exact checker |
-//! | 8 | cvc5, external, portfolio | the second solver and the portfolio's (cvc5 from PyPI, Yices), run as processes; one query raced across them and Z3 |
-//! | 9 | cegis | the CEGIS loop, its backend trait and the Z3 relaxation |
+//! | 8 | cvc5, external | the second solver and the qe portfolio's (cvc5 from PyPI, Yices), run as processes |
+//! | 9 | cegis, portfolio | the CEGIS loop, its backend trait and the Z3 relaxation; one query raced across Z3 and the external solvers |
 //! | 10 | milp, qe | the MILP backend, the exists-forall engine |
 //! | 11 | synth | the library entry: one problem, one engine, the asked kinds |
 //! | 12 | certificate | the JSON documents |

@@ -108,8 +108,8 @@ fn step_seconds(summary: &str, kind: &str) -> f64 {
 
 #[test]
 fn a_kind_that_finishes_early_leaves_its_time_to_the_other() {
-    // Case 1's cooperative run never closes its gap and runs to the limit; the
-    // antagonistic one stops at a gap in a few seconds. The cooperative kind runs first,
+    // Case 1's cooperative run without eager KKT candidates does not close its gap within
+    // the limit; the antagonistic one stops at a gap in a few seconds. The cooperative kind runs first,
     // is stopped by its half (10 s), and resumes with what the antagonistic kind left: its
     // time in its steps exceeds the half (with halves it stayed below 10 s).
     let dir = tmp();
@@ -120,6 +120,7 @@ fn a_kind_that_finishes_early_leaves_its_time_to_the_other() {
         "problems/paper/double_integrator.toml",
         "--timeout",
         "20",
+        "--no-eager-kkt",
         "-q",
         "-o",
         &cert,

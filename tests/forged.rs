@@ -655,6 +655,8 @@ fn annotation_only(base: &Value, mv: &Value) -> bool {
     let free = [
         "optimal",
         "cost_bound",
+        "margin_bound",
+        "margin_optimal",
         "history",
         "margin_bracket",
         "bisection",
@@ -689,7 +691,9 @@ fn annotation_only(base: &Value, mv: &Value) -> bool {
     // `proofs` back `cost_bound` and `optimal` (re-derived by `verify`); without those
     // claims, what is left is backed by the claims alone
     let claims_nothing = m.get("cost_bound").is_none_or(Value::is_null)
-        && m.get("optimal") != Some(&Value::Bool(true));
+        && m.get("optimal") != Some(&Value::Bool(true))
+        && m.get("margin_bound").is_none_or(Value::is_null)
+        && m.get("margin_optimal") != Some(&Value::Bool(true));
     let free_proofs = |k: &str| k == "proofs" && claims_nothing;
     // `plays` only write out the recorded sequences' states: without them nothing is
     // claimed (a changed play is another matter: verify replays it)

@@ -208,7 +208,7 @@ fn check_simulate_and_plot_take_a_certificate() {
         ),
         (
             vec!["--play", "candidate:9"],
-            "records 3 counterexamples, not 9",
+            "records 2 counterexamples, not 9",
         ),
     ] {
         let mut a = vec!["simulate", COOP, cert.as_str()];

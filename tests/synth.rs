@@ -421,3 +421,27 @@ fn case1s_margin_optimum_is_proven_by_the_default_run() {
         "{out}"
     );
 }
+
+#[test]
+fn a_kkt_block_does_not_send_z3s_optimizer_into_nonlinear_arithmetic() {
+    // With seed 8's samples, iteration 1 adds a KKT candidate; Z3 5.4.1's search for a
+    // certificate of an unbounded objective then went into nonlinear arithmetic and never
+    // came back (the relaxation's optimizers now turn it off). Under --timeout the run
+    // would end with exit 3 instead of this proof.
+    let (code, cert, _, out) = synth(
+        "problems/small/cooperative_1d.toml",
+        &[
+            "--samples",
+            "3",
+            "--seed",
+            "8",
+            "--max-iters",
+            "5",
+            "--timeout",
+            "30",
+        ],
+    );
+    assert_eq!(code, 0, "{out}");
+    assert_eq!(cert["optimal"], Value::Bool(true), "{out}");
+    assert_eq!(s(&cert["cost_bound"]), "-1");
+}
