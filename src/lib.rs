@@ -11,7 +11,7 @@
 //!
 //! | layer | modules | what |
 //! |---|---|---|
-//! | 1 | rational, diag, interrupt, deadline, stop | exact numbers, located diagnostics, SIGINT, time limits, why a run stopped |
+//! | 1 | rational, diag, interrupt, deadline, stop, z3opt | exact numbers, located diagnostics, SIGINT, time limits, why a run stopped |
 //! | 2 | stl | syntax, parser, exact semantics |
 //! | 3 | problem | file → validated [`problem::Problem`] |
 //! | 4 | dynamics | exact simulation, affine maps |
@@ -97,6 +97,7 @@ pub mod sweep;
 pub mod synth;
 pub mod verify;
 pub mod why;
+pub mod z3opt;
 
 mod deadline;
 mod encode;

@@ -78,6 +78,7 @@ fn cooperative_1d_optimum_is_proven_by_moving_counterexamples() {
             "--max-iters",
             "8",
             "--no-tracking",
+            "--no-eager-kkt",
         ],
     );
     assert_eq!(code, 0);
@@ -211,8 +212,9 @@ fn timeout_gives_unknown_with_the_plan_uncertified() {
 
 #[test]
 fn auto_splits_the_time_limit_between_the_kinds() {
-    // Case 1's cooperative run never closes its gap; with the limit split, the
-    // antagonistic run still gets its share and `auto` returns its (cheaper) plan.
+    // Case 1's cooperative run without eager KKT candidates does not close its gap within
+    // the limit; with the limit split, the antagonistic run still gets its share and
+    // `auto` returns its (cheaper) plan.
     let dir = tmp();
     let cert = dir.path().join("c.json").display().to_string();
     let o = run(&[
@@ -223,6 +225,7 @@ fn auto_splits_the_time_limit_between_the_kinds() {
         // of 5 shared the two cores
         "--timeout",
         "20",
+        "--no-eager-kkt",
         "-q",
         "-o",
         &cert,
@@ -282,6 +285,7 @@ fn moving_counterexamples_prove_the_pursuit_optimum() {
             "10",
             "--no-robust-step",
             "--no-tracking",
+            "--no-eager-kkt",
         ],
     );
     assert_eq!(

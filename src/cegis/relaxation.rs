@@ -78,8 +78,8 @@ impl<'p> Synth<'p> {
         let mut objective = Lin::default();
         objective.add_scaled(&effort, &p.cost.effort_weight);
         objective.add_scaled(&rlin, &-p.cost.robustness_weight.clone());
-        let opt = Optimize::new();
-        let margin_opt = Optimize::new();
+        let opt = crate::z3opt::optimizer();
+        let margin_opt = crate::z3opt::optimizer();
         for (k, f) in facts.iter().enumerate() {
             opt.assert(f);
             if k < core_facts {
@@ -184,22 +184,11 @@ impl<'p> Synth<'p> {
         prm
     }
 
-    /// [`Synth::params`] for the relaxation's optimizers, without Z3 5.4.1's search for a
-    /// certificate of an unbounded objective (`optsmt_unbounded_curve`): the objectives
-    /// here are bounded (the robustness cap, effort ≥ 0), and with a KKT block that search
-    /// went into nonlinear arithmetic on a horizon-2 problem and never came back (its
-    /// rationals grew without end, under no resource limit).
-    pub(super) fn opt_params(deadline: Option<Instant>, rlimit: Option<u32>) -> Params {
-        let mut prm = Self::params(deadline, rlimit);
-        prm.set_bool("optsmt_unbounded_curve", false);
-        prm
-    }
-
     /// Rebuilds the margin optimizer as [`Order::Untracked`]: construction facts reversed,
     /// the moving counterexamples left out (and no more added).
     pub(super) fn untrack(&mut self) {
         self.order = Order::Untracked;
-        let o = Optimize::new();
+        let o = crate::z3opt::optimizer();
         let (core, added) = self.margin_facts.split_at(self.core_facts);
         for (f, _) in core.iter().rev() {
             o.assert(f);
@@ -218,8 +207,7 @@ impl<'p> Synth<'p> {
     ) -> Result<Option<(z3::Model, Rat)>, Step> {
         let res = loop {
             let budget = (self.order == Order::Construction).then_some(self.budgets.margin);
-            self.margin_opt
-                .set_params(&Self::opt_params(deadline, budget));
+            self.margin_opt.set_params(&Self::params(deadline, budget));
             let before = rlimit_count(&self.margin_opt);
             let res = self.margin_opt.check(&[]);
             if res != SatResult::Unknown || self.order == Order::Untracked || expired(deadline) {
@@ -278,7 +266,7 @@ impl<'p> Synth<'p> {
     pub(crate) fn solve(&mut self, deadline: Option<Instant>) -> Step {
         if self.combined {
             self.opt
-                .set_params(&Self::opt_params(deadline, Some(self.rlimit)));
+                .set_params(&Self::params(deadline, Some(self.rlimit)));
             let res = self.opt.check(&[]);
             match res {
                 SatResult::Unsat => return self.infeasible(deadline),
@@ -330,8 +318,8 @@ impl<'p> Synth<'p> {
     /// linear program. `None` when there is no margin model or the budget runs out.
     pub(super) fn polish(&self, margin: &Rat, deadline: Option<Instant>) -> Option<Sequence> {
         let m = self.last_margin_model.as_ref()?;
-        let polish = Optimize::new();
-        polish.set_params(&Self::opt_params(deadline, Some(self.rlimit)));
+        let polish = crate::z3opt::optimizer();
+        polish.set_params(&Self::params(deadline, Some(self.rlimit)));
         // the facts the margin model satisfies: without the moving counterexamples once
         // the margin optimizer left them out
         if self.order == Order::Untracked {

@@ -380,7 +380,7 @@ impl<'p> Synth<'p> {
     ) -> Option<(Sequence, Rat)> {
         let facts = self.robust_facts(tight, false, "lw");
         let f = conjunction(facts.clone());
-        let o = Optimize::new();
+        let o = crate::z3opt::optimizer();
         o.set_params(&Self::params(deadline, Some(rlimit)));
         for x in &facts {
             o.assert(x);
@@ -445,7 +445,7 @@ impl<'p> Synth<'p> {
     ) -> Result<Option<(Sequence, Rat)>, OutOfBudget> {
         self.robust_calls += 1;
         let facts = self.robust_facts(tight, true, &format!("rw{}", self.robust_calls));
-        let o = Optimize::new();
+        let o = crate::z3opt::optimizer();
         match at_least {
             None => {
                 // The margin alone (the combined objective tends to exhaust its budget,

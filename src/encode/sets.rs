@@ -50,7 +50,7 @@ pub fn set_min(set: &LinearSet, c: &[Rat]) -> Option<Rat> {
         }
         return Some(m);
     }
-    let opt = z3::Optimize::new();
+    let opt = crate::z3opt::optimizer();
     let vars: Vec<Real> = (0..c.len())
         .map(|j| Real::new_const(format!("reach_v{j}")))
         .collect();

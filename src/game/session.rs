@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use z3::ast::{Bool, Real};
-use z3::{Model, Optimize, Params, SatResult, Solver};
+use z3::{Model, Params, SatResult, Solver};
 
 use super::CheckError;
 
@@ -76,7 +76,7 @@ impl Session {
         if self.expired() {
             return Ok(Answer::Unknown(self.why_stopped()));
         }
-        let o = Optimize::new();
+        let o = crate::z3opt::optimizer();
         if let Some(p) = self.params() {
             o.set_params(&p);
         }

@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use num_traits::{One, Zero};
 use z3::ast::Real;
-use z3::{Optimize, Params, SatResult};
+use z3::{Params, SatResult};
 
 use super::Model;
 use crate::deadline::Deadline;
@@ -44,7 +44,7 @@ impl Model {
             .enumerate()
             .map(|(i, f)| f.is_none().then(|| Real::new_const(format!("lp{i}"))))
             .collect();
-        let o = Optimize::new();
+        let o = crate::z3opt::optimizer();
         let mut prm = Params::new();
         if let Some(ms) = Deadline(deadline).z3_ms() {
             prm.set_u32("timeout", ms);

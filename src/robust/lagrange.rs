@@ -5,7 +5,7 @@ use std::collections::HashMap;
 
 use num_traits::{One, Zero};
 use z3::ast::Real;
-use z3::{Optimize, SatResult};
+use z3::SatResult;
 
 use super::at_plan::{box_min, supported, Live};
 use super::Row;
@@ -210,7 +210,7 @@ fn farkas(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
     let lambdas: Vec<Real> = (0..rows.len())
         .map(|i| Real::new_const(format!("lagrange_l{i}")))
         .collect();
-    let opt = Optimize::new();
+    let opt = crate::z3opt::optimizer();
     let mut objective: Vec<Real> = Vec::new();
     for (i, (_, nominal, _)) in rows.iter().enumerate() {
         opt.assert(lambdas[i].ge(&zero));

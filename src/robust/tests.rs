@@ -3,7 +3,7 @@
 
 use num_traits::{One, Zero};
 use z3::ast::Real;
-use z3::{Optimize, SatResult};
+use z3::SatResult;
 
 use super::*;
 use crate::dynamics::{AffineMaps, Sequence};
@@ -78,7 +78,7 @@ fn exact_min(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>]) -> Option<Rat> {
         }
         Real::add(&parts)
     };
-    let opt = Optimize::new();
+    let opt = crate::z3opt::optimizer();
     for row in &vars {
         for (j, v) in row.iter().enumerate() {
             opt.assert(v.ge(q(p.follower_set.lower[j].as_ref().unwrap())));
