@@ -4,16 +4,13 @@
 # certificate proves: the certified margin, the proven margin bound, the proven cost
 # bound and the gap, and the time.
 # Usage: scripts/proofs_bench.sh BEFORE_BIN AFTER_BIN [OUT=/tmp/stackstl-proofs-bench]
-# Prints a Markdown table, one line per row and build.
+# Prints a Markdown table, one line per row and build. ONLY=REGEX runs the rows whose name
+# matches (e.g. ONLY='case 1|pursuit').
 set -euo pipefail
 BEFORE=$1; AFTER=$2; OUT=${3:-/tmp/stackstl-proofs-bench}
 mkdir -p "$OUT"
 here=$(cd "$(dirname "$0")/.." && pwd)
-family() { # N -> the pursuit_di family at horizon N
-  sed -e "s/^horizon = .*/horizon = $1/" -e "s/{N}/$1/g" \
-    "$here/problems/scaling/pursuit_di.toml" > "$OUT/pursuit_di_n$1.toml"
-  echo "$OUT/pursuit_di_n$1.toml"
-}
+. "$here/scripts/common.sh"
 rows=(
   "case 1 cooperative (always)|$here/problems/paper/double_integrator.toml|cooperative|300"
   "case 1 cooperative (when-played)|$here/problems/paper/double_integrator_when_played.toml|cooperative|300"
@@ -27,6 +24,7 @@ echo "| row | build | verdict | certified margin | margin bound | cost | cost bo
 echo "|---|---|---|---|---|---|---|---|---|---|"
 for row in "${rows[@]}"; do
   IFS='|' read -r name file solution t <<< "$row"
+  [[ -n "${ONLY:-}" && ! "$name" =~ $ONLY ]] && continue
   for b in before after; do
     bin=$BEFORE; [ $b = after ] && bin=$AFTER
     cert="$OUT/$b-$(echo "$name" | tr -c 'a-z0-9' '_').json"
