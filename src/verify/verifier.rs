@@ -83,7 +83,8 @@ impl Verifier<'_> {
     /// answers UNSAT and none SAT; `None` when none is installed or none decides.
     fn portfolio(&self, s: &Solver) -> Option<(bool, String, Vec<String>)> {
         use crate::external::{Program, Word};
-        let limit = self.opts.timeout.unwrap_or(Duration::from_secs(600));
+        // each solver within the per-query limit, or a minute (a re-check, not a search)
+        let limit = self.opts.timeout.unwrap_or(Duration::from_secs(60));
         let smt2 = s.to_string();
         let never = std::sync::atomic::AtomicBool::new(false);
         let mut unsat = Vec::new();
@@ -157,4 +158,44 @@ pub(super) fn own_smt2_dir() -> PathBuf {
     static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     std::env::temp_dir().join(format!("stackstl-verify-{}-{n}", std::process::id()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rational::Rat;
+    use z3::ast::{forall_const, Ast, Real};
+
+    fn verifier<'a>(p: &'a Problem, opts: &'a VerifyOptions) -> Verifier<'a> {
+        Verifier {
+            p,
+            plan: Vec::new(),
+            opts,
+            smt2_dir: std::env::temp_dir(),
+            count: 0,
+            proofs: &[],
+        }
+    }
+
+    #[test]
+    fn the_portfolio_decides_a_quantified_query_for_the_verifier() {
+        // ∃x ∀y ∈ [0, 1]: x + y ≥ 2 ∧ x ≤ 1 is unsat; with x ≤ 2 it is sat
+        let p = crate::problem::tests::case1();
+        let opts = VerifyOptions::default();
+        let v = verifier(&p, &opts);
+        let (x, y) = (Real::new_const("x"), Real::new_const("y"));
+        let num = |n: i64| Real::from_big_rational(&Rat::from_integer(n.into()));
+        let query = |cap: i64| {
+            let s = Solver::new();
+            let body = Bool::and(&[y.ge(num(0)), y.le(num(1))]).implies((&x + &y).ge(num(2)));
+            s.assert(forall_const(&[&y as &dyn Ast], &[], &body));
+            s.assert(x.le(num(cap)));
+            s
+        };
+        let (holds, note, by) = v.portfolio(&query(1)).expect("a solver decides it");
+        assert!(holds, "{note}");
+        assert_eq!(by.len(), 2, "both solvers answer unsat: {by:?}");
+        let (holds, note, _) = v.portfolio(&query(2)).expect("a solver decides it");
+        assert!(!holds && note.contains("SATISFIABLE"), "{note}");
+    }
 }
