@@ -104,8 +104,8 @@ fn the_solvers_agree_on_random_problems() {
         let Some(p) = load(&text) else {
             return Ok(());
         };
-        let n = agree(&p)
-            .map_err(|e| TestCaseError::fail(format!("{e}\n--- problem ---\n{text}")))?;
+        let n =
+            agree(&p).map_err(|e| TestCaseError::fail(format!("{e}\n--- problem ---\n{text}")))?;
         decided.set(decided.get() + n);
         Ok(())
     });
