@@ -106,13 +106,15 @@ pub(crate) trait Backend: Sized {
     ) -> Restricted {
         Restricted::Nothing
     }
-    /// Adds the KKT candidate of a stalled run's worst response ([`Synth::add_kkt`]),
-    /// which this method chooses: the fact added, `None` when nothing was.
+    /// Adds the KKT candidate of a worst response ([`Synth::add_kkt`]), which this method
+    /// chooses, unless its block would have more than `max_rows` rows: the fact added,
+    /// `None` when nothing was.
     fn add_kkt(
         &mut self,
         _plan: &Sequence,
         _response: &Sequence,
         _robustness: &Rat,
+        _max_rows: Option<usize>,
     ) -> Option<Fact> {
         None
     }
@@ -216,8 +218,14 @@ impl Backend for Synth<'_> {
             Err(OutOfBudget) => Restricted::OutOfBudget(budget),
         }
     }
-    fn add_kkt(&mut self, plan: &Sequence, response: &Sequence, robustness: &Rat) -> Option<Fact> {
-        Synth::add_kkt(self, plan, response, robustness)
+    fn add_kkt(
+        &mut self,
+        plan: &Sequence,
+        response: &Sequence,
+        robustness: &Rat,
+        max_rows: Option<usize>,
+    ) -> Option<Fact> {
+        Synth::add_kkt(self, plan, response, robustness, max_rows)
     }
 }
 

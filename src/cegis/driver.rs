@@ -221,8 +221,14 @@ pub(super) struct KktLog {
 impl KktLog {
     /// The KKT candidate of a worst response ([`Synth::add_kkt`]), recorded as a fact:
     /// whether one was added (none for a path and atom already taken).
-    pub(super) fn add<B: Backend>(&mut self, synth: &mut B, out: &mut Outcome, w: Worst) -> bool {
-        let Some(fact) = synth.add_kkt(&w.0, &w.1, &w.2) else {
+    pub(super) fn add<B: Backend>(
+        &mut self,
+        synth: &mut B,
+        out: &mut Outcome,
+        w: Worst,
+        max_rows: Option<usize>,
+    ) -> bool {
+        let Some(fact) = synth.add_kkt(&w.0, &w.1, &w.2, max_rows) else {
             return false;
         };
         out.facts.push(fact);
@@ -270,7 +276,7 @@ impl<'p> Cegis<'p> {
                 ))
             });
             if let Some((plan, response, rho)) = worst {
-                if kkt.add(synth, out, (plan, response, rho)) {
+                if kkt.add(synth, out, (plan, response, rho), None) {
                     return false;
                 }
             }

@@ -93,6 +93,7 @@ impl<'p> Synth<'p> {
         plan: &Sequence,
         response: &Sequence,
         robustness: &Rat,
+        max_rows: Option<usize>,
     ) -> Option<Fact> {
         let p = self.p;
         if self.kind != Kind::Cooperative
@@ -108,6 +109,13 @@ impl<'p> Synth<'p> {
             .paths
             .iter()
             .find(|rows| rows.iter().all(|r| r.mu.eval(&states[r.t]) >= Rat::zero()))?;
+        // the block's rows: the path's and U_F's box ends, one complementarity each
+        let bounded = |b: &[Option<Rat>]| b.iter().filter(|x| x.is_some()).count();
+        let box_rows =
+            p.horizon * (bounded(&p.follower_set.lower) + bounded(&p.follower_set.upper));
+        if max_rows.is_some_and(|m| rows.len() + box_rows > m) {
+            return None;
+        }
         let mut atoms = Vec::new();
         robust::occurrences(p.leader.nnf.core(), 0, &mut atoms);
         let tag = self.kkts + 1;

@@ -364,6 +364,13 @@ const MARGIN_BUDGET: u32 = 150_000_000;
 /// (case 1: 300 rows with the box), and one closed case 1's gap.
 const KKT_BLOCKS: usize = 8;
 
+/// The most rows (complementarity disjunctions) of a KKT candidate added before a stall:
+/// case 1's has 312 (its path's 12 rows, 200 state-bound rows, U_F's 100 box ends); at
+/// horizon 100 one of about 1,200 made Z3's optimizer preprocess its formulas for over
+/// 10 s past `--timeout`, in a phase that cannot be interrupted (`opt::context::normalize`).
+/// Horizon 50's (about 600) are left out too. The end-game's has no limit.
+pub(super) const EAGER_KKT_ROWS: usize = 400;
+
 /// Default patience ([`Cegis::with_patience`]): iterations without a better certified
 /// cost or bound before a run with a certified plan stops. Case 1 cooperative improves
 /// on iteration 1 only (then 298 iterations for nothing, DECISIONS "Case 1's optimality,

@@ -292,7 +292,7 @@ impl<'p, B: Backend> Run<'p, B> {
         for group in 0..5 {
             if group == 3 {
                 for (plan, response, rho) in &self.kkt.added {
-                    self.synth.add_kkt(plan, response, rho);
+                    self.synth.add_kkt(plan, response, rho, None);
                 }
                 continue;
             }
@@ -521,7 +521,8 @@ impl<'p, B: Backend> Run<'p, B> {
                     next = Some((resp.clone(), Broke::CostBound));
                     if w.attained && cegis.eager_kkt {
                         let worst = (proposal.plan.clone(), resp.clone(), v.clone());
-                        self.kkt.add(&mut self.synth, &mut self.out, worst);
+                        let most = Some(EAGER_KKT_ROWS);
+                        self.kkt.add(&mut self.synth, &mut self.out, worst, most);
                     }
                 }
             }

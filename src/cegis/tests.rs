@@ -296,7 +296,7 @@ fn kkt_candidates_keep_the_relaxation_a_relaxation() {
         let mut s = Synth::new(&p, Kind::Cooperative, 5_000_000);
         let mut added = Vec::new();
         for (plan, resp, rho) in &seen {
-            if s.add_kkt(plan, resp, rho).is_some() {
+            if s.add_kkt(plan, resp, rho, None).is_some() {
                 added.push((plan.clone(), rho.clone()));
             }
         }
