@@ -365,11 +365,11 @@ const MARGIN_BUDGET: u32 = 150_000_000;
 const KKT_BLOCKS: usize = 8;
 
 /// The most rows (complementarity disjunctions) of a KKT candidate added before a stall:
-/// case 1's has 312 (its path's 12 rows, 200 state-bound rows, U_F's 100 box ends); at
-/// horizon 100 one of about 1,200 made Z3's optimizer preprocess its formulas for over
-/// 10 s past `--timeout`, in a phase that cannot be interrupted (`opt::context::normalize`).
-/// Horizon 50's (about 600) are left out too. The end-game's has no limit.
-pub(super) const EAGER_KKT_ROWS: usize = 400;
+/// case 1's has 312 (its path's 12 rows, 200 state-bound rows, U_F's 100 box ends) and
+/// pursuit_di's at horizon 50 has 552; at horizon 100 one of about 1,200 made Z3's
+/// optimizer preprocess its formulas for over 10 s past `--timeout`, in a phase that
+/// cannot be interrupted (`opt::context::normalize`). The end-game's has no limit.
+pub(super) const EAGER_KKT_ROWS: usize = 600;
 
 /// Default patience ([`Cegis::with_patience`]): iterations without a better certified
 /// cost or bound before a run with a certified plan stops. Case 1 cooperative improves
