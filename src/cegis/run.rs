@@ -389,7 +389,7 @@ impl<'p, B: Backend> Run<'p, B> {
         // The best certified plan so far may already meet this iteration's bound, or
         // (margin first) its margin.
         self.close(cegis, &bound)?;
-        self.margin_attained(&margin, it)?;
+        self.margin_attained(&margin, &bound, it)?;
         Ok(Proposal {
             plan,
             margin,
@@ -402,7 +402,7 @@ impl<'p, B: Backend> Run<'p, B> {
     /// the effort separates value and bound; more counterexamples could not raise the
     /// margin. The least-effort plan at that margin is tried, the margin bound proven
     /// ([`prove_gap`]), and the run stops at a gap.
-    fn margin_attained(&mut self, margin: &Rat, it: &mut Iteration) -> Flow<()> {
+    fn margin_attained(&mut self, margin: &Rat, bound: &Rat, it: &mut Iteration) -> Flow<()> {
         if !self.synth.mode().lexicographic {
             return Ok(());
         }
@@ -416,8 +416,7 @@ impl<'p, B: Backend> Run<'p, B> {
             return Ok(());
         }
         self.polish(margin, it);
-        let bound = it.bound.clone().unwrap_or_else(|| -margin.clone());
-        prove_gap(&self.synth, &mut self.out, &bound, margin, self.deadline);
+        prove_gap(&self.synth, &mut self.out, bound, margin, self.deadline);
         Err(Stop::Gap)
     }
 
