@@ -163,8 +163,28 @@ pub fn followed_path(p: &Problem, traj: &Trajectory) -> Option<Vec<Row>> {
 /// Appends to `out` rows that hold on `traj` and imply `f` at `t`; `false` (with `out`
 /// in any state) when `f` does not hold.
 fn path(f: &Core, traj: &Trajectory, t: usize, out: &mut Vec<Row>) -> bool {
+    path_in(f, traj, t, out, &mut std::collections::HashMap::new())
+}
+
+/// [`path`], a shared node at a time walked once (`seen`: whether it held; its rows are
+/// in `out` from then on).
+fn path_in(
+    f: &Core,
+    traj: &Trajectory,
+    t: usize,
+    out: &mut Vec<Row>,
+    seen: &mut std::collections::HashMap<(usize, usize), bool>,
+) -> bool {
     let holds = |g: &Core, u: usize| stl::satisfied(g, traj, u).unwrap_or(false);
     match f {
+        Core::Shared(s) => {
+            if let Some(&held) = seen.get(&(s.id(), t)) {
+                return held;
+            }
+            let held = path_in(s.core(), traj, t, out, seen);
+            seen.insert((s.id(), t), held);
+            held
+        }
         Core::True => true,
         Core::False => false,
         Core::Atom { mu, strict } => {
@@ -196,31 +216,34 @@ fn path(f: &Core, traj: &Trajectory, t: usize, out: &mut Vec<Row>) -> bool {
             // not in negation normal form
             _ => false,
         },
-        Core::And(gs) => gs.iter().all(|g| path(g, traj, t, out)),
+        Core::And(gs) => gs.iter().all(|g| path_in(g, traj, t, out, seen)),
         Core::Or(gs) => match gs.iter().find(|g| holds(g, t)) {
-            Some(g) => path(g, traj, t, out),
+            Some(g) => path_in(g, traj, t, out, seen),
             None => false,
         },
         Core::Eventually(iv, g) => match (t + iv.a..=t + iv.b).find(|&u| holds(g, u)) {
-            Some(u) => path(g, traj, u, out),
+            Some(u) => path_in(g, traj, u, out, seen),
             None => false,
         },
-        Core::Always(iv, g) => (t + iv.a..=t + iv.b).all(|u| path(g, traj, u, out)),
+        Core::Always(iv, g) => (t + iv.a..=t + iv.b).all(|u| path_in(g, traj, u, out, seen)),
         Core::Until(iv, a, g) => {
             let switch =
                 (t + iv.a..=t + iv.b).find(|&u| holds(g, u) && (t..=u).all(|w| holds(a, w)));
             match switch {
-                Some(u) => path(g, traj, u, out) && (t..=u).all(|w| path(a, traj, w, out)),
+                Some(u) => {
+                    path_in(g, traj, u, out, seen)
+                        && (t..=u).all(|w| path_in(a, traj, w, out, seen))
+                }
                 None => false,
             }
         }
         Core::Release(iv, a, g) => (t + iv.a..=t + iv.b).all(|u| {
             // the dual of until: at each u, g holds at u or a held at some w ≤ u
             if holds(g, u) {
-                path(g, traj, u, out)
+                path_in(g, traj, u, out, seen)
             } else {
                 match (t..=u).find(|&w| holds(a, w)) {
-                    Some(w) => path(a, traj, w, out),
+                    Some(w) => path_in(a, traj, w, out, seen),
                     None => false,
                 }
             }

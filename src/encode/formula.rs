@@ -93,6 +93,8 @@ impl Encoder<'_> {
                     }
                 }
             }
+            // the memo is by node: a shared node's formula is one node wherever it is named
+            Core::Shared(s) => self.go(play, s.core(), t, margin, memo),
             Core::Not(g) => self.go(play, g, t, margin, memo).not(),
             Core::And(gs) => all(gs
                 .iter()

@@ -28,6 +28,8 @@ pub(super) struct Encoder<'p> {
     memo: HashMap<(usize, usize, usize, usize), Ind>,
     /// The one-way indicators ([`Encoder::positive`]).
     pmemo: HashMap<(usize, usize, usize, usize), Ind>,
+    /// The shared nodes required so far (play, node, time, shift): their rows once.
+    required: std::collections::HashSet<(usize, usize, usize, usize)>,
     rmemo: HashMap<(usize, usize, usize), Rob>,
 }
 
@@ -38,6 +40,7 @@ impl<'p> Encoder<'p> {
             maps: AffineMaps::new(p),
             memo: HashMap::new(),
             pmemo: HashMap::new(),
+            required: std::collections::HashSet::new(),
             rmemo: HashMap::new(),
         }
     }
@@ -125,6 +128,8 @@ impl<'p> Encoder<'p> {
             return r.clone();
         }
         let r = match f {
+            // the memo is by node: a shared formula is one node wherever it is named
+            Core::Shared(s) => self.robustness(m, play, states, s.core(), t),
             Core::True => Rob::PosInf,
             Core::False => Rob::NegInf,
             Core::Atom { mu, .. } => {
@@ -285,6 +290,7 @@ impl<'p> Encoder<'p> {
             return *i;
         }
         let i = match f {
+            Core::Shared(s) => self.formula(m, play, states, s.core(), t, shift),
             Core::True => Ind::Const(true),
             Core::False => Ind::Const(false),
             Core::Atom { mu, strict } => {
@@ -438,6 +444,17 @@ impl Encoder<'_> {
         shift: Option<&Lin>,
     ) {
         match f {
+            Core::Shared(s) => {
+                let key = (
+                    play,
+                    s.id(),
+                    t,
+                    shift.map_or(0, |s| s as *const Lin as usize),
+                );
+                if self.required.insert(key) {
+                    self.require(m, play, states, s.core(), t, shift);
+                }
+            }
             Core::True => {}
             Core::False => m.require(Ind::Const(false), true),
             Core::Atom { mu, strict } => {
@@ -483,6 +500,7 @@ impl Encoder<'_> {
             return *i;
         }
         let i = match f {
+            Core::Shared(s) => self.positive(m, play, states, s.core(), t, shift),
             Core::True => Ind::Const(true),
             Core::False => Ind::Const(false),
             Core::Atom { mu, strict } => {
@@ -554,13 +572,5 @@ pub(super) fn boolean_pos(
 
 /// Whether `f` has a strict atom (then `ρ ≥ 0` does not imply `f`).
 pub(super) fn needs_boolean_copy(f: &Core) -> bool {
-    match f {
-        Core::Atom { strict, .. } => *strict,
-        Core::True | Core::False => false,
-        Core::Not(g) | Core::Eventually(_, g) | Core::Always(_, g) => needs_boolean_copy(g),
-        Core::And(gs) | Core::Or(gs) => gs.iter().any(needs_boolean_copy),
-        Core::Until(_, a, b) | Core::Release(_, a, b) => {
-            needs_boolean_copy(a) || needs_boolean_copy(b)
-        }
-    }
+    f.any_atom(&|_, strict| strict)
 }

@@ -348,6 +348,7 @@ fn dnf(f: &Core, cap: usize) -> Option<Vec<Vec<Atom>>> {
         Core::True => Some(vec![vec![]]),
         Core::False => Some(vec![]),
         Core::Atom { mu, strict } => Some(vec![vec![(mu.clone(), *strict)]]),
+        Core::Shared(s) => dnf(s.core(), cap),
         Core::Or(fs) => {
             let mut out = Vec::new();
             for g in fs {

@@ -186,6 +186,7 @@ fn flatten_atoms(c: &Core, out: &mut Vec<(stl::Affine, bool)>) -> bool {
             true
         }
         Core::And(fs) => fs.iter().all(|f| flatten_atoms(f, out)),
+        Core::Shared(s) => flatten_atoms(s.core(), out),
         Core::True => true,
         _ => false,
     }

@@ -26,7 +26,7 @@ impl Problem {
     /// has robustness −∞; it is read as any finite value below its siblings.
     fn cap(&self, f: &Core) -> Option<Rat> {
         let (lower, upper) = self.cap_box();
-        self.cap_in(f, &lower, &upper)
+        self.cap_in(f, &lower, &upper, &mut HashMap::new())
     }
 
     /// The box the cap is taken over: the state bounds, and where a state has none, the
@@ -111,8 +111,14 @@ impl Problem {
         (least, most)
     }
 
-    /// [`Problem::cap`] over the box `[lower, upper]`.
-    fn cap_in(&self, f: &Core, lower: &[Option<Rat>], upper: &[Option<Rat>]) -> Option<Rat> {
+    /// [`Problem::cap`] over the box `[lower, upper]`, each shared node's once (`memo`).
+    fn cap_in(
+        &self,
+        f: &Core,
+        lower: &[Option<Rat>],
+        upper: &[Option<Rat>],
+        memo: &mut HashMap<usize, Option<Rat>>,
+    ) -> Option<Rat> {
         let max_on_box = |mu: &stl::Affine| -> Option<Rat> {
             let mut m = mu.constant.clone();
             for (i, c) in mu.coefs.iter().enumerate() {
@@ -134,6 +140,14 @@ impl Problem {
             (None, b) => b,
         };
         match f {
+            Core::Shared(s) => {
+                if let Some(done) = memo.get(&s.id()) {
+                    return done.clone();
+                }
+                let cap = self.cap_in(s.core(), lower, upper, memo);
+                memo.insert(s.id(), cap.clone());
+                cap
+            }
             Core::Atom { mu, .. } => max_on_box(mu),
             Core::True => None,
             // no trajectory satisfies it: any bound is sound; 0 keeps the floor
@@ -141,7 +155,7 @@ impl Problem {
             Core::And(fs) => {
                 let mut cap: Option<Rat> = None;
                 for g in fs {
-                    cap = min(cap, self.cap_in(g, lower, upper));
+                    cap = min(cap, self.cap_in(g, lower, upper, memo));
                 }
                 // min(μ_i, μ_j) ≤ (μ_i + μ_j)/2 ≤ max over the box of (μ_i + μ_j)/2, over
                 // the pairs of atoms of distinct directions, each the one of least constant
@@ -162,19 +176,19 @@ impl Problem {
             }
             // (empty: `false`, the floor)
             Core::Or(fs) => fs.iter().try_fold(Rat::zero(), |cap, g| {
-                Some(cap.max(self.cap_in(g, lower, upper)?))
+                Some(cap.max(self.cap_in(g, lower, upper, memo)?))
             }),
             // not in negation normal form; only atoms are bounded here
             Core::Not(g) => match &**g {
                 Core::Atom { mu, .. } => max_on_box(&mu.neg()),
                 _ => None,
             },
-            Core::Eventually(_, g) | Core::Always(_, g) => self.cap_in(g, lower, upper),
+            Core::Eventually(_, g) | Core::Always(_, g) => self.cap_in(g, lower, upper, memo),
             // ρ(φ U ψ) ≤ ρ(ψ) somewhere; ρ(φ R ψ) ≤ max(ρ(φ), ρ(ψ))
-            Core::Until(_, _, b) => self.cap_in(b, lower, upper),
+            Core::Until(_, _, b) => self.cap_in(b, lower, upper, memo),
             Core::Release(_, a, b) => Some(
-                self.cap_in(a, lower, upper)?
-                    .max(self.cap_in(b, lower, upper)?),
+                self.cap_in(a, lower, upper, memo)?
+                    .max(self.cap_in(b, lower, upper, memo)?),
             ),
         }
     }

@@ -24,8 +24,9 @@ impl Problem {
     /// conjunct). The text is the conjunct's own where the written chain of `&` matches
     /// the resolved one, else `conjunct k`.
     pub fn leader_conjuncts(&self) -> Vec<(String, Core)> {
-        let cores = match &self.leader.core {
-            Core::And(v) => v.clone(),
+        // (a conjunct that is a shared region is its formula here: it is a part of its own)
+        let cores: Vec<Core> = match self.leader.core.unshared() {
+            Core::And(v) => v.iter().map(|c| c.unshared().clone()).collect(),
             other => vec![other.clone()],
         };
         let written = written_conjuncts(&self.leader.formula, &self.leader.text);

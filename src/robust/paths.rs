@@ -87,8 +87,16 @@ fn admissibility(p: &Problem) -> Vec<Row> {
     rows
 }
 
+/// Row sets per shared node and time.
+type DnfMemo = std::collections::HashMap<(usize, usize), Option<Vec<Vec<Row>>>>;
+
 /// The DNF of an NNF formula at time `t`, as row sets; `None` past [`MAX_PATHS`].
 fn dnf(f: &Core, t: usize) -> Option<Vec<Vec<Row>>> {
+    dnf_in(f, t, &mut std::collections::HashMap::new())
+}
+
+/// [`dnf`], each shared node at a time expanded once (`memo`).
+fn dnf_in(f: &Core, t: usize, memo: &mut DnfMemo) -> Option<Vec<Vec<Row>>> {
     let all = |parts: Vec<Vec<Vec<Row>>>| -> Option<Vec<Vec<Row>>> {
         let mut acc: Vec<Vec<Row>> = vec![Vec::new()];
         for part in parts {
@@ -112,25 +120,39 @@ fn dnf(f: &Core, t: usize) -> Option<Vec<Vec<Row>>> {
         (out.len() <= MAX_PATHS).then_some(out)
     };
     match f {
+        Core::Shared(s) => {
+            if let Some(done) = memo.get(&(s.id(), t)) {
+                return done.clone();
+            }
+            let out = dnf_in(s.core(), t, memo);
+            memo.insert((s.id(), t), out.clone());
+            out
+        }
         Core::True => Some(vec![Vec::new()]),
         Core::False => Some(Vec::new()),
         Core::Atom { mu, .. } => Some(vec![vec![Row { mu: mu.clone(), t }]]),
         // not in NNF: no paths to offer
         Core::Not(_) => None,
-        Core::And(gs) => all(gs.iter().map(|g| dnf(g, t)).collect::<Option<_>>()?),
-        Core::Or(gs) => any(gs.iter().map(|g| dnf(g, t)).collect::<Option<_>>()?),
+        Core::And(gs) => all(gs
+            .iter()
+            .map(|g| dnf_in(g, t, memo))
+            .collect::<Option<_>>()?),
+        Core::Or(gs) => any(gs
+            .iter()
+            .map(|g| dnf_in(g, t, memo))
+            .collect::<Option<_>>()?),
         Core::Always(iv, g) => all((t + iv.a..=t + iv.b)
-            .map(|u| dnf(g, u))
+            .map(|u| dnf_in(g, u, memo))
             .collect::<Option<_>>()?),
         Core::Eventually(iv, g) => any((t + iv.a..=t + iv.b)
-            .map(|u| dnf(g, u))
+            .map(|u| dnf_in(g, u, memo))
             .collect::<Option<_>>()?),
         Core::Until(iv, a, g) => {
             let mut opts = Vec::new();
             for u in t + iv.a..=t + iv.b {
-                let mut parts = vec![dnf(g, u)?];
+                let mut parts = vec![dnf_in(g, u, memo)?];
                 for v in t..=u {
-                    parts.push(dnf(a, v)?);
+                    parts.push(dnf_in(a, v, memo)?);
                 }
                 opts.push(all(parts)?);
             }
@@ -139,9 +161,9 @@ fn dnf(f: &Core, t: usize) -> Option<Vec<Vec<Row>>> {
         Core::Release(iv, a, g) => {
             let mut conds = Vec::new();
             for u in t + iv.a..=t + iv.b {
-                let mut parts = vec![dnf(g, u)?];
+                let mut parts = vec![dnf_in(g, u, memo)?];
                 for v in t..=u {
-                    parts.push(dnf(a, v)?);
+                    parts.push(dnf_in(a, v, memo)?);
                 }
                 conds.push(any(parts)?);
             }
@@ -151,12 +173,24 @@ fn dnf(f: &Core, t: usize) -> Option<Vec<Vec<Row>>> {
 }
 
 fn necessary(f: &Core, t: usize, out: &mut Vec<Row>) {
+    necessary_in(f, t, out, &mut std::collections::HashSet::new())
+}
+
+/// [`necessary`], a shared node at a time looked into once (`seen`): every place it is
+/// named asks for the same rows.
+fn necessary_in(
+    f: &Core,
+    t: usize,
+    out: &mut Vec<Row>,
+    seen: &mut std::collections::HashSet<(usize, usize)>,
+) {
     match f {
+        Core::Shared(s) if seen.insert((s.id(), t)) => necessary_in(s.core(), t, out, seen),
         Core::Atom { mu, .. } => out.push(Row { mu: mu.clone(), t }),
-        Core::And(gs) => gs.iter().for_each(|g| necessary(g, t, out)),
-        Core::Always(iv, g) => (t + iv.a..=t + iv.b).for_each(|u| necessary(g, u, out)),
-        Core::Eventually(iv, g) if iv.a == iv.b => necessary(g, t + iv.a, out),
-        Core::Until(iv, a, _) => (t..=t + iv.a).for_each(|u| necessary(a, u, out)),
+        Core::And(gs) => gs.iter().for_each(|g| necessary_in(g, t, out, seen)),
+        Core::Always(iv, g) => (t + iv.a..=t + iv.b).for_each(|u| necessary_in(g, u, out, seen)),
+        Core::Eventually(iv, g) if iv.a == iv.b => necessary_in(g, t + iv.a, out, seen),
+        Core::Until(iv, a, _) => (t..=t + iv.a).for_each(|u| necessary_in(a, u, out, seen)),
         _ => {}
     }
 }

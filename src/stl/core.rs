@@ -8,7 +8,9 @@
 //! Negation in NNF: `¬(μ ≥ 0) ≡ −μ > 0`, `¬(μ > 0) ≡ −μ ≥ 0`, De Morgan for ∧/∨,
 //! `¬F ≡ G¬`, `¬(a U b) ≡ ¬a R ¬b` — each preserves Boolean truth and robustness exactly.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
+use std::hash::{Hash, Hasher};
+use std::sync::Arc;
 
 use num_traits::Zero;
 use thiserror::Error;
@@ -85,6 +87,111 @@ pub enum Core {
     Until(Interval, Box<Core>, Box<Core>),
     /// `φ R[a,b] ψ`, the dual of until.
     Release(Interval, Box<Core>, Box<Core>),
+    /// A region's formula where the region is named more than once: one node that every
+    /// place naming it shares (so a formula is a DAG whose size follows the file, not
+    /// its expansion). It means what its formula means.
+    Shared(Shared),
+}
+
+/// One formula shared by every place that names it, with what the passes ask of it
+/// (horizon, expanded size, whether it mentions the state) computed once. Equality is
+/// structural (identity first); the hash is computed once.
+#[derive(Clone)]
+pub struct Shared(Arc<SharedNode>);
+
+struct SharedNode {
+    name: String,
+    core: Core,
+    horizon: usize,
+    size: usize,
+    mentions_state: bool,
+    hash: u64,
+}
+
+impl Shared {
+    /// `core`, shared, under the region's `name` (for messages).
+    pub fn new(name: impl Into<String>, core: Core) -> Shared {
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        core.hash(&mut h);
+        Shared(Arc::new(SharedNode {
+            name: name.into(),
+            horizon: core.horizon(),
+            size: core.size(),
+            mentions_state: core.mentions_state(),
+            hash: h.finish(),
+            core,
+        }))
+    }
+    /// The shared formula.
+    pub fn core(&self) -> &Core {
+        &self.0.core
+    }
+    /// The region's name.
+    pub fn name(&self) -> &str {
+        &self.0.name
+    }
+    /// The node's identity, for the passes' memo tables: equal for every place that
+    /// shares this node, distinct between live nodes.
+    pub fn id(&self) -> usize {
+        Arc::as_ptr(&self.0) as usize
+    }
+    /// A node over `core` (a pass's image of this one), under the same name.
+    pub fn map(&self, core: Core) -> Core {
+        match core {
+            c @ (Core::True | Core::False | Core::Atom { .. } | Core::Shared(_)) => c,
+            c => Core::Shared(Shared::new(self.name(), c)),
+        }
+    }
+}
+
+impl PartialEq for Shared {
+    fn eq(&self, other: &Shared) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+            || (self.0.hash == other.0.hash && self.0.core == other.0.core)
+    }
+}
+impl Eq for Shared {}
+impl Hash for Shared {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        state.write_u64(self.0.hash);
+    }
+}
+impl std::fmt::Debug for Shared {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_tuple("Shared")
+            .field(&self.0.name)
+            .field(&self.0.core)
+            .finish()
+    }
+}
+
+/// A pass's results per shared node, so that each is computed once: `get` returns the
+/// result for `s` (under `key`), computing it with `f` the first time.
+pub struct Memo<K, V> {
+    done: HashMap<(usize, K), V>,
+}
+
+impl<K: Eq + Hash, V: Clone> Memo<K, V> {
+    /// An empty table.
+    pub fn new() -> Memo<K, V> {
+        Memo {
+            done: HashMap::new(),
+        }
+    }
+    /// The result for `s` under `key`, if computed.
+    pub fn get(&self, s: &Shared, key: K) -> Option<V> {
+        self.done.get(&(s.id(), key)).cloned()
+    }
+    /// Records the result for `s` under `key`.
+    pub fn put(&mut self, s: &Shared, key: K, v: V) {
+        self.done.insert((s.id(), key), v);
+    }
+}
+
+impl<K: Eq + Hash, V: Clone> Default for Memo<K, V> {
+    fn default() -> Self {
+        Memo::new()
+    }
 }
 
 impl Core {
@@ -92,6 +199,7 @@ impl Core {
     /// one is a constant no plan changes).
     pub fn mentions_state(&self) -> bool {
         match self {
+            Core::Shared(s) => s.0.mentions_state,
             Core::True | Core::False => false,
             Core::Atom { mu, .. } => !mu.is_constant(),
             Core::Not(f) | Core::Eventually(_, f) | Core::Always(_, f) => f.mentions_state(),
@@ -105,6 +213,7 @@ impl Core {
     /// The formula's horizon: how many steps past `t` its truth at `t` depends on.
     pub fn horizon(&self) -> usize {
         match self {
+            Core::Shared(s) => s.0.horizon,
             Core::True | Core::False | Core::Atom { .. } => 0,
             Core::Not(f) => f.horizon(),
             Core::And(fs) | Core::Or(fs) => fs.iter().map(Core::horizon).max().unwrap_or(0),
@@ -113,13 +222,125 @@ impl Core {
         }
     }
 
-    /// Number of nodes (a size measure for reports and limits).
+    /// Number of nodes the formula has written out, every shared node copied where it
+    /// is named (saturating: a size measure for reports and limits; a shared node counts
+    /// as its formula).
     pub fn size(&self) -> usize {
-        1 + match self {
-            Core::True | Core::False | Core::Atom { .. } => 0,
-            Core::Not(f) | Core::Eventually(_, f) | Core::Always(_, f) => f.size(),
-            Core::And(fs) | Core::Or(fs) => fs.iter().map(Core::size).sum(),
-            Core::Until(_, f, g) | Core::Release(_, f, g) => f.size() + g.size(),
+        match self {
+            Core::Shared(s) => s.0.size,
+            Core::True | Core::False | Core::Atom { .. } => 1,
+            Core::Not(f) | Core::Eventually(_, f) | Core::Always(_, f) => {
+                f.size().saturating_add(1)
+            }
+            Core::And(fs) | Core::Or(fs) => {
+                fs.iter().fold(1usize, |n, f| n.saturating_add(f.size()))
+            }
+            Core::Until(_, f, g) | Core::Release(_, f, g) => {
+                f.size().saturating_add(g.size()).saturating_add(1)
+            }
+        }
+    }
+
+    /// Whether some atom `μ ⋈ 0` (`strict` for `>`) has `p(μ, strict)`, each shared node
+    /// looked into once.
+    pub fn any_atom(&self, p: &dyn Fn(&Affine, bool) -> bool) -> bool {
+        fn go(
+            f: &Core,
+            p: &dyn Fn(&Affine, bool) -> bool,
+            seen: &mut std::collections::HashSet<usize>,
+        ) -> bool {
+            match f {
+                Core::True | Core::False => false,
+                Core::Atom { mu, strict } => p(mu, *strict),
+                Core::Shared(s) => seen.insert(s.id()) && go(s.core(), p, seen),
+                Core::Not(g) | Core::Eventually(_, g) | Core::Always(_, g) => go(g, p, seen),
+                Core::And(gs) | Core::Or(gs) => gs.iter().any(|g| go(g, p, seen)),
+                Core::Until(_, a, b) | Core::Release(_, a, b) => go(a, p, seen) || go(b, p, seen),
+            }
+        }
+        go(self, p, &mut std::collections::HashSet::new())
+    }
+
+    /// The shared regions that make the formula large, outermost first: from the top,
+    /// on down the shared node of the largest written-out size each one holds (`R15 ->
+    /// R14 -> … -> R0`), for messages about the written-out size.
+    pub fn region_chain(&self) -> String {
+        fn largest(f: &Core) -> Option<&Shared> {
+            let mut best: Option<&Shared> = None;
+            let mut work = vec![f];
+            while let Some(g) = work.pop() {
+                match g {
+                    Core::Shared(s) => {
+                        if best.is_none_or(|b| s.0.size > b.0.size) {
+                            best = Some(s);
+                        }
+                    }
+                    Core::True | Core::False | Core::Atom { .. } => {}
+                    Core::Not(h) | Core::Eventually(_, h) | Core::Always(_, h) => work.push(h),
+                    Core::And(hs) | Core::Or(hs) => work.extend(hs),
+                    Core::Until(_, a, b) | Core::Release(_, a, b) => work.extend([&**a, &**b]),
+                }
+            }
+            best
+        }
+        let mut chain = Vec::new();
+        let mut at = largest(self);
+        while let Some(s) = at {
+            if chain.len() > MAX_REGION_DEPTH {
+                break;
+            }
+            chain.push(s.name().to_string());
+            at = largest(s.core());
+        }
+        chain.join(" -> ")
+    }
+
+    /// The formula itself, through any shared node at its top.
+    pub fn unshared(&self) -> &Core {
+        let mut f = self;
+        while let Core::Shared(s) = f {
+            f = s.core();
+        }
+        f
+    }
+
+    /// Number of distinct nodes: a shared node counted once however often it is named
+    /// (what the formula takes in memory).
+    pub fn dag_size(&self) -> usize {
+        fn go(f: &Core, seen: &mut std::collections::HashSet<usize>) -> usize {
+            1 + match f {
+                Core::Shared(s) => {
+                    if !seen.insert(s.id()) {
+                        return 1;
+                    }
+                    go(s.core(), seen)
+                }
+                Core::True | Core::False | Core::Atom { .. } => 0,
+                Core::Not(f) | Core::Eventually(_, f) | Core::Always(_, f) => go(f, seen),
+                Core::And(fs) | Core::Or(fs) => fs.iter().map(|f| go(f, seen)).sum(),
+                Core::Until(_, f, g) | Core::Release(_, f, g) => go(f, seen) + go(g, seen),
+            }
+        }
+        go(self, &mut std::collections::HashSet::new())
+    }
+
+    /// The formula written out, every shared node copied where it is named (for tests
+    /// that compare a shared formula with its tree; exponential on a deep DAG).
+    pub fn expanded(&self) -> Core {
+        match self {
+            Core::Shared(s) => s.core().expanded(),
+            Core::True | Core::False | Core::Atom { .. } => self.clone(),
+            Core::Not(f) => Core::Not(Box::new(f.expanded())),
+            Core::And(fs) => Core::And(fs.iter().map(Core::expanded).collect()),
+            Core::Or(fs) => Core::Or(fs.iter().map(Core::expanded).collect()),
+            Core::Eventually(iv, f) => Core::Eventually(*iv, Box::new(f.expanded())),
+            Core::Always(iv, f) => Core::Always(*iv, Box::new(f.expanded())),
+            Core::Until(iv, f, g) => {
+                Core::Until(*iv, Box::new(f.expanded()), Box::new(g.expanded()))
+            }
+            Core::Release(iv, f, g) => {
+                Core::Release(*iv, Box::new(f.expanded()), Box::new(g.expanded()))
+            }
         }
     }
 }
@@ -149,20 +370,37 @@ impl Nnf {
 }
 
 fn shift(f: &Core, r: &Rat, strict: bool) -> Core {
-    let go = |g: &Core| shift(g, r, strict);
-    match f {
-        Core::True | Core::False | Core::Not(_) => f.clone(),
-        Core::Atom { mu, .. } => Core::Atom {
-            mu: mu.shifted(r),
-            strict,
-        },
-        Core::And(fs) => Core::And(fs.iter().map(go).collect()),
-        Core::Or(fs) => Core::Or(fs.iter().map(go).collect()),
-        Core::Eventually(iv, g) => Core::Eventually(*iv, Box::new(go(g))),
-        Core::Always(iv, g) => Core::Always(*iv, Box::new(go(g))),
-        Core::Until(iv, a, b) => Core::Until(*iv, Box::new(go(a)), Box::new(go(b))),
-        Core::Release(iv, a, b) => Core::Release(*iv, Box::new(go(a)), Box::new(go(b))),
+    fn go(f: &Core, r: &Rat, strict: bool, memo: &mut Memo<(), Core>) -> Core {
+        let mut sub = |g: &Core| go(g, r, strict, memo);
+        match f {
+            Core::True | Core::False | Core::Not(_) => f.clone(),
+            Core::Atom { mu, .. } => Core::Atom {
+                mu: mu.shifted(r),
+                strict,
+            },
+            Core::And(fs) => Core::And(fs.iter().map(sub).collect()),
+            Core::Or(fs) => Core::Or(fs.iter().map(sub).collect()),
+            Core::Eventually(iv, g) => Core::Eventually(*iv, Box::new(sub(g))),
+            Core::Always(iv, g) => Core::Always(*iv, Box::new(sub(g))),
+            Core::Until(iv, a, b) => {
+                let a = sub(a);
+                Core::Until(*iv, Box::new(a), Box::new(sub(b)))
+            }
+            Core::Release(iv, a, b) => {
+                let a = sub(a);
+                Core::Release(*iv, Box::new(a), Box::new(sub(b)))
+            }
+            Core::Shared(s) => {
+                if let Some(done) = memo.get(s, ()) {
+                    return done;
+                }
+                let out = s.map(go(s.core(), r, strict, memo));
+                memo.put(s, (), out.clone());
+                out
+            }
+        }
     }
+    go(f, r, strict, &mut Memo::new())
 }
 
 /// `f` with its robustness raised by `c`: every atom `μ ⋈ 0` read positively becomes
@@ -170,21 +408,43 @@ fn shift(f: &Core, r: &Rat, strict: bool) -> Core {
 /// `ρ(raised(f, c)) = ρ(f) + c` at every time (min, max and negation commute with the
 /// shift). What `synth --least-violating` solves (docs/DECISIONS.md "Least-violating plans").
 pub fn raised(f: &Core, c: &Rat) -> Core {
-    let go = |g: &Core| raised(g, c);
-    match f {
-        Core::True | Core::False => f.clone(),
-        Core::Atom { mu, strict } => Core::Atom {
-            mu: mu.shifted(&-c.clone()),
-            strict: *strict,
-        },
-        Core::Not(g) => Core::Not(Box::new(raised(g, &-c.clone()))),
-        Core::And(fs) => Core::And(fs.iter().map(go).collect()),
-        Core::Or(fs) => Core::Or(fs.iter().map(go).collect()),
-        Core::Eventually(iv, g) => Core::Eventually(*iv, Box::new(go(g))),
-        Core::Always(iv, g) => Core::Always(*iv, Box::new(go(g))),
-        Core::Until(iv, a, b) => Core::Until(*iv, Box::new(go(a)), Box::new(go(b))),
-        Core::Release(iv, a, b) => Core::Release(*iv, Box::new(go(a)), Box::new(go(b))),
+    // under a negation the shift is −c: the memo is by node and sign
+    fn go(f: &Core, c: &Rat, neg: bool, memo: &mut Memo<bool, Core>) -> Core {
+        let mut sub = |g: &Core| go(g, c, neg, memo);
+        match f {
+            Core::True | Core::False => f.clone(),
+            Core::Atom { mu, strict } => Core::Atom {
+                mu: if neg {
+                    mu.shifted(c)
+                } else {
+                    mu.shifted(&-c.clone())
+                },
+                strict: *strict,
+            },
+            Core::Not(g) => Core::Not(Box::new(go(g, c, !neg, memo))),
+            Core::And(fs) => Core::And(fs.iter().map(sub).collect()),
+            Core::Or(fs) => Core::Or(fs.iter().map(sub).collect()),
+            Core::Eventually(iv, g) => Core::Eventually(*iv, Box::new(sub(g))),
+            Core::Always(iv, g) => Core::Always(*iv, Box::new(sub(g))),
+            Core::Until(iv, a, b) => {
+                let a = sub(a);
+                Core::Until(*iv, Box::new(a), Box::new(sub(b)))
+            }
+            Core::Release(iv, a, b) => {
+                let a = sub(a);
+                Core::Release(*iv, Box::new(a), Box::new(sub(b)))
+            }
+            Core::Shared(s) => {
+                if let Some(done) = memo.get(s, neg) {
+                    return done;
+                }
+                let out = s.map(go(s.core(), c, neg, memo));
+                memo.put(s, neg, out.clone());
+                out
+            }
+        }
     }
+    go(f, c, false, &mut Memo::new())
 }
 
 impl std::ops::Deref for Nnf {
@@ -198,7 +458,8 @@ impl std::ops::Deref for Nnf {
 /// is `True`, `False`, or a formula with no `True`/`False` inside (so its robustness is
 /// always finite). Both steps preserve Boolean truth and robustness exactly.
 pub fn nnf(f: &Core) -> Nnf {
-    Nnf(simplify(push(f, false)))
+    let pushed = push(f, false, &mut Memo::new());
+    Nnf(simplify(pushed, &mut Memo::new()))
 }
 
 /// Constant propagation on an NNF formula. Besides the ∧/∨ and F/G identities it uses
@@ -206,11 +467,11 @@ pub fn nnf(f: &Core) -> Nnf {
 /// `true U[i,j] b ≡ F[i,j] b`, `false U b ≡ false`, and their release duals
 /// `a R true ≡ true`, `a R[i,j] false ≡ F[0,i] a`, `true R b ≡ true`,
 /// `false R[i,j] b ≡ G[i,j] b`.
-fn simplify(f: Core) -> Core {
+fn simplify(f: Core, memo: &mut Memo<(), Core>) -> Core {
     match f {
         Core::And(fs) => {
             let mut out = Vec::new();
-            for g in fs.into_iter().map(simplify) {
+            for g in fs.into_iter().map(|g| simplify(g, memo)) {
                 match g {
                     Core::True => {}
                     Core::False => return Core::False,
@@ -227,7 +488,7 @@ fn simplify(f: Core) -> Core {
         }
         Core::Or(fs) => {
             let mut out = Vec::new();
-            for g in fs.into_iter().map(simplify) {
+            for g in fs.into_iter().map(|g| simplify(g, memo)) {
                 match g {
                     Core::False => {}
                     Core::True => return Core::True,
@@ -242,28 +503,38 @@ fn simplify(f: Core) -> Core {
                 _ => Core::Or(out),
             }
         }
-        Core::Eventually(iv, g) => match simplify(*g) {
+        Core::Eventually(iv, g) => match simplify(*g, memo) {
             c @ (Core::True | Core::False) => c,
             g => Core::Eventually(iv, Box::new(g)),
         },
-        Core::Always(iv, g) => match simplify(*g) {
+        Core::Always(iv, g) => match simplify(*g, memo) {
             c @ (Core::True | Core::False) => c,
             g => Core::Always(iv, Box::new(g)),
         },
-        Core::Until(iv, a, b) => match (simplify(*a), simplify(*b)) {
+        Core::Until(iv, a, b) => match (simplify(*a, memo), simplify(*b, memo)) {
             (_, Core::False) | (Core::False, _) => Core::False,
             (Core::True, Core::True) => Core::True,
             (a, Core::True) => Core::Always(Interval { a: 0, b: iv.a }, Box::new(a)),
             (Core::True, b) => Core::Eventually(iv, Box::new(b)),
             (a, b) => Core::Until(iv, Box::new(a), Box::new(b)),
         },
-        Core::Release(iv, a, b) => match (simplify(*a), simplify(*b)) {
+        Core::Release(iv, a, b) => match (simplify(*a, memo), simplify(*b, memo)) {
             (_, Core::True) | (Core::True, _) => Core::True,
             (Core::False, Core::False) => Core::False,
             (a, Core::False) => Core::Eventually(Interval { a: 0, b: iv.a }, Box::new(a)),
             (Core::False, b) => Core::Always(iv, Box::new(b)),
             (a, b) => Core::Release(iv, Box::new(a), Box::new(b)),
         },
+        // a shared node simplified once; a constant replaces it, and a conjunction
+        // (disjunction) inside one is an operand, not flattened into its parent
+        Core::Shared(s) => {
+            if let Some(done) = memo.get(&s, ()) {
+                return done;
+            }
+            let out = s.map(simplify(s.core().clone(), memo));
+            memo.put(&s, (), out.clone());
+            out
+        }
         other => other,
     }
 }
@@ -313,7 +584,8 @@ fn dominant(fs: Vec<Core>, and: bool) -> Vec<Core> {
     out
 }
 
-fn push(f: &Core, neg: bool) -> Core {
+fn push(f: &Core, neg: bool, memo: &mut Memo<bool, Core>) -> Core {
+    let mut go = |g: &Core, neg: bool| Box::new(push(g, neg, memo));
     match (f, neg) {
         (Core::True, false) | (Core::False, true) => Core::True,
         (Core::True, true) | (Core::False, false) => Core::False,
@@ -325,26 +597,39 @@ fn push(f: &Core, neg: bool) -> Core {
             mu: mu.neg(),
             strict: !*strict,
         },
-        (Core::Not(g), _) => push(g, !neg),
-        (Core::And(fs), false) => Core::And(fs.iter().map(|g| push(g, false)).collect()),
-        (Core::And(fs), true) => Core::Or(fs.iter().map(|g| push(g, true)).collect()),
-        (Core::Or(fs), false) => Core::Or(fs.iter().map(|g| push(g, false)).collect()),
-        (Core::Or(fs), true) => Core::And(fs.iter().map(|g| push(g, true)).collect()),
-        (Core::Eventually(iv, g), false) => Core::Eventually(*iv, Box::new(push(g, false))),
-        (Core::Eventually(iv, g), true) => Core::Always(*iv, Box::new(push(g, true))),
-        (Core::Always(iv, g), false) => Core::Always(*iv, Box::new(push(g, false))),
-        (Core::Always(iv, g), true) => Core::Eventually(*iv, Box::new(push(g, true))),
+        (Core::Not(g), _) => *go(g, !neg),
+        (Core::And(fs), false) => Core::And(fs.iter().map(|g| *go(g, false)).collect()),
+        (Core::And(fs), true) => Core::Or(fs.iter().map(|g| *go(g, true)).collect()),
+        (Core::Or(fs), false) => Core::Or(fs.iter().map(|g| *go(g, false)).collect()),
+        (Core::Or(fs), true) => Core::And(fs.iter().map(|g| *go(g, true)).collect()),
+        (Core::Eventually(iv, g), false) => Core::Eventually(*iv, go(g, false)),
+        (Core::Eventually(iv, g), true) => Core::Always(*iv, go(g, true)),
+        (Core::Always(iv, g), false) => Core::Always(*iv, go(g, false)),
+        (Core::Always(iv, g), true) => Core::Eventually(*iv, go(g, true)),
         (Core::Until(iv, a, b), false) => {
-            Core::Until(*iv, Box::new(push(a, false)), Box::new(push(b, false)))
+            let a = go(a, false);
+            Core::Until(*iv, a, go(b, false))
         }
         (Core::Until(iv, a, b), true) => {
-            Core::Release(*iv, Box::new(push(a, true)), Box::new(push(b, true)))
+            let a = go(a, true);
+            Core::Release(*iv, a, go(b, true))
         }
         (Core::Release(iv, a, b), false) => {
-            Core::Release(*iv, Box::new(push(a, false)), Box::new(push(b, false)))
+            let a = go(a, false);
+            Core::Release(*iv, a, go(b, false))
         }
         (Core::Release(iv, a, b), true) => {
-            Core::Until(*iv, Box::new(push(a, true)), Box::new(push(b, true)))
+            let a = go(a, true);
+            Core::Until(*iv, a, go(b, true))
+        }
+        // a shared node and its negation each pushed once
+        (Core::Shared(s), _) => {
+            if let Some(done) = memo.get(s, neg) {
+                return done;
+            }
+            let out = s.map(push(s.core(), neg, memo));
+            memo.put(s, neg, out.clone());
+            out
         }
     }
 }
@@ -435,8 +720,53 @@ pub fn resolve(f: &Formula, scope: &Scope) -> Result<Core, ResolveError> {
         stack: Vec::new(),
         done: BTreeMap::new(),
         built: 0,
+        shared: named_twice(f, scope),
     };
     r.go(f)
+}
+
+/// The regions that the resolution of `f` names more than once, counting every place a
+/// region names another, as often as it is reached: those become [`Core::Shared`] nodes,
+/// the others are inlined where they are named (their one place). Linear in the file: a
+/// region's count stops at two. A cycle is left to [`resolve`] to report.
+fn named_twice(f: &Formula, scope: &Scope) -> std::collections::HashSet<String> {
+    // the regions each text names, with how often
+    fn names(f: &Formula) -> BTreeMap<&str, usize> {
+        let mut out = BTreeMap::new();
+        let mut work = vec![f];
+        while let Some(g) = work.pop() {
+            if let Kind::Region(n) = &g.kind {
+                *out.entry(n.as_str()).or_insert(0) += 1;
+            }
+            work.extend(g.children());
+        }
+        out
+    }
+    let mut count: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut named: BTreeMap<&str, BTreeMap<&str, usize>> = BTreeMap::new();
+    // (region, how many more times it is reached, how deep): the increase passed down
+    let mut work: Vec<(&str, usize, usize)> =
+        names(f).into_iter().map(|(n, k)| (n, k, 0)).collect();
+    while let Some((name, more, depth)) = work.pop() {
+        let Some(body) = scope.regions.get(name) else {
+            continue;
+        };
+        let old = count.get(name).copied().unwrap_or(0);
+        let new = (old + more).min(2);
+        if new == old || depth > MAX_REGION_DEPTH {
+            continue;
+        }
+        count.insert(name, new);
+        let inside = named.entry(name).or_insert_with(|| names(body)).clone();
+        for (n, k) in inside {
+            work.push((n, (new - old) * k, depth + 1));
+        }
+    }
+    count
+        .into_iter()
+        .filter(|&(_, k)| k >= 2)
+        .map(|(n, _)| n.to_string())
+        .collect()
 }
 
 /// The state of one resolution: the regions being resolved (outermost first), those
@@ -447,6 +777,7 @@ struct Resolver<'a> {
     stack: Vec<String>,
     done: BTreeMap<String, (Core, usize, usize)>,
     built: usize,
+    shared: std::collections::HashSet<String>,
 }
 
 impl Resolver<'_> {
@@ -508,7 +839,10 @@ impl Resolver<'_> {
                 // again below, which finds the same error at the same place as ever)
                 if let Some((core, size, levels)) = self.done.get(name) {
                     if self.stack.len() + levels <= MAX_REGION_DEPTH {
-                        self.built += size;
+                        // a shared node costs nothing where it is named again
+                        if !matches!(core, Core::Shared(_)) {
+                            self.built += size;
+                        }
                         if self.built > MAX_EXPANDED {
                             return Err(here(&self.stack, self.too_large(name)));
                         }
@@ -533,6 +867,11 @@ impl Resolver<'_> {
                 let r = self.go(body);
                 self.stack.pop();
                 let core = r?;
+                let core = match core {
+                    c @ (Core::True | Core::False | Core::Atom { .. } | Core::Shared(_)) => c,
+                    c if self.shared.contains(name) => Core::Shared(Shared::new(name, c)),
+                    c => c,
+                };
                 let levels = 1 + region_levels(body, &self.done);
                 self.done
                     .insert(name.clone(), (core.clone(), core.size(), levels));
@@ -546,8 +885,15 @@ impl Resolver<'_> {
             Kind::And(..) => self.chain(f, true)?,
             Kind::Or(..) => self.chain(f, false)?,
             Kind::Implies(a, b) => Core::Or(vec![Core::Not(self.sub(a)?), *self.sub(b)?]),
+            // each operand is named twice: shared, so nested `<->` stays the file's size
             Kind::Iff(a, b) => {
-                let (a, b) = (self.sub(a)?, self.sub(b)?);
+                let share = |c: Box<Core>| match *c {
+                    c @ (Core::True | Core::False | Core::Atom { .. } | Core::Shared(_)) => {
+                        Box::new(c)
+                    }
+                    c => Box::new(Core::Shared(Shared::new("iff", c))),
+                };
+                let (a, b) = (share(self.sub(a)?), share(self.sub(b)?));
                 Core::And(vec![
                     Core::Or(vec![Core::Not(a.clone()), (*b).clone()]),
                     Core::Or(vec![Core::Not(b), *a]),
@@ -760,18 +1106,37 @@ mod tests {
     }
 
     #[test]
-    fn regions_that_multiply_stop_at_the_limit_named() {
-        let s = chain(30, |i| format!("(R{} | x >= {i}) & R{}", i - 1, i - 1));
-        let e = resolve(&parse("G[0,1] R30").unwrap(), &s).unwrap_err();
-        let ResolveErrorKind::TooLarge { limit, chain } = &e.kind else {
-            panic!("{e}")
-        };
-        assert_eq!(*limit, MAX_EXPANDED);
-        assert!(chain.starts_with("R30 -> R29 -> "), "{chain}");
-        assert!(chain.ends_with(" -> R1 -> R0"), "{chain}");
-        // below the limit: the full copy, as before
-        let c = resolve(&parse("R10").unwrap(), &s).unwrap();
-        assert!(c.size() > 1 << 10, "{}", c.size());
+    fn regions_that_multiply_are_shared_not_copied() {
+        use crate::stl::{robustness, satisfied};
+        let s = chain(30, |i| format!("(R{} | x >= {i}) & !R{}", i - 1, i - 1));
+        let c = resolve(&parse("G[0,1] R30 & F[0,1] !R30").unwrap(), &s).unwrap();
+        // written out, 2^30 copies of R0; as resolved, a node or a few per region
+        assert!(c.size() > 1 << 30, "{}", c.size());
+        assert!(c.dag_size() < 200, "{}", c.dag_size());
+        assert_eq!(c.horizon(), 1);
+        assert_eq!(c.region_chain().split(" -> ").count(), 30);
+        assert!(c.region_chain().starts_with("R30 -> R29 -> "));
+        let n = nnf(&c);
+        assert!(n.dag_size() < 400, "{}", n.dag_size());
+        assert!(n.with_margin(&Rat::from_integer(1.into())).dag_size() < 400);
+        assert!(raised(&c, &Rat::from_integer(1.into())).dag_size() < 400);
+        // the same meaning as the tree written out, for a chain small enough to write out
+        let text = "G[0,1] R8 & F[0,1] !R8 | R7";
+        let shared = resolve(&parse(text).unwrap(), &s).unwrap();
+        let tree = shared.expanded();
+        assert!(tree.dag_size() == tree.size() && tree.size() > 1 << 8);
+        assert!(matches!(shared, Core::Or(_)));
+        for seed in 0..40i64 {
+            let tr: Vec<Vec<Rat>> = (0..3)
+                .map(|t| vec![Rat::new(((seed * 7 + t * 13) % 23 - 5).into(), 2.into())])
+                .collect();
+            assert_eq!(robustness(&shared, &tr, 0), robustness(&tree, &tr, 0));
+            assert_eq!(satisfied(&shared, &tr, 0), satisfied(&tree, &tr, 0));
+            let (ns, nt) = (nnf(&shared), nnf(&tree));
+            assert_eq!(robustness(&ns, &tr, 0), robustness(&nt, &tr, 0));
+            assert_eq!(satisfied(&ns, &tr, 0), satisfied(&nt, &tr, 0));
+            assert_eq!(ns.expanded(), nt.expanded());
+        }
     }
 
     #[test]
@@ -813,6 +1178,7 @@ mod tests {
                 Core::And(fs) | Core::Or(fs) => fs.iter().any(has_not),
                 Core::Eventually(_, f) | Core::Always(_, f) => has_not(f),
                 Core::Until(_, a, b) | Core::Release(_, a, b) => has_not(a) || has_not(b),
+                Core::Shared(s) => has_not(s.core()),
             }
         }
         let s = scope();

@@ -20,6 +20,8 @@ pub fn subformulas(f: &Core) -> Vec<&Core> {
     let mut out: Vec<&Core> = Vec::new();
     let mut stack = vec![f];
     while let Some(g) = stack.pop() {
+        // a shared node is its formula, listed once however often it is named
+        let g = g.unshared();
         if out.contains(&g) {
             continue;
         }
@@ -33,6 +35,7 @@ pub fn subformulas(f: &Core) -> Vec<&Core> {
 fn children(f: &Core) -> Vec<&Core> {
     match f {
         Core::True | Core::False | Core::Atom { .. } => vec![],
+        Core::Shared(s) => vec![s.core()],
         Core::Not(g) | Core::Eventually(_, g) | Core::Always(_, g) => vec![g],
         Core::And(gs) | Core::Or(gs) => gs.iter().collect(),
         Core::Until(_, a, b) | Core::Release(_, a, b) => vec![a, b],
@@ -64,6 +67,8 @@ pub fn decide(
     let mut out = Vec::new();
     let (mut at, mut now) = (f, t);
     loop {
+        // a shared node decides as its formula does
+        at = at.unshared();
         let rho = rob_signal(at, trace).swap_remove(now);
         let (what, next) = step(at, trace, now, &rho, names);
         out.push(Link {
@@ -94,6 +99,7 @@ fn step<'a>(
     };
     match f {
         Core::True | Core::False | Core::Atom { .. } => (text(f, names), None),
+        Core::Shared(s) => (s.name().to_string(), Some((s.core(), t))),
         Core::Not(g) => ("!".into(), Some((&**g, t))),
         Core::And(gs) | Core::Or(gs) => {
             let op = if matches!(f, Core::And(_)) { "&" } else { "|" };
@@ -134,13 +140,25 @@ fn step<'a>(
     }
 }
 
-/// A core formula in the text syntax, every operand that is not an atom in parentheses.
+/// A shared node written out at most this large; a larger one is written as its name.
+pub const TEXT_LIMIT: usize = 10_000;
+
+/// A core formula in the text syntax, every operand that is not an atom in parentheses;
+/// a shared node written out, or by its region's name when it is larger than
+/// [`TEXT_LIMIT`] nodes written out.
 pub fn text(f: &Core, names: &[String]) -> String {
-    let paren = |g: &Core| match g {
-        Core::True | Core::False | Core::Atom { .. } => text(g, names),
-        _ => format!("({})", text(g, names)),
+    let paren = |g: &Core| {
+        let bare = matches!(g.unshared(), Core::True | Core::False | Core::Atom { .. })
+            || matches!(g, Core::Shared(s) if s.core().size() > TEXT_LIMIT);
+        if bare {
+            text(g, names)
+        } else {
+            format!("({})", text(g, names))
+        }
     };
     match f {
+        Core::Shared(s) if s.core().size() > TEXT_LIMIT => s.name().to_string(),
+        Core::Shared(s) => text(s.core(), names),
         Core::True => "true".into(),
         Core::False => "false".into(),
         Core::Atom { mu, strict } => atom(mu, *strict, names),

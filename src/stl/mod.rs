@@ -17,7 +17,8 @@ mod semantics;
 
 pub use self::ast::{Cmp, Formula, Interval, Kind, LinExpr};
 pub use self::core::{
-    nnf, raised, resolve, Affine, Core, Nnf, ResolveError, ResolveErrorKind, Scope, MAX_EXPANDED,
+    nnf, raised, resolve, Affine, Core, Memo, Nnf, ResolveError, ResolveErrorKind, Scope, Shared,
+    MAX_EXPANDED,
 };
 pub use self::grouped::{atom_count, print_grouped, shorten};
 pub use self::parser::{

@@ -9,7 +9,7 @@ use std::fmt;
 
 use thiserror::Error;
 
-use super::core::Core;
+use super::core::{Core, Memo};
 use crate::rational::{format_rational, Rat};
 
 /// A robustness value: a rational, or ±∞ (the robustness of `true` / `false`).
@@ -95,8 +95,22 @@ fn valid(f: &Core, len: usize) -> usize {
 }
 
 fn bool_signal(f: &Core, x: &[Vec<Rat>]) -> Vec<bool> {
+    bools(f, x, &mut Memo::new())
+}
+
+/// The Boolean signal of `f`, each shared node's computed once (in `memo`).
+fn bools(f: &Core, x: &[Vec<Rat>], memo: &mut Memo<(), Vec<bool>>) -> Vec<bool> {
     let n = valid(f, x.len());
+    let mut bool_signal = |g: &Core, x: &[Vec<Rat>]| bools(g, x, memo);
     match f {
+        Core::Shared(s) => {
+            if let Some(done) = memo.get(s, ()) {
+                return done;
+            }
+            let out = bools(s.core(), x, memo);
+            memo.put(s, (), out.clone());
+            out
+        }
         Core::True => vec![true; n],
         Core::False => vec![false; n],
         Core::Atom { mu, strict } => (0..n)
@@ -214,8 +228,22 @@ fn max_of(it: impl Iterator<Item = Ext>) -> Ext {
 }
 
 pub(super) fn rob_signal(f: &Core, x: &[Vec<Rat>]) -> Vec<Ext> {
+    robs(f, x, &mut Memo::new())
+}
+
+/// The robustness signal of `f`, each shared node's computed once (in `memo`).
+pub(super) fn robs(f: &Core, x: &[Vec<Rat>], memo: &mut Memo<(), Vec<Ext>>) -> Vec<Ext> {
     let n = valid(f, x.len());
+    let mut rob_signal = |g: &Core, x: &[Vec<Rat>]| robs(g, x, memo);
     match f {
+        Core::Shared(s) => {
+            if let Some(done) = memo.get(s, ()) {
+                return done;
+            }
+            let out = robs(s.core(), x, memo);
+            memo.put(s, (), out.clone());
+            out
+        }
         Core::True => vec![Ext::PosInf; n],
         Core::False => vec![Ext::NegInf; n],
         Core::Atom { mu, .. } => (0..n).map(|t| Ext::Fin(mu.eval(&x[t]))).collect(),

@@ -51,22 +51,49 @@ fn rows_in(p: &crate::problem::Problem, rows: &[RowOut]) -> Result<Vec<Row>, Str
         .collect()
 }
 
-/// `ρ(f, t) ≥ r` (`> r` when `strict`) for a term `r`, from the recursive definition.
+/// `ρ(f, t) ≥ r` (`> r` when `strict`) for a term `r`, from the recursive definition;
+/// each node at each time encoded once (a shared node is one node wherever it is named).
 fn rho_at_least(e: &Enc, f: &Core, t: usize, r: &Real, strict: bool) -> Bool {
-    let go = |g: &Core, u: usize| rho_at_least(e, g, u, r, strict);
-    match f {
+    let neg_r = r.unary_minus();
+    let mut memo = std::collections::HashMap::new();
+    rho_go(e, f, t, (r, &neg_r), strict, false, &mut memo)
+}
+
+/// [`rho_at_least`] under `flipped` negations: the threshold `−r` and the strictness
+/// flipped when odd.
+fn rho_go(
+    e: &Enc,
+    f: &Core,
+    t: usize,
+    r: (&Real, &Real),
+    strict: bool,
+    flipped: bool,
+    memo: &mut std::collections::HashMap<(usize, usize, bool), Bool>,
+) -> Bool {
+    let key = (f as *const Core as usize, t, flipped);
+    if let Some(b) = memo.get(&key) {
+        return b.clone();
+    }
+    let mut go = |g: &Core, u: usize| rho_go(e, g, u, r, strict, flipped, memo);
+    let b = match f {
         Core::True => Bool::from_bool(true),
         Core::False => Bool::from_bool(false),
         Core::Atom { mu, .. } => {
             let m = e.mu(mu, t);
+            let (r, strict) = if flipped {
+                (r.1, !strict)
+            } else {
+                (r.0, strict)
+            };
             if strict {
                 m.gt(r)
             } else {
                 m.ge(r)
             }
         }
+        Core::Shared(s) => go(s.core(), t),
         // ρ(¬g) ≥ r ⟺ ¬(ρ(g) > −r); ρ(¬g) > r ⟺ ¬(ρ(g) ≥ −r)
-        Core::Not(g) => rho_at_least(e, g, t, &r.unary_minus(), !strict).not(),
+        Core::Not(g) => rho_go(e, g, t, r, strict, !flipped, memo).not(),
         Core::And(gs) => and(gs.iter().map(|g| go(g, t)).collect()),
         Core::Or(gs) => or(gs.iter().map(|g| go(g, t)).collect()),
         Core::Eventually(iv, g) => or((t + iv.a..=t + iv.b).map(|u| go(g, u)).collect()),
@@ -85,7 +112,9 @@ fn rho_at_least(e: &Enc, f: &Core, t: usize, r: &Real, strict: bool) -> Bool {
                 or(d)
             })
             .collect()),
-    }
+    };
+    memo.insert(key, b.clone());
+    b
 }
 
 /// The relaxation of one kind over recorded facts, in the verifier's encoding.

@@ -57,6 +57,8 @@ impl<'a> Enc<'a> {
                     _ => m.gt(num(v)),
                 }
             }
+            // the memo is by node: a shared formula is one node wherever it is named
+            Core::Shared(s) => self.go(s.core(), t, mode, v),
             Core::Not(g) => match mode {
                 0 => self.go(g, t, 0, v).not(),
                 // ρ(¬g) ≥ v ⟺ ρ(g) ≤ −v ⟺ ¬(ρ(g) > −v)
