@@ -619,8 +619,16 @@ fn step_problem(p: &Problem, text: &str, states: &Trajectory, k: usize) -> Resul
         .map_err(|e: toml_edit::TomlError| e.to_string())?;
     let exact = |v: &[Rat]| -> Array { v.iter().map(format_rational).collect() };
     let names = &p.state;
-    let spec_text =
-        |c: &Core| stl::print(&residual::surface(&residual::residual(c, states, k), names));
+    // a shared region of the residual specs: written once, as a region of the step's own
+    let mut regions =
+        residual::Regions::new(p.regions.keys().chain(names).cloned(), &format!("step{k}_"));
+    let mut spec_text = |c: &Core| {
+        stl::print(&residual::surface(
+            &residual::residual(c, states, k),
+            names,
+            &mut regions,
+        ))
+    };
     doc["name"] = value(format!("{}-step{k}", p.name));
     doc["description"] = value(format!(
         "Step {k} of the closed loop on `{}` (docs/DESIGN.md §9): the state x[{k}] observed and the past fixed; both specs are the original ones read over the whole trajectory, their parts before t = {k} evaluated exactly on the played states {}.",
@@ -644,6 +652,14 @@ fn step_problem(p: &Problem, text: &str, states: &Trajectory, k: usize) -> Resul
         } else {
             value(tail.iter().map(|u| exact(u)).collect::<Array>())
         };
+    }
+    if !regions.written.is_empty() {
+        if !doc.get("regions").is_some_and(Item::is_table_like) {
+            doc["regions"] = toml_edit::table();
+        }
+        for (name, body) in &regions.written {
+            doc["regions"][name.as_str()] = value(stl::print(body));
+        }
     }
     Ok(doc.to_string())
 }

@@ -16,7 +16,7 @@
 
 use num_traits::Zero;
 
-use crate::stl::{Affine, Core};
+use crate::stl::{Affine, Core, Memo};
 use crate::stl::{Formula, Interval, Kind, LinExpr};
 
 use crate::rational::Rat;
@@ -27,11 +27,12 @@ pub fn residual(f: &Core, past: &[Vec<Rat>], k: usize) -> Core {
     if k == 0 {
         return f.clone();
     }
-    simplify(at(f, 0, past, k))
+    simplify(at(f, 0, past, k, &mut Memo::new()))
 }
 
-/// `f` evaluated at absolute time `t`, as a formula at shifted time 0.
-fn at(f: &Core, t: usize, past: &[Vec<Rat>], k: usize) -> Core {
+/// `f` evaluated at absolute time `t`, as a formula at shifted time 0; a shared node at a
+/// past time expanded once (`memo`, by time), and shared again.
+fn at(f: &Core, t: usize, past: &[Vec<Rat>], k: usize, memo: &mut Memo<usize, Core>) -> Core {
     if t >= k {
         // only states at or after t: the operator itself, delayed by t − k
         return if t == k {
@@ -41,8 +42,16 @@ fn at(f: &Core, t: usize, past: &[Vec<Rat>], k: usize) -> Core {
             Core::Eventually(Interval { a: d, b: d }, Box::new(f.clone()))
         };
     }
-    let sub = |g: &Core, u: usize| at(g, u, past, k);
+    let mut sub = |g: &Core, u: usize| at(g, u, past, k, memo);
     match f {
+        Core::Shared(s) => {
+            if let Some(done) = memo.get(s, t) {
+                return done;
+            }
+            let out = s.map(simplify(at(s.core(), t, past, k, memo)));
+            memo.put(s, t, out.clone());
+            out
+        }
         Core::True | Core::False => f.clone(),
         Core::Atom { mu, strict } => constant(mu.eval(&past[t]), *strict, mu.coefs.len()),
         Core::Not(g) => Core::Not(Box::new(sub(g, t))),
@@ -195,12 +204,54 @@ fn chain(gs: Vec<Core>, and: bool) -> Core {
     }
 }
 
+/// Shared nodes written as regions of their own: the regions so far (name, formula, in
+/// the order they are needed: each one's regions before it), the name each node got,
+/// and the names that are taken.
+#[derive(Debug, Default)]
+pub struct Regions {
+    /// `(name, formula)`, every region named in a formula before it.
+    pub written: Vec<(String, Formula)>,
+    named: std::collections::HashMap<usize, String>,
+    taken: std::collections::HashSet<String>,
+    prefix: String,
+}
+
+impl Regions {
+    /// None written yet; new names start with `prefix` and avoid `taken` (the problem's
+    /// regions and variables).
+    pub fn new(taken: impl IntoIterator<Item = String>, prefix: &str) -> Regions {
+        Regions {
+            taken: taken.into_iter().collect(),
+            prefix: prefix.to_string(),
+            ..Regions::default()
+        }
+    }
+}
+
 /// A core formula as surface text's tree over the state's names (`names[i]` for the
-/// i-th coefficient): what [`crate::stl::print`] writes into a problem file.
-pub fn surface(f: &Core, names: &[String]) -> Formula {
+/// i-th coefficient): what [`crate::stl::print`] writes into a problem file. Each shared
+/// node is written once, as a region of `regions`, and named where it occurs, so the text
+/// is as large as the formula's DAG, not its expansion.
+pub fn surface(f: &Core, names: &[String], regions: &mut Regions) -> Formula {
     let node = |k: Kind| Formula::new(k);
-    let boxed = |g: &Core| Box::new(surface(g, names));
+    let mut boxed = |g: &Core| Box::new(surface(g, names, regions));
     match f {
+        Core::Shared(s) => {
+            if let Some(n) = regions.named.get(&s.id()) {
+                return node(Kind::Region(n.clone()));
+            }
+            let body = surface(s.core(), names, regions);
+            let mut name = format!("{}{}", regions.prefix, s.name());
+            let mut k = 1;
+            while regions.taken.contains(&name) {
+                name = format!("{}{}_{k}", regions.prefix, s.name());
+                k += 1;
+            }
+            regions.taken.insert(name.clone());
+            regions.named.insert(s.id(), name.clone());
+            regions.written.push((name.clone(), body));
+            node(Kind::Region(name))
+        }
         Core::True => node(Kind::True),
         Core::False => node(Kind::False),
         Core::Atom { mu, strict } => {
@@ -222,9 +273,9 @@ pub fn surface(f: &Core, names: &[String]) -> Formula {
             let Some(first) = it.next() else {
                 return node(if and { Kind::True } else { Kind::False });
             };
-            let mut acc = surface(first, names);
+            let mut acc = surface(first, names, regions);
             for g in it {
-                let (a, b) = (Box::new(acc), boxed(g));
+                let (a, b) = (Box::new(acc), Box::new(surface(g, names, regions)));
                 acc = node(if and { Kind::And(a, b) } else { Kind::Or(a, b) });
             }
             acc
@@ -339,7 +390,7 @@ mod tests {
             constant(int(-1) / int(2), true, 1),
             Core::Eventually(iv(0, 2), Box::new(atom(2, -3))),
         ]);
-        let text = crate::stl::print(&surface(&f, &["x".into()]));
+        let text = crate::stl::print(&surface(&f, &["x".into()], &mut Regions::default()));
         assert_eq!(text, "0 > 1/2 & F[0,2] 2*x >= 3");
     }
 }
