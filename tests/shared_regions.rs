@@ -1,15 +1,16 @@
 //! Regions named by regions: `R1 = "R0 & R0"`, …, `R24 = "R23 & R23"` (a file of under
 //! a kilobyte that, copied out, is sixteen million atoms) is resolved once per region and
 //! a region named twice in one conjunction kept once, so every command takes it in well
-//! under a second and a few megabytes; a chain that does multiply stops with exit 2 and
-//! the regions named. One test in this file: the memory figure is the largest child's.
+//! under a second and a few megabytes; a chain that does multiply is a DAG (each region
+//! one shared node), so every command takes it in as little. One test in this file: the
+//! memory figure is the largest child's.
 
 mod common;
 
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use common::{code, ctx, run, stderr, stdout, tmp, write};
+use common::{code, ctx, run, stdout, tmp, write};
 
 /// The tiny cooperative problem (`x[t+1] = x[t] + uL + uF`, horizon 2) with the regions
 /// `R0 = "x >= -5"` and `R{i}` = `body(i)` for `i` in `1..=levels`, and `G[0,2] R{levels}`
@@ -92,26 +93,77 @@ fn regions_are_resolved_once_not_copied() {
         "the largest run used {rss} KiB, the problem without regions {baseline} KiB"
     );
 
-    // a chain that does multiply (each region twice, under different operators): exit 2
-    // within the limit, the regions named, located in the file
+    // a chain that does multiply (each region twice, under different operators: 2^24
+    // copies of R0 written out) is a DAG of a node or two per region: every command,
+    // each engine, the certificate verified, the closed loop's step files written with
+    // regions of their own
     let p = chained(dir.path(), 24, |i| {
-        format!("(R{} | x >= {i}) & R{}", i - 1, i - 1)
+        format!("(R{} | x >= {i}) & !!R{}", i - 1, i - 1)
     });
-    for args in [
-        vec!["parse", p.as_str()],
-        vec!["check", &p, &plan],
-        vec!["synth", &p, "-q"],
-    ] {
-        let (o, took) = timed(&args);
-        assert_eq!(code(&o), 2, "{}", ctx(&o));
-        assert!(took < Duration::from_secs(5), "{args:?} took {took:?}");
-        let e = stderr(&o);
-        assert!(e.contains("grows past 200000 nodes"), "{}", ctx(&o));
-        // (regions are checked in name order: R16 is the first past the limit)
-        assert!(e.contains("regions R15 -> R14 -> R13"), "{}", ctx(&o));
-        assert!(e.contains("-> R1 -> R0:"), "{}", ctx(&o));
-        assert!(e.contains("chain.toml:"), "{}", ctx(&o));
-        assert!(!e.contains("panicked"), "{}", ctx(&o));
+    let cert = dir.path().join("m.json").display().to_string();
+    let steps = dir.path().join("mpc").display().to_string();
+    let runs: [(&str, Vec<&str>, &str); 9] = [
+        ("parse", vec!["parse", &p], "R24"),
+        ("check", vec!["check", &p, &plan], "verdict: cooperative"),
+        (
+            "synth",
+            vec!["synth", &p, "-q", "-o", &cert, "--svg", &svg],
+            "verdict: cooperative",
+        ),
+        ("verify", vec!["verify", &cert], "[ok]"),
+        (
+            "qe",
+            vec!["synth", &p, "-q", "--engine", "qe"],
+            "verdict: cooperative",
+        ),
+        (
+            "milp",
+            vec!["synth", &p, "-q", "--engine", "milp", "--max-iters", "3"],
+            "verdict: cooperative",
+        ),
+        (
+            "robustness",
+            vec!["robustness", &p, "--trace", &trace, "--subformulas"],
+            "robustness",
+        ),
+        (
+            "simulate",
+            vec!["simulate", &p, &cert],
+            "leader spec: satisfied",
+        ),
+        ("mpc", vec!["mpc", &p, "--out", &steps], "played trajectory"),
+    ];
+    for (name, args, shows) in &runs {
+        let (o, took) = timed(args);
+        assert_eq!(code(&o), 0, "{name}: {}", ctx(&o));
+        assert!(stdout(&o).contains(shows), "{name}: {}", ctx(&o));
+        assert!(took < Duration::from_secs(5), "{name} took {took:?}");
     }
-    assert!(children_max_rss_kib() < baseline + 256 * 1024);
+    // the step file names its shared regions, and is as small as the DAG
+    let step = std::fs::read_to_string(dir.path().join("mpc/step-001.toml")).unwrap();
+    assert!(step.contains("step1_R23 = "), "{step}");
+    assert!(step.len() < 8_000, "{} bytes", step.len());
+    let (o, _) = timed(&[
+        "verify",
+        &dir.path()
+            .join("mpc/step-001.cert.json")
+            .display()
+            .to_string(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", ctx(&o));
+
+    // `<->` names each operand twice: 30 nested are shared too
+    let mut f = String::from("x >= 1");
+    for i in 0..30 {
+        f = format!("(x >= {i} <-> ({f}))");
+    }
+    let iff = chained(dir.path(), 1, |_| format!("{f} | x >= -100"));
+    let (o, took) = timed(&["synth", &iff, "-q"]);
+    assert_eq!(code(&o), 0, "{}", ctx(&o));
+    assert!(took < Duration::from_secs(5), "nested <-> took {took:?}");
+    let rss = children_max_rss_kib();
+    assert!(
+        rss < baseline + 64 * 1024,
+        "the largest run used {rss} KiB, the problem without regions {baseline} KiB"
+    );
 }

@@ -506,6 +506,7 @@ fn generator_produces_atoms_at_exactly_zero() {
                 atoms(a, out);
                 atoms(b, out);
             }
+            Core::Shared(s) => atoms(s.core(), out),
         }
     }
 
