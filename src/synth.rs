@@ -107,6 +107,9 @@ pub struct LoopOptions {
     /// KKT candidates as soon as a certified plan's worst response is seen (default
     /// `true`; `false`: only at a stall's end-game).
     pub eager_kkt: bool,
+    /// How the loop's encoders give states to Z3 (default `None`: by the horizon,
+    /// [`Cegis::with_states`]).
+    pub states: Option<crate::encode::StateEncoding>,
     /// MILP: clamp plans that overshoot U_L and go on after a disagreement (default `false`).
     pub repair: bool,
     /// A plan judged before the first iteration, kept when certified (default none;
@@ -126,6 +129,7 @@ impl Default for LoopOptions {
             local_search: true,
             tracking: true,
             eager_kkt: true,
+            states: None,
             repair: false,
             warm_start: None,
         }
@@ -495,6 +499,7 @@ fn run_watched(
                 .with_local_search(l.local_search)
                 .with_tracking(l.tracking)
                 .with_eager_kkt(l.eager_kkt)
+                .with_states(l.states)
                 .with_repair(l.repair)
                 .with_warm_start(l.warm_start.clone())
                 .with_progress(move |k, it| progress(Progress::Iteration(k, it)));

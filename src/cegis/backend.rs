@@ -169,7 +169,7 @@ impl Backend for Synth<'_> {
         Synth::polish(self, margin, deadline)
     }
     fn rebuilt(&self) -> Option<Self> {
-        let mut fresh = Synth::new(self.p, self.kind, self.rlimit);
+        let mut fresh = Synth::new(self.p, self.kind, self.rlimit, self.enc.state_encoding());
         fresh.budgets = self.budgets;
         if self.order == Order::Untracked {
             // the way it was given up stays given up (`--no-incremental` measures the

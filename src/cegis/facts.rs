@@ -96,9 +96,12 @@ impl<'p> Synth<'p> {
         max_rows: Option<usize>,
     ) -> Option<Fact> {
         let p = self.p;
+        // (the block's stationarity is in the follower's inputs, which an atom's
+        // expression holds only with affine states: none with state variables)
         if self.kind != Kind::Cooperative
             || self.kkts >= KKT_BLOCKS
             || !robust::supported(&p.follower_set)
+            || self.enc.state_encoding() != crate::encode::StateEncoding::Affine
         {
             return None;
         }
@@ -231,13 +234,17 @@ impl<'p> Synth<'p> {
                     .compare(&self.enc.atom_lin(&play, &r.mu, r.t), r.strict),
             );
         }
+        // the follower's inputs and, with state variables, the play's states: the
+        // projection is onto the plan alone
         let bound: Vec<z3::ast::Real> = grid
             .iter()
             .flatten()
             .filter_map(|i| match i {
-                Input::Var(v) => Some(self.enc.var_term(*v).clone()),
+                Input::Var(v) => Some(*v),
                 Input::Known(_) => None,
             })
+            .chain(play.state_vars.iter().copied())
+            .map(|v| self.enc.var_term(v).clone())
             .collect();
         let Some(projected) = project(&bound, &conjunction(body)) else {
             return false;

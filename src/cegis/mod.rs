@@ -43,6 +43,7 @@ use crate::relax;
 pub use crate::relax::Fact;
 use crate::robust;
 pub use crate::stop::{EngineName, Stop};
+pub(crate) use driver::state_encoding;
 
 /// What a counterexample broke (a certificate's `broke` fields).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -190,6 +191,7 @@ pub struct Cegis<'p> {
     local_search: bool,
     tracking: bool,
     eager_kkt: bool,
+    states: Option<crate::encode::StateEncoding>,
     budgets: Budgets,
     progress: Option<Progress<'p>>,
     warm_start: Option<Sequence>,
@@ -219,6 +221,7 @@ impl<'p> Cegis<'p> {
             local_search: true,
             tracking: true,
             eager_kkt: true,
+            states: None,
             budgets: Budgets::DEFAULT,
             progress: None,
             warm_start: None,
@@ -292,9 +295,22 @@ impl<'p> Cegis<'p> {
         self.tracking = on;
         self
     }
+    /// How the loop's encoders give states to Z3: `None` (the default) by the horizon
+    /// (variables from [`driver::STATE_VARIABLES_FROM`] steps on, else affine).
+    pub fn with_states(mut self, states: Option<crate::encode::StateEncoding>) -> Self {
+        self.states = states;
+        self
+    }
+
+    /// The state encoding the loop uses ([`Cegis::with_states`]).
+    pub(crate) fn state_encoding(&self) -> crate::encode::StateEncoding {
+        self.states
+            .unwrap_or_else(|| driver::state_encoding(self.p.horizon))
+    }
+
     /// Add the KKT candidate of each certified plan's worst response as soon as it is
     /// seen, one per path and atom, up to [`KKT_BLOCKS`] (default true; `false`: only
-    /// at a stall's end-game, [`Synth::add_kkt`]).
+    /// at a stall's end-game, [`Synth::add_kkt`]). None with state variables.
     pub fn with_eager_kkt(mut self, on: bool) -> Self {
         self.eager_kkt = on;
         self
@@ -326,7 +342,7 @@ impl<'p> Cegis<'p> {
     /// ([`Cegis::drive_shared`]).
     pub fn run_shared(&mut self, kinds: &[Kind], limit: Option<Duration>) -> Vec<Outcome> {
         let build = |c: &Cegis<'p>, kind| {
-            let mut backend = Synth::new(c.p, kind, c.rlimit);
+            let mut backend = Synth::new(c.p, kind, c.rlimit, c.state_encoding());
             backend.budgets = c.budgets;
             Ok::<_, std::convert::Infallible>(backend)
         };
@@ -340,7 +356,7 @@ impl<'p> Cegis<'p> {
     pub fn run(&mut self, kind: Kind) -> Outcome {
         // the kind's time counts from here: building the encoding is part of it
         let start = Instant::now();
-        let mut backend = Synth::new(self.p, kind, self.rlimit);
+        let mut backend = Synth::new(self.p, kind, self.rlimit, self.state_encoding());
         backend.budgets = self.budgets;
         self.drive(kind, start, backend).0
     }

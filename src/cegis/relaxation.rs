@@ -26,8 +26,15 @@ pub(super) fn units_between(before: u64, after: u64) -> u64 {
     }
 }
 impl<'p> Synth<'p> {
-    pub(crate) fn new(p: &'p Problem, kind: Kind, rlimit: u32) -> Synth<'p> {
-        let mut enc = Encoder::new(p);
+    pub(crate) fn new(
+        p: &'p Problem,
+        kind: Kind,
+        rlimit: u32,
+        states: crate::encode::StateEncoding,
+    ) -> Synth<'p> {
+        // (states as variables past the horizon where substitution's quadratic size costs
+        // more than it saves: `Cegis::state_encoding`)
+        let mut enc = Encoder::new(p).with_states(states);
         let ul = enc.fresh_leader("uL");
         let r = enc.fresh("r".into());
         let mut facts = vec![enc.inputs_in(&p.leader_set, &ul)];
@@ -36,9 +43,12 @@ impl<'p> Synth<'p> {
         if kind.needs_admissible_fallback(p) {
             facts.push(enc.admissible(&fb));
         }
-        let common = facts.clone();
         let zeros = vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon];
         let nominal = enc.play(ul.clone(), Encoder::known(&zeros));
+        // (with state variables, its states are tied to the plan here: moving
+        // counterexamples are expressions in them)
+        facts.extend(nominal.facts.iter().cloned());
+        let common = facts.clone();
         let rlin = Lin::var(r);
         let leader_ok = |enc: &Encoder, play: &crate::encode::Play| {
             conjunction(vec![

@@ -9,6 +9,7 @@ use super::*;
 /// here: the plan read from it is judged by the exact checker.
 pub(super) fn lp_max(
     rows: &[(Lin, bool)],
+    equations: &[Lin],
     n: usize,
     objective: usize,
     deadline: Option<Instant>,
@@ -30,6 +31,12 @@ pub(super) fn lp_max(
             0.0
         };
         pb.add_row((slack - f(&e.constant))..=f64::INFINITY, &coefs);
+    }
+    // the dynamics' equalities (state variables), exact: `e = 0`
+    for e in equations {
+        let coefs: Vec<(highs::Col, f64)> = e.terms.iter().map(|(v, c)| (cols[*v], f(c))).collect();
+        let k = -f(&e.constant);
+        pb.add_row(k..=k, &coefs);
     }
     let mut model = highs::Model::try_new(pb).ok()?;
     model.make_quiet();
@@ -198,9 +205,10 @@ impl<'p> Synth<'p> {
         f: impl FnOnce(&mut Synth<'_>, &std::rc::Rc<robust::Tightening>) -> R + Send + Sync,
     ) -> R {
         let (p, kind, rlimit) = (self.p, self.kind, self.rlimit);
+        let states = self.enc.state_encoding();
         z3::with_z3_config(&z3::Config::new(), move || {
             crate::interrupt::watching(|| {
-                let mut s = Synth::new(p, kind, rlimit);
+                let mut s = Synth::new(p, kind, rlimit, states);
                 let rc = std::rc::Rc::new(tight.clone());
                 f(&mut s, &rc)
             })
@@ -403,13 +411,18 @@ impl<'p> Synth<'p> {
             return None;
         }
         let model = o.get_model()?;
-        let lits = crate::encode::implicant(&f, &model);
+        // (with state variables, the dynamics' equalities are the LP's equality rows)
+        let lits: Vec<_> = crate::encode::implicant(&f, &model)
+            .into_iter()
+            .filter(|b| !self.enc.is_equation(b))
+            .collect();
         let rows = self.enc.linear_rows(&lits)?;
+        let eqs = self.enc.equations();
         let n = self.enc.var_count();
         // every row at the slack; if that is empty (an equality among the rows, e.g. a
         // box of zero width), the strict rows only
-        let values = lp_max(&rows, n, self.r, deadline, false)
-            .or_else(|| lp_max(&rows, n, self.r, deadline, true))?;
+        let values = lp_max(&rows, &eqs, n, self.r, deadline, false)
+            .or_else(|| lp_max(&rows, &eqs, n, self.r, deadline, true))?;
         let grid = Rat::from_integer(num_bigint::BigInt::from(1u64 << LOCAL_GRID));
         let read = |v: usize| {
             let x = crate::rational::rational_from_f64(

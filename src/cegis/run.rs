@@ -44,6 +44,8 @@ pub(super) struct Run<'p, B: Backend> {
     /// The follower's paths, for moving counterexamples (cooperative, `--tracking`).
     paths: Option<robust::Paths>,
     maps: AffineMaps,
+    /// How the checker's encoding gives states to Z3 ([`Cegis::with_states`]).
+    states: crate::encode::StateEncoding,
     /// The largest bound so far and its iteration (the patience's other clock).
     best_bound: Option<(Rat, usize)>,
     /// The backend's mode at the last synthesis step (a bound that falls is explained
@@ -190,7 +192,9 @@ impl<'p, B: Backend> Run<'p, B> {
         let checker = Checker::new(p);
         if let Some(plan) = &cegis.warm_start {
             // judged exactly like any proposal; kept only when certified for this kind
-            if let Ok(r) = checker.check(plan, &check_options(kind, deadline)) {
+            if let Ok(r) =
+                checker.check(plan, &check_options(kind, deadline, cegis.state_encoding()))
+            {
                 if r.verdict == wanted(kind) {
                     keep_if_better(&mut out, r, 0, start);
                 }
@@ -206,6 +210,7 @@ impl<'p, B: Backend> Run<'p, B> {
             restricted: RobustStep::Pending,
             paths: (cegis.tracking && kind == Kind::Cooperative).then(|| robust::Paths::new(p)),
             maps: AffineMaps::new(p),
+            states: cegis.state_encoding(),
             best_bound: None,
             last_mode: None,
             kkt: KktLog::default(),
@@ -316,7 +321,10 @@ impl<'p, B: Backend> Run<'p, B> {
         }
         let r = self
             .checker
-            .check(&proposal.plan, &check_options(self.kind, self.deadline))
+            .check(
+                &proposal.plan,
+                &check_options(self.kind, self.deadline, self.states),
+            )
             .map_err(|e| Stop::SolverUnknown(e.to_string()))?;
         it.verify_time = t1.elapsed();
         if r.verdict == Verdict::Unknown {
@@ -458,7 +466,7 @@ impl<'p, B: Backend> Run<'p, B> {
             EngineCheck::Counterexample(c) => {
                 // The engine's step goes on, but its plan may still be certified
                 // exactly (a worst case just below the synthesis margin): keep it.
-                let opts = check_options(self.kind, self.deadline);
+                let opts = check_options(self.kind, self.deadline, self.states);
                 if let Ok(r) = self.checker.check(plan, &opts) {
                     if r.verdict == wanted(self.kind) {
                         it.certified = r.worst_case.as_ref().map(|w| w.cost.clone());
@@ -578,7 +586,7 @@ impl<'p, B: Backend> Run<'p, B> {
         let Some(polished) = self.synth.polish(margin, self.deadline) else {
             return;
         };
-        let opts = check_options(self.kind, self.deadline);
+        let opts = check_options(self.kind, self.deadline, self.states);
         let Ok(r2) = self.checker.check(&polished, &opts) else {
             return;
         };
@@ -696,7 +704,7 @@ impl<'p, B: Backend> Run<'p, B> {
     /// (`Synth::isolated`): the loop's context, and so the full optimization after it,
     /// stay as they were.
     fn judge_restricted(&mut self, plan: &Sequence, in_loop_context: bool, it: &mut Iteration) {
-        let opts = check_options(self.kind, self.deadline);
+        let opts = check_options(self.kind, self.deadline, self.states);
         let checked = if in_loop_context {
             self.checker.check(plan, &opts)
         } else {

@@ -1,5 +1,6 @@
 use super::relaxation::units_between;
 use super::*;
+use crate::encode::StateEncoding;
 use crate::problem::tests::case1;
 use num_traits::Signed;
 
@@ -21,12 +22,12 @@ fn zero_tracking(p: &Problem) -> robust::Tracking {
 #[test]
 fn a_margin_step_past_its_budget_goes_on_in_the_other_order() {
     let p = case1();
-    let mut first = Synth::new(&p, Kind::Cooperative, 5_000_000);
+    let mut first = Synth::new(&p, Kind::Cooperative, 5_000_000, StateEncoding::Affine);
     let optimum = margin(first.solve(None));
     assert_eq!(first.order, Order::Construction);
     assert_eq!(optimum, Rat::new(607.into(), 1600.into()));
     // one resource unit: construction order gives up at once, the other answers
-    let mut starved = Synth::new(&p, Kind::Cooperative, 5_000_000);
+    let mut starved = Synth::new(&p, Kind::Cooperative, 5_000_000, StateEncoding::Affine);
     starved.budgets.margin = 1;
     assert_eq!(margin(starved.solve(None)), optimum);
     assert_eq!(starved.order, Order::Untracked);
@@ -59,7 +60,7 @@ fn units_between_readings_survive_the_32_bit_wrap() {
 
 /// A cooperative synthesis encoding of `p` and its first plan as the robust step's seed.
 fn seeded(p: &Problem) -> (Synth<'_>, [(Sequence, Rat); 1]) {
-    let mut s = Synth::new(p, Kind::Cooperative, 5_000_000);
+    let mut s = Synth::new(p, Kind::Cooperative, 5_000_000, StateEncoding::Affine);
     let Step::Plan { plan, margin, .. } = s.solve(None) else {
         panic!("no plan")
     };
@@ -176,16 +177,28 @@ fn lp_max_holds_its_rows_at_the_slack() {
         (e, false)
     };
     let rows = [row(&[(0, -1)], 2), row(&[(0, 1), (1, -1)], 0)];
-    let v = lp_max(&rows, 2, 0, None, false).expect("optimal");
+    let v = lp_max(&rows, &[], 2, 0, None, false).expect("optimal");
     assert!((v[0] - (2.0 - LOCAL_SLACK)).abs() < 1e-9, "{v:?}");
     assert!(v[0] - v[1] >= LOCAL_SLACK - 1e-12);
     // unbounded: no optimum
-    assert!(lp_max(&rows[1..], 2, 0, None, false).is_none());
+    assert!(lp_max(&rows[1..], &[], 2, 0, None, false).is_none());
     // x = 2 as two rows: empty at the slack, x = 2 with the strict rows only at it
     let eq = [row(&[(0, -1)], 2), row(&[(0, 1)], -2)];
-    assert!(lp_max(&eq, 1, 0, None, false).is_none());
-    let v = lp_max(&eq, 1, 0, None, true).expect("optimal");
+    assert!(lp_max(&eq, &[], 1, 0, None, false).is_none());
+    let v = lp_max(&eq, &[], 1, 0, None, true).expect("optimal");
     assert!((v[0] - 2.0).abs() < 1e-9, "{v:?}");
+    // the dynamics' equalities (state variables) hold exactly, not at the slack: max x
+    // subject to 2 − y ≥ 0 and x − y − 1 = 0, so x = 3 − slack and x − y = 1
+    let mut tie = Lin::var(0);
+    tie.add_scaled(&Lin::var(1), &-Rat::one());
+    tie.constant = -Rat::one();
+    let v = lp_max(&[row(&[(1, -1)], 2)], &[tie], 2, 0, None, false).expect("optimal");
+    assert!((v[0] - v[1] - 1.0).abs() < 1e-12, "{v:?}");
+    assert!((v[0] - (3.0 - LOCAL_SLACK)).abs() < 1e-9, "{v:?}");
+    // and an equality with no room: x = 2 and x ≤ 1 − slack is empty
+    let mut two = Lin::var(0);
+    two.constant = -Rat::from_integer(2.into());
+    assert!(lp_max(&[row(&[(0, -1)], 1)], &[two], 1, 0, None, false).is_none());
 }
 
 /// A 1-D game whose follower has three paths (reach 2 at t = 1, 2 or 3) and whose
@@ -261,7 +274,7 @@ fn random_plans(p: &Problem, n: usize, seed: u64, around: Option<&Sequence>) -> 
 /// The certified cooperative plans among `plans`, with their attained worst cases.
 fn worst_cases(p: &Problem, plans: Vec<Sequence>) -> Vec<(Sequence, Sequence, Rat)> {
     let checker = Checker::new(p);
-    let opts = check_options(Kind::Cooperative, None);
+    let opts = check_options(Kind::Cooperative, None, StateEncoding::Affine);
     plans
         .into_iter()
         .filter_map(|plan| {
@@ -293,7 +306,7 @@ fn kkt_candidates_keep_the_relaxation_a_relaxation() {
     ] {
         let seen = worst_cases(&p, random_plans(&p, 40, 7, around));
         assert!(seen.len() >= 4, "{name}: {} certified plans", seen.len());
-        let mut s = Synth::new(&p, Kind::Cooperative, 5_000_000);
+        let mut s = Synth::new(&p, Kind::Cooperative, 5_000_000, StateEncoding::Affine);
         let mut added = Vec::new();
         for (plan, resp, rho) in &seen {
             if s.add_kkt(plan, resp, rho, None).is_some() {

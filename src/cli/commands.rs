@@ -180,6 +180,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
         no_local_search,
         no_tracking,
         no_eager_kkt,
+        encoding,
         big_m,
         epsilon,
         feasibility_tol,
@@ -227,6 +228,10 @@ pub(crate) fn synth(args: SynthArgs) -> Result<u8, BadInput> {
             local_search: !no_local_search,
             tracking: !no_tracking,
             eager_kkt: !no_eager_kkt,
+            states: encoding.map(|e| match e {
+                Encoding::Affine => stackstl::game::StateEncoding::Affine,
+                Encoding::StateVars => stackstl::game::StateEncoding::Variables,
+            }),
             repair,
             warm_start: None,
         },

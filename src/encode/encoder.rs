@@ -30,6 +30,9 @@ pub struct Encoder<'p> {
     linear: std::cell::RefCell<AstMap<Bool, (Lin, bool)>>,
     /// `min_{v∈U_F} cᵀv` per coefficient vector `c` (`None`: unbounded below).
     reach: std::cell::RefCell<HashMap<Vec<Rat>, Option<Rat>>>,
+    /// The dynamics' equalities `e = 0` built so far ([`StateEncoding::Variables`]), and
+    /// their terms, for [`Encoder::equations`] and [`Encoder::is_equation`].
+    equations: std::cell::RefCell<(Vec<Lin>, AstMap<Bool, ()>)>,
 }
 
 impl std::fmt::Debug for Encoder<'_> {
@@ -51,6 +54,7 @@ impl<'p> Encoder<'p> {
             atoms: std::cell::RefCell::new(Vec::new()),
             linear: std::cell::RefCell::new(AstMap::default()),
             reach: std::cell::RefCell::new(HashMap::new()),
+            equations: std::cell::RefCell::new((Vec::new(), AstMap::default())),
         }
     }
 
@@ -58,6 +62,11 @@ impl<'p> Encoder<'p> {
     pub fn with_states(mut self, s: StateEncoding) -> Self {
         self.states = s;
         self
+    }
+
+    /// How this encoder gives states to Z3.
+    pub fn state_encoding(&self) -> StateEncoding {
+        self.states
     }
 
     /// The problem.
@@ -124,6 +133,7 @@ impl<'p> Encoder<'p> {
                 .map(|i| Lin::constant(self.p.initial[i].clone()))
                 .collect()];
             let mut facts = Vec::new();
+            let mut state_vars = Vec::new();
             for t in 0..self.p.horizon {
                 let mut next = Vec::with_capacity(n);
                 for i in 0..n {
@@ -140,7 +150,12 @@ impl<'p> Encoder<'p> {
                     let v = self.fresh(format!("x{tag}_{}_{}", self.p.state[i], t + 1));
                     let mut eq = Lin::var(v);
                     eq.add_scaled(&rhs, &-Rat::one());
-                    facts.push(self.term(&eq).eq(Real::from_big_rational(&Rat::zero())));
+                    let fact = self.term(&eq).eq(Real::from_big_rational(&Rat::zero()));
+                    let mut eqs = self.equations.borrow_mut();
+                    eqs.1.insert(fact.clone(), ());
+                    eqs.0.push(eq);
+                    facts.push(fact);
+                    state_vars.push(v);
                     next.push(Lin::var(v));
                 }
                 states.push(next);
@@ -150,6 +165,7 @@ impl<'p> Encoder<'p> {
                 follower,
                 states,
                 facts,
+                state_vars,
             };
         }
         let mut states = Vec::with_capacity(self.p.horizon + 1);
@@ -176,6 +192,7 @@ impl<'p> Encoder<'p> {
             follower,
             states,
             facts: Vec::new(),
+            state_vars: Vec::new(),
         }
     }
 
@@ -240,6 +257,16 @@ impl<'p> Encoder<'p> {
     pub fn linear_rows(&self, lits: &[Bool]) -> Option<Vec<(Lin, bool)>> {
         let linear = self.linear.borrow();
         lits.iter().map(|b| linear.get(b).cloned()).collect()
+    }
+
+    /// The dynamics' equalities `e = 0` of every play built with state variables.
+    pub fn equations(&self) -> Vec<Lin> {
+        self.equations.borrow().0.clone()
+    }
+
+    /// Whether `b` is one of the dynamics' equalities ([`Encoder::equations`]).
+    pub fn is_equation(&self, b: &Bool) -> bool {
+        self.equations.borrow().1.get(b).is_some()
     }
 
     /// How many variables the encoder has made (indices `0..n`).

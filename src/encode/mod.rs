@@ -106,6 +106,9 @@ pub struct Play {
     pub states: Vec<Vec<Lin>>,
     /// Facts the play needs (the dynamics' equalities, with [`StateEncoding::Variables`]).
     pub facts: Vec<Bool>,
+    /// Its state variables (with [`StateEncoding::Variables`]; none with affine states):
+    /// what a projection of the play onto the plan eliminates with the follower's inputs.
+    pub state_vars: Vec<usize>,
 }
 
 /// How states reach the solver.

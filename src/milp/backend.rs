@@ -60,7 +60,19 @@ impl std::fmt::Debug for MilpSynth<'_> {
 
 impl<'p> MilpSynth<'p> {
     /// The backend for one kind; fails when big-M cannot be derived or options are bad.
+    /// Its exact relaxation encodes states as the horizon calls for
+    /// ([`crate::cegis::Cegis::with_states`]).
     pub fn new(p: &'p Problem, kind: Kind, opts: MilpOptions) -> Result<MilpSynth<'p>, MilpError> {
+        Self::with_states(p, kind, opts, crate::cegis::state_encoding(p.horizon))
+    }
+
+    /// [`MilpSynth::new`], its exact relaxation's states encoded as `states`.
+    pub fn with_states(
+        p: &'p Problem,
+        kind: Kind,
+        opts: MilpOptions,
+        states: crate::encode::StateEncoding,
+    ) -> Result<MilpSynth<'p>, MilpError> {
         if !opts.epsilon.is_positive() {
             return Err(MilpError::Option(format!(
                 "--epsilon must be positive (got {})",
@@ -90,7 +102,7 @@ impl<'p> MilpSynth<'p> {
             opts,
             candidates: Vec::new(),
             cuts: Vec::new(),
-            exact: crate::cegis::Synth::new(p, kind, 5_000_000),
+            exact: crate::cegis::Synth::new(p, kind, 5_000_000, states),
             solves: Vec::new(),
             counter: 0,
         })
@@ -210,7 +222,8 @@ impl<'p> crate::cegis::Cegis<'p> {
     ) -> Result<(crate::cegis::Outcome, Vec<Solve>), MilpError> {
         // the kind's time counts from here: building the encoding is part of it
         let start = Instant::now();
-        let backend = MilpSynth::new(self.problem(), kind, opts.clone())?;
+        let backend =
+            MilpSynth::with_states(self.problem(), kind, opts.clone(), self.state_encoding())?;
         let (out, b) = self.drive(kind, start, backend);
         Ok((out, b.solves))
     }
@@ -223,8 +236,9 @@ impl<'p> crate::cegis::Cegis<'p> {
         opts: &MilpOptions,
         limit: Option<Duration>,
     ) -> Result<Vec<(crate::cegis::Outcome, Vec<Solve>)>, MilpError> {
-        let build =
-            |c: &crate::cegis::Cegis<'p>, kind| MilpSynth::new(c.problem(), kind, opts.clone());
+        let build = |c: &crate::cegis::Cegis<'p>, kind| {
+            MilpSynth::with_states(c.problem(), kind, opts.clone(), c.state_encoding())
+        };
         let runs = self.drive_shared(kinds, limit, EngineName::Milp, build)?;
         Ok(runs
             .into_iter()
