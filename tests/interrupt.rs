@@ -282,7 +282,9 @@ fn the_memory_limit_stops_a_run() {
 /// The large rows of the long-horizon table (docs/BENCHMARKS.md "Long horizons"), for
 /// `make soak`: horizon 10,000 with `G[0,10000]`, and `G[0,3000] F[0,3000] G[0,3000]` over
 /// 9,000 steps, each under `--timeout 30`, end with exit 3 within the limit and its
-/// 10 s slack (before: still running at 100 s with 16 GB).
+/// 10 s slack (before: still running at 100 s with 16 GB), in under 4 GB (3.4 GB and
+/// 2.2 GB measured; with affine states 5.1 GB each: the loop encodes states as variables
+/// at these horizons).
 #[test]
 #[ignore = "minutes and gigabytes: make soak"]
 fn large_horizons_end_within_the_timeout() {
@@ -307,5 +309,18 @@ fn large_horizons_end_within_the_timeout() {
             "{spec}: {:?}",
             t.elapsed()
         );
+    }
+    let rss = children_max_rss_kib();
+    assert!(rss < 4 * 1024 * 1024, "the largest run used {rss} KiB");
+}
+
+/// The largest resident set of any child process waited for so far, in KiB.
+#[allow(unsafe_code)]
+fn children_max_rss_kib() -> i64 {
+    // SAFETY: getrusage fills the zeroed struct it is handed and reads nothing else.
+    unsafe {
+        let mut u: libc::rusage = std::mem::zeroed();
+        assert_eq!(libc::getrusage(libc::RUSAGE_CHILDREN, &mut u), 0);
+        u.ru_maxrss
     }
 }

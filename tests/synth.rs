@@ -449,3 +449,35 @@ fn a_kkt_block_does_not_send_z3s_optimizer_into_nonlinear_arithmetic() {
     assert_eq!(cert["optimal"], Value::Bool(true), "{out}");
     assert_eq!(s(&cert["cost_bound"]), "-1");
 }
+
+/// The loop's two state encodings (`--encoding`; variables are the default from horizon
+/// 1,000 on, where affine substitution's memory grows with the square of the horizon)
+/// certify the same verdicts, worst cases and proven bounds, and `verify` accepts both:
+/// with state variables the relaxation's plays carry the dynamics as equalities, the
+/// robust step's LP holds them as equality rows, and an empty path's projection
+/// eliminates the play's states with the follower's inputs.
+#[test]
+fn both_state_encodings_certify_the_same_answers() {
+    let dir = tmp();
+    let pursuit = pursuit(dir.path(), 16);
+    for problem in [
+        "problems/small/antagonistic_1d.toml",
+        "problems/small/chase_2d.toml",
+        "problems/small/cooperative_1d.toml",
+        "problems/small/no_plan_1d.toml",
+        pursuit.as_str(),
+    ] {
+        let affine = synth(problem, &["--encoding", "affine"]);
+        let vars = synth(problem, &["--encoding", "state-vars"]);
+        assert_eq!(affine.0, vars.0, "{problem}: {}\n{}", affine.3, vars.3);
+        for key in ["verdict", "cost_bound", "optimal", "margin_bound"] {
+            assert_eq!(affine.1[key], vars.1[key], "{problem}: {key}");
+        }
+        for key in ["leader_robustness", "cost"] {
+            assert_eq!(
+                affine.1["worst_case"][key], vars.1["worst_case"][key],
+                "{problem}: {key}"
+            );
+        }
+    }
+}
