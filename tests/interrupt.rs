@@ -7,7 +7,7 @@ mod common;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{json, tmp};
+use common::{children_max_rss_kib, json, tmp};
 
 fn spawn(cert: &str) -> Child {
     Command::new(env!("CARGO_BIN_EXE_stackstl"))
@@ -312,15 +312,4 @@ fn large_horizons_end_within_the_timeout() {
     }
     let rss = children_max_rss_kib();
     assert!(rss < 4 * 1024 * 1024, "the largest run used {rss} KiB");
-}
-
-/// The largest resident set of any child process waited for so far, in KiB.
-#[allow(unsafe_code)]
-fn children_max_rss_kib() -> i64 {
-    // SAFETY: getrusage fills the zeroed struct it is handed and reads nothing else.
-    unsafe {
-        let mut u: libc::rusage = std::mem::zeroed();
-        assert_eq!(libc::getrusage(libc::RUSAGE_CHILDREN, &mut u), 0);
-        u.ru_maxrss
-    }
 }

@@ -10,7 +10,7 @@ mod common;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use common::{code, ctx, run, stdout, tmp, write};
+use common::{children_max_rss_kib, code, ctx, run, stdout, tmp, write};
 
 /// The tiny cooperative problem (`x[t+1] = x[t] + uL + uF`, horizon 2) with the regions
 /// `R0 = "x >= -5"` and `R{i}` = `body(i)` for `i` in `1..=levels`, and `G[0,2] R{levels}`
@@ -31,17 +31,6 @@ fn chained(dir: &Path, levels: usize, body: impl Fn(usize) -> String) -> String 
             &format!("spec = \"F[2,2] x >= 1 & G[0,2] R{levels}\""),
         );
     write(dir, "chain.toml", &text)
-}
-
-/// The largest resident set of any child process waited for so far, in KiB.
-#[allow(unsafe_code)]
-fn children_max_rss_kib() -> i64 {
-    // SAFETY: getrusage fills the zeroed struct it is handed and reads nothing else.
-    unsafe {
-        let mut u: libc::rusage = std::mem::zeroed();
-        assert_eq!(libc::getrusage(libc::RUSAGE_CHILDREN, &mut u), 0);
-        u.ru_maxrss
-    }
 }
 
 fn timed(args: &[&str]) -> (std::process::Output, Duration) {

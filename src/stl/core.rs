@@ -370,37 +370,10 @@ impl Nnf {
 }
 
 fn shift(f: &Core, r: &Rat, strict: bool) -> Core {
-    fn go(f: &Core, r: &Rat, strict: bool, memo: &mut Memo<(), Core>) -> Core {
-        let mut sub = |g: &Core| go(g, r, strict, memo);
-        match f {
-            Core::True | Core::False | Core::Not(_) => f.clone(),
-            Core::Atom { mu, .. } => Core::Atom {
-                mu: mu.shifted(r),
-                strict,
-            },
-            Core::And(fs) => Core::And(fs.iter().map(sub).collect()),
-            Core::Or(fs) => Core::Or(fs.iter().map(sub).collect()),
-            Core::Eventually(iv, g) => Core::Eventually(*iv, Box::new(sub(g))),
-            Core::Always(iv, g) => Core::Always(*iv, Box::new(sub(g))),
-            Core::Until(iv, a, b) => {
-                let a = sub(a);
-                Core::Until(*iv, Box::new(a), Box::new(sub(b)))
-            }
-            Core::Release(iv, a, b) => {
-                let a = sub(a);
-                Core::Release(*iv, Box::new(a), Box::new(sub(b)))
-            }
-            Core::Shared(s) => {
-                if let Some(done) = memo.get(s, ()) {
-                    return done;
-                }
-                let out = s.map(go(s.core(), r, strict, memo));
-                memo.put(s, (), out.clone());
-                out
-            }
-        }
-    }
-    go(f, r, strict, &mut Memo::new())
+    map_atoms(f, &|mu, _, _| Core::Atom {
+        mu: mu.shifted(r),
+        strict,
+    })
 }
 
 /// `f` with its robustness raised by `c`: every atom `μ ⋈ 0` read positively becomes
@@ -408,20 +381,31 @@ fn shift(f: &Core, r: &Rat, strict: bool) -> Core {
 /// `ρ(raised(f, c)) = ρ(f) + c` at every time (min, max and negation commute with the
 /// shift). What `synth --least-violating` solves (docs/DECISIONS.md "Least-violating plans").
 pub fn raised(f: &Core, c: &Rat) -> Core {
-    // under a negation the shift is −c: the memo is by node and sign
-    fn go(f: &Core, c: &Rat, neg: bool, memo: &mut Memo<bool, Core>) -> Core {
-        let mut sub = |g: &Core| go(g, c, neg, memo);
+    map_atoms(f, &|mu, strict, negated| Core::Atom {
+        mu: if negated {
+            mu.shifted(c)
+        } else {
+            mu.shifted(&-c.clone())
+        },
+        strict,
+    })
+}
+
+/// `f` with every atom `μ ⋈ 0` replaced by `atom(μ, strict, negated)` (`negated`: under
+/// an odd number of negations), the rest of its structure kept; each shared node mapped
+/// once per sign, and shared again.
+fn map_atoms(f: &Core, atom: &dyn Fn(&Affine, bool, bool) -> Core) -> Core {
+    fn go(
+        f: &Core,
+        atom: &dyn Fn(&Affine, bool, bool) -> Core,
+        neg: bool,
+        memo: &mut Memo<bool, Core>,
+    ) -> Core {
+        let mut sub = |g: &Core| go(g, atom, neg, memo);
         match f {
             Core::True | Core::False => f.clone(),
-            Core::Atom { mu, strict } => Core::Atom {
-                mu: if neg {
-                    mu.shifted(c)
-                } else {
-                    mu.shifted(&-c.clone())
-                },
-                strict: *strict,
-            },
-            Core::Not(g) => Core::Not(Box::new(go(g, c, !neg, memo))),
+            Core::Atom { mu, strict } => atom(mu, *strict, neg),
+            Core::Not(g) => Core::Not(Box::new(go(g, atom, !neg, memo))),
             Core::And(fs) => Core::And(fs.iter().map(sub).collect()),
             Core::Or(fs) => Core::Or(fs.iter().map(sub).collect()),
             Core::Eventually(iv, g) => Core::Eventually(*iv, Box::new(sub(g))),
@@ -438,13 +422,13 @@ pub fn raised(f: &Core, c: &Rat) -> Core {
                 if let Some(done) = memo.get(s, neg) {
                     return done;
                 }
-                let out = s.map(go(s.core(), c, neg, memo));
+                let out = s.map(go(s.core(), atom, neg, memo));
                 memo.put(s, neg, out.clone());
                 out
             }
         }
     }
-    go(f, c, false, &mut Memo::new())
+    go(f, atom, false, &mut Memo::new())
 }
 
 impl std::ops::Deref for Nnf {

@@ -120,3 +120,14 @@ pub fn assert_rejected(cert: &str, why: &str) {
     );
     assert!(stdout(&o).contains("REJECTED"), "{why}");
 }
+
+/// The largest resident set of any child process waited for so far, in KiB.
+#[allow(unsafe_code)]
+pub fn children_max_rss_kib() -> i64 {
+    // SAFETY: getrusage fills the zeroed struct it is handed and reads nothing else.
+    unsafe {
+        let mut u: libc::rusage = std::mem::zeroed();
+        assert_eq!(libc::getrusage(libc::RUSAGE_CHILDREN, &mut u), 0);
+        u.ru_maxrss
+    }
+}
