@@ -14,6 +14,25 @@ use z3::{SatResult, Solver};
 use crate::external::{self, Program, Reply, Word};
 use crate::rational::Rat;
 
+/// Which solvers each query is raced across: Z3 (in this process) or not, and the
+/// external solvers. Z3 alone by default (`synth --portfolio z3`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Portfolio {
+    /// Whether Z3 runs in the race (a portfolio of external solvers only, when not).
+    pub z3: bool,
+    /// The external solvers (empty: Z3 alone).
+    pub externals: Vec<Program>,
+}
+
+impl Default for Portfolio {
+    fn default() -> Self {
+        Portfolio {
+            z3: true,
+            externals: Vec::new(),
+        }
+    }
+}
+
 /// Who answered a raced query.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Racer {

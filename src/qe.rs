@@ -72,9 +72,18 @@ pub struct Query {
     pub strict: bool,
     /// For `sat`: the exact worst-case robustness the checker certified for the plan.
     pub certified: Option<Rat>,
-    /// With a portfolio ([`Qe::with_portfolio`]): the solver whose answer was taken
-    /// (`z3`, `cvc5`, `yices`), or `None` when nobody decided, and every solver's answer.
-    pub raced: Option<(Option<String>, String)>,
+    /// With a portfolio ([`Qe::with_portfolio`]): who answered, and every solver's answer.
+    pub raced: Option<Race>,
+}
+
+/// A raced query, as a [`Query`] records it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Race {
+    /// The solver whose answer was taken (`z3`, `cvc5`, `yices`), or `None` when nobody
+    /// decided.
+    pub solver: Option<String>,
+    /// Every solver's answer, in words.
+    pub answers: String,
 }
 
 /// The result of one kind.
@@ -141,9 +150,9 @@ impl<'p> Qe<'p> {
     /// ([`crate::portfolio::race`]; default: Z3 alone). The first decisive answer is
     /// taken: a `sat` answer's plan is certified by the exact checker as Z3's is, and a
     /// "no plan" `unsat` is cross-checked by the other routes, as Z3's is.
-    pub fn with_portfolio(mut self, z3: bool, externals: Vec<Program>) -> Self {
-        self.z3 = z3 || externals.is_empty();
-        self.portfolio = externals;
+    pub fn with_portfolio(mut self, portfolio: crate::portfolio::Portfolio) -> Self {
+        self.z3 = portfolio.z3 || portfolio.externals.is_empty();
+        self.portfolio = portfolio.externals;
         self
     }
     /// The quantifier procedure (default `qsat`).
@@ -360,12 +369,12 @@ impl<'q, 'p> Bisection<'q, 'p> {
             time: t0.elapsed(),
             strict: self.strict,
             certified: None,
-            raced: raced.as_ref().map(|r| {
-                let who = r.winner.map(|w| match w {
+            raced: raced.as_ref().map(|r| Race {
+                solver: r.winner.map(|w| match w {
                     Racer::Z3 => "z3".to_string(),
                     Racer::External(p) => p.as_str().to_string(),
-                });
-                (who, r.summary())
+                }),
+                answers: r.summary(),
             }),
         };
         let primary = match raced.as_ref().and_then(|r| r.winner) {

@@ -80,7 +80,7 @@ pub enum Engine {
         precision: Rat,
         /// The solvers each query is raced across ([`Qe::with_portfolio`]): whether Z3
         /// runs, and the external solvers (default: Z3 alone).
-        portfolio: (bool, Vec<crate::external::Program>),
+        portfolio: crate::portfolio::Portfolio,
     },
 }
 
@@ -482,7 +482,7 @@ fn run_watched(
                     .with_precision(precision.clone())
                     .with_timeout(share(opts.timeout, start, i, n))
                     .with_strategy(*strategy)
-                    .with_portfolio(portfolio.0, portfolio.1.clone());
+                    .with_portfolio(portfolio.clone());
                 let mut heard = |k: Kind, q: &Query| progress(Progress::Query(k, q));
                 runs.push(KindRun(EngineRun::Qe(engine.run_with(k, &mut heard))));
             }

@@ -221,8 +221,8 @@ fn bisection(o: &QeOutcome) -> impl Iterator<Item = BisectionOut> + '_ {
         margin: q.margin.as_ref().map(|m| margin_text(m, q.strict)),
         answer: q.answer.clone(),
         certified: q.certified.as_ref().map(format_rational),
-        solver: q.raced.as_ref().and_then(|(who, _)| who.clone()),
-        portfolio: q.raced.as_ref().map(|(_, all)| all.clone()),
+        solver: q.raced.as_ref().and_then(|r| r.solver.clone()),
+        portfolio: q.raced.as_ref().map(|r| r.answers.clone()),
     })
 }
 

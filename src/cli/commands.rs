@@ -43,9 +43,7 @@ pub(crate) fn positive_rational(
 
 /// `--portfolio`: whether Z3 runs and the external solvers, each installed (exit 2 for
 /// an unknown name, a repeated one, or a solver that is not installed).
-pub(crate) fn portfolio_of(
-    text: &str,
-) -> Result<(bool, Vec<stackstl::external::Program>), BadInput> {
+pub(crate) fn portfolio_of(text: &str) -> Result<stackstl::portfolio::Portfolio, BadInput> {
     use stackstl::external::Program;
     let mut z3 = false;
     let mut externals: Vec<Program> = Vec::new();
@@ -80,7 +78,7 @@ pub(crate) fn portfolio_of(
             }
         }
     }
-    Ok((z3, externals))
+    Ok(stackstl::portfolio::Portfolio { z3, externals })
 }
 
 pub(crate) fn milp_options(
@@ -679,7 +677,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<u8, BadInput> {
         Engine::Qe => synth::Engine::Qe {
             strategy: stackstl::qe::Strategy::Qsat,
             precision: positive_rational("--qe-precision", &qe_precision)?,
-            portfolio: (true, Vec::new()),
+            portfolio: Default::default(),
         },
     };
     let text = io::read_input(&problem).map_err(|e| BadInput(e.to_string()))?;

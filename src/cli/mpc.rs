@@ -60,7 +60,7 @@ pub(crate) fn mpc(args: MpcArgs) -> Result<u8, BadInput> {
         Engine::Qe => synth::Engine::Qe {
             strategy: stackstl::qe::Strategy::Qsat,
             precision: Rat::new(1.into(), 1000.into()),
-            portfolio: (true, Vec::new()),
+            portfolio: Default::default(),
         },
     };
     let p = load_problem(&problem)?;
