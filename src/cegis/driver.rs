@@ -69,26 +69,6 @@ pub(super) fn expired(deadline: Option<Instant>) -> bool {
     Deadline(deadline).near()
 }
 
-/// From this horizon on, the loop's encoders (the relaxation's and the checker's) give
-/// states as variables tied by the dynamics (`synth --encoding` overrides it). Affine
-/// substitution puts `O(t)` terms into every state at time `t`, so its memory grows with
-/// the square of the horizon: at horizon 1,000 a one-atom problem took 3.2 GB and ended
-/// by the overrun bound without a certificate, where state variables certify a plan in
-/// 1.8 GB; at 10,000, 5.0 GB against 1.2 GB. Below it affine substitution is faster: at
-/// horizon 600 it proves the optimum in 34 s that state variables leave unproven at 60 s
-/// (docs/BENCHMARKS.md "Long horizons"). No shipped problem reaches it.
-pub(crate) const STATE_VARIABLES_FROM: usize = 1_000;
-
-/// How the loop's encoders (the relaxation's and the checker's) give states to Z3 at
-/// `horizon` steps unless told ([`STATE_VARIABLES_FROM`]).
-pub(crate) fn state_encoding(horizon: usize) -> crate::encode::StateEncoding {
-    if horizon >= STATE_VARIABLES_FROM {
-        crate::encode::StateEncoding::Variables
-    } else {
-        crate::encode::StateEncoding::Affine
-    }
-}
-
 /// The exact checker's options inside the loop, its states encoded as `states`.
 pub(super) fn check_options(
     kind: Kind,

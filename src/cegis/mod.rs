@@ -43,7 +43,6 @@ use crate::relax;
 pub use crate::relax::Fact;
 use crate::robust;
 pub use crate::stop::{EngineName, Stop};
-pub(crate) use driver::state_encoding;
 
 /// What a counterexample broke (a certificate's `broke` fields).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -296,7 +295,7 @@ impl<'p> Cegis<'p> {
         self
     }
     /// How the loop's encoders give states to Z3: `None` (the default) by the horizon
-    /// (variables from [`driver::STATE_VARIABLES_FROM`] steps on, else affine).
+    /// (variables from [`crate::encode::STATE_VARIABLES_FROM`] steps on, else affine).
     pub fn with_states(mut self, states: Option<crate::encode::StateEncoding>) -> Self {
         self.states = states;
         self
@@ -305,7 +304,7 @@ impl<'p> Cegis<'p> {
     /// The state encoding the loop uses ([`Cegis::with_states`]).
     pub(crate) fn state_encoding(&self) -> crate::encode::StateEncoding {
         self.states
-            .unwrap_or_else(|| driver::state_encoding(self.p.horizon))
+            .unwrap_or_else(|| crate::encode::StateEncoding::for_horizon(self.p.horizon))
     }
 
     /// Add the KKT candidate of each certified plan's worst response as soon as it is

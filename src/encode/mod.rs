@@ -123,6 +123,27 @@ pub enum StateEncoding {
     Variables,
 }
 
+/// From this horizon on, the loop's encoders (the relaxation's, the checker's and its
+/// antagonistic counterexamples') give states as variables tied by the dynamics (`synth --encoding` overrides it). Affine
+/// substitution puts `O(t)` terms into every state at time `t`, so its memory grows with
+/// the square of the horizon: at horizon 1,000 a one-atom problem took 3.2 GB and ended
+/// by the overrun bound without a certificate, where state variables certify a plan in
+/// 1.8 GB; at 10,000, 5.0 GB against 1.2 GB. Below it affine substitution is faster: at
+/// horizon 600 it proves the optimum in 34 s that state variables leave unproven at 60 s
+/// (docs/BENCHMARKS.md "Long horizons"). No shipped problem reaches it.
+pub const STATE_VARIABLES_FROM: usize = 1_000;
+
+impl StateEncoding {
+    /// The loop's encoding at `horizon` steps unless told ([`STATE_VARIABLES_FROM`]).
+    pub fn for_horizon(horizon: usize) -> StateEncoding {
+        if horizon >= STATE_VARIABLES_FROM {
+            StateEncoding::Variables
+        } else {
+            StateEncoding::Affine
+        }
+    }
+}
+
 /// How atoms are shifted: none (Boolean semantics), or `μ − r ⋈ 0` for a margin `r`.
 #[derive(Debug, Clone)]
 pub enum Margin {

@@ -12,7 +12,7 @@ use super::{
     WorstCase,
 };
 use crate::dynamics::{self, Sequence};
-use crate::encode::{Encoder, Inputs, Lin, Margin, Play};
+use crate::encode::{Encoder, Inputs, Lin, Margin, Play, StateEncoding};
 use crate::problem::Problem;
 use crate::rational::Rat;
 use crate::stl::{self, Core, Ext, Nnf};
@@ -382,7 +382,8 @@ impl<'p> Checker<'p> {
             queries: 0,
             emit: None,
         };
-        let mut enc = Encoder::new(p);
+        // (as the loop's: substitution is quadratic in the horizon)
+        let mut enc = Encoder::new(p).with_states(StateEncoding::for_horizon(p.horizon));
         let uf = enc.fresh_follower("uF");
         let play = enc.play(Encoder::known(plan), uf.clone());
         let mut facts = play.facts.clone();

@@ -63,7 +63,12 @@ impl<'p> MilpSynth<'p> {
     /// Its exact relaxation encodes states as the horizon calls for
     /// ([`crate::cegis::Cegis::with_states`]).
     pub fn new(p: &'p Problem, kind: Kind, opts: MilpOptions) -> Result<MilpSynth<'p>, MilpError> {
-        Self::with_states(p, kind, opts, crate::cegis::state_encoding(p.horizon))
+        Self::with_states(
+            p,
+            kind,
+            opts,
+            crate::encode::StateEncoding::for_horizon(p.horizon),
+        )
     }
 
     /// [`MilpSynth::new`], its exact relaxation's states encoded as `states`.
