@@ -282,9 +282,9 @@ fn the_memory_limit_stops_a_run() {
 /// The large rows of the long-horizon table (docs/BENCHMARKS.md "Long horizons"), for
 /// `make soak`: horizon 10,000 with `G[0,10000]`, and `G[0,3000] F[0,3000] G[0,3000]` over
 /// 9,000 steps, each under `--timeout 30`, end with exit 3 within the limit and its
-/// 10 s slack (before: still running at 100 s with 16 GB), in under 4 GB (3.4 GB and
-/// 2.2 GB measured; with affine states 5.1 GB each: the loop encodes states as variables
-/// at these horizons).
+/// 10 s slack (before: still running at 100 s with 16 GB), in under 3 GB (0.9 GB and
+/// 1.8 GB measured; with affine states 4–5 GB each: the loop encodes states as
+/// variables at these horizons).
 #[test]
 #[ignore = "minutes and gigabytes: make soak"]
 fn large_horizons_end_within_the_timeout() {
@@ -311,5 +311,5 @@ fn large_horizons_end_within_the_timeout() {
         );
     }
     let rss = children_max_rss_kib();
-    assert!(rss < 4 * 1024 * 1024, "the largest run used {rss} KiB");
+    assert!(rss < 3 * 1024 * 1024, "the largest run used {rss} KiB");
 }
