@@ -45,12 +45,7 @@ fn at(f: &Core, t: usize, past: &[Vec<Rat>], k: usize, memo: &mut Memo<usize, Co
     let mut sub = |g: &Core, u: usize| at(g, u, past, k, memo);
     match f {
         Core::Shared(s) => {
-            if let Some(done) = memo.get(s, t) {
-                return done;
-            }
-            let out = s.map(simplify(at(s.core(), t, past, k, memo)));
-            memo.put(s, t, out.clone());
-            out
+            memo.cached(s, t, |memo| s.map(simplify(at(s.core(), t, past, k, memo))))
         }
         Core::True | Core::False => f.clone(),
         Core::Atom { mu, strict } => constant(mu.eval(&past[t]), *strict, mu.coefs.len()),

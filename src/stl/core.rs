@@ -165,30 +165,32 @@ impl std::fmt::Debug for Shared {
     }
 }
 
-/// A pass's results per shared node, so that each is computed once: `get` returns the
-/// result for `s` (under `key`), computing it with `f` the first time.
+/// A pass's results per shared node (and key: a time, a sign), so that each is computed
+/// once ([`Memo::cached`]).
 pub struct Memo<K, V> {
     done: HashMap<(usize, K), V>,
 }
 
-impl<K: Eq + Hash, V: Clone> Memo<K, V> {
+impl<K: Eq + Hash + Clone, V: Clone> Memo<K, V> {
     /// An empty table.
     pub fn new() -> Memo<K, V> {
         Memo {
             done: HashMap::new(),
         }
     }
-    /// The result for `s` under `key`, if computed.
-    pub fn get(&self, s: &Shared, key: K) -> Option<V> {
-        self.done.get(&(s.id(), key)).cloned()
-    }
-    /// Records the result for `s` under `key`.
-    pub fn put(&mut self, s: &Shared, key: K, v: V) {
-        self.done.insert((s.id(), key), v);
+    /// The result for `s` under `key`: computed by `f` (handed the table, for the nodes
+    /// below) the first time, read back after.
+    pub fn cached(&mut self, s: &Shared, key: K, f: impl FnOnce(&mut Self) -> V) -> V {
+        if let Some(v) = self.done.get(&(s.id(), key.clone())) {
+            return v.clone();
+        }
+        let v = f(self);
+        self.done.insert((s.id(), key), v.clone());
+        v
     }
 }
 
-impl<K: Eq + Hash, V: Clone> Default for Memo<K, V> {
+impl<K: Eq + Hash + Clone, V: Clone> Default for Memo<K, V> {
     fn default() -> Self {
         Memo::new()
     }
@@ -418,14 +420,7 @@ fn map_atoms(f: &Core, atom: &dyn Fn(&Affine, bool, bool) -> Core) -> Core {
                 let a = sub(a);
                 Core::Release(*iv, Box::new(a), Box::new(sub(b)))
             }
-            Core::Shared(s) => {
-                if let Some(done) = memo.get(s, neg) {
-                    return done;
-                }
-                let out = s.map(go(s.core(), atom, neg, memo));
-                memo.put(s, neg, out.clone());
-                out
-            }
+            Core::Shared(s) => memo.cached(s, neg, |memo| s.map(go(s.core(), atom, neg, memo))),
         }
     }
     go(f, atom, false, &mut Memo::new())
@@ -511,14 +506,7 @@ fn simplify(f: Core, memo: &mut Memo<(), Core>) -> Core {
         },
         // a shared node simplified once; a constant replaces it, and a conjunction
         // (disjunction) inside one is an operand, not flattened into its parent
-        Core::Shared(s) => {
-            if let Some(done) = memo.get(&s, ()) {
-                return done;
-            }
-            let out = s.map(simplify(s.core().clone(), memo));
-            memo.put(&s, (), out.clone());
-            out
-        }
+        Core::Shared(s) => memo.cached(&s, (), |memo| s.map(simplify(s.core().clone(), memo))),
         other => other,
     }
 }
@@ -607,14 +595,7 @@ fn push(f: &Core, neg: bool, memo: &mut Memo<bool, Core>) -> Core {
             Core::Until(*iv, a, go(b, true))
         }
         // a shared node and its negation each pushed once
-        (Core::Shared(s), _) => {
-            if let Some(done) = memo.get(s, neg) {
-                return done;
-            }
-            let out = s.map(push(s.core(), neg, memo));
-            memo.put(s, neg, out.clone());
-            out
-        }
+        (Core::Shared(s), _) => memo.cached(s, neg, |memo| s.map(push(s.core(), neg, memo))),
     }
 }
 

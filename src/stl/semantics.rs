@@ -103,14 +103,7 @@ fn bools(f: &Core, x: &[Vec<Rat>], memo: &mut Memo<(), Vec<bool>>) -> Vec<bool> 
     let n = valid(f, x.len());
     let mut bool_signal = |g: &Core, x: &[Vec<Rat>]| bools(g, x, memo);
     match f {
-        Core::Shared(s) => {
-            if let Some(done) = memo.get(s, ()) {
-                return done;
-            }
-            let out = bools(s.core(), x, memo);
-            memo.put(s, (), out.clone());
-            out
-        }
+        Core::Shared(s) => memo.cached(s, (), |memo| bools(s.core(), x, memo)),
         Core::True => vec![true; n],
         Core::False => vec![false; n],
         Core::Atom { mu, strict } => (0..n)
@@ -236,14 +229,7 @@ pub(super) fn robs(f: &Core, x: &[Vec<Rat>], memo: &mut Memo<(), Vec<Ext>>) -> V
     let n = valid(f, x.len());
     let mut rob_signal = |g: &Core, x: &[Vec<Rat>]| robs(g, x, memo);
     match f {
-        Core::Shared(s) => {
-            if let Some(done) = memo.get(s, ()) {
-                return done;
-            }
-            let out = robs(s.core(), x, memo);
-            memo.put(s, (), out.clone());
-            out
-        }
+        Core::Shared(s) => memo.cached(s, (), |memo| robs(s.core(), x, memo)),
         Core::True => vec![Ext::PosInf; n],
         Core::False => vec![Ext::NegInf; n],
         Core::Atom { mu, .. } => (0..n).map(|t| Ext::Fin(mu.eval(&x[t]))).collect(),
