@@ -695,18 +695,7 @@ pub fn resolve(f: &Formula, scope: &Scope) -> Result<Core, ResolveError> {
 /// the others are inlined where they are named (their one place). Linear in the file: a
 /// region's count stops at two. A cycle is left to [`resolve`] to report.
 fn named_twice(f: &Formula, scope: &Scope) -> std::collections::HashSet<String> {
-    // the regions each text names, with how often
-    fn names(f: &Formula) -> BTreeMap<&str, usize> {
-        let mut out = BTreeMap::new();
-        let mut work = vec![f];
-        while let Some(g) = work.pop() {
-            if let Kind::Region(n) = &g.kind {
-                *out.entry(n.as_str()).or_insert(0) += 1;
-            }
-            work.extend(g.children());
-        }
-        out
-    }
+    let names = region_names;
     let mut count: BTreeMap<&str, usize> = BTreeMap::new();
     let mut named: BTreeMap<&str, BTreeMap<&str, usize>> = BTreeMap::new();
     // (region, how many more times it is reached, how deep): the increase passed down
@@ -937,30 +926,32 @@ impl Resolver<'_> {
     }
 }
 
-/// Whether `f` names a region.
-fn names_region(f: &Formula) -> bool {
+/// The regions `f`'s text names, with how often.
+fn region_names(f: &Formula) -> BTreeMap<&str, usize> {
+    let mut out = BTreeMap::new();
     let mut work = vec![f];
     while let Some(g) = work.pop() {
-        if matches!(g.kind, Kind::Region(_)) {
-            return true;
+        if let Kind::Region(n) = &g.kind {
+            *out.entry(n.as_str()).or_insert(0) += 1;
         }
         work.extend(g.children());
     }
-    false
+    out
+}
+
+/// Whether `f` names a region.
+fn names_region(f: &Formula) -> bool {
+    !region_names(f).is_empty()
 }
 
 /// How many levels of regions `f` nests, given the levels of the regions in `done`
 /// (a region not there counts as none: `f` resolved, so every region it names is).
 fn region_levels(f: &Formula, done: &BTreeMap<String, (Core, usize, usize)>) -> usize {
-    let mut most = 0;
-    let mut work = vec![f];
-    while let Some(g) = work.pop() {
-        if let Kind::Region(n) = &g.kind {
-            most = most.max(done.get(n).map_or(0, |d| d.2));
-        }
-        work.extend(g.children());
-    }
-    most
+    region_names(f)
+        .keys()
+        .map(|n| done.get(*n).map_or(0, |d| d.2))
+        .max()
+        .unwrap_or(0)
 }
 
 fn affine(e: &LinExpr, scope: &Scope) -> Result<Affine, ResolveErrorKind> {
