@@ -411,13 +411,17 @@ impl<'p> Synth<'p> {
             return None;
         }
         let model = o.get_model()?;
-        // (with state variables, the dynamics' equalities are the LP's equality rows)
-        let lits: Vec<_> = crate::encode::implicant(&f, &model)
-            .into_iter()
-            .filter(|b| !self.enc.is_equation(b))
-            .collect();
+        // (with state variables, the implicant's dynamics equalities are the LP's equality
+        // rows)
+        let mut lits = Vec::new();
+        let mut eqs = Vec::new();
+        for b in crate::encode::implicant(&f, &model) {
+            match self.enc.equation(&b) {
+                Some(e) => eqs.push(e),
+                None => lits.push(b),
+            }
+        }
         let rows = self.enc.linear_rows(&lits)?;
-        let eqs = self.enc.equations();
         let n = self.enc.var_count();
         // every row at the slack; if that is empty (an equality among the rows, e.g. a
         // box of zero width), the strict rows only

@@ -30,9 +30,9 @@ pub struct Encoder<'p> {
     linear: std::cell::RefCell<AstMap<Bool, (Lin, bool)>>,
     /// `min_{v∈U_F} cᵀv` per coefficient vector `c` (`None`: unbounded below).
     reach: std::cell::RefCell<HashMap<Vec<Rat>, Option<Rat>>>,
-    /// The dynamics' equalities `e = 0` built so far ([`StateEncoding::Variables`]), and
-    /// their terms, for [`Encoder::equations`] and [`Encoder::is_equation`].
-    equations: std::cell::RefCell<(Vec<Lin>, AstMap<Bool, ()>)>,
+    /// Each of the dynamics' equalities `e = 0` built so far ([`StateEncoding::Variables`])
+    /// with its `e`, for [`Encoder::equation`].
+    equations: std::cell::RefCell<AstMap<Bool, Lin>>,
 }
 
 impl std::fmt::Debug for Encoder<'_> {
@@ -54,7 +54,7 @@ impl<'p> Encoder<'p> {
             atoms: std::cell::RefCell::new(Vec::new()),
             linear: std::cell::RefCell::new(AstMap::default()),
             reach: std::cell::RefCell::new(HashMap::new()),
-            equations: std::cell::RefCell::new((Vec::new(), AstMap::default())),
+            equations: std::cell::RefCell::new(AstMap::default()),
         }
     }
 
@@ -151,9 +151,7 @@ impl<'p> Encoder<'p> {
                     let mut eq = Lin::var(v);
                     eq.add_scaled(&rhs, &-Rat::one());
                     let fact = self.term(&eq).eq(Real::from_big_rational(&Rat::zero()));
-                    let mut eqs = self.equations.borrow_mut();
-                    eqs.1.insert(fact.clone(), ());
-                    eqs.0.push(eq);
+                    self.equations.borrow_mut().insert(fact.clone(), eq);
                     facts.push(fact);
                     state_vars.push(v);
                     next.push(Lin::var(v));
@@ -259,14 +257,10 @@ impl<'p> Encoder<'p> {
         lits.iter().map(|b| linear.get(b).cloned()).collect()
     }
 
-    /// The dynamics' equalities `e = 0` of every play built with state variables.
-    pub fn equations(&self) -> Vec<Lin> {
-        self.equations.borrow().0.clone()
-    }
-
-    /// Whether `b` is one of the dynamics' equalities ([`Encoder::equations`]).
-    pub fn is_equation(&self, b: &Bool) -> bool {
-        self.equations.borrow().1.get(b).is_some()
+    /// The `e` of `b` when `b` is one of the dynamics' equalities `e = 0` this encoder
+    /// built (state variables).
+    pub fn equation(&self, b: &Bool) -> Option<Lin> {
+        self.equations.borrow().get(b).cloned()
     }
 
     /// How many variables the encoder has made (indices `0..n`).
