@@ -6,13 +6,25 @@
 //! under no resource limit and past every interrupt (found with a KKT block in the
 //! relaxation, and in the checker's worst-case minimization on a differential
 //! regression; `tests/synth.rs`, `tests/differential.rs`).
+//!
+//! Nor with its exact optimization over nlsat cells (`opt.optsmt_nlsat`). Every objective
+//! here is linear over linear constraints, yet with it on Z3 loads the whole query into
+//! nlsat to certify an open supremum (`optsmt::prove_unbounded_above` →
+//! `nlsat_opt::check_limit`): on `check` of a horizon-1,000 plan the worst-case
+//! minimization spent over 10 s there (`polynomial::lex_sort`), where no interrupt
+//! reaches, and ended by the overrun bound. Off, the same minimization proves the worst
+//! case in a few seconds. An open supremum is then reported as Z3 always did, as a bound
+//! with an infinitesimal, which the callers read.
 
 use std::sync::Once;
 
 /// Sets the process-wide option once (before the first optimizer).
 pub fn setup() {
     static ONCE: Once = Once::new();
-    ONCE.call_once(|| z3::set_global_param("opt.optsmt_unbounded_curve", "false"));
+    ONCE.call_once(|| {
+        z3::set_global_param("opt.optsmt_unbounded_curve", "false");
+        z3::set_global_param("opt.optsmt_nlsat", "false");
+    });
 }
 
 /// A fresh `Optimize`, after [`setup`].

@@ -629,3 +629,61 @@ fn a_lowered_unattained_infimum_is_rejected() {
     );
     assert_rejected(&f, "infimum lowered");
 }
+
+/// A horizon-500 plan's worst case over the best responses is proven within a short
+/// limit. With Z3's exact optimization over nlsat cells on (`z3opt`), the linear
+/// minimization went into nlsat to certify an open supremum and took 13.7 s (over 10 s
+/// past any limit at horizon 1,000, where no interrupt reaches); off, 1.3 s.
+#[test]
+fn a_long_plans_worst_case_is_proven_within_its_limit() {
+    let dir = tmp();
+    let n = 500;
+    let problem = write(
+        dir.path(),
+        "long.toml",
+        &format!(
+            r#"name = "long-1d"
+horizon = {n}
+
+[system]
+state = ["x"]
+leader_inputs = ["uL"]
+follower_inputs = ["uF"]
+A = [[1]]
+B_leader = [[1]]
+B_follower = [[1]]
+initial = [0]
+
+[bounds]
+state = {{ x = [-100, 100] }}
+leader = {{ uL = [-1, 1] }}
+follower = {{ uF = [-1, 1] }}
+
+[leader]
+spec = "G[0,{}] F[0,10] x >= -10"
+
+[follower]
+spec = "G[1,1] x >= -100"
+"#,
+            n - 10
+        ),
+    );
+    let plan = format!(r#"{{"leader": [{}]}}"#, vec![r#"["0"]"#; n].join(","));
+    let (code, cert, out) = check(&problem, &plan, &["--timeout", "8"]);
+    assert_eq!(code, 1, "{out}");
+    // the follower may drive x to its bound -100 and hold it there: -90, proven
+    assert_eq!(
+        s(&cert, &["worst_case", "leader_robustness"]),
+        "-90",
+        "{out}"
+    );
+    assert_eq!(cert["worst_case"]["attained"], Value::Bool(true), "{out}");
+    let bound = claim(&cert, "successful-robustness-at-least");
+    assert_eq!(
+        (&bound["holds"], &bound["method"]),
+        (&Value::Bool(true), &Value::from("z3-unsat")),
+        "{bound}"
+    );
+    assert_eq!(s(&bound, &["value"]), "-90");
+    drop(dir);
+}
