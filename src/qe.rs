@@ -28,7 +28,7 @@ use z3::ast::{forall_const, Ast, Bool, Real};
 use z3::{Params, SatResult, Solver, Tactic};
 
 use crate::dynamics::Sequence;
-use crate::encode::{conjunction, Encoder, Input, Inputs, Lin, Margin};
+use crate::encode::{conjunction, Encoder, Input, Inputs, Lin, Margin, StateEncoding};
 use crate::external::Program;
 use crate::game::Kind;
 use crate::game::{CheckOptions, CheckResult, Checker, FollowerModel, Verdict};
@@ -124,6 +124,8 @@ pub struct Qe<'p> {
     portfolio: Vec<Program>,
     /// Whether Z3 runs in the race (a portfolio of external solvers only, when not).
     z3: bool,
+    /// How the formula gives states to Z3 (`None`: by the horizon, as the loop does).
+    states: Option<StateEncoding>,
 }
 
 impl std::fmt::Debug for Qe<'_> {
@@ -144,7 +146,17 @@ impl<'p> Qe<'p> {
             cross_check_limit: Duration::from_secs(10),
             portfolio: Vec::new(),
             z3: true,
+            states: None,
         }
+    }
+    /// How the quantified formula gives states to Z3 (default `None`: variables from
+    /// horizon 1,000 on, [`StateEncoding::for_horizon`]): the fallback's and the
+    /// cooperating witness's state variables are existential, tied by their dynamics'
+    /// equalities; the response's are bound with its inputs under the `∀`, their
+    /// equalities the premise of what must hold.
+    pub fn with_states(mut self, states: Option<StateEncoding>) -> Self {
+        self.states = states;
+        self
     }
     /// Race every query across Z3 (when `z3`) and the external solvers `externals`
     /// ([`crate::portfolio::race`]; default: Z3 alone). The first decisive answer is
@@ -188,7 +200,12 @@ impl<'p> Qe<'p> {
         strict: bool,
     ) -> (Bool, Encoder<'p>, Inputs) {
         let p = self.p;
-        let mut enc = Encoder::new(p);
+        // states as variables from horizon 1,000 on ([`Qe::with_states`]): affine states
+        // are quadratic in the horizon, 7 GB built past every deadline at 10,000
+        let states = self
+            .states
+            .unwrap_or_else(|| StateEncoding::for_horizon(p.horizon));
+        let mut enc = Encoder::new(p).with_states(states);
         let ul = enc.fresh_leader("uL");
         let uf = enc.fresh_follower("uF");
         let fb = enc.play(ul.clone(), Encoder::known(&p.fallback));
@@ -213,6 +230,7 @@ impl<'p> Qe<'p> {
         };
         let play = enc.play(ul.clone(), uf.clone());
         let mut outer = vec![enc.inputs_in(&p.leader_set, &ul)];
+        outer.extend(fb.facts.iter().cloned());
         if kind.needs_admissible_fallback(p) {
             outer.push(enc.admissible(&fb));
         }
@@ -220,6 +238,7 @@ impl<'p> Qe<'p> {
             Kind::Cooperative => {
                 let w = enc.fresh_follower("w");
                 let wp = enc.play(ul.clone(), w.clone());
+                outer.extend(wp.facts.iter().cloned());
                 outer.push(succ(&enc, &wp, &w));
                 outer.push(lead(&enc, &wp));
                 succ(&enc, &play, &uf).implies(lead(&enc, &play))
@@ -234,13 +253,20 @@ impl<'p> Qe<'p> {
             ])
             .implies(lead(&enc, &play)),
         };
+        let inner = if play.facts.is_empty() {
+            inner
+        } else {
+            conjunction(play.facts.clone()).implies(inner)
+        };
         let bound: Vec<Real> = uf
             .iter()
             .flatten()
             .filter_map(|i| match i {
-                crate::encode::Input::Var(v) => Some(enc.var_term(*v).clone()),
+                crate::encode::Input::Var(v) => Some(*v),
                 crate::encode::Input::Known(_) => None,
             })
+            .chain(play.state_vars.iter().copied())
+            .map(|v| enc.var_term(v).clone())
             .collect();
         let refs: Vec<&dyn Ast> = bound.iter().map(|r| r as &dyn Ast).collect();
         outer.push(if refs.is_empty() {

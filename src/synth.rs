@@ -107,8 +107,8 @@ pub struct LoopOptions {
     /// KKT candidates as soon as a certified plan's worst response is seen (default
     /// `true`; `false`: only at a stall's end-game).
     pub eager_kkt: bool,
-    /// How the loop's encoders give states to Z3 (default `None`: by the horizon,
-    /// [`Cegis::with_states`]).
+    /// How the encoders give states to Z3, the loop's and `qe`'s formula (default `None`:
+    /// by the horizon, [`Cegis::with_states`], [`Qe::with_states`]).
     pub states: Option<crate::encode::StateEncoding>,
     /// MILP: clamp plans that overshoot U_L and go on after a disagreement (default `false`).
     pub repair: bool,
@@ -482,7 +482,8 @@ fn run_watched(
                     .with_precision(precision.clone())
                     .with_timeout(share(opts.timeout, start, i, n))
                     .with_strategy(*strategy)
-                    .with_portfolio(portfolio.clone());
+                    .with_portfolio(portfolio.clone())
+                    .with_states(opts.loop_options.states);
                 let mut heard = |k: Kind, q: &Query| progress(Progress::Query(k, q));
                 runs.push(KindRun(EngineRun::Qe(engine.run_with(k, &mut heard))));
             }

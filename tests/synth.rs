@@ -455,7 +455,8 @@ fn a_kkt_block_does_not_send_z3s_optimizer_into_nonlinear_arithmetic() {
 /// certify the same verdicts, worst cases and proven bounds, and `verify` accepts both:
 /// with state variables the relaxation's plays carry the dynamics as equalities, the
 /// robust step's LP holds them as equality rows, and an empty path's projection
-/// eliminates the play's states with the follower's inputs.
+/// eliminates the play's states with the follower's inputs. `qe`'s quantified formula
+/// too: its response's state variables bound under the `∀` with its inputs.
 #[test]
 fn both_state_encodings_certify_the_same_answers() {
     let dir = tmp();
@@ -467,17 +468,23 @@ fn both_state_encodings_certify_the_same_answers() {
         "problems/small/no_plan_1d.toml",
         pursuit.as_str(),
     ] {
-        let affine = synth(problem, &["--encoding", "affine"]);
-        let vars = synth(problem, &["--encoding", "state-vars"]);
-        assert_eq!(affine.0, vars.0, "{problem}: {}\n{}", affine.3, vars.3);
-        for key in ["verdict", "cost_bound", "optimal", "margin_bound"] {
-            assert_eq!(affine.1[key], vars.1[key], "{problem}: {key}");
-        }
-        for key in ["leader_robustness", "cost"] {
-            assert_eq!(
-                affine.1["worst_case"][key], vars.1["worst_case"][key],
-                "{problem}: {key}"
-            );
+        for engine in ["cegis", "qe"] {
+            if engine == "qe" && problem == pursuit {
+                continue; // qe does not decide pursuit_di at N = 16 in the test's time
+            }
+            let affine = synth(problem, &["--engine", engine, "--encoding", "affine"]);
+            let vars = synth(problem, &["--engine", engine, "--encoding", "state-vars"]);
+            let what = format!("{problem} ({engine})");
+            assert_eq!(affine.0, vars.0, "{what}: {}\n{}", affine.3, vars.3);
+            for key in ["verdict", "cost_bound", "optimal", "margin_bound"] {
+                assert_eq!(affine.1[key], vars.1[key], "{what}: {key}");
+            }
+            for key in ["leader_robustness", "cost"] {
+                assert_eq!(
+                    affine.1["worst_case"][key], vars.1["worst_case"][key],
+                    "{what}: {key}"
+                );
+            }
         }
     }
 }

@@ -383,8 +383,9 @@ pub(crate) struct SynthArgs {
     /// worst response is seen (docs/GUIDE.md "How CEGIS converges"), for measurement.
     #[arg(long)]
     pub(crate) no_eager_kkt: bool,
-    /// How the loop's encoders give states to Z3: affine functions of the inputs, or
-    /// variables tied by the dynamics (default: variables from horizon 1,000 on, where
+    /// How the encoders (the loop's, and `qe`'s formula) give states to Z3: affine
+    /// functions of the inputs, or variables tied by the dynamics (default: variables
+    /// from horizon 1,000 on, where
     /// substitution's memory grows with the square of the horizon; affine below, where it
     /// is faster: docs/BENCHMARKS.md "Long horizons").
     #[arg(long, value_enum)]

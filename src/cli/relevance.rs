@@ -30,7 +30,6 @@ const LOOP_ONLY: &[&str] = &[
     "no_local_search",
     "no_tracking",
     "no_eager_kkt",
-    "encoding",
 ];
 
 /// The warnings for `synth`'s matches: one per option given that the engine ignores.
