@@ -280,18 +280,23 @@ fn the_memory_limit_stops_a_run() {
 }
 
 /// The large rows of the long-horizon table (docs/BENCHMARKS.md "Long horizons"), for
-/// `make soak`: horizon 10,000 with `G[0,10000]`, and `G[0,3000] F[0,3000] G[0,3000]` over
-/// 9,000 steps, each under `--timeout 30`, end with exit 3 within the limit and its
-/// 10 s slack (before: still running at 100 s with 16 GB), in under 3 GB (0.9 GB and
-/// 1.8 GB measured; with affine states 4–5 GB each: the loop encodes states as
-/// variables at these horizons).
+/// `make soak`: horizon 10,000 with `G[0,10000]`, `G[0,3000] F[0,3000] G[0,3000]` over
+/// 9,000 steps and `x >= -10 U[0,2000] x >= 5` over 2,000, by `cegis` and by `qe`, each
+/// under `--timeout 30`, end with exit 3 within the limit and its 10 s slack (before:
+/// still running at 100 s with 16 GB), in under 4 GB (at most 3.5 GB measured, `qe` at
+/// 10,000; with affine states 4–7 GB each: the engines encode states as variables at
+/// these horizons).
 #[test]
 #[ignore = "minutes and gigabytes: make soak"]
 fn large_horizons_end_within_the_timeout() {
     let dir = tmp();
-    for (n, spec) in [
-        (10_000, "G[0,10000] x >= -10"),
-        (9_000, "G[0,3000] F[0,3000] G[0,3000] x >= -10"),
+    for (n, spec, engine) in [
+        (10_000, "G[0,10000] x >= -10", "cegis"),
+        (9_000, "G[0,3000] F[0,3000] G[0,3000] x >= -10", "cegis"),
+        (2_000, "x >= -10 U[0,2000] x >= 5", "cegis"),
+        (10_000, "G[0,10000] x >= -10", "qe"),
+        (9_000, "G[0,3000] F[0,3000] G[0,3000] x >= -10", "qe"),
+        (2_000, "x >= -10 U[0,2000] x >= 5", "qe"),
     ] {
         let text = std::fs::read_to_string(long_problem(dir.path()))
             .unwrap()
@@ -300,16 +305,24 @@ fn large_horizons_end_within_the_timeout() {
         let problem = common::write(dir.path(), &format!("large_{n}.toml"), &text);
         let t = Instant::now();
         let out = Command::new(env!("CARGO_BIN_EXE_stackstl"))
-            .args(["synth", &problem, "--timeout", "30", "-q"])
+            .args([
+                "synth",
+                &problem,
+                "--engine",
+                engine,
+                "--timeout",
+                "30",
+                "-q",
+            ])
             .output()
             .expect("the binary runs");
-        assert_eq!(out.status.code(), Some(3), "{spec}");
+        assert_eq!(out.status.code(), Some(3), "{spec} ({engine})");
         assert!(
             t.elapsed() < Duration::from_secs(50),
-            "{spec}: {:?}",
+            "{spec} ({engine}): {:?}",
             t.elapsed()
         );
     }
     let rss = children_max_rss_kib();
-    assert!(rss < 3 * 1024 * 1024, "the largest run used {rss} KiB");
+    assert!(rss < 4 * 1024 * 1024, "the largest run used {rss} KiB");
 }
