@@ -7,7 +7,9 @@
 //! * adversarial: `∃uL ∀uF: (uF ∈ U_F ∧ adm(uL,uF)) → φL_r(uL,uF)`
 //!
 //! with `uL ∈ U_L`, the fallback play admissible, `succ = uF ∈ U_F ∧ admissible ∧ φF`, and
-//! `φL_r = φL ∧ ρ(φL) ≥ r`. A `sat` answer is never a certificate by itself: its plan is
+//! `φL_r = φL ∧ ρ(φL) ≥ r`. From horizon 1,000 on ([`Qe::with_states`]) states are
+//! variables tied by the dynamics: the fallback's and `w`'s existential, the response's
+//! bound with `uF` under the `∀`, its equalities the premise. A `sat` answer is never a certificate by itself: its plan is
 //! judged by the exact [`Checker`]. An `unsat` answer is a proof (labelled `z3-unsat`,
 //! quantified), re-derived by `verify` with its own encoding. Complete where Z3 answers,
 //! so it also proves "no plan exists".

@@ -14,7 +14,8 @@
 //! minimization spent over 10 s there (`polynomial::lex_sort`), where no interrupt
 //! reaches, and ended by the overrun bound. Off, the same minimization proves the worst
 //! case in a few seconds. An open supremum is then reported as Z3 always did, as a bound
-//! with an infinitesimal, which the callers read.
+//! with an infinitesimal, which the callers that read bounds reject (the checker reads
+//! only the model and proves its bound by a query of its own).
 
 use std::sync::Once;
 

@@ -282,8 +282,10 @@ fn the_memory_limit_stops_a_run() {
 /// The large rows of the long-horizon table (docs/BENCHMARKS.md "Long horizons"), for
 /// `make soak`: horizon 10,000 with `G[0,10000]`, `G[0,3000] F[0,3000] G[0,3000]` over
 /// 9,000 steps and `x >= -10 U[0,2000] x >= 5` over 2,000, by `cegis` and by `qe`, each
-/// under `--timeout 30`, end with exit 3 within the limit and its 10 s slack (before:
-/// still running at 100 s with 16 GB), in under 4 GB (at most 3.5 GB measured, `qe` at
+/// under `--timeout 30`, end with exit 3 by the overrun bound at the latest (10 s past
+/// the limit, and the watcher's reaction: qe's 10,000 and 2,000 rows measured 40.3 and
+/// 40.1 s, inside Z3's quantifier projection; the rest 30.6–33.2 s; before: still
+/// running at 100 s with 16 GB), in under 4 GB (at most 3.5 GB measured, `qe` at
 /// 10,000; with affine states 4–7 GB each: the engines encode states as variables at
 /// these horizons).
 #[test]

@@ -15,6 +15,7 @@ use serde_json::Value;
 
 use common::{assert_verifies, code, random, run, stderr, tmp, write};
 use stackstl::cegis::Kind;
+use stackstl::game::StateEncoding;
 use stackstl::external::Program;
 use stackstl::problem::Problem;
 use stackstl::qe::{self, Answer, Qe, Route, Strategy};
@@ -30,23 +31,26 @@ const ROUTES: [Route; 4] = [
     Route::External(Program::Yices),
 ];
 
-/// Every route's answer on each kind's formula at a few margins; `Err` on a `sat`
-/// against an `unsat`, or when an external solver cannot be run. Returns how many
-/// queries every route decided.
+/// Every route's answer on each kind's formula at a few margins, with states affine in
+/// the inputs and as variables tied by the dynamics (the response's bound under the `∀`,
+/// as `qe` builds it from horizon 1,000 on); `Err` on a `sat` against an `unsat` (across
+/// routes and encodings), or when an external solver cannot be run. Returns how many
+/// queries every route decided under both encodings.
 fn agree(p: &Problem) -> Result<usize, String> {
     let mut decided = 0;
     let half = Rat::new(1.into(), 2.into());
     let zero = Rat::from_integer(0.into());
     for kind in [Kind::Cooperative, Kind::Antagonistic, Kind::Adversarial] {
         for margin in [None, Some(&zero), Some(&half)] {
-            let (f, _, _) = Qe::new(p).formula(kind, margin, false);
-            let s = z3::Solver::new();
-            s.assert(&f);
-            let smt2 = s.to_string();
-            let answers: Vec<_> = ROUTES
-                .iter()
-                .map(|r| qe::decide(*r, &smt2, LIMIT))
-                .collect();
+            let mut answers = Vec::new();
+            for states in [StateEncoding::Affine, StateEncoding::Variables] {
+                let qe = Qe::new(p).with_states(Some(states));
+                let (f, _, _) = qe.formula(kind, margin, false);
+                let s = z3::Solver::new();
+                s.assert(&f);
+                let smt2 = s.to_string();
+                answers.extend(ROUTES.iter().map(|r| qe::decide(*r, &smt2, LIMIT)));
+            }
             if let Some(a) = answers
                 .iter()
                 .find(|a| matches!(a.answer, Answer::NotRun(_)))

@@ -384,10 +384,9 @@ pub(crate) struct SynthArgs {
     #[arg(long)]
     pub(crate) no_eager_kkt: bool,
     /// How the encoders (the loop's, and `qe`'s formula) give states to Z3: affine
-    /// functions of the inputs, or variables tied by the dynamics (default: variables
-    /// from horizon 1,000 on, where
-    /// substitution's memory grows with the square of the horizon; affine below, where it
-    /// is faster: docs/BENCHMARKS.md "Long horizons").
+    /// functions of the inputs, or variables tied by the dynamics (default: variables from
+    /// horizon 1,000 on, where substitution's memory grows with the square of the horizon;
+    /// affine below, where it is faster: docs/BENCHMARKS.md "Long horizons").
     #[arg(long, value_enum)]
     pub(crate) encoding: Option<Encoding>,
     /// `--engine milp`: one global big-M (default: per row, the smallest value the

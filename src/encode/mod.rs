@@ -124,7 +124,8 @@ pub enum StateEncoding {
 }
 
 /// From this horizon on, the loop's encoders (the relaxation's, the checker's and its
-/// antagonistic counterexamples') give states as variables tied by the dynamics (`synth --encoding` overrides it). Affine
+/// antagonistic counterexamples') and `qe`'s formula give states as variables tied by the
+/// dynamics (`synth --encoding` overrides it). Affine
 /// substitution puts `O(t)` terms into every state at time `t`, so its memory grows with
 /// the square of the horizon: at horizon 1,000 a one-atom problem took 3.2 GB and ended
 /// by the overrun bound without a certificate, where state variables certify a plan in
