@@ -638,35 +638,11 @@ fn a_lowered_unattained_infimum_is_rejected() {
 fn a_long_plans_worst_case_is_proven_within_its_limit() {
     let dir = tmp();
     let n = 500;
-    let problem = write(
+    let problem = long_1d(
         dir.path(),
         "long.toml",
-        &format!(
-            r#"name = "long-1d"
-horizon = {n}
-
-[system]
-state = ["x"]
-leader_inputs = ["uL"]
-follower_inputs = ["uF"]
-A = [[1]]
-B_leader = [[1]]
-B_follower = [[1]]
-initial = [0]
-
-[bounds]
-state = {{ x = [-100, 100] }}
-leader = {{ uL = [-1, 1] }}
-follower = {{ uF = [-1, 1] }}
-
-[leader]
-spec = "G[0,{}] F[0,10] x >= -10"
-
-[follower]
-spec = "G[1,1] x >= -100"
-"#,
-            n - 10
-        ),
+        n,
+        &format!("G[0,{}] F[0,10] x >= -10", n - 10),
     );
     let plan = format!(r#"{{"leader": [{}]}}"#, vec![r#"["0"]"#; n].join(","));
     let (code, cert, out) = check(&problem, &plan, &["--timeout", "8"]);

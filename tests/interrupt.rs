@@ -204,14 +204,7 @@ fn sigint_cuts_a_highs_solve_in_flight() {
 /// A 1-D problem of horizon 1,000 with a one-atom leader spec: its CEGIS encoding takes
 /// gigabytes and tens of seconds to build.
 fn long_problem(dir: &std::path::Path) -> String {
-    common::write(
-        dir,
-        "long.toml",
-        "name = \"long-1d\"\nhorizon = 1000\n\n[system]\nstate = [\"x\"]\nleader_inputs = [\"uL\"]\n\
-         follower_inputs = [\"uF\"]\nA = [[1]]\nB_leader = [[1]]\nB_follower = [[1]]\ninitial = [0]\n\n\
-         [bounds]\nstate = { x = [-100, 100] }\nleader = { uL = [-1, 1] }\nfollower = { uF = [-1, 1] }\n\n\
-         [leader]\nspec = \"G[1000,1000] x >= -10\"\n\n[follower]\nspec = \"G[1,1] x >= -100\"\n",
-    )
+    common::long_1d(dir, "long.toml", 1000, "G[1000,1000] x >= -10")
 }
 
 /// `--timeout` holds within its documented slack even where a phase cannot be
@@ -300,11 +293,7 @@ fn large_horizons_end_within_the_timeout() {
         (9_000, "G[0,3000] F[0,3000] G[0,3000] x >= -10", "qe"),
         (2_000, "x >= -10 U[0,2000] x >= 5", "qe"),
     ] {
-        let text = std::fs::read_to_string(long_problem(dir.path()))
-            .unwrap()
-            .replace("horizon = 1000", &format!("horizon = {n}"))
-            .replace("G[1000,1000] x >= -10", spec);
-        let problem = common::write(dir.path(), &format!("large_{n}.toml"), &text);
+        let problem = common::long_1d(dir.path(), &format!("large_{n}.toml"), n, spec);
         let t = Instant::now();
         let out = Command::new(env!("CARGO_BIN_EXE_stackstl"))
             .args([

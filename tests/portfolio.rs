@@ -15,8 +15,8 @@ use serde_json::Value;
 
 use common::{assert_verifies, code, random, run, stderr, tmp, write};
 use stackstl::cegis::Kind;
-use stackstl::game::StateEncoding;
 use stackstl::external::Program;
+use stackstl::game::StateEncoding;
 use stackstl::problem::Problem;
 use stackstl::qe::{self, Answer, Qe, Route, Strategy};
 use stackstl::rational::Rat;

@@ -131,3 +131,21 @@ pub fn children_max_rss_kib() -> i64 {
         u.ru_maxrss
     }
 }
+
+/// The 1-D problem of the long-horizon benchmarks (`scripts/horizon_bench.sh`, docs/
+/// BENCHMARKS.md "Long horizons"): `x[t+1] = x[t] + uL[t] + uF[t]`, x in [−100, 100],
+/// both inputs in [−1, 1], the follower's spec `G[1,1] x >= -100`; the leader's `spec` at
+/// `horizon` steps, written to `dir/name`.
+pub fn long_1d(dir: &Path, name: &str, horizon: usize, spec: &str) -> String {
+    write(
+        dir,
+        name,
+        &format!(
+            "name = \"long-1d\"\nhorizon = {horizon}\n\n[system]\nstate = [\"x\"]\n\
+             leader_inputs = [\"uL\"]\nfollower_inputs = [\"uF\"]\nA = [[1]]\nB_leader = [[1]]\n\
+             B_follower = [[1]]\ninitial = [0]\n\n[bounds]\nstate = {{ x = [-100, 100] }}\n\
+             leader = {{ uL = [-1, 1] }}\nfollower = {{ uF = [-1, 1] }}\n\n[leader]\n\
+             spec = \"{spec}\"\n\n[follower]\nspec = \"G[1,1] x >= -100\"\n"
+        ),
+    )
+}
