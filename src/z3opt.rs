@@ -7,29 +7,38 @@
 //! relaxation, and in the checker's worst-case minimization on a differential
 //! regression; `tests/synth.rs`, `tests/differential.rs`).
 //!
-//! Nor with its exact optimization over nlsat cells (`opt.optsmt_nlsat`). Every objective
-//! here is linear over linear constraints, yet with it on Z3 loads the whole query into
-//! nlsat to certify an open supremum (`optsmt::prove_unbounded_above` →
-//! `nlsat_opt::check_limit`): on `check` of a horizon-1,000 plan the worst-case
-//! minimization spent over 10 s there (`polynomial::lex_sort`), where no interrupt
-//! reaches, and ended by the overrun bound. Off, the same minimization proves the worst
-//! case in a few seconds. An open supremum is then reported as Z3 always did, as a bound
-//! with an infinitesimal, which the callers that read bounds reject (the checker reads
-//! only the model and proves its bound by a query of its own).
+//! The checker's worst-case minimization is built by [`linear_optimizer`], also without
+//! the exact optimization over nlsat cells (`optsmt_nlsat`). Its objective is linear over
+//! linear constraints, yet with it on Z3 loads the whole query into nlsat to certify an
+//! open supremum (`optsmt::prove_unbounded_above` → `nlsat_opt::check_limit`): on `check`
+//! of a horizon-1,000 plan it spent over 10 s there (`polynomial::lex_sort`), where no
+//! interrupt reaches, and ended by the overrun bound. Off, the same minimization proves
+//! the worst case in a few seconds; an open supremum is then a bound with an
+//! infinitesimal, and the checker reads only the model and proves its bound by a query of
+//! its own. The other optimizers keep it: off everywhere, case 1's cooperative run took
+//! 30.1 s against 18.6 s (the margin bound's proof after the last iteration got harder
+//! from the relaxation's other optimal vertices).
 
 use std::sync::Once;
 
 /// Sets the process-wide option once (before the first optimizer).
 pub fn setup() {
     static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        z3::set_global_param("opt.optsmt_unbounded_curve", "false");
-        z3::set_global_param("opt.optsmt_nlsat", "false");
-    });
+    ONCE.call_once(|| z3::set_global_param("opt.optsmt_unbounded_curve", "false"));
 }
 
 /// A fresh `Optimize`, after [`setup`].
 pub fn optimizer() -> z3::Optimize {
     setup();
     z3::Optimize::new()
+}
+
+/// [`optimizer`] without the exact optimization over nlsat cells, for the checker's
+/// worst-case minimization.
+pub fn linear_optimizer() -> z3::Optimize {
+    let o = optimizer();
+    let mut p = z3::Params::new();
+    p.set_bool("optsmt_nlsat", false);
+    o.set_params(&p);
+    o
 }

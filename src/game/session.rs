@@ -76,7 +76,7 @@ impl Session {
         if self.expired() {
             return Ok(Answer::Unknown(self.why_stopped()));
         }
-        let o = crate::z3opt::optimizer();
+        let o = crate::z3opt::linear_optimizer();
         if let Some(p) = self.params() {
             o.set_params(&p);
         }
