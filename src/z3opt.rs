@@ -21,10 +21,26 @@
 
 use std::sync::Once;
 
+/// Whether the linked Z3 has the options set here: they came with Z3 5 (a system Z3
+/// 4.x, `make deps Z3=system`, has neither search, and rejects their names).
+fn has_options() -> bool {
+    major(z3::full_version()).is_some_and(|m| m >= 5)
+}
+
+/// The major version in Z3's `full_version` text (`Z3 5.4.1.0` → 5).
+fn major(full: &str) -> Option<u32> {
+    let dotted = full.split_whitespace().find(|w| w.contains('.'))?;
+    dotted.split('.').next()?.parse().ok()
+}
+
 /// Sets the process-wide option once (before the first optimizer).
 pub fn setup() {
     static ONCE: Once = Once::new();
-    ONCE.call_once(|| z3::set_global_param("opt.optsmt_unbounded_curve", "false"));
+    ONCE.call_once(|| {
+        if has_options() {
+            z3::set_global_param("opt.optsmt_unbounded_curve", "false");
+        }
+    });
 }
 
 /// A fresh `Optimize`, after [`setup`].
@@ -37,8 +53,21 @@ pub fn optimizer() -> z3::Optimize {
 /// worst-case minimization.
 pub fn linear_optimizer() -> z3::Optimize {
     let o = optimizer();
-    let mut p = z3::Params::new();
-    p.set_bool("optsmt_nlsat", false);
-    o.set_params(&p);
+    if has_options() {
+        let mut p = z3::Params::new();
+        p.set_bool("optsmt_nlsat", false);
+        o.set_params(&p);
+    }
     o
+}
+
+#[cfg(test)]
+mod tests {
+    /// The version test reads both spellings of Z3's version text.
+    #[test]
+    fn the_major_version_is_read() {
+        assert_eq!(super::major("Z3 5.4.1.0"), Some(5));
+        assert_eq!(super::major("4.8.12.0"), Some(4));
+        assert_eq!(super::major("Z3 unknown"), None);
+    }
 }
