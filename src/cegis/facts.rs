@@ -6,16 +6,33 @@ use super::*;
 /// The time one projection may take ([`project`]).
 pub(super) const PROJECTION_LIMIT: Duration = Duration::from_secs(5);
 
+/// The most variables a projection eliminates. Z3's `qe` tactic checks neither its time
+/// limit nor an interrupt often enough on large inputs: at horizon 1,200 with state
+/// variables (2,400 to eliminate) one projection grew to 5.8 GB over 15 s and the run
+/// ended 2.7 s past its `--timeout`. A phase that cannot be cut is bounded before it
+/// starts: past this size the projection is not tried (the point candidate stands alone).
+pub(super) const PROJECTION_MAX_VARS: usize = 1_000;
+
 /// `∃ bound: body` as a quantifier-free formula over the other constants, by Z3's `qe`
-/// tactic (complete for linear real arithmetic); `None` past [`PROJECTION_LIMIT`] or
-/// when a quantifier is left.
+/// tactic (complete for linear real arithmetic); `None` past [`PROJECTION_LIMIT`] (or the
+/// run's deadline, if sooner), for more than [`PROJECTION_MAX_VARS`] variables, or when a
+/// quantifier is left.
 pub(crate) fn project(bound: &[z3::ast::Real], body: &Bool) -> Option<Bool> {
     use z3::ast::Ast;
+    if bound.len() > PROJECTION_MAX_VARS {
+        return None;
+    }
+    let limit = crate::deadline::Deadline(crate::interrupt::current_deadline())
+        .left()
+        .map_or(PROJECTION_LIMIT, |left| left.min(PROJECTION_LIMIT));
+    if limit.is_zero() {
+        return None;
+    }
     let refs: Vec<&dyn Ast> = bound.iter().map(|v| v as &dyn Ast).collect();
     let goal = z3::Goal::new(false, false, false);
     goal.assert(&z3::ast::exists_const(&refs, &[], body));
     let result = z3::Tactic::new("qe")
-        .try_for(PROJECTION_LIMIT)
+        .try_for(limit)
         .apply(&goal, None)
         .ok()?;
     let mut disjuncts = Vec::new();

@@ -327,3 +327,36 @@ fn kkt_candidates_keep_the_relaxation_a_relaxation() {
         }
     }
 }
+
+/// A projection larger than [`facts::PROJECTION_MAX_VARS`] is not tried (Z3's `qe` tactic
+/// overran its time limit by seconds and grew to gigabytes at horizon 1,200), and one
+/// below it is exact: `∃ y_1..y_n: x ≤ y_1 ≤ … ≤ y_n ≤ 1` is `x ≤ 1`.
+#[test]
+fn a_projection_past_its_size_is_not_tried() {
+    use z3::ast::Real;
+    let chain = |n: usize| {
+        let x = Real::new_const("x");
+        let ys: Vec<Real> = (0..n).map(|i| Real::new_const(format!("y{i}"))).collect();
+        let mut body = vec![
+            x.le(&ys[0]),
+            ys[n - 1].le(Real::from_big_rational(&Rat::one())),
+        ];
+        body.extend(ys.windows(2).map(|w| w[0].le(&w[1])));
+        (x, ys, crate::encode::conjunction(body))
+    };
+    let (x, ys, body) = chain(20);
+    let projected = facts::project(&ys, &body).expect("20 variables are projected");
+    let s = z3::Solver::new();
+    s.assert(projected.xor(x.le(Real::from_big_rational(&Rat::one()))));
+    assert_eq!(s.check(), z3::SatResult::Unsat);
+    // not tried: at once, where Z3 would spend its whole limit (5 s) on this chain
+    let (_, ys, body) = chain(facts::PROJECTION_MAX_VARS + 1);
+    let t = std::time::Instant::now();
+    assert!(facts::project(&ys, &body).is_none());
+    let took = t.elapsed();
+    assert!(
+        took < facts::PROJECTION_LIMIT / 5,
+        "{} s",
+        took.as_secs_f64()
+    );
+}
