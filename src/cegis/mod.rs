@@ -87,7 +87,8 @@ pub struct Iteration {
     pub certified: Option<Rat>,
     /// The counterexample found (and what it broke), if any.
     pub counterexample: Option<(Sequence, Broke)>,
-    /// Time in the synthesis step.
+    /// Time in the synthesis step, the robust step and learning the counterexample (its
+    /// facts: a moving counterexample, an antagonistic path's projection).
     pub synth_time: Duration,
     /// Time in the verification step.
     pub verify_time: Duration,

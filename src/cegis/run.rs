@@ -337,7 +337,12 @@ impl<'p, B: Backend> Run<'p, B> {
         };
         self.robust_step(cegis, &proposal, next.is_some(), it)?;
         if let Some((c, broke)) = next {
-            self.learn(&proposal.plan, c, broke, it)?;
+            // learning builds the relaxation (an antagonistic path's projection can take
+            // seconds): synthesis time, as the robust step's is
+            let t = Instant::now();
+            let learnt = self.learn(&proposal.plan, c, broke, it);
+            it.synth_time += t.elapsed();
+            learnt?;
         }
         Ok(())
     }
