@@ -21,16 +21,33 @@
 
 use std::sync::Once;
 
+/// The linked Z3's version, `major.minor.build` (what certificates record).
+pub fn version() -> String {
+    version_of(z3::full_version())
+}
+
+/// `major.minor.build` of Z3's `full_version` text (`5.4.1.0` → `5.4.1`).
+fn version_of(full: &str) -> String {
+    let digits = full.trim_start_matches(|c: char| !c.is_ascii_digit());
+    digits
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .next()
+        .unwrap_or(digits)
+        .splitn(4, '.')
+        .take(3)
+        .collect::<Vec<_>>()
+        .join(".")
+}
+
 /// Whether the linked Z3 has the options set here: they came with Z3 5 (a system Z3
 /// 4.x, `make deps Z3=system`, has neither search, and rejects their names).
 fn has_options() -> bool {
-    major(z3::full_version()).is_some_and(|m| m >= 5)
+    major(&version()).is_some_and(|m| m >= 5)
 }
 
-/// The major version in Z3's `full_version` text (`Z3 5.4.1.0` → 5).
-fn major(full: &str) -> Option<u32> {
-    let dotted = full.split_whitespace().find(|w| w.contains('.'))?;
-    dotted.split('.').next()?.parse().ok()
+/// The major number of a `major.minor.build` version.
+fn major(version: &str) -> Option<u32> {
+    version.split('.').next()?.parse().ok()
 }
 
 /// Sets the process-wide option once (before the first optimizer).
@@ -63,11 +80,14 @@ pub fn linear_optimizer() -> z3::Optimize {
 
 #[cfg(test)]
 mod tests {
-    /// The version test reads both spellings of Z3's version text.
+    /// Z3's version text is read as `major.minor.build`, and its major number.
     #[test]
-    fn the_major_version_is_read() {
-        assert_eq!(super::major("Z3 5.4.1.0"), Some(5));
-        assert_eq!(super::major("4.8.12.0"), Some(4));
-        assert_eq!(super::major("Z3 unknown"), None);
+    fn the_version_and_its_major_number_are_read() {
+        use super::{major, version_of};
+        assert_eq!(version_of("5.4.1.0"), "5.4.1");
+        assert_eq!(version_of("4.8.12.0"), "4.8.12");
+        assert_eq!(major(&version_of("5.4.1.0")), Some(5));
+        assert_eq!(major(&version_of("4.8.12.0")), Some(4));
+        assert_eq!(major(""), None);
     }
 }

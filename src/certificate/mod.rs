@@ -653,19 +653,9 @@ pub fn rat_in(s: &str) -> Option<Rat> {
     parse_rational(s).ok()
 }
 
-/// The Z3 version in use, `major.minor.build`.
+/// The Z3 version in use, `major.minor.build` ([`crate::z3opt::version`]).
 pub fn z3_version() -> String {
-    // `Z3 5.4.1.0` → `5.4.1`
-    let full = z3::full_version();
-    let digits = full.trim_start_matches(|c: char| !c.is_ascii_digit());
-    digits
-        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
-        .next()
-        .unwrap_or(digits)
-        .splitn(4, '.')
-        .take(3)
-        .collect::<Vec<_>>()
-        .join(".")
+    crate::z3opt::version()
 }
 
 /// The certificate of a check.
