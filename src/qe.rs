@@ -9,10 +9,10 @@
 //! with `uL ∈ U_L`, the fallback play admissible, `succ = uF ∈ U_F ∧ admissible ∧ φF`, and
 //! `φL_r = φL ∧ ρ(φL) ≥ r`. From horizon 1,000 on ([`Qe::with_states`]) states are
 //! variables tied by the dynamics: the fallback's and `w`'s existential, the response's
-//! bound with `uF` under the `∀`, its equalities the premise. A `sat` answer is never a certificate by itself: its plan is
-//! judged by the exact [`Checker`]. An `unsat` answer is a proof (labelled `z3-unsat`,
-//! quantified), re-derived by `verify` with its own encoding. Complete where Z3 answers,
-//! so it also proves "no plan exists".
+//! bound with `uF` under the `∀`, its equalities the premise. A `sat` answer is never a
+//! certificate by itself: its plan is judged by the exact [`Checker`]. An `unsat` answer
+//! is a proof (labelled `z3-unsat`, quantified), re-derived by `verify` with its own
+//! encoding. Complete where Z3 answers, so it also proves "no plan exists".
 //!
 //! Z3's quantifier procedures have given wrong `unsat` answers (Z3 issues #2975, #4175,
 //! #6946, #7376; `tests/z3_regressions.rs`). So the `unsat` that would become a
@@ -26,7 +26,7 @@ use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
 use num_traits::{One, Zero};
-use z3::ast::{forall_const, Ast, Bool, Real};
+use z3::ast::{forall_const, Ast, Bool};
 use z3::{Params, SatResult, Solver, Tactic};
 
 use crate::dynamics::Sequence;
@@ -260,16 +260,7 @@ impl<'p> Qe<'p> {
         } else {
             conjunction(play.facts.clone()).implies(inner)
         };
-        let bound: Vec<Real> = uf
-            .iter()
-            .flatten()
-            .filter_map(|i| match i {
-                crate::encode::Input::Var(v) => Some(*v),
-                crate::encode::Input::Known(_) => None,
-            })
-            .chain(play.state_vars.iter().copied())
-            .map(|v| enc.var_term(v).clone())
-            .collect();
+        let bound = enc.response_vars(&play);
         let refs: Vec<&dyn Ast> = bound.iter().map(|r| r as &dyn Ast).collect();
         outer.push(if refs.is_empty() {
             inner
@@ -371,13 +362,8 @@ impl<'q, 'p> Bisection<'q, 'p> {
         let (res, raced) = if self.qe.portfolio.is_empty() {
             (s.check(), None)
         } else {
-            let names: Vec<String> = ul
-                .iter()
-                .flatten()
-                .filter_map(|i| match i {
-                    Input::Var(v) => Some(enc.name(*v).to_string()),
-                    Input::Known(_) => None,
-                })
+            let names: Vec<String> = crate::encode::free_vars(&ul)
+                .map(|v| enc.name(v).to_string())
                 .collect();
             // no time limit: a year, the deadline's watcher and SIGINT still stop it
             let limit = crate::deadline::Deadline(deadline)

@@ -140,14 +140,7 @@ impl<'p> Synth<'p> {
         robust::occurrences(p.leader.nnf.core(), 0, &mut atoms);
         let tag = self.kkts + 1;
         let grid = self.enc.fresh_follower(&format!("kkt{tag}"));
-        let vs: Vec<usize> = grid
-            .iter()
-            .flatten()
-            .filter_map(|i| match i {
-                Input::Var(v) => Some(*v),
-                Input::Known(_) => None,
-            })
-            .collect();
+        let vs: Vec<usize> = crate::encode::free_vars(&grid).collect();
         let play = self.enc.play(self.ul.clone(), grid.clone());
         // the atom the worst response's robustness comes from, with the follower's
         // influence on it (its gradient in v)
@@ -253,16 +246,7 @@ impl<'p> Synth<'p> {
         }
         // the follower's inputs and, with state variables, the play's states: the
         // projection is onto the plan alone
-        let bound: Vec<z3::ast::Real> = grid
-            .iter()
-            .flatten()
-            .filter_map(|i| match i {
-                Input::Var(v) => Some(*v),
-                Input::Known(_) => None,
-            })
-            .chain(play.state_vars.iter().copied())
-            .map(|v| self.enc.var_term(v).clone())
-            .collect();
+        let bound = self.enc.response_vars(&play);
         let Some(projected) = project(&bound, &conjunction(body)) else {
             return false;
         };

@@ -263,6 +263,16 @@ impl<'p> Encoder<'p> {
         self.equations.borrow().get(b).cloned()
     }
 
+    /// The variables of `play`'s follower response: its free inputs and, with state
+    /// variables, the play's states. What a `∀` over the responses binds, and what a
+    /// projection of the play onto the plan eliminates.
+    pub fn response_vars(&self, play: &Play) -> Vec<Real> {
+        super::free_vars(&play.follower)
+            .chain(play.state_vars.iter().copied())
+            .map(|v| self.var_term(v).clone())
+            .collect()
+    }
+
     /// How many variables the encoder has made (indices `0..n`).
     pub fn var_count(&self) -> usize {
         self.vars.len()

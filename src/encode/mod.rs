@@ -95,6 +95,14 @@ impl Input {
 /// A grid of inputs, one row per time step.
 pub type Inputs = Vec<Vec<Input>>;
 
+/// The encoder variables of a grid's free inputs, row by row.
+pub fn free_vars(grid: &Inputs) -> impl Iterator<Item = usize> + '_ {
+    grid.iter().flatten().filter_map(|i| match i {
+        Input::Var(v) => Some(*v),
+        Input::Known(_) => None,
+    })
+}
+
 /// A play whose states are affine in the encoder's variables.
 #[derive(Debug, Clone)]
 pub struct Play {
@@ -114,8 +122,9 @@ pub struct Play {
 /// How states reach the solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum StateEncoding {
-    /// States are affine functions of the inputs, substituted into every atom. CEGIS's
-    /// choice in both steps: measured faster there (docs/BENCHMARKS.md "Affine substitution or state variables?").
+    /// States are affine functions of the inputs, substituted into every atom. The
+    /// engines' choice below [`STATE_VARIABLES_FROM`]: measured faster there
+    /// (docs/BENCHMARKS.md "Affine substitution or state variables?").
     #[default]
     Affine,
     /// States are variables tied by `x[t+1] = A x[t] + B_L uL[t] + B_F uF[t] + c`. The
@@ -125,8 +134,7 @@ pub enum StateEncoding {
 
 /// From this horizon on, the loop's encoders (the relaxation's, the checker's and its
 /// antagonistic counterexamples') and `qe`'s formula give states as variables tied by the
-/// dynamics (`synth --encoding` overrides it). Affine
-/// substitution puts `O(t)` terms into every state at time `t`, so its memory grows with
+/// dynamics (`synth --encoding` overrides it). Affine substitution puts `O(t)` terms into every state at time `t`, so its memory grows with
 /// the square of the horizon: at horizon 1,000 a one-atom problem took 3.2 GB and ended
 /// by the overrun bound without a certificate, where state variables certify a plan in
 /// 1.8 GB; at 10,000, 5.0 GB against 1.2 GB. Below it affine substitution is faster: at
