@@ -135,6 +135,7 @@ impl<'p> Synth<'p> {
             rlimit,
             candidates: 0,
             last_margin_model: None,
+            margin_upper: None,
         }
     }
 
@@ -238,6 +239,13 @@ impl<'p> Synth<'p> {
                     .get_model()
                     .ok_or_else(|| Step::Unknown("no model".into()))?;
                 let r = self.enc.value(&m, self.r).map_err(Step::Unknown)?;
+                // an attained optimum is Z3's proof that no plan of the relaxation has
+                // a larger margin (`prove_margin` then needs no query of its own)
+                if crate::z3opt::attained_maximum(o, 0, &r)
+                    && self.margin_upper.as_ref().is_none_or(|u| &r < u)
+                {
+                    self.margin_upper = Some(r.clone());
+                }
                 Ok(Some((m, r)))
             }
         }
@@ -364,6 +372,10 @@ impl<'p> Synth<'p> {
     /// `Some(true)` when UNSAT(relaxation ∧ r > margin) — no plan of the relaxation has
     /// a larger margin.
     pub(super) fn prove_margin(&self, margin: &Rat, deadline: Option<Instant>) -> Option<bool> {
+        // the margin step's attained optimum already proves it
+        if self.margin_upper.as_ref().is_some_and(|u| u <= margin) {
+            return Some(true);
+        }
         let s = Solver::new();
         s.set_params(&Self::params(deadline, None));
         for f in &self.facts {
