@@ -88,15 +88,23 @@ pub fn attained_maximum(o: &z3::Optimize, index: u32, value: &crate::rational::R
         .is_some_and(|u| &u == value)
 }
 
+/// [`attained_maximum`] for a minimized objective: its lower bound is the numeral
+/// `value`.
+pub fn attained_minimum(o: &z3::Optimize, index: u32, value: &crate::rational::Rat) -> bool {
+    o.get_lower(index)
+        .and_then(|u| crate::rational::numeral(&u.to_string()))
+        .is_some_and(|u| &u == value)
+}
+
 #[cfg(test)]
 mod tests {
     use crate::rational::int;
     use z3::ast::Real;
 
-    /// A maximum is proven only where attained, not at an open supremum, and not at a
-    /// value below the optimum.
+    /// An optimum is proven only where attained, not at an open supremum (infimum), and
+    /// not at a value short of it.
     #[test]
-    fn a_maximum_is_proven_only_where_attained() {
+    fn an_optimum_is_proven_only_where_attained() {
         for (strict, attained) in [(false, true), (true, false)] {
             let o = super::optimizer();
             let x = Real::new_const("x");
@@ -106,6 +114,12 @@ mod tests {
             assert_eq!(o.check(&[]), z3::SatResult::Sat);
             assert_eq!(super::attained_maximum(&o, 0, &int(1)), attained);
             assert!(!super::attained_maximum(&o, 0, &int(0)));
+            let o = super::optimizer();
+            o.assert(if strict { x.gt(&one) } else { x.ge(&one) });
+            o.minimize(&x);
+            assert_eq!(o.check(&[]), z3::SatResult::Sat);
+            assert_eq!(super::attained_minimum(&o, 0, &int(1)), attained);
+            assert!(!super::attained_minimum(&o, 0, &int(2)));
         }
     }
 

@@ -136,6 +136,7 @@ impl<'p> Synth<'p> {
             candidates: 0,
             last_margin_model: None,
             margin_upper: None,
+            cost_lower: None,
         }
     }
 
@@ -297,11 +298,20 @@ impl<'p> Synth<'p> {
                         self.enc.value(&m, self.r),
                         self.read(&m, &self.objective),
                     ) {
-                        (Ok(plan), Ok(margin), Ok(bound)) => Step::Plan {
-                            plan,
-                            margin,
-                            bound,
-                        },
+                        (Ok(plan), Ok(margin), Ok(bound)) => {
+                            // an attained minimum is Z3's proof of the bound (as for the
+                            // margin step's maximum)
+                            if crate::z3opt::attained_minimum(&self.opt, 0, &bound)
+                                && self.cost_lower.as_ref().is_none_or(|l| &bound > l)
+                            {
+                                self.cost_lower = Some(bound.clone());
+                            }
+                            Step::Plan {
+                                plan,
+                                margin,
+                                bound,
+                            }
+                        }
                         (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => Step::Unknown(e),
                     };
                 }
@@ -421,6 +431,10 @@ impl<'p> Synth<'p> {
 
     /// `Some(true)` when UNSAT(relaxation ∧ objective < bound) — the bound is proven.
     pub(super) fn prove_bound(&self, bound: &Rat, deadline: Option<Instant>) -> Option<bool> {
+        // the combined step's attained optimum already proves it
+        if self.cost_lower.as_ref().is_some_and(|l| l >= bound) {
+            return Some(true);
+        }
         let s = Solver::new();
         s.set_params(&Self::params(deadline, None));
         for f in &self.facts {
