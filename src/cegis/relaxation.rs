@@ -380,7 +380,8 @@ impl<'p> Synth<'p> {
     }
 
     /// `Some(true)` when UNSAT(relaxation ∧ r > margin) — no plan of the relaxation has
-    /// a larger margin.
+    /// a larger margin: at once when a margin step's attained optimum is at most
+    /// `margin` (Z3's optimizer ends on that UNSAT), else by a fresh solver's query.
     pub(super) fn prove_margin(&self, margin: &Rat, deadline: Option<Instant>) -> Option<bool> {
         // the margin step's attained optimum already proves it
         if self.margin_upper.as_ref().is_some_and(|u| u <= margin) {
@@ -429,7 +430,9 @@ impl<'p> Synth<'p> {
         s.check()
     }
 
-    /// `Some(true)` when UNSAT(relaxation ∧ objective < bound) — the bound is proven.
+    /// `Some(true)` when UNSAT(relaxation ∧ objective < bound) — the bound is proven: at
+    /// once when a combined step's attained optimum is at least `bound`, else by a fresh
+    /// solver's query.
     pub(super) fn prove_bound(&self, bound: &Rat, deadline: Option<Instant>) -> Option<bool> {
         // the combined step's attained optimum already proves it
         if self.cost_lower.as_ref().is_some_and(|l| l >= bound) {

@@ -53,6 +53,56 @@ fn a_margin_step_past_its_budget_goes_on_in_the_other_order() {
 }
 
 #[test]
+fn a_steps_attained_optimum_is_its_bounds_proof() {
+    // case 1's first step is margin first (its combined objective is past the budget at
+    // once): its optimum 607/1600 is attained, so the margin bound is proven without a
+    // query of its own; a larger margin is proven the same way, a smaller one is not
+    let p = case1();
+    let mut s = Synth::new(&p, Kind::Cooperative, 5_000_000, StateEncoding::Affine);
+    let optimum = margin(s.solve(None));
+    assert!(s.mode().lexicographic);
+    assert_eq!(s.margin_upper.as_ref(), Some(&optimum));
+    assert_eq!(s.prove_margin(&optimum, None), Some(true));
+    assert_eq!(s.prove_margin(&(&optimum + Rat::one()), None), Some(true));
+    let below = &optimum - Rat::new(1.into(), 100.into());
+    assert_eq!(s.prove_margin(&below, None), Some(false));
+    // the combined objective: a 1-D problem whose step stays combined
+    let text = r#"
+name = "c"
+horizon = 1
+[system]
+state = ["x"]
+leader_inputs = ["u"]
+follower_inputs = ["w"]
+A = [[1]]
+B_leader = [[1]]
+B_follower = [[1]]
+initial = [0]
+[bounds]
+state = { x = [-5, 5] }
+leader = { u = [-2, 2] }
+follower = { w = [-1, 1] }
+[leader]
+spec = "F[1,1] x >= 0"
+[follower]
+spec = "F[1,1] x <= 3"
+fallback = "zero"
+[cost]
+effort = { weight = "1/10", norm = "l1" }
+robustness_weight = 1
+"#;
+    let p = Problem::from_toml("c.toml", text).expect("the problem parses");
+    let mut s = Synth::new(&p, Kind::Cooperative, 5_000_000, StateEncoding::Affine);
+    let Step::Plan { bound, .. } = s.solve(None) else {
+        panic!("no plan")
+    };
+    assert!(!s.mode().lexicographic);
+    assert_eq!(s.cost_lower.as_ref(), Some(&bound));
+    assert_eq!(s.prove_bound(&bound, None), Some(true));
+    assert_eq!(s.prove_bound(&(&bound + Rat::one()), None), Some(false));
+}
+
+#[test]
 fn units_between_readings_survive_the_32_bit_wrap() {
     assert_eq!(units_between(10, 25), 15);
     assert_eq!(units_between(u64::from(u32::MAX) - 4, 5), 10);
