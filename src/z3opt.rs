@@ -78,51 +78,8 @@ pub fn linear_optimizer() -> z3::Optimize {
     o
 }
 
-/// Whether the last `check` of `o` (SAT) proved `value` the maximum of its objective
-/// `index`: the objective's upper bound is the numeral `value`, the model's. Z3's optimum
-/// is its own UNSAT of "the objective above it"; an open supremum (a strict constraint)
-/// reads as a term with an infinitesimal, no numeral, and proves nothing.
-pub fn attained_maximum(o: &z3::Optimize, index: u32, value: &crate::rational::Rat) -> bool {
-    o.get_upper(index)
-        .and_then(|u| crate::rational::numeral(&u.to_string()))
-        .is_some_and(|u| &u == value)
-}
-
-/// [`attained_maximum`] for a minimized objective: its lower bound is the numeral
-/// `value`.
-pub fn attained_minimum(o: &z3::Optimize, index: u32, value: &crate::rational::Rat) -> bool {
-    o.get_lower(index)
-        .and_then(|u| crate::rational::numeral(&u.to_string()))
-        .is_some_and(|u| &u == value)
-}
-
 #[cfg(test)]
 mod tests {
-    use crate::rational::int;
-    use z3::ast::Real;
-
-    /// An optimum is proven only where attained, not at an open supremum (infimum), and
-    /// not at a value short of it.
-    #[test]
-    fn an_optimum_is_proven_only_where_attained() {
-        for (strict, attained) in [(false, true), (true, false)] {
-            let o = super::optimizer();
-            let x = Real::new_const("x");
-            let one = Real::from_big_rational(&int(1));
-            o.assert(if strict { x.lt(&one) } else { x.le(&one) });
-            o.maximize(&x);
-            assert_eq!(o.check(&[]), z3::SatResult::Sat);
-            assert_eq!(super::attained_maximum(&o, 0, &int(1)), attained);
-            assert!(!super::attained_maximum(&o, 0, &int(0)));
-            let o = super::optimizer();
-            o.assert(if strict { x.gt(&one) } else { x.ge(&one) });
-            o.minimize(&x);
-            assert_eq!(o.check(&[]), z3::SatResult::Sat);
-            assert_eq!(super::attained_minimum(&o, 0, &int(1)), attained);
-            assert!(!super::attained_minimum(&o, 0, &int(2)));
-        }
-    }
-
     /// Z3's version text is read as `major.minor.build`, and its major number.
     #[test]
     fn the_version_and_its_major_number_are_read() {
