@@ -17,7 +17,8 @@
 //! infinitesimal, and the checker reads only the model and proves its bound by a query of
 //! its own. The other optimizers keep it: off everywhere, case 1's cooperative run took
 //! 30.1 s against 18.6 s (the margin bound's proof after the last iteration got harder
-//! from the relaxation's other optimal vertices).
+//! from the relaxation's other optimal vertices; measured while that proof was a query
+//! of its own, before a step's attained optimum became the proof).
 
 use std::sync::Once;
 
