@@ -92,31 +92,7 @@ fn a_steps_attained_optimum_is_its_bounds_proof() {
     let below = &optimum - Rat::new(1.into(), 100.into());
     assert_eq!(s.prove_margin(&below, None), Some(false));
     // the combined objective: a 1-D problem whose step stays combined
-    let text = r#"
-name = "c"
-horizon = 1
-[system]
-state = ["x"]
-leader_inputs = ["u"]
-follower_inputs = ["w"]
-A = [[1]]
-B_leader = [[1]]
-B_follower = [[1]]
-initial = [0]
-[bounds]
-state = { x = [-5, 5] }
-leader = { u = [-2, 2] }
-follower = { w = [-1, 1] }
-[leader]
-spec = "F[1,1] x >= 0"
-[follower]
-spec = "F[1,1] x <= 3"
-fallback = "zero"
-[cost]
-effort = { weight = "1/10", norm = "l1" }
-robustness_weight = 1
-"#;
-    let p = Problem::from_toml("c.toml", text).expect("the problem parses");
+    let p = three_paths();
     let mut s = Synth::new(&p, Kind::Cooperative, 5_000_000, StateEncoding::Affine);
     let Step::Plan { bound, .. } = s.solve(None) else {
         panic!("no plan")
