@@ -242,7 +242,8 @@ impl<'p> Synth<'p> {
                 let r = self.enc.value(&m, self.r).map_err(Step::Unknown)?;
                 // an attained optimum is Z3's proof that no plan of the relaxation has
                 // a larger margin (`prove_margin` then needs no query of its own)
-                if attained_maximum(o, 0, &r) && self.margin_upper.as_ref().is_none_or(|u| &r < u) {
+                if attained(o.get_upper(0), &r) && self.margin_upper.as_ref().is_none_or(|u| &r < u)
+                {
                     self.margin_upper = Some(r.clone());
                 }
                 Ok(Some((m, r)))
@@ -299,7 +300,7 @@ impl<'p> Synth<'p> {
                         (Ok(plan), Ok(margin), Ok(bound)) => {
                             // an attained minimum is Z3's proof of the bound (as for the
                             // margin step's maximum)
-                            if attained_minimum(&self.opt, 0, &bound)
+                            if attained(self.opt.get_lower(0), &bound)
                                 && self.cost_lower.as_ref().is_none_or(|l| &bound > l)
                             {
                                 self.cost_lower = Some(bound.clone());
@@ -519,20 +520,13 @@ fn effort_terms(
     (effort, squares)
 }
 
-/// Whether the last `check` of `o` (SAT) proved `value` the maximum of its objective
-/// `index`: the objective's upper bound is the numeral `value`, the model's. Z3's optimum
-/// is its own UNSAT of "the objective above it"; an open supremum (a strict constraint)
-/// reads as a term with an infinitesimal, no numeral, and proves nothing.
-pub(super) fn attained_maximum(o: &Optimize, index: u32, value: &Rat) -> bool {
-    o.get_upper(index)
-        .and_then(|u| crate::rational::numeral(&u.to_string()))
-        .is_some_and(|u| &u == value)
-}
-
-/// [`attained_maximum`] for a minimized objective: its lower bound is the numeral
-/// `value`.
-pub(super) fn attained_minimum(o: &Optimize, index: u32, value: &Rat) -> bool {
-    o.get_lower(index)
-        .and_then(|u| crate::rational::numeral(&u.to_string()))
-        .is_some_and(|u| &u == value)
+/// Whether an optimizer's bound on its objective after a SAT `check` (`get_upper` of a
+/// maximized one, `get_lower` of a minimized one) proves `value`, the model's, optimal:
+/// the bound is the numeral `value`. Z3's optimum is its own UNSAT of "the objective
+/// beyond it"; an open supremum or infimum (a strict constraint) reads as a term with an
+/// infinitesimal, no numeral, and proves nothing.
+pub(super) fn attained(bound: Option<z3::ast::Dynamic>, value: &Rat) -> bool {
+    bound
+        .and_then(|b| crate::rational::numeral(&b.to_string()))
+        .is_some_and(|b| &b == value)
 }

@@ -56,24 +56,24 @@ fn a_margin_step_past_its_budget_goes_on_in_the_other_order() {
 /// at a value short of it.
 #[test]
 fn an_optimum_is_proven_only_where_attained() {
-    use super::relaxation::{attained_maximum, attained_minimum};
+    use super::relaxation::attained;
     use crate::rational::int;
     use z3::ast::Real;
-    for (strict, attained) in [(false, true), (true, false)] {
+    for (strict, attained_now) in [(false, true), (true, false)] {
         let o = crate::z3opt::optimizer();
         let x = Real::new_const("x");
         let one = Real::from_big_rational(&int(1));
         o.assert(if strict { x.lt(&one) } else { x.le(&one) });
         o.maximize(&x);
         assert_eq!(o.check(&[]), SatResult::Sat);
-        assert_eq!(attained_maximum(&o, 0, &int(1)), attained);
-        assert!(!attained_maximum(&o, 0, &int(0)));
+        assert_eq!(attained(o.get_upper(0), &int(1)), attained_now);
+        assert!(!attained(o.get_upper(0), &int(0)));
         let o = crate::z3opt::optimizer();
         o.assert(if strict { x.gt(&one) } else { x.ge(&one) });
         o.minimize(&x);
         assert_eq!(o.check(&[]), SatResult::Sat);
-        assert_eq!(attained_minimum(&o, 0, &int(1)), attained);
-        assert!(!attained_minimum(&o, 0, &int(2)));
+        assert_eq!(attained(o.get_lower(0), &int(1)), attained_now);
+        assert!(!attained(o.get_lower(0), &int(2)));
     }
 }
 
