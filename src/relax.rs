@@ -14,6 +14,9 @@ use crate::problem::{LinearSet, Problem};
 use crate::rational::Rat;
 use crate::stl::{self, Affine, Core};
 
+mod response;
+pub use response::{response_map, AffineResponse};
+
 /// `μ(x[t]) ≥ 0` (or `> 0` when `strict`): one linear row of a play.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Row {
@@ -70,6 +73,12 @@ pub enum Fact {
     /// because the rows imply a successful response (they are a path of the follower
     /// spec plus the admissibility rows), and an antagonistic plan has none.
     EmptyPath(Vec<Row>),
+    /// A follower sequence affine in the plan and a path (antagonistic): "`v(uL)` in
+    /// `U_F` does not meet the path's rows on its play". Sound for any such map, as an
+    /// empty path is: the rows imply a successful response, and an antagonistic plan
+    /// has none. The map comes from a model-based projection of a counterexample's path
+    /// ([`response_map`]), where the exact projection is past its budget.
+    Response(AffineResponse),
     /// The `l2sq` effort's tangent cuts at a plan (`s ≥ 2·a·u − a²` at each of its
     /// entries `a`).
     TangentCut(Sequence),
@@ -83,6 +92,7 @@ impl Fact {
             Fact::Moving { .. } => "moving",
             Fact::Kkt { .. } => "kkt",
             Fact::EmptyPath(_) => "empty-path",
+            Fact::Response(_) => "response",
             Fact::TangentCut(_) => "tangent-cut",
         }
     }

@@ -431,4 +431,36 @@ fn the_antagonistic_optimum_is_proven_through_its_paths() {
         "{}",
         stdout(&o)
     );
+    // a response map (the fact where a projection is past its budget) beside it: any map
+    // along the path's rows is sound, so the proof still holds; without the rows that
+    // make its play a successful response, `verify` refuses the fact and the claims
+    let path = facts
+        .iter()
+        .find(|f| f["fact"] == "empty-path")
+        .expect("an empty path")["rows"]
+        .clone();
+    let with = |rows: serde_json::Value, name: &str| {
+        let mut c = cert.clone();
+        c["proofs"][0]["facts"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({
+                "fact": "response",
+                "rows": rows,
+                "offset": [["0"], ["1/4"], ["0"]],
+                "moving": [{"t": 2, "input": 0, "gains": [{"t": 0, "input": 0, "gain": "-1/2"}]}],
+            }));
+        let f = dir.path().join(name).display().to_string();
+        std::fs::write(&f, serde_json::to_string(&c).unwrap()).unwrap();
+        f
+    };
+    assert_verifies(&with(path, "with-map.json"));
+    let forged = with(serde_json::json!([]), "forged-map.json");
+    assert_rejected(&forged, "a response map whose rows imply nothing");
+    let o = run(&["verify", &forged]);
+    assert!(
+        stdout(&o).contains("does not imply a successful response"),
+        "{}",
+        stdout(&o)
+    );
 }

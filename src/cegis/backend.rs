@@ -61,6 +61,9 @@ pub(crate) struct Mode {
     pub lexicographic: bool,
     /// The backend takes [`Fact::Moving`] now (else the loop does not compute them).
     pub tracks: bool,
+    /// The backend takes the antagonistic paths' facts, [`Fact::EmptyPath`] and
+    /// [`Fact::Response`] (else the loop does not compute them).
+    pub paths: bool,
 }
 
 /// A synthesis backend of the CEGIS loop (docs/CONVENTIONS.md §8): the loop is written
@@ -146,6 +149,7 @@ impl Backend for Synth<'_> {
                 None => false,
             },
             Fact::EmptyPath(rows) => Synth::add_empty_path(self, rows),
+            Fact::Response(map) => Synth::add_response(self, map),
             Fact::Kkt { .. } => false,
         }
     }
@@ -163,6 +167,7 @@ impl Backend for Synth<'_> {
             refinable: self.combined && !self.squares.is_empty(),
             lexicographic: !self.combined,
             tracks: self.kind == Kind::Cooperative && self.order != Order::Untracked,
+            paths: self.kind == Kind::Antagonistic,
         }
     }
     fn polish(&self, margin: &Rat, deadline: Option<Instant>) -> Option<Sequence> {

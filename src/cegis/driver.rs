@@ -164,7 +164,7 @@ pub(super) fn replay_group(f: &Fact) -> u8 {
         Fact::TangentCut(_) => 1,
         Fact::Moving { .. } => 2,
         Fact::Kkt { .. } => 3,
-        Fact::EmptyPath(_) => 4,
+        Fact::EmptyPath(_) | Fact::Response(_) => 4,
     }
 }
 

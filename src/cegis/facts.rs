@@ -253,4 +253,50 @@ impl<'p> Synth<'p> {
         self.assert_fact(&projected.not(), false);
         true
     }
+    /// The fact "the follower sequence `v(uL)` in `U_F` does not meet the rows of its
+    /// path" (antagonistic; [`Fact::Response`]), each moving input a fresh variable tied
+    /// to its affine term in the plan, as a moving counterexample's are. The path's rows
+    /// rather than the whole follower spec: one clause of the rows' negations, where the
+    /// spec on a play that moves with the plan made multi-agent's synthesis steps grow
+    /// from 1 s to 140 s in 13 iterations. `false` (nothing added) in the other kinds.
+    pub(crate) fn add_response(&mut self, map: &relax::AffineResponse) -> bool {
+        if self.kind != Kind::Antagonistic {
+            return false;
+        }
+        self.responses += 1;
+        let mut grid = Encoder::known(&map.offset);
+        let mut ties = Vec::new();
+        for ((s, j), gains) in &map.gains {
+            let mut e = Lin::constant(map.offset[*s][*j].clone());
+            for ((t, i), k) in gains {
+                e.add_scaled(&self.ul[*t][*i].lin(), k);
+            }
+            let v = self.enc.fresh(format!("reply{}_{s}_{j}", self.responses));
+            e.add_scaled(&Lin::var(v), &-Rat::one());
+            ties.push(
+                self.enc
+                    .term(&e)
+                    .eq(z3::ast::Real::from_big_rational(&Rat::zero())),
+            );
+            grid[*s][*j] = Input::Var(v);
+        }
+        for f in &ties {
+            self.assert_fact(f, false);
+        }
+        // the play's own facts (its dynamics, with state variables) hold outright
+        let p = self.p;
+        let play = self.enc.play(self.ul.clone(), grid.clone());
+        for f in &play.facts {
+            self.assert_fact(f, false);
+        }
+        let mut meets = vec![self.enc.inputs_in(&p.follower_set, &grid)];
+        for r in &map.rows {
+            meets.push(
+                self.enc
+                    .compare(&self.enc.atom_lin(&play, &r.mu, r.t), r.strict),
+            );
+        }
+        self.assert_fact(&conjunction(meets).not(), false);
+        true
+    }
 }

@@ -22,7 +22,7 @@
 //! One concept per file: the types and the builder here; `run.rs` the loop (state plus
 //! one step); `driver.rs` what it records, stops and proves; `backend.rs` the backend
 //! trait (the MILP's is `milp/backend.rs`); `relaxation.rs` the Z3 relaxation and its
-//! proofs; `facts.rs` the moving, KKT and empty-path facts;
+//! proofs; `facts.rs` the moving, KKT, empty-path and response-map facts;
 //! `effort.rs` the effort term; `robust_step.rs` the robust step (a plan proposer);
 //! `samples.rs` the random initial candidates.
 
@@ -425,6 +425,8 @@ pub(crate) struct Synth<'p> {
     kkt_facts: Vec<Fact>,
     /// Empty-path facts added ([`Synth::add_empty_path`]), for unique variable names.
     empty_paths: usize,
+    /// Response maps added (fresh variable names).
+    responses: usize,
     /// The witness's play (cooperative): the KKT candidates' guards are read on it.
     witness: Option<crate::encode::Play>,
     /// The play of `(uL, 0)`: the robust step's atoms and the moving counterexamples'

@@ -113,6 +113,7 @@ impl<'p> Synth<'p> {
             kkts: 0,
             kkt_facts: Vec::new(),
             empty_paths: 0,
+            responses: 0,
             witness,
             nominal,
             p,

@@ -57,6 +57,9 @@ pub(super) struct Run<'p, B: Backend> {
     /// When its clock started (moved on by the time it waited, when resumed).
     start: Instant,
     deadline: Option<Instant>,
+    /// An antagonistic path's exact projection ran past its budget: the later paths
+    /// go straight to their response maps.
+    projection_over_budget: bool,
     /// The next iteration's index.
     next: usize,
     /// When it last stopped.
@@ -216,6 +219,7 @@ impl<'p, B: Backend> Run<'p, B> {
             kkt: KktLog::default(),
             start,
             deadline,
+            projection_over_budget: false,
             next: 1,
             stopped: None,
         }
@@ -288,7 +292,7 @@ impl<'p, B: Backend> Run<'p, B> {
     /// A fresh backend with the one list of facts replayed by the same code that added
     /// them, in the order a rebuild has always asserted them: the candidates, the
     /// effort's cuts, the moving candidates, the KKT candidate (re-chosen from its worst
-    /// response, as when it was added), the empty paths.
+    /// response, as when it was added), the empty paths and response maps.
     fn rebuild(&mut self) {
         let Some(fresh) = self.synth.rebuilt() else {
             return;
@@ -753,16 +757,47 @@ impl<'p, B: Backend> Run<'p, B> {
         let path = (broke == Broke::FollowerMustFail)
             .then(|| dynamics::simulate(p, plan, &c).ok())
             .flatten()
-            .and_then(|traj| relax::followed_path(p, &traj))
-            .map(Fact::EmptyPath);
-        if let Some(f) = path {
-            if !self.out.facts.contains(&f) && self.synth.add_fact(&f) {
-                self.out.facts.push(f);
-            }
+            .and_then(|traj| relax::followed_path(p, &traj));
+        if let Some(rows) = path {
+            self.learn_path(plan, &c, rows);
         }
         // Cannot fail for an exact synthesis step; never loop on it.
         self.add_counterexample(it, c, broke)
             .map_err(|()| Stop::SolverUnknown("a counterexample repeated".into()))
+    }
+
+    /// The fact of an antagonistic counterexample's path: its exact projection (an empty
+    /// path), or, once a projection of the run has run past its budget, the path's cell
+    /// around `c` (a response map; DECISIONS "The antagonistic loop's paths").
+    fn learn_path(&mut self, plan: &Sequence, c: &Sequence, rows: Vec<relax::Row>) {
+        if !self.synth.mode().paths {
+            return;
+        }
+        if !self.projection_over_budget {
+            let f = Fact::EmptyPath(rows.clone());
+            if self.out.facts.contains(&f) {
+                return;
+            }
+            if self.synth.add_fact(&f) {
+                self.out.facts.push(f);
+                return;
+            }
+            self.projection_over_budget = true;
+        }
+        self.learn_cell(plan, c, rows);
+    }
+
+    /// The response map of `c` along `rows`, within the projection's budget.
+    fn learn_cell(&mut self, plan: &Sequence, c: &Sequence, rows: Vec<relax::Row>) {
+        let p = self.p;
+        let budget = Instant::now() + super::facts::PROJECTION_LIMIT;
+        let until = Some(self.deadline.map_or(budget, |d| d.min(budget)));
+        if let Some(map) = relax::response_map(p, &self.maps, plan, c, &rows, until) {
+            let f = Fact::Response(map);
+            if self.synth.add_fact(&f) {
+                self.out.facts.push(f);
+            }
+        }
     }
 
     /// Adds a counterexample to the candidates and the records; `Err` (nothing added)

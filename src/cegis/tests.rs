@@ -279,13 +279,99 @@ robustness_weight = 1
 "#;
 
 fn three_paths() -> Problem {
-    let dir = std::env::temp_dir().join(format!("stackstl-kkt-{}", std::process::id()));
+    inline("three_paths", THREE_PATHS)
+}
+
+/// A problem file's text, loaded (through a file of its own in the temporary dir).
+fn inline(name: &str, text: &str) -> Problem {
+    let dir = std::env::temp_dir().join(format!("stackstl-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("three_paths.toml");
-    std::fs::write(&path, THREE_PATHS).unwrap();
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
     let p = Problem::load(&path).expect("loads");
     std::fs::remove_dir_all(&dir).ok();
     p
+}
+
+/// A 1-D game with two follower inputs and a two-path follower spec (reach 1, or stay at
+/// −3 or below from t = 2 on): pushing down far enough blocks the first path, too far
+/// opens the second, so some plans are antagonistic and some are not.
+const TWO_PATHS_TWO_INPUTS: &str = r#"
+name = "two-paths-two-inputs-1d"
+horizon = 3
+[system]
+state = ["x"]
+leader_inputs = ["uL"]
+follower_inputs = ["a", "b"]
+A = [[1]]
+B_leader = [[1]]
+B_follower = [[1, 1]]
+initial = [0]
+[bounds]
+state = { x = [-10, 10] }
+leader = { uL = [-1, 1] }
+follower = { a = ["-1/4", "1/4"], b = ["-1/4", "1/4"] }
+[leader]
+spec = "F[3,3] x <= -1"
+[follower]
+spec = "F[1,3] x >= 1 | G[2,3] x <= -3"
+fallback = "zero"
+"#;
+
+#[test]
+fn response_maps_keep_the_antagonistic_relaxation_a_relaxation() {
+    // Soundness of every response map, on random plans that the exact checker judges:
+    // each map's sequence meets its path at its own plan (so the fact excludes that
+    // plan: the test can fail), and every antagonistic plan stays admitted at its
+    // fallback margin however many maps were added.
+    let p = inline("two_paths_two_inputs", TWO_PATHS_TWO_INPUTS);
+    let maps = dynamics::AffineMaps::new(&p);
+    let checker = Checker::new(&p);
+    let opts = check_options(Kind::Antagonistic, None, StateEncoding::Affine);
+    let (mut valid, mut learnt) = (Vec::new(), Vec::new());
+    for plan in random_plans(&p, 60, 5, None) {
+        let r = checker.check(&plan, &opts).unwrap();
+        if r.verdict == Verdict::Antagonistic {
+            valid.push((plan, r.worst_case.unwrap().leader_robustness));
+            continue;
+        }
+        let Some(c) = r.witness.or(r.counterexample) else {
+            continue;
+        };
+        let traj = dynamics::simulate(&p, &plan, &c).unwrap();
+        let Some(rows) = relax::followed_path(&p, &traj) else {
+            continue;
+        };
+        let map = relax::response_map(&p, &maps, &plan, &c, &rows, None).expect("c meets its path");
+        let v = map.at(&plan);
+        assert!(
+            v.iter().all(|u| p.follower_set.contains(u)),
+            "{plan:?}: {v:?}"
+        );
+        let tv = dynamics::simulate(&p, &plan, &v).unwrap();
+        assert!(rows.iter().all(|r| r.holds(&tv)), "{plan:?}: {v:?}");
+        learnt.push((plan, map));
+    }
+    assert!(valid.len() >= 3, "{} antagonistic plans", valid.len());
+    assert!(learnt.len() >= 3, "{} maps", learnt.len());
+    assert!(
+        learnt.iter().any(|(_, m)| !m.gains.is_empty()),
+        "no map moves"
+    );
+    let mut s = Synth::new(&p, Kind::Antagonistic, 5_000_000, StateEncoding::Affine);
+    for (_, m) in &learnt {
+        assert!(s.add_response(m));
+    }
+    for (plan, rho) in &valid {
+        assert_eq!(s.admits(plan, rho), SatResult::Sat, "{plan:?} at {rho}");
+    }
+    let low = Rat::from_integer((-100).into());
+    for (plan, _) in &learnt {
+        assert_eq!(s.admits(plan, &low), SatResult::Unsat, "{plan:?}");
+    }
+    // the cooperative kind takes none
+    let mut coop = Synth::new(&p, Kind::Cooperative, 5_000_000, StateEncoding::Affine);
+    assert!(!coop.add_response(&learnt[0].1));
 }
 
 /// Random plans, deterministic: on a grid of U_L's box (eighths), or (`around`) within

@@ -280,6 +280,16 @@ pub enum FactOut {
         /// The rows: a path of the follower spec and the admissibility rows.
         rows: Vec<RowOut>,
     },
+    /// A follower sequence affine in the plan that does not meet these rows in `U_F`
+    /// (antagonistic): `uF[t][input] = offset[t][input] + Σ gain·uL[t'][input']`.
+    Response {
+        /// The rows: a path of the follower spec and the admissibility rows.
+        rows: Vec<RowOut>,
+        /// The constant part.
+        offset: Vec<Vec<String>>,
+        /// The inputs that move with the plan, with their gains.
+        moving: Vec<MovingInputOut>,
+    },
     /// The `l2sq` effort's tangent cuts at a plan.
     TangentCut {
         /// The plan.
@@ -323,6 +333,30 @@ pub struct PivotOut {
     pub coefs: Vec<String>,
 }
 
+/// A follower input `uF[t][input]` of a [`FactOut::Response`] and its gains.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MovingInputOut {
+    /// The time step.
+    pub t: usize,
+    /// The follower input's index.
+    pub input: usize,
+    /// Its gain per leader input (the others are zero).
+    pub gains: Vec<GainOut>,
+}
+
+/// The gain of a moving follower input on the leader input `uL[t][input]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GainOut {
+    /// The time step.
+    pub t: usize,
+    /// The leader input's index.
+    pub input: usize,
+    /// The gain.
+    pub gain: String,
+}
+
 /// A relaxation row for the certificate.
 pub fn row_out(r: &crate::relax::Row) -> RowOut {
     RowOut {
@@ -364,6 +398,26 @@ pub fn fact_out(f: &crate::relax::Fact) -> FactOut {
         },
         Fact::EmptyPath(rows) => FactOut::EmptyPath {
             rows: rows.iter().map(row_out).collect(),
+        },
+        Fact::Response(map) => FactOut::Response {
+            rows: map.rows.iter().map(row_out).collect(),
+            offset: seq_out(&map.offset),
+            moving: map
+                .gains
+                .iter()
+                .map(|((t, j), g)| MovingInputOut {
+                    t: *t,
+                    input: *j,
+                    gains: g
+                        .iter()
+                        .map(|((s, i), k)| GainOut {
+                            t: *s,
+                            input: *i,
+                            gain: format_rational(k),
+                        })
+                        .collect(),
+                })
+                .collect(),
         },
         Fact::TangentCut(plan) => FactOut::TangentCut {
             plan: seq_out(plan),

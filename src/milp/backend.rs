@@ -164,7 +164,7 @@ impl Backend for MilpSynth<'_> {
                 self.cuts.push(plan.clone());
                 true
             }
-            // no moving, KKT or empty-path facts: its loop is point-wise
+            // no moving, KKT, empty-path or response facts: its loop is point-wise
             _ => false,
         }
     }
@@ -193,6 +193,7 @@ impl Backend for MilpSynth<'_> {
             refinable: self.p.cost.norm == Norm::L2sq,
             lexicographic: false,
             tracks: false,
+            paths: false,
         }
     }
 

@@ -18,7 +18,7 @@ use super::affine::{known, AffinePlay, Form, Vars};
 use super::{and, num, or, set_facts, sum, Enc, Verifier};
 use crate::certificate::{
     combined_claims, combined_margin, rat_in, seq_in, Certificate, FactOut, KindBound,
-    MovingRowOut, PivotOut, ProofOut, RowOut,
+    MovingInputOut, MovingRowOut, PivotOut, ProofOut, RowOut,
 };
 use crate::dynamics::{self, Sequence};
 use crate::problem::{Norm, Problem};
@@ -299,6 +299,51 @@ impl Builder<'_> {
         Ok(or(parts).not())
     }
 
+    /// A response-map fact (antagonistic): the follower sequence affine in the plan
+    /// (`offset` plus the moving inputs' gains on the leader's inputs) in `U_F` does not
+    /// meet `rows` on its play, after checking that on the map's plays the rows imply a
+    /// successful response (`check` decides that UNSAT claim; then the fact holds on
+    /// every antagonistic plan, whatever the map).
+    fn response(
+        &mut self,
+        offset: &[Vec<String>],
+        moving: &[MovingInputOut],
+        rows: &[Row],
+        check: &mut dyn FnMut(&[Bool]) -> Checked,
+    ) -> Result<Bool, String> {
+        let p = self.p;
+        let offset = seq_in(offset)
+            .filter(|s| dynamics::check_shape(p, s, "follower", &p.follower_inputs).is_ok())
+            .ok_or("a response map's offset is malformed")?;
+        let mut v = known(&offset);
+        for m in moving {
+            if m.t >= p.horizon || m.input >= p.follower_inputs.len() {
+                return Err("a response map's moving input is malformed".into());
+            }
+            for g in &m.gains {
+                if g.t >= p.horizon || g.input >= p.leader_inputs.len() {
+                    return Err("a response map's gain is on no leader input".into());
+                }
+                let k = rat_in(&g.gain).ok_or("a response map's gain is malformed")?;
+                let lead = self.leader[g.t][g.input].clone();
+                v[m.t][m.input].add(&lead, &k);
+            }
+        }
+        let play = self.vars.play(p, &self.leader, &v);
+        let mut meets: Vec<Bool> = rows.iter().map(|r| self.row(&play, r).1).collect();
+        meets.push(self.vars_in_uf(&v));
+        let mut query = vec![self.in_leader_set()];
+        query.extend(meets.iter().cloned());
+        query.push(self.succeeds(&play).not());
+        let (holds, note, _) = check(&query);
+        if !holds {
+            return Err(format!(
+                "a recorded response map's path does not imply a successful response ({note})"
+            ));
+        }
+        Ok(and(meets).not())
+    }
+
     fn in_leader_set(&self) -> Bool {
         let mut out = Vec::new();
         for row in &self.leader {
@@ -485,6 +530,22 @@ impl Verifier<'_> {
                     self.decide(q, &tag)
                 };
                 out.push(b.empty_path(&rows, ftag, &mut check)?);
+            }
+            FactOut::Response {
+                rows,
+                offset,
+                moving,
+            } => {
+                if kind != "antagonistic" {
+                    return Err("a response map in a non-antagonistic relaxation".into());
+                }
+                let rows = rows_in(p, rows)?;
+                let mut check = |q: &[Bool]| {
+                    self.count += 1;
+                    let tag = format!("s{}", self.count);
+                    self.decide(q, &tag)
+                };
+                out.push(b.response(offset, moving, &rows, &mut check)?);
             }
             FactOut::TangentCut { plan } => {
                 let plan = seq_in(plan)
