@@ -19,7 +19,7 @@ pub(super) fn close<B: Backend>(
         .as_ref()
         .and_then(|b| b.worst_case.as_ref())
         .map(|w| w.cost.clone())?;
-    if &bc - bound > synth.tolerance(tolerance) {
+    if &bc - bound > synth.tolerance(tolerance) || contradicted(out, bound, None) {
         return None;
     }
     match synth.prove(Claim::CostAtLeast(bound), deadline) {
@@ -50,7 +50,11 @@ pub(super) fn prove_gap<B: Backend>(
     margin: &Rat,
     deadline: Option<Instant>,
 ) {
-    let claim = if synth.mode().lexicographic {
+    let lexicographic = synth.mode().lexicographic;
+    if contradicted(out, bound, lexicographic.then_some(margin)) {
+        return;
+    }
+    let claim = if lexicographic {
         Claim::MarginAtMost(margin)
     } else {
         Claim::CostAtLeast(bound)
@@ -62,6 +66,19 @@ pub(super) fn prove_gap<B: Backend>(
             out.proven_margin = Some(margin.clone());
         }
     }
+}
+
+/// Whether the best certified plan contradicts a step's bound: it costs less than
+/// `bound`, or (a margin claim) its worst case exceeds `margin`. A relaxation's bound
+/// never does, so such a bound is a solver's error, and nothing is claimed of it (Z3's
+/// optimizer once reported a combined step's optimum 1.000002 on multi-agent's
+/// antagonistic relaxation, a plan of cost −0.999998 certified in it: DECISIONS
+/// "A step's attained optimum is not a proof").
+pub(super) fn contradicted(out: &Outcome, bound: &Rat, margin: Option<&Rat>) -> bool {
+    out.best
+        .as_ref()
+        .and_then(|b| b.worst_case.as_ref())
+        .is_some_and(|w| &w.cost < bound || margin.is_some_and(|m| &w.leader_robustness > m))
 }
 
 /// Whether an `unknown` answer is the deadline's ([`Deadline::near`]).

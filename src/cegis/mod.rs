@@ -462,13 +462,6 @@ pub(crate) struct Synth<'p> {
     candidates: usize,
     /// The last lexicographic step's model (for [`Synth::polish`]).
     last_margin_model: Option<z3::Model>,
-    /// The least margin the margin optimizer has proven no plan of the relaxation
-    /// exceeds: its optimum, when attained (an upper bound equal to its model's value).
-    /// Facts only ever strengthen the relaxation, so a bound once proven stays proven.
-    margin_upper: Option<Rat>,
-    /// The same for the combined objective: the largest value its optimizer has proven no
-    /// plan of the relaxation goes below (its attained minimum).
-    cost_lower: Option<Rat>,
 }
 
 mod backend;

@@ -136,8 +136,6 @@ impl<'p> Synth<'p> {
             rlimit,
             candidates: 0,
             last_margin_model: None,
-            margin_upper: None,
-            cost_lower: None,
         }
     }
 
@@ -241,12 +239,6 @@ impl<'p> Synth<'p> {
                     .get_model()
                     .ok_or_else(|| Step::Unknown("no model".into()))?;
                 let r = self.enc.value(&m, self.r).map_err(Step::Unknown)?;
-                // an attained optimum is Z3's proof that no plan of the relaxation has
-                // a larger margin (`prove_margin` then needs no query of its own)
-                if attained(o.get_upper(0), &r) && self.margin_upper.as_ref().is_none_or(|u| &r < u)
-                {
-                    self.margin_upper = Some(r.clone());
-                }
                 Ok(Some((m, r)))
             }
         }
@@ -298,20 +290,11 @@ impl<'p> Synth<'p> {
                         self.enc.value(&m, self.r),
                         self.read(&m, &self.objective),
                     ) {
-                        (Ok(plan), Ok(margin), Ok(bound)) => {
-                            // an attained minimum is Z3's proof of the bound (as for the
-                            // margin step's maximum)
-                            if attained(self.opt.get_lower(0), &bound)
-                                && self.cost_lower.as_ref().is_none_or(|l| &bound > l)
-                            {
-                                self.cost_lower = Some(bound.clone());
-                            }
-                            Step::Plan {
-                                plan,
-                                margin,
-                                bound,
-                            }
-                        }
+                        (Ok(plan), Ok(margin), Ok(bound)) => Step::Plan {
+                            plan,
+                            margin,
+                            bound,
+                        },
                         (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => Step::Unknown(e),
                     };
                 }
@@ -380,13 +363,9 @@ impl<'p> Synth<'p> {
     }
 
     /// `Some(true)` when UNSAT(relaxation ∧ r > margin) — no plan of the relaxation has
-    /// a larger margin: at once when a margin step's attained optimum is at most
-    /// `margin` (Z3's optimizer ends on that UNSAT), else by a fresh solver's query.
+    /// a larger margin — by a fresh solver's query (an optimizer's own bound is not a
+    /// proof: DECISIONS "A step's attained optimum is not a proof").
     pub(super) fn prove_margin(&self, margin: &Rat, deadline: Option<Instant>) -> Option<bool> {
-        // the margin step's attained optimum already proves it
-        if self.margin_upper.as_ref().is_some_and(|u| u <= margin) {
-            return Some(true);
-        }
         let s = Solver::new();
         s.set_params(&Self::params(deadline, None));
         for f in &self.facts {
@@ -430,14 +409,9 @@ impl<'p> Synth<'p> {
         s.check()
     }
 
-    /// `Some(true)` when UNSAT(relaxation ∧ objective < bound) — the bound is proven: at
-    /// once when a combined step's attained optimum is at least `bound`, else by a fresh
-    /// solver's query.
+    /// `Some(true)` when UNSAT(relaxation ∧ objective < bound) — the bound is proven — by
+    /// a fresh solver's query.
     pub(super) fn prove_bound(&self, bound: &Rat, deadline: Option<Instant>) -> Option<bool> {
-        // the combined step's attained optimum already proves it
-        if self.cost_lower.as_ref().is_some_and(|l| l >= bound) {
-            return Some(true);
-        }
         let s = Solver::new();
         s.set_params(&Self::params(deadline, None));
         for f in &self.facts {
@@ -519,15 +493,4 @@ fn effort_terms(
         }
     }
     (effort, squares)
-}
-
-/// Whether an optimizer's bound on its objective after a SAT `check` (`get_upper` of a
-/// maximized one, `get_lower` of a minimized one) proves `value`, the model's, optimal:
-/// the bound is the numeral `value`. Z3's optimum is its own UNSAT of "the objective
-/// beyond it"; an open supremum or infimum (a strict constraint) reads as a term with an
-/// infinitesimal, no numeral, and proves nothing.
-pub(super) fn attained(bound: Option<z3::ast::Dynamic>, value: &Rat) -> bool {
-    bound
-        .and_then(|b| crate::rational::numeral(&b.to_string()))
-        .is_some_and(|b| &b == value)
 }

@@ -52,41 +52,14 @@ fn a_margin_step_past_its_budget_goes_on_in_the_other_order() {
     assert_eq!(margin(first.solve(None)), optimum);
 }
 
-/// An optimum is proven only where attained, not at an open supremum (infimum), and not
-/// at a value short of it.
 #[test]
-fn an_optimum_is_proven_only_where_attained() {
-    use super::relaxation::attained;
-    use crate::rational::int;
-    use z3::ast::Real;
-    for (strict, attained_now) in [(false, true), (true, false)] {
-        let o = crate::z3opt::optimizer();
-        let x = Real::new_const("x");
-        let one = Real::from_big_rational(&int(1));
-        o.assert(if strict { x.lt(&one) } else { x.le(&one) });
-        o.maximize(&x);
-        assert_eq!(o.check(&[]), SatResult::Sat);
-        assert_eq!(attained(o.get_upper(0), &int(1)), attained_now);
-        assert!(!attained(o.get_upper(0), &int(0)));
-        let o = crate::z3opt::optimizer();
-        o.assert(if strict { x.gt(&one) } else { x.ge(&one) });
-        o.minimize(&x);
-        assert_eq!(o.check(&[]), SatResult::Sat);
-        assert_eq!(attained(o.get_lower(0), &int(1)), attained_now);
-        assert!(!attained(o.get_lower(0), &int(2)));
-    }
-}
-
-#[test]
-fn a_steps_attained_optimum_is_its_bounds_proof() {
+fn a_steps_bound_is_proven_by_a_fresh_query() {
     // case 1's first step is margin first (its combined objective is past the budget at
-    // once): its optimum 607/1600 is attained, so the margin bound is proven without a
-    // query of its own; a larger margin is proven the same way, a smaller one is not
+    // once): its optimum 607/1600 and anything above it are proven, 1/100 below is not
     let p = case1();
     let mut s = Synth::new(&p, Kind::Cooperative, 5_000_000, StateEncoding::Affine);
     let optimum = margin(s.solve(None));
     assert!(s.mode().lexicographic);
-    assert_eq!(s.margin_upper.as_ref(), Some(&optimum));
     assert_eq!(s.prove_margin(&optimum, None), Some(true));
     assert_eq!(s.prove_margin(&(&optimum + Rat::one()), None), Some(true));
     let below = &optimum - Rat::new(1.into(), 100.into());
@@ -98,9 +71,44 @@ fn a_steps_attained_optimum_is_its_bounds_proof() {
         panic!("no plan")
     };
     assert!(!s.mode().lexicographic);
-    assert_eq!(s.cost_lower.as_ref(), Some(&bound));
     assert_eq!(s.prove_bound(&bound, None), Some(true));
     assert_eq!(s.prove_bound(&(&bound + Rat::one()), None), Some(false));
+}
+
+/// A step's bound that the best certified plan beats is never claimed, and no proof is
+/// tried for it (the regression: Z3's optimizer once reported a combined step's optimum
+/// 1.000002 on multi-agent's antagonistic relaxation, where a plan of cost −0.999998 was
+/// certified, and its attained bound was taken as the proof).
+#[test]
+fn a_bound_the_certified_plan_beats_is_never_claimed() {
+    let p = three_paths();
+    let opts = check_options(Kind::Cooperative, None, StateEncoding::Affine);
+    let checker = Checker::new(&p);
+    let best = random_plans(&p, 40, 7, None)
+        .into_iter()
+        .filter_map(|plan| checker.check(&plan, &opts).ok())
+        .find(|r| r.verdict == Verdict::Cooperative && r.worst_case.is_some())
+        .expect("a certified plan");
+    let w = best.worst_case.clone().unwrap();
+    let mut out = Outcome::empty(Kind::Cooperative, EngineName::Cegis, Vec::new());
+    out.best = Some(best);
+    let up = |r: &Rat| r + Rat::new(1.into(), 1000.into());
+    assert!(contradicted(&out, &up(&w.cost), None));
+    assert!(!contradicted(&out, &w.cost, None));
+    assert!(contradicted(
+        &out,
+        &w.cost,
+        Some(&(&w.leader_robustness - Rat::new(1.into(), 1000.into())))
+    ));
+    assert!(!contradicted(&out, &w.cost, Some(&w.leader_robustness)));
+    // a relaxation that "proves" the false bound (here: no facts of the kind beyond the
+    // plan set, so a claim above the certified cost is refuted by a fresh query anyway)
+    // is not even asked: nothing is recorded
+    let s = Synth::new(&p, Kind::Cooperative, 5_000_000, StateEncoding::Affine);
+    prove_gap(&s, &mut out, &up(&w.cost), &w.leader_robustness, None);
+    assert_eq!(out.proven_bound, None);
+    assert_eq!(close(&s, &mut out, &up(&w.cost), &Rat::one(), None), None);
+    assert_eq!(out.proven_bound, None);
 }
 
 #[test]
