@@ -18,7 +18,7 @@
 //! its own. The other optimizers keep it: off everywhere, case 1's cooperative run took
 //! 30.1 s against 18.6 s (the margin bound's proof after the last iteration got harder
 //! from the relaxation's other optimal vertices; measured while that proof was a query
-//! of its own, before a step's attained optimum became the proof).
+//! of its own).
 
 use std::sync::Once;
 
