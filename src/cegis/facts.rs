@@ -6,12 +6,16 @@ use super::*;
 /// The time one projection may take ([`project`]).
 pub(super) const PROJECTION_LIMIT: Duration = Duration::from_secs(5);
 
-/// The most variables a projection eliminates. Z3's `qe` tactic checks neither its time
-/// limit nor an interrupt often enough on large inputs: at horizon 1,200 with state
-/// variables (2,400 to eliminate) one projection grew to 5.8 GB over 15 s and the run
-/// ended 2.7 s past its `--timeout`. A phase that cannot be cut is bounded before it
-/// starts: past this size the projection is not tried (the point candidate stands alone).
-pub(super) const PROJECTION_MAX_VARS: usize = 1_000;
+/// The most variables a projection eliminates; past it the path's cell stands for the
+/// path (a response map, [`relax::response_map`]). Multi-agent's paths (100 follower
+/// inputs) never fit the 5 s budget, and a projection cut at its limit leaves Z3's
+/// context in a state that depends on the time it got: its antagonistic kind certified a
+/// plan in 3 of 5 runs after such a first projection, in 7 of 7 (the same plan each time,
+/// 12–17 s) with the maps from the first path on. Larger ones also overran their limit:
+/// Z3's `qe` tactic checks neither its limit nor an interrupt often enough (at horizon
+/// 1,200 with state variables, 2,400 to eliminate, one grew to 5.8 GB over 15 s). Below
+/// it: case 1's paths (50 follower inputs) and the small problems'.
+pub(super) const PROJECTION_MAX_VARS: usize = 64;
 
 /// `∃ bound: body` as a quantifier-free formula over the other constants, by Z3's `qe`
 /// tactic (complete for linear real arithmetic); `None` past [`PROJECTION_LIMIT`] (or the
@@ -229,6 +233,16 @@ impl<'p> Synth<'p> {
     pub(crate) fn add_empty_path(&mut self, rows: &[relax::Row]) -> bool {
         let p = self.p;
         if self.kind != Kind::Antagonistic {
+            return false;
+        }
+        // past the size, nothing is built: terms made and left unused changed Z3's later
+        // searches (multi-agent's antagonistic kind: certified in 5 iterations without
+        // them, unknown after 8 with them, 2 runs each)
+        let states = match self.enc.state_encoding() {
+            crate::encode::StateEncoding::Variables => p.horizon * p.n(),
+            crate::encode::StateEncoding::Affine => 0,
+        };
+        if p.horizon * p.follower_inputs.len() + states > PROJECTION_MAX_VARS {
             return false;
         }
         self.empty_paths += 1;

@@ -473,6 +473,25 @@ fn kkt_candidates_keep_the_relaxation_a_relaxation() {
     }
 }
 
+/// A path past [`facts::PROJECTION_MAX_VARS`] builds nothing for its projection (terms
+/// made and left unused changed Z3's later searches), and its response map is taken.
+#[test]
+fn a_path_past_the_projections_size_builds_nothing() {
+    let long = TWO_PATHS_TWO_INPUTS.replace("horizon = 3", "horizon = 33");
+    let p = inline("long_two_inputs", &long);
+    assert!(p.horizon * p.follower_inputs.len() > facts::PROJECTION_MAX_VARS);
+    let mut s = Synth::new(&p, Kind::Antagonistic, 5_000_000, StateEncoding::Affine);
+    let before = s.enc.var_count();
+    let rows = relax::admissibility_rows(&p);
+    assert!(!s.add_fact(&Fact::EmptyPath(rows.clone())));
+    assert_eq!((s.enc.var_count(), s.empty_paths), (before, 0));
+    let zeros = vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon];
+    let plan = vec![vec![Rat::zero(); 1]; p.horizon];
+    let maps = dynamics::AffineMaps::new(&p);
+    let map = relax::response_map(&p, &maps, &plan, &zeros, &rows, None).expect("a map");
+    assert!(s.add_fact(&Fact::Response(map)));
+}
+
 /// A projection larger than [`facts::PROJECTION_MAX_VARS`] is not tried (Z3's `qe` tactic
 /// overran its time limit by seconds and grew to gigabytes at horizon 1,200), and one
 /// below it is exact: `∃ y_1..y_n: x ≤ y_1 ≤ … ≤ y_n ≤ 1` is `x ≤ 1`.
