@@ -70,8 +70,8 @@ pub(super) fn prove_gap<B: Backend>(
 
 /// Whether the best certified plan contradicts a step's bound: it costs less than
 /// `bound`, or (a margin claim) its worst case exceeds `margin`. A relaxation's bound
-/// never does, so such a bound is a solver's error, and nothing is claimed of it (Z3's
-/// optimizer once reported a combined step's optimum 1.000002 on multi-agent's
+/// never does, so such a bound is a solver's error, and nothing is claimed of it (the
+/// system's Z3 4.8.12 reported a combined step's optimum 1.000002 on multi-agent's
 /// antagonistic relaxation, a plan of cost −0.999998 certified in it: DECISIONS
 /// "A step's attained optimum is not a proof").
 pub(super) fn contradicted(out: &Outcome, bound: &Rat, margin: Option<&Rat>) -> bool {

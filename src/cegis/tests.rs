@@ -76,9 +76,9 @@ fn a_steps_bound_is_proven_by_a_fresh_query() {
 }
 
 /// A step's bound that the best certified plan beats is never claimed, and no proof is
-/// tried for it (the regression: Z3's optimizer once reported a combined step's optimum
-/// 1.000002 on multi-agent's antagonistic relaxation, where a plan of cost −0.999998 was
-/// certified, and its attained bound was taken as the proof).
+/// tried for it (the regression: the system's Z3 4.8.12 reported a combined step's
+/// optimum 1.000002 on multi-agent's antagonistic relaxation, where a plan of cost
+/// −0.999998 was certified, and its attained bound was taken as the proof).
 #[test]
 fn a_bound_the_certified_plan_beats_is_never_claimed() {
     let p = three_paths();
