@@ -74,25 +74,16 @@ impl<'p> Synth<'p> {
                 e
             })
             .collect();
-        // each moving input is a fresh variable tied to its expression: the plays' atoms
-        // stay sparse (substituting the expressions made h50's synthesis steps 10× slower)
         self.trackings += 1;
-        let mut grid = Encoder::known(&tr.base);
-        let mut ties = Vec::new();
-        for ((s, j), coefs) in &tr.pivots {
+        let moving = tr.pivots.iter().map(|((s, j), coefs)| {
             let mut e = Lin::constant(tr.base[*s][*j].clone());
             for (d, k) in deltas.iter().zip(coefs) {
                 e.add_scaled(d, k);
             }
-            let v = self.enc.fresh(format!("track{}_{s}_{j}", self.trackings));
-            e.add_scaled(&Lin::var(v), &-Rat::one());
-            ties.push(
-                self.enc
-                    .term(&e)
-                    .eq(z3::ast::Real::from_big_rational(&Rat::zero())),
-            );
-            grid[*s][*j] = Input::Var(v);
-        }
+            ((*s, *j), e)
+        });
+        let name = format!("track{}", self.trackings);
+        let (grid, ties) = self.tied_grid(&tr.base, moving.collect(), &name);
         for f in &ties {
             self.assert_fact(f, true);
         }
@@ -267,6 +258,31 @@ impl<'p> Synth<'p> {
         self.assert_fact(&projected.not(), false);
         true
     }
+    /// A follower grid at `base` whose `moving` inputs are fresh variables
+    /// (`{name}_{s}_{j}`), each tied to its expression: the ties come back to be asserted
+    /// (the plays' atoms stay sparse: substituting the expressions made h50's synthesis
+    /// steps 10× slower).
+    fn tied_grid(
+        &mut self,
+        base: &Sequence,
+        moving: Vec<((usize, usize), Lin)>,
+        name: &str,
+    ) -> (Inputs, Vec<Bool>) {
+        let mut grid = Encoder::known(base);
+        let mut ties = Vec::new();
+        for ((s, j), mut e) in moving {
+            let v = self.enc.fresh(format!("{name}_{s}_{j}"));
+            e.add_scaled(&Lin::var(v), &-Rat::one());
+            ties.push(
+                self.enc
+                    .term(&e)
+                    .eq(z3::ast::Real::from_big_rational(&Rat::zero())),
+            );
+            grid[s][j] = Input::Var(v);
+        }
+        (grid, ties)
+    }
+
     /// The fact "the follower sequence `v(uL)` in `U_F` does not meet the rows of its
     /// path" (antagonistic; [`Fact::Response`]), each moving input a fresh variable tied
     /// to its affine term in the plan, as a moving counterexample's are. The path's rows
@@ -278,22 +294,15 @@ impl<'p> Synth<'p> {
             return false;
         }
         self.responses += 1;
-        let mut grid = Encoder::known(&map.offset);
-        let mut ties = Vec::new();
-        for ((s, j), gains) in &map.gains {
+        let moving = map.gains.iter().map(|((s, j), gains)| {
             let mut e = Lin::constant(map.offset[*s][*j].clone());
             for ((t, i), k) in gains {
                 e.add_scaled(&self.ul[*t][*i].lin(), k);
             }
-            let v = self.enc.fresh(format!("reply{}_{s}_{j}", self.responses));
-            e.add_scaled(&Lin::var(v), &-Rat::one());
-            ties.push(
-                self.enc
-                    .term(&e)
-                    .eq(z3::ast::Real::from_big_rational(&Rat::zero())),
-            );
-            grid[*s][*j] = Input::Var(v);
-        }
+            ((*s, *j), e)
+        });
+        let name = format!("reply{}", self.responses);
+        let (grid, ties) = self.tied_grid(&map.offset, moving.collect(), &name);
         for f in &ties {
             self.assert_fact(f, false);
         }

@@ -267,19 +267,7 @@ impl Builder<'_> {
         let v = self
             .vars
             .grid(&format!("v{tag}_w"), p.horizon, p.follower_inputs.len());
-        let play = self.vars.play(p, &self.leader, &v);
-        let mut meets: Vec<Bool> = rows.iter().map(|r| self.row(&play, r).1).collect();
-        meets.push(self.vars_in_uf(&v));
-        // soundness: U_L ∧ U_F ∧ rows ∧ ¬(admissible ∧ φF) is UNSAT
-        let mut query = vec![self.in_leader_set()];
-        query.extend(meets.iter().cloned());
-        query.push(self.succeeds(&play).not());
-        let (holds, note, _) = check(&query);
-        if !holds {
-            return Err(format!(
-                "a recorded path does not imply a successful response ({note})"
-            ));
-        }
+        let meets = self.meets_succeed(&v, rows, check, "a recorded path")?;
         let bound: Vec<Real> = v
             .iter()
             .flatten()
@@ -329,19 +317,34 @@ impl Builder<'_> {
                 v[m.t][m.input].add(&lead, &k);
             }
         }
-        let play = self.vars.play(p, &self.leader, &v);
+        let meets = self.meets_succeed(&v, rows, check, "a recorded response map's path")?;
+        Ok(and(meets).not())
+    }
+
+    /// "The follower's `v` in `U_F` meets `rows` on its play", one formula per row and
+    /// `U_F`, after checking that it implies a successful response there: U_L ∧ U_F ∧
+    /// rows ∧ ¬(admissible ∧ φF) is UNSAT (`check` decides it; `what` names the rows in
+    /// the error).
+    fn meets_succeed(
+        &mut self,
+        v: &[Vec<Form>],
+        rows: &[Row],
+        check: &mut dyn FnMut(&[Bool]) -> Checked,
+        what: &str,
+    ) -> Result<Vec<Bool>, String> {
+        let play = self.vars.play(self.p, &self.leader, v);
         let mut meets: Vec<Bool> = rows.iter().map(|r| self.row(&play, r).1).collect();
-        meets.push(self.vars_in_uf(&v));
+        meets.push(self.vars_in_uf(v));
         let mut query = vec![self.in_leader_set()];
         query.extend(meets.iter().cloned());
         query.push(self.succeeds(&play).not());
         let (holds, note, _) = check(&query);
         if !holds {
             return Err(format!(
-                "a recorded response map's path does not imply a successful response ({note})"
+                "{what} does not imply a successful response ({note})"
             ));
         }
-        Ok(and(meets).not())
+        Ok(meets)
     }
 
     fn in_leader_set(&self) -> Bool {
