@@ -57,8 +57,8 @@ pub(super) struct Run<'p, B: Backend> {
     /// When its clock started (moved on by the time it waited, when resumed).
     start: Instant,
     deadline: Option<Instant>,
-    /// An antagonistic path's exact projection ran past its budget: the later paths
-    /// go straight to their response maps.
+    /// An antagonistic path's exact projection was past its size or ran past its
+    /// budget: the later paths go straight to their response maps.
     projection_over_budget: bool,
     /// The next iteration's index.
     next: usize,
@@ -754,7 +754,7 @@ impl<'p, B: Backend> Run<'p, B> {
         }
         // an antagonistic counterexample stands for its whole path: no follower
         // sequence may meet it (DECISIONS "The antagonistic loop's paths")
-        let path = (broke == Broke::FollowerMustFail)
+        let path = (broke == Broke::FollowerMustFail && self.synth.mode().paths)
             .then(|| dynamics::simulate(p, plan, &c).ok())
             .flatten()
             .and_then(|traj| relax::followed_path(p, &traj));
@@ -767,12 +767,10 @@ impl<'p, B: Backend> Run<'p, B> {
     }
 
     /// The fact of an antagonistic counterexample's path: its exact projection (an empty
-    /// path), or, once a projection of the run has run past its budget, the path's cell
-    /// around `c` (a response map; DECISIONS "The antagonistic loop's paths").
+    /// path), or, for a path past the projection's size and once a projection of the run
+    /// has run past its budget, the path's cell around `c` (a response map; DECISIONS
+    /// "The antagonistic loop's paths").
     fn learn_path(&mut self, plan: &Sequence, c: &Sequence, rows: Vec<relax::Row>) {
-        if !self.synth.mode().paths {
-            return;
-        }
         if !self.projection_over_budget {
             let f = Fact::EmptyPath(rows.clone());
             if self.out.facts.contains(&f) {

@@ -156,7 +156,8 @@ fn constraints(p: &Problem, maps: &AffineMaps, rows: &[Row]) -> Vec<Cons> {
 /// follower spec with the admissibility rows: [`super::followed_path`]); `None` when
 /// `c` does not meet the rows or `U_F` on its play (then there is no cell to read), or
 /// once `until` has passed (checked per follower input: the exact coefficients can grow
-/// long, and one map of multi-agent's took 5.8 s where most take 0.4 s).
+/// long: one of multi-agent's maps took 5.8 s in a development build where most took
+/// 0.4 s).
 pub fn response_map(
     p: &Problem,
     maps: &AffineMaps,
@@ -186,16 +187,11 @@ pub fn response_map(
     // back-substitution, from the last eliminated (a term of the plan alone) on
     let mut resolved: BTreeMap<usize, Term> = BTreeMap::new();
     for (x, w) in witness.into_iter().rev() {
+        // a follower input is resolved before any witness uses it; the plan's stay
         let mut out: Term = (BTreeMap::new(), w.1.clone());
         for (y, a) in &w.0 {
-            match resolved.get(y) {
-                Some(t) => add_scaled(&mut out, t, a),
-                None => add_scaled(
-                    &mut out,
-                    &(BTreeMap::from([(*y, Rat::one())]), Rat::zero()),
-                    a,
-                ),
-            }
+            let unit = (BTreeMap::from([(*y, Rat::one())]), Rat::zero());
+            add_scaled(&mut out, resolved.get(y).unwrap_or(&unit), a);
         }
         resolved.insert(x, out);
     }
@@ -226,26 +222,33 @@ pub fn response_map(
 /// every constraint that has `x`, with `model[x]` moved to the witness's value there
 /// (every constraint still holds at the model).
 fn eliminate(cons: &mut [Cons], model: &mut [Rat], x: usize) -> Term {
-    // each constraint with `x` bounds it by `-(rest)/a`; its value at the model
-    let mut lower: Option<(Rat, Term)> = None;
-    let mut upper: Option<(Rat, Term)> = None;
-    for k in cons.iter() {
+    // each constraint with `x` bounds it by `-(rest)/a`: the greatest lower and least
+    // upper bound at the model, by their values there (the terms built for these two)
+    let mut lower: Option<(Rat, usize)> = None;
+    let mut upper: Option<(Rat, usize)> = None;
+    for (n, k) in cons.iter().enumerate() {
         let Some(a) = k.terms.get(&x) else { continue };
+        let at = &model[x] - k.value(model) / a;
+        if a.is_positive() {
+            if lower.as_ref().is_none_or(|(m, _)| &at > m) {
+                lower = Some((at, n));
+            }
+        } else if upper.as_ref().is_none_or(|(m, _)| &at < m) {
+            upper = Some((at, n));
+        }
+    }
+    let bound = |(at, n): (Rat, usize)| {
+        let k = &cons[n];
+        let a = &k.terms[&x];
         let mut b: Term = (BTreeMap::new(), -&k.k / a);
         for (y, c) in &k.terms {
             if *y != x {
                 b.0.insert(*y, -c / a);
             }
         }
-        let at = &model[x] - k.value(model) / a;
-        if a.is_positive() {
-            if lower.as_ref().is_none_or(|(m, _)| &at > m) {
-                lower = Some((at, b));
-            }
-        } else if upper.as_ref().is_none_or(|(m, _)| &at < m) {
-            upper = Some((at, b));
-        }
-    }
+        (at, b)
+    };
+    let (lower, upper) = (lower.map(bound), upper.map(bound));
     let half = Rat::new(1.into(), 2.into());
     let w: Term = match (lower, upper) {
         (Some((_, l)), Some((_, u))) => {

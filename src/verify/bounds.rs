@@ -506,6 +506,12 @@ impl Verifier<'_> {
         tangents: &mut Vec<Sequence>,
     ) -> Result<(), String> {
         let p = self.p;
+        // a path's soundness query (empty paths, response maps), decided here
+        let mut check = |q: &[Bool]| {
+            self.count += 1;
+            let tag = format!("s{}", self.count);
+            self.decide(q, &tag)
+        };
         match f {
             FactOut::Candidate { follower } => out.push(b.candidate(kind, follower)?),
             FactOut::Moving { base, rows, pivots } => {
@@ -527,11 +533,6 @@ impl Verifier<'_> {
                     return Err("an empty path in a non-antagonistic relaxation".into());
                 }
                 let rows = rows_in(p, rows)?;
-                let mut check = |q: &[Bool]| {
-                    self.count += 1;
-                    let tag = format!("s{}", self.count);
-                    self.decide(q, &tag)
-                };
                 out.push(b.empty_path(&rows, ftag, &mut check)?);
             }
             FactOut::Response {
@@ -543,11 +544,6 @@ impl Verifier<'_> {
                     return Err("a response map in a non-antagonistic relaxation".into());
                 }
                 let rows = rows_in(p, rows)?;
-                let mut check = |q: &[Bool]| {
-                    self.count += 1;
-                    let tag = format!("s{}", self.count);
-                    self.decide(q, &tag)
-                };
                 out.push(b.response(offset, moving, &rows, &mut check)?);
             }
             FactOut::TangentCut { plan } => {
