@@ -394,6 +394,60 @@ fn sexpr(toks: &[String], pos: &mut usize, depth: usize) -> Option<Rat> {
     }
 }
 
+/// Reads a Z3 optimizer's bound as printed (`get_lower`, `get_upper`): a real numeral
+/// plus a multiple of the infinitesimal `epsilon` (`(+ (- (/ 79.0 4.0)) (* (/ 99.0 100.0)
+/// epsilon))` is `−79/4 + 99/100·ε`), as `(standard part, ε's coefficient)`. An open
+/// infimum or supremum (a strict constraint) prints that way. `None` for anything else:
+/// an infinite bound (`oo`), a product of two infinitesimals, an algebraic number.
+pub fn infinitesimal(text: &str) -> Option<(Rat, Rat)> {
+    let toks: Vec<String> = text
+        .replace('(', " ( ")
+        .replace(')', " ) ")
+        .split_whitespace()
+        .map(str::to_string)
+        .collect();
+    let mut pos = 0;
+    let v = eps_sexpr(&toks, &mut pos, 0)?;
+    (pos == toks.len()).then_some(v)
+}
+
+/// [`sexpr`] over `a + b·ε` pairs.
+fn eps_sexpr(toks: &[String], pos: &mut usize, depth: usize) -> Option<(Rat, Rat)> {
+    if depth > 64 {
+        return None;
+    }
+    let tok = toks.get(*pos)?;
+    *pos += 1;
+    if tok == "epsilon" {
+        return Some((Rat::zero(), Rat::one()));
+    }
+    if tok != "(" {
+        return decimal(tok).map(|v| (v, Rat::zero()));
+    }
+    let op = toks.get(*pos)?.clone();
+    *pos += 1;
+    let mut args = Vec::new();
+    while toks.get(*pos)? != ")" {
+        args.push(eps_sexpr(toks, pos, depth + 1)?);
+    }
+    *pos += 1;
+    let neg = |(a, b): &(Rat, Rat)| (-a.clone(), -b.clone());
+    let add = |(a, b): (Rat, Rat), (c, d): &(Rat, Rat)| (a + c, b + d);
+    match (op.as_str(), args.as_slice()) {
+        ("-", [a]) => Some(neg(a)),
+        ("-", [a, rest @ ..]) => Some(rest.iter().fold(a.clone(), |acc, b| add(acc, &neg(b)))),
+        ("+", _) => Some(args.iter().fold((Rat::zero(), Rat::zero()), add)),
+        ("*", _) => args
+            .iter()
+            .try_fold((Rat::one(), Rat::zero()), |(a, b), (c, d)| {
+                // (a + bε)(c + dε) with bd = 0: no ε² term
+                (b.is_zero() || d.is_zero()).then(|| (&a * c, a * d + b * c))
+            }),
+        ("/", [(a, b), (c, d)]) if d.is_zero() && !c.is_zero() => Some((a / c, b / c)),
+        _ => None,
+    }
+}
+
 fn decimal(tok: &str) -> Option<Rat> {
     if !tok.bytes().all(|b| b.is_ascii_digit() || b == b'.') || tok.is_empty() {
         return None;
@@ -408,6 +462,30 @@ fn decimal(tok: &str) -> Option<Rat> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_optimizers_bound_is_read_with_its_infinitesimal() {
+        let q = |t: &str| parse_rational(t).unwrap();
+        let read =
+            |t: &str| infinitesimal(t).map(|(a, b)| (format_rational(&a), format_rational(&b)));
+        assert_eq!(
+            read("(+ (- (/ 79.0 4.0)) (* (/ 99.0 100.0) epsilon))"),
+            Some(("-79/4".into(), "99/100".into()))
+        );
+        assert_eq!(
+            read("(- (/ 173.0 5.0))"),
+            Some(("-173/5".into(), "0".into()))
+        );
+        assert_eq!(read("(- 2.0 epsilon)"), Some(("2".into(), "-1".into())));
+        assert_eq!(read("(* (- 1.0) epsilon)"), Some(("0".into(), "-1".into())));
+        assert_eq!(read("(/ epsilon 2.0)"), Some(("0".into(), "1/2".into())));
+        assert_eq!(infinitesimal("(* epsilon epsilon)"), None);
+        assert_eq!(infinitesimal("oo"), None);
+        assert_eq!(infinitesimal("(* (- 1.0) oo)"), None);
+        assert_eq!(infinitesimal("(/ 1.0 epsilon)"), None);
+        assert_eq!(infinitesimal("(+ 1.0"), None);
+        assert_eq!(infinitesimal("3.0").map(|v| v.0), Some(q("3")));
+    }
 
     #[test]
     fn the_simplest_rational_within_a_tolerance() {

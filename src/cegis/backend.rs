@@ -51,6 +51,17 @@ pub(crate) enum Claim<'a> {
     MarginAtMost(&'a Rat),
 }
 
+/// Where the last step's objective tends when its model does not attain it: an open
+/// infimum or supremum (a strict atom of the relaxation), whose model stops short of it
+/// by a finite amount. Only a candidate: a claim of it is proven like any other.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct Limit {
+    /// The step's bound at the limit.
+    pub bound: Rat,
+    /// Its margin (a margin-first step's supremum; the model's margin otherwise).
+    pub margin: Rat,
+}
+
 /// Where a backend's relaxation stands now (the loop asks before it acts).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Mode {
@@ -84,6 +95,11 @@ pub(crate) trait Backend: Sized {
     fn prove(&self, claim: Claim<'_>, deadline: Option<Instant>) -> Proof;
     /// The relaxation's mode now.
     fn mode(&self) -> Mode;
+    /// The last step's limit, when the step's optimizer reports one its model does not
+    /// attain (default: none).
+    fn limit(&self) -> Option<Limit> {
+        None
+    }
 
     /// The engine's own verification step, run before the exact checker (default: none,
     /// the exact checker is the verification step).
@@ -172,6 +188,9 @@ impl Backend for Synth<'_> {
     }
     fn polish(&self, margin: &Rat, deadline: Option<Instant>) -> Option<Sequence> {
         Synth::polish(self, margin, deadline)
+    }
+    fn limit(&self) -> Option<Limit> {
+        self.limit.clone()
     }
     fn rebuilt(&self) -> Option<Self> {
         let mut fresh = Synth::new(self.p, self.kind, self.rlimit, self.enc.state_encoding());

@@ -43,6 +43,9 @@ pub(super) fn close<B: Backend>(
 /// Proves the last synthesis step's bound for a run that stops with a gap, and records
 /// it when proven: the cost bound, or (lexicographic steps) the margin, since with
 /// `bound = −w_r·r_max` and effort ≥ 0, proving `r ≤ r_max` suffices.
+///
+/// When that bound is refuted (the step's model stops short of an open infimum or
+/// supremum, a strict atom's), the step's limit ([`Backend::limit`]) is tried instead.
 pub(super) fn prove_gap<B: Backend>(
     synth: &B,
     out: &mut Outcome,
@@ -50,9 +53,25 @@ pub(super) fn prove_gap<B: Backend>(
     margin: &Rat,
     deadline: Option<Instant>,
 ) {
+    if claim_gap(synth, out, bound, margin, deadline) != Proof::Refuted {
+        return;
+    }
+    if let Some(l) = synth.limit() {
+        claim_gap(synth, out, &l.bound, &l.margin, deadline);
+    }
+}
+
+/// [`prove_gap`]'s proof of one bound: `Unknown` when contradicted (nothing tried).
+fn claim_gap<B: Backend>(
+    synth: &B,
+    out: &mut Outcome,
+    bound: &Rat,
+    margin: &Rat,
+    deadline: Option<Instant>,
+) -> Proof {
     let lexicographic = synth.mode().lexicographic;
     if contradicted(out, bound, lexicographic.then_some(margin)) {
-        return;
+        return Proof::Unknown;
     }
     let claim = if lexicographic {
         Claim::MarginAtMost(margin)
@@ -66,6 +85,7 @@ pub(super) fn prove_gap<B: Backend>(
             out.proven_margin = Some(margin.clone());
         }
     }
+    proven
 }
 
 /// Whether the best certified plan contradicts a step's bound: it costs less than

@@ -462,6 +462,8 @@ pub(crate) struct Synth<'p> {
     candidates: usize,
     /// The last lexicographic step's model (for [`Synth::polish`]).
     last_margin_model: Option<z3::Model>,
+    /// The last step's limit, when its model does not attain it ([`Backend::limit`]).
+    limit: Option<Limit>,
 }
 
 mod backend;
@@ -476,7 +478,7 @@ pub(crate) use samples::SplitMix;
 #[cfg(test)]
 mod tests;
 
-pub(crate) use backend::{Backend, Claim, EngineCheck, Mode, Proof, Step};
+pub(crate) use backend::{Backend, Claim, EngineCheck, Limit, Mode, Proof, Step};
 pub(crate) use driver::clamp;
 use driver::*;
 use effort::*;

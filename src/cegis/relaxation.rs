@@ -136,6 +136,7 @@ impl<'p> Synth<'p> {
             rlimit,
             candidates: 0,
             last_margin_model: None,
+            limit: None,
         }
     }
 
@@ -275,6 +276,7 @@ impl<'p> Synth<'p> {
     /// lexicographically: maximize the margin, then minimize the effort at that margin
     /// (the bound is then `−w_r·r_max`, valid since effort ≥ 0).
     pub(crate) fn solve(&mut self, deadline: Option<Instant>) -> Step {
+        self.limit = None;
         if self.combined {
             self.opt
                 .set_params(&Self::params(deadline, Some(self.rlimit)));
@@ -285,17 +287,34 @@ impl<'p> Synth<'p> {
                     let Some(m) = self.opt.get_model() else {
                         return Step::Unknown("no model".into());
                     };
-                    return match (
-                        self.enc.values(&m, &self.ul),
-                        self.enc.value(&m, self.r),
-                        self.read(&m, &self.objective),
-                    ) {
-                        (Ok(plan), Ok(margin), Ok(bound)) => Step::Plan {
-                            plan,
-                            margin,
-                            bound,
+                    let bound = match self.read(&m, &self.objective) {
+                        Ok(b) => b,
+                        Err(e) => return Step::Unknown(e),
+                    };
+                    let limit = beyond(self.opt.get_lower(0), &bound, true);
+                    let near = limit
+                        .as_ref()
+                        .and_then(|v| self.nearer(&self.objective, v, &bound, deadline));
+                    let (m, plan) = match near {
+                        Some(x) => x,
+                        None => match self.enc.values(&m, &self.ul) {
+                            Ok(plan) => (m, plan),
+                            Err(e) => return Step::Unknown(e),
                         },
-                        (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => Step::Unknown(e),
+                    };
+                    return match (self.enc.value(&m, self.r), self.read(&m, &self.objective)) {
+                        (Ok(margin), Ok(bound)) => {
+                            self.limit = limit.map(|v| Limit {
+                                bound: v,
+                                margin: margin.clone(),
+                            });
+                            Step::Plan {
+                                plan,
+                                margin,
+                                bound,
+                            }
+                        }
+                        (Err(e), _) | (_, Err(e)) => Step::Unknown(e),
                     };
                 }
                 SatResult::Unknown => {
@@ -311,17 +330,66 @@ impl<'p> Synth<'p> {
             Ok(None) => return self.infeasible(deadline),
             Err(step) => return step,
         };
-        let plan = match self.enc.values(&m, &self.ul) {
-            Ok(p) => p,
+        let sup = beyond(self.margin_opt.get_upper(0), &margin, false);
+        let mut minus_r = Lin::default();
+        minus_r.add_scaled(&Lin::var(self.r), &-Rat::one());
+        let near = sup
+            .as_ref()
+            .and_then(|v| self.nearer(&minus_r, &-v, &-&margin, deadline));
+        let (m, plan) = match near {
+            Some(x) => x,
+            None => match self.enc.values(&m, &self.ul) {
+                Ok(plan) => (m, plan),
+                Err(e) => return Step::Unknown(e),
+            },
+        };
+        let margin = match self.enc.value(&m, self.r) {
+            Ok(r) => r,
             Err(e) => return Step::Unknown(e),
         };
         self.last_margin_model = Some(m);
-        let bound = -(&self.p.cost.robustness_weight * &margin);
+        let w_r = &self.p.cost.robustness_weight;
+        self.limit = sup.map(|v| Limit {
+            bound: -(w_r * &v),
+            margin: v,
+        });
+        let bound = -(w_r * &margin);
         Step::Plan {
             plan,
             margin,
             bound,
         }
+    }
+
+    /// A point of the relaxation nearer the step's open limit than its model, the
+    /// objective `e` (minimized) at most `limit + (value − limit)/2²⁰`, where `value` is
+    /// the model's: by a plain solver within the step's budget. An optimizer's model stops
+    /// short of an open infimum by a finite amount (on a user's corridor problem its plan
+    /// cost −19.5025 against the infimum −19.75), and the optimizer itself, with that
+    /// bound added in a scope of its own, returned a model violating it. `None` when there
+    /// is none within the budget.
+    fn nearer(
+        &self,
+        e: &Lin,
+        limit: &Rat,
+        value: &Rat,
+        deadline: Option<Instant>,
+    ) -> Option<(z3::Model, Sequence)> {
+        let target = limit + (value - limit) / Rat::from_integer((1u32 << 20).into());
+        let mut below = Lin::constant(target);
+        below.add_scaled(e, &-Rat::one());
+        let s = Solver::new();
+        s.set_params(&Self::params(deadline, Some(self.rlimit)));
+        for f in &self.facts {
+            s.assert(f);
+        }
+        s.assert(self.enc.compare(&below, false));
+        if s.check() != SatResult::Sat {
+            return None;
+        }
+        let m = s.get_model()?;
+        let plan = self.enc.values(&m, &self.ul).ok()?;
+        Some((m, plan))
     }
 
     /// The least effort inside the last margin model's polyhedral cell (every atom keeps
@@ -426,6 +494,21 @@ impl<'p> Synth<'p> {
             SatResult::Unknown => None,
         }
     }
+}
+
+/// The standard part of an optimizer's bound on its objective after a SAT `check`
+/// (`get_lower` of a minimized one, `get_upper` of a maximized one) when it lies beyond
+/// `value`, the model's, on the objective's side: an open infimum `v + c·ε` (`c ≥ 0`) or
+/// supremum `v − c·ε` that the model stops short of. Only a candidate bound (DECISIONS
+/// "A step's attained optimum is not a proof"): the loop proves it by a fresh query.
+pub(super) fn beyond(bound: Option<z3::ast::Dynamic>, value: &Rat, minimized: bool) -> Option<Rat> {
+    let (v, eps) = crate::rational::infinitesimal(&bound?.to_string())?;
+    let toward = if minimized {
+        eps >= Rat::zero() && &v < value
+    } else {
+        eps <= Rat::zero() && &v > value
+    };
+    toward.then_some(v)
 }
 
 /// The effort term `Σ |u|`, `Σ max |u|` or `Σ u²` of the plan `ul` as a linear term over

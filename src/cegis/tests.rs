@@ -524,3 +524,70 @@ fn a_projection_past_its_size_is_not_tried() {
         took.as_secs_f64()
     );
 }
+
+/// A 1-D corridor: the leader pushes down, the follower (two pushers) wants up to 2, or
+/// to stay at −3 or below; an antagonistic plan blocks both, so its relaxation holds the
+/// strict atoms of "the candidate fails" and the combined step's infimum is open.
+const OPEN_INFIMUM: &str = r#"
+name = "open-infimum-corridor"
+horizon = 4
+[system]
+state = ["x"]
+leader_inputs = ["u"]
+follower_inputs = ["a", "b"]
+A = [[1]]
+B_leader = [[1]]
+B_follower = [[1, 1]]
+initial = [0]
+[bounds]
+state = { x = [-50, 50] }
+leader = { u = [-1, 1] }
+follower = { a = ["-1/4", "1/4"], b = ["-1/4", "1/4"] }
+[leader]
+spec = "F[4,4] x <= -1"
+[follower]
+spec = "F[1,4] x >= 2 | G[2,4] x <= -3"
+fallback = "zero"
+[cost]
+effort = { weight = "1/100", norm = "l1" }
+robustness_weight = 1
+"#;
+
+#[test]
+fn an_open_infimum_is_approached_and_its_limit_proven() {
+    // with the follower pushing down at full strength as the candidate that must fail,
+    // "x > −3 at some t in [2, 4]" bounds the margin strictly: r < 3
+    let p = inline("open_infimum", OPEN_INFIMUM);
+    let mut s = Synth::new(&p, Kind::Antagonistic, 5_000_000, StateEncoding::Affine);
+    let quarter = Rat::new((-1).into(), 4.into());
+    s.add_candidate(&vec![vec![quarter.clone(), quarter]; p.horizon]);
+    let Step::Plan { plan, bound, .. } = s.solve(None) else {
+        panic!("no plan")
+    };
+    assert!(!s.mode().lexicographic);
+    let limit = s.limit.clone().expect("an open infimum");
+    // the limit: margin 3 at effort 4 (the plan at −1 each step), never attained
+    assert_eq!(limit.bound, Rat::new((-74).into(), 25.into()));
+    assert!(bound > limit.bound);
+    // the step's plan is within 2⁻²⁰ of the optimizer's model's distance from it (that
+    // model stops short by a finite amount)
+    assert!(
+        &bound - &limit.bound < Rat::new(1.into(), 1_000_000.into()),
+        "{bound}"
+    );
+    assert_eq!(s.prove_bound(&bound, None), Some(false));
+    assert_eq!(s.prove_bound(&limit.bound, None), Some(true));
+    // the loop claims the limit when the step's own bound is refuted, and only then
+    let mut out = Outcome::empty(Kind::Antagonistic, EngineName::Cegis, Vec::new());
+    prove_gap(&s, &mut out, &bound, &Rat::zero(), None);
+    assert_eq!(out.proven_bound, Some(limit.bound.clone()));
+    let mut out = Outcome::empty(Kind::Antagonistic, EngineName::Cegis, Vec::new());
+    let below = &limit.bound - Rat::one();
+    prove_gap(&s, &mut out, &below, &Rat::zero(), None);
+    assert_eq!(out.proven_bound, Some(below));
+    // and the plan is one the exact checker certifies at that cost
+    let opts = check_options(Kind::Antagonistic, None, StateEncoding::Affine);
+    let r = Checker::new(&p).check(&plan, &opts).unwrap();
+    assert_eq!(r.verdict, Verdict::Antagonistic);
+    assert_eq!(r.worst_case.unwrap().cost, bound);
+}
