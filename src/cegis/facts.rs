@@ -12,13 +12,22 @@ pub(super) const PROJECTION_LIMIT: Duration = Duration::from_secs(5);
 /// context in a state that depends on the time it got: its antagonistic kind certified a
 /// plan in 3 of 5 runs after such a first projection, in 7 of 7 (the same plan each time,
 /// 12–17 s) with the maps from the first path on. Larger ones also overran their limit:
-/// Z3's `qe` tactic checks neither its limit nor an interrupt often enough (at horizon
-/// 1,200 with state variables, 2,400 to eliminate, one grew to 5.8 GB over 15 s). Below
-/// it: case 1's paths (50 follower inputs) and the small problems'.
+/// Z3's `qe` tactic (the projection's tactic then) checks neither its limit nor an
+/// interrupt often enough (at horizon 1,200 with state variables, 2,400 to eliminate,
+/// one grew to 5.8 GB over 15 s). Below it: case 1's paths (50 follower inputs) and the
+/// small problems'.
 pub(super) const PROJECTION_MAX_VARS: usize = 64;
 
-/// `∃ bound: body` as a quantifier-free formula over the other constants, by Z3's `qe`
-/// tactic (complete for linear real arithmetic); `None` past [`PROJECTION_LIMIT`] (or the
+/// The tactic that projects: Z3's `qe_rec`, quantifier elimination by model-based
+/// projection (QSAT), exact for linear real arithmetic. Z3's `qe` tactic (virtual
+/// substitution) took its whole 5 s budget and failed on an 8-variable path of a
+/// horizon-4 corridor that `qe_rec` projects in 0.12 s; on every shipped problem's paths
+/// `qe_rec` was as fast or faster (`why_push_1d`: 0.64 s → 0.04 s). Past about 20
+/// variables both run out of the budget (DECISIONS "The projection's tactic").
+pub(super) const PROJECTION_TACTIC: &str = "qe_rec";
+
+/// `∃ bound: body` as a quantifier-free formula over the other constants, by
+/// [`PROJECTION_TACTIC`] (exact for linear real arithmetic); `None` past [`PROJECTION_LIMIT`] (or the
 /// run's deadline, if sooner), for more than [`PROJECTION_MAX_VARS`] variables, or when a
 /// quantifier is left.
 pub(crate) fn project(bound: &[z3::ast::Real], body: &Bool) -> Option<Bool> {
@@ -35,7 +44,7 @@ pub(crate) fn project(bound: &[z3::ast::Real], body: &Bool) -> Option<Bool> {
     let refs: Vec<&dyn Ast> = bound.iter().map(|v| v as &dyn Ast).collect();
     let goal = z3::Goal::new(false, false, false);
     goal.assert(&z3::ast::exists_const(&refs, &[], body));
-    let result = z3::Tactic::new("qe")
+    let result = z3::Tactic::new(PROJECTION_TACTIC)
         .try_for(limit)
         .apply(&goal, None)
         .ok()?;
@@ -218,7 +227,7 @@ impl<'p> Synth<'p> {
 
     /// The fact "no follower sequence in `U_F` meets every row of `rows` on its play"
     /// (antagonistic; [`Fact::EmptyPath`]): the rows' polytope projected onto the plan
-    /// by Z3's `qe` tactic (exact for linear real arithmetic), and its complement
+    /// by [`PROJECTION_TACTIC`] (exact for linear real arithmetic), and its complement
     /// asserted. `false` when the projection does not finish within its budget (the
     /// point candidate then stands alone).
     pub(crate) fn add_empty_path(&mut self, rows: &[relax::Row]) -> bool {
@@ -236,28 +245,33 @@ impl<'p> Synth<'p> {
         if p.horizon * p.follower_inputs.len() + states > PROJECTION_MAX_VARS {
             return false;
         }
+        let (bound, body) = self.path_body(rows);
+        let Some(projected) = project(&bound, &body) else {
+            return false;
+        };
+        self.assert_fact(&projected.not(), false);
+        true
+    }
+    /// "A follower sequence in `U_F` meets `rows` on its play" over a fresh grid, and the
+    /// variables to project out: the follower's inputs and, with state variables, the
+    /// play's states (the projection is onto the plan alone).
+    pub(super) fn path_body(&mut self, rows: &[relax::Row]) -> (Vec<z3::ast::Real>, Bool) {
         self.empty_paths += 1;
         let grid = self
             .enc
             .fresh_follower(&format!("path{}", self.empty_paths));
         let play = self.enc.play(self.ul.clone(), grid.clone());
         let mut body = play.facts.clone();
-        body.push(self.enc.inputs_in(&p.follower_set, &grid));
+        body.push(self.enc.inputs_in(&self.p.follower_set, &grid));
         for r in rows {
             body.push(
                 self.enc
                     .compare(&self.enc.atom_lin(&play, &r.mu, r.t), r.strict),
             );
         }
-        // the follower's inputs and, with state variables, the play's states: the
-        // projection is onto the plan alone
-        let bound = self.enc.response_vars(&play);
-        let Some(projected) = project(&bound, &conjunction(body)) else {
-            return false;
-        };
-        self.assert_fact(&projected.not(), false);
-        true
+        (self.enc.response_vars(&play), conjunction(body))
     }
+
     /// A follower grid at `base` whose `moving` inputs are fresh variables
     /// (`{name}_{s}_{j}`), each tied to its expression: the ties come back to be asserted
     /// (the plays' atoms stay sparse: substituting the expressions made h50's synthesis

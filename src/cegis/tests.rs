@@ -591,3 +591,74 @@ fn an_open_infimum_is_approached_and_its_limit_proven() {
     assert_eq!(r.verdict, Verdict::Antagonistic);
     assert_eq!(r.worst_case.unwrap().cost, bound);
 }
+
+/// `uL = plan` in `s`'s encoding.
+fn at_plan(s: &Synth<'_>, plan: &Sequence) -> Vec<Bool> {
+    let mut fixed = Vec::new();
+    for (row, values) in s.ul.iter().zip(plan) {
+        for (input, value) in row.iter().zip(values) {
+            if let Input::Var(v) = input {
+                let value = z3::ast::Real::from_big_rational(value);
+                fixed.push(s.enc.var_term(*v).eq(value));
+            }
+        }
+    }
+    fixed
+}
+
+#[test]
+fn the_projection_is_exact_at_every_plan_tried() {
+    // every path a random plan's successful response follows: at each of 40 plans, the
+    // projected formula holds exactly when some follower sequence in U_F meets the path
+    // (a satisfiability query of its own, the plan fixed)
+    let p = inline("two_paths_two_inputs", TWO_PATHS_TWO_INPUTS);
+    let checker = Checker::new(&p);
+    let opts = check_options(Kind::Antagonistic, None, StateEncoding::Affine);
+    let mut s = Synth::new(&p, Kind::Antagonistic, 5_000_000, StateEncoding::Affine);
+    let probes = random_plans(&p, 40, 23, None);
+    let (mut paths, mut met, mut unmet) = (0, 0, 0);
+    for plan in random_plans(&p, 30, 11, None) {
+        let r = checker.check(&plan, &opts).unwrap();
+        let Some(c) = r.witness.or(r.counterexample) else {
+            continue;
+        };
+        let traj = dynamics::simulate(&p, &plan, &c).unwrap();
+        let Some(rows) = relax::followed_path(&p, &traj) else {
+            continue;
+        };
+        let (bound, body) = s.path_body(&rows);
+        let projected = super::facts::project(&bound, &body);
+        let projected = projected.unwrap_or_else(|| panic!("not projected: {rows:?}"));
+        for probe in &probes {
+            let decide = |f: &Bool| {
+                let q = Solver::new();
+                q.assert(f);
+                for e in at_plan(&s, probe) {
+                    q.assert(&e);
+                }
+                q.check()
+            };
+            let meets = decide(&body);
+            assert_eq!(decide(&projected), meets, "{probe:?}: {rows:?}");
+            if meets == SatResult::Sat {
+                met += 1;
+            } else {
+                unmet += 1;
+            }
+        }
+        paths += 1;
+    }
+    assert!(paths >= 5, "{paths} paths");
+    assert!(met > 0 && unmet > 0, "{met} plans meet, {unmet} do not");
+    // and the horizon-4 corridor's first path, past Z3's `qe` tactic's budget (virtual
+    // substitution), is projected
+    let p = inline("open_infimum", OPEN_INFIMUM);
+    let mut s = Synth::new(&p, Kind::Antagonistic, 5_000_000, StateEncoding::Affine);
+    let quarter = Rat::new(1.into(), 4.into());
+    let up = vec![vec![quarter.clone(), quarter]; p.horizon];
+    // (at the zero plan, pushing up reaches 2 at t = 4)
+    let plan = vec![vec![Rat::zero()]; p.horizon];
+    let traj = dynamics::simulate(&p, &plan, &up).unwrap();
+    let rows = relax::followed_path(&p, &traj).expect("a path");
+    assert!(s.add_empty_path(&rows), "not projected: {rows:?}");
+}

@@ -255,7 +255,8 @@ impl Builder<'_> {
     }
 
     /// "No follower sequence in `U_F` meets `rows`" as a quantifier-free formula over the
-    /// plan (Z3's `qe` tactic), after checking that the rows imply a successful response
+    /// plan (Z3's `qe2` tactic, model-based projection in another mode than synthesis'
+    /// `qe_rec`; Z3's `qe` took over 20 s where both take 0.1 s), after checking that the rows imply a successful response
     /// (`check` decides that UNSAT claim).
     fn empty_path(
         &mut self,
@@ -276,7 +277,7 @@ impl Builder<'_> {
         let refs: Vec<&dyn Ast> = bound.iter().map(|x| x as &dyn Ast).collect();
         let goal = z3::Goal::new(false, false, false);
         goal.assert(&z3::ast::exists_const(&refs, &[], &and(meets)));
-        let projected = z3::Tactic::new("qe")
+        let projected = z3::Tactic::new("qe2")
             .try_for(std::time::Duration::from_secs(30))
             .apply(&goal, None)
             .map_err(|e| format!("the path's projection failed: {e}"))?;
