@@ -357,15 +357,19 @@ pub fn int(n: i64) -> Rat {
 /// `(- (/ 1.0 3.0))`, `(/ (- 1.0) 3.0)`), exactly and without size limits.
 /// `None` for anything else (e.g. an algebraic number `(root-obj …)`).
 pub fn numeral(text: &str) -> Option<Rat> {
-    let toks: Vec<String> = text
-        .replace('(', " ( ")
-        .replace(')', " ) ")
-        .split_whitespace()
-        .map(str::to_string)
-        .collect();
+    let toks = tokens(text);
     let mut pos = 0;
     let v = sexpr(&toks, &mut pos, 0)?;
     (pos == toks.len()).then_some(v)
+}
+
+/// A printed term's tokens: parentheses and the words between them.
+fn tokens(text: &str) -> Vec<String> {
+    text.replace('(', " ( ")
+        .replace(')', " ) ")
+        .split_whitespace()
+        .map(str::to_string)
+        .collect()
 }
 
 fn sexpr(toks: &[String], pos: &mut usize, depth: usize) -> Option<Rat> {
@@ -400,12 +404,7 @@ fn sexpr(toks: &[String], pos: &mut usize, depth: usize) -> Option<Rat> {
 /// infimum or supremum (a strict constraint) prints that way. `None` for anything else:
 /// an infinite bound (`oo`), a product of two infinitesimals, an algebraic number.
 pub fn infinitesimal(text: &str) -> Option<(Rat, Rat)> {
-    let toks: Vec<String> = text
-        .replace('(', " ( ")
-        .replace(')', " ) ")
-        .split_whitespace()
-        .map(str::to_string)
-        .collect();
+    let toks = tokens(text);
     let mut pos = 0;
     let v = eps_sexpr(&toks, &mut pos, 0)?;
     (pos == toks.len()).then_some(v)
