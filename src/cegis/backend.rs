@@ -100,6 +100,10 @@ pub(crate) trait Backend: Sized {
     fn limit(&self) -> Option<Limit> {
         None
     }
+    /// A plan nearer the last step's open limit than the step's own (default: none).
+    fn approach(&self, _deadline: Option<Instant>) -> Option<Sequence> {
+        None
+    }
 
     /// The engine's own verification step, run before the exact checker (default: none,
     /// the exact checker is the verification step).
@@ -190,7 +194,10 @@ impl Backend for Synth<'_> {
         Synth::polish(self, margin, deadline)
     }
     fn limit(&self) -> Option<Limit> {
-        self.limit.clone()
+        Synth::limit(self)
+    }
+    fn approach(&self, deadline: Option<Instant>) -> Option<Sequence> {
+        Synth::approach(self, deadline)
     }
     fn rebuilt(&self) -> Option<Self> {
         let mut fresh = Synth::new(self.p, self.kind, self.rlimit, self.enc.state_encoding());

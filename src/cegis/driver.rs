@@ -46,22 +46,27 @@ pub(super) fn close<B: Backend>(
 ///
 /// When that bound is refuted (the step's model stops short of an open infimum or
 /// supremum, a strict atom's), the step's limit ([`Backend::limit`]) is tried instead.
+/// Returns the answer for the step's own bound: the limit is read (and the loop looks
+/// for a plan nearer it) only after a refutation, since reading it builds terms in Z3's
+/// context, and they changed the next kind's search (multi-agent under `auto`).
 pub(super) fn prove_gap<B: Backend>(
     synth: &B,
     out: &mut Outcome,
     bound: &Rat,
     margin: &Rat,
     deadline: Option<Instant>,
-) {
-    if claim_gap(synth, out, bound, margin, deadline) != Proof::Refuted {
-        return;
+) -> Proof {
+    let own = claim_gap(synth, out, bound, margin, deadline);
+    if own == Proof::Refuted {
+        if let Some(l) = synth.limit() {
+            claim_gap(synth, out, &l.bound, &l.margin, deadline);
+        }
     }
-    if let Some(l) = synth.limit() {
-        claim_gap(synth, out, &l.bound, &l.margin, deadline);
-    }
+    own
 }
 
-/// [`prove_gap`]'s proof of one bound: `Unknown` when contradicted (nothing tried).
+/// [`prove_gap`]'s proof of one bound: `Refuted` without a query when the best certified
+/// plan contradicts it (a plan nearer an open limit than the step's own does).
 fn claim_gap<B: Backend>(
     synth: &B,
     out: &mut Outcome,
@@ -71,7 +76,7 @@ fn claim_gap<B: Backend>(
 ) -> Proof {
     let lexicographic = synth.mode().lexicographic;
     if contradicted(out, bound, lexicographic.then_some(margin)) {
-        return Proof::Unknown;
+        return Proof::Refuted;
     }
     let claim = if lexicographic {
         Claim::MarginAtMost(margin)

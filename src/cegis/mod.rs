@@ -462,8 +462,11 @@ pub(crate) struct Synth<'p> {
     candidates: usize,
     /// The last lexicographic step's model (for [`Synth::polish`]).
     last_margin_model: Option<z3::Model>,
-    /// The last step's limit, when its model does not attain it ([`Backend::limit`]).
-    limit: Option<Limit>,
+    /// The last step's model's value of its objective (the combined objective, or the
+    /// margin), and of the margin: where its open limit is measured from
+    /// ([`Backend::limit`]).
+    last_value: Option<Rat>,
+    last_margin: Option<Rat>,
 }
 
 mod backend;

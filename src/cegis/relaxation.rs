@@ -136,7 +136,8 @@ impl<'p> Synth<'p> {
             rlimit,
             candidates: 0,
             last_margin_model: None,
-            limit: None,
+            last_value: None,
+            last_margin: None,
         }
     }
 
@@ -276,7 +277,8 @@ impl<'p> Synth<'p> {
     /// lexicographically: maximize the margin, then minimize the effort at that margin
     /// (the bound is then `−w_r·r_max`, valid since effort ≥ 0).
     pub(crate) fn solve(&mut self, deadline: Option<Instant>) -> Step {
-        self.limit = None;
+        self.last_value = None;
+        self.last_margin = None;
         if self.combined {
             self.opt
                 .set_params(&Self::params(deadline, Some(self.rlimit)));
@@ -287,34 +289,21 @@ impl<'p> Synth<'p> {
                     let Some(m) = self.opt.get_model() else {
                         return Step::Unknown("no model".into());
                     };
-                    let bound = match self.read(&m, &self.objective) {
-                        Ok(b) => b,
-                        Err(e) => return Step::Unknown(e),
-                    };
-                    let limit = beyond(self.opt.get_lower(0), &bound, true);
-                    let near = limit
-                        .as_ref()
-                        .and_then(|v| self.nearer(&self.objective, v, &bound, deadline));
-                    let (m, plan) = match near {
-                        Some(x) => x,
-                        None => match self.enc.values(&m, &self.ul) {
-                            Ok(plan) => (m, plan),
-                            Err(e) => return Step::Unknown(e),
-                        },
-                    };
-                    return match (self.enc.value(&m, self.r), self.read(&m, &self.objective)) {
-                        (Ok(margin), Ok(bound)) => {
-                            self.limit = limit.map(|v| Limit {
-                                bound: v,
-                                margin: margin.clone(),
-                            });
+                    return match (
+                        self.enc.values(&m, &self.ul),
+                        self.enc.value(&m, self.r),
+                        self.read(&m, &self.objective),
+                    ) {
+                        (Ok(plan), Ok(margin), Ok(bound)) => {
+                            self.last_value = Some(bound.clone());
+                            self.last_margin = Some(margin.clone());
                             Step::Plan {
                                 plan,
                                 margin,
                                 bound,
                             }
                         }
-                        (Err(e), _) | (_, Err(e)) => Step::Unknown(e),
+                        (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => Step::Unknown(e),
                     };
                 }
                 SatResult::Unknown => {
@@ -330,30 +319,13 @@ impl<'p> Synth<'p> {
             Ok(None) => return self.infeasible(deadline),
             Err(step) => return step,
         };
-        let sup = beyond(self.margin_opt.get_upper(0), &margin, false);
-        let mut minus_r = Lin::default();
-        minus_r.add_scaled(&Lin::var(self.r), &-Rat::one());
-        let near = sup
-            .as_ref()
-            .and_then(|v| self.nearer(&minus_r, &-v, &-&margin, deadline));
-        let (m, plan) = match near {
-            Some(x) => x,
-            None => match self.enc.values(&m, &self.ul) {
-                Ok(plan) => (m, plan),
-                Err(e) => return Step::Unknown(e),
-            },
-        };
-        let margin = match self.enc.value(&m, self.r) {
-            Ok(r) => r,
+        self.last_value = Some(margin.clone());
+        let plan = match self.enc.values(&m, &self.ul) {
+            Ok(p) => p,
             Err(e) => return Step::Unknown(e),
         };
         self.last_margin_model = Some(m);
-        let w_r = &self.p.cost.robustness_weight;
-        self.limit = sup.map(|v| Limit {
-            bound: -(w_r * &v),
-            margin: v,
-        });
-        let bound = -(w_r * &margin);
+        let bound = -(&self.p.cost.robustness_weight * &margin);
         Step::Plan {
             plan,
             margin,
@@ -361,35 +333,73 @@ impl<'p> Synth<'p> {
         }
     }
 
-    /// A point of the relaxation nearer the step's open limit than its model, the
-    /// objective `e` (minimized) at most `limit + (value − limit)/2²⁰`, where `value` is
-    /// the model's: by a plain solver within the step's budget. An optimizer's model stops
-    /// short of an open infimum by a finite amount (on a user's corridor problem its plan
-    /// cost −19.5025 against the infimum −19.75), and the optimizer itself, with that
-    /// bound added in a scope of its own, returned a model violating it. `None` when there
-    /// is none within the budget.
-    fn nearer(
-        &self,
-        e: &Lin,
-        limit: &Rat,
-        value: &Rat,
-        deadline: Option<Instant>,
-    ) -> Option<(z3::Model, Sequence)> {
-        let target = limit + (value - limit) / Rat::from_integer((1u32 << 20).into());
+    /// The last step's open limit, read from its optimizer after the fact (reading it at
+    /// every step builds terms in Z3's context, and they changed later searches: a
+    /// user's 2-D problem went margin-first at iteration 11 and lost its proven optimum)
+    /// with the objective (minimized) it bounds and the model's value.
+    fn open_limit(&self) -> Option<(Limit, Lin, Rat, Rat)> {
+        let value = self.last_value.as_ref()?;
+        if self.combined {
+            let v = beyond(self.opt.get_lower(0), value, true)?;
+            let l = Limit {
+                bound: v.clone(),
+                margin: self.last_margin.clone()?,
+            };
+            return Some((l, self.objective.clone(), v, value.clone()));
+        }
+        let v = beyond(self.margin_opt.get_upper(0), value, false)?;
+        let mut minus_r = Lin::default();
+        minus_r.add_scaled(&Lin::var(self.r), &-Rat::one());
+        let l = Limit {
+            bound: -(&self.p.cost.robustness_weight * &v),
+            margin: v.clone(),
+        };
+        Some((l, minus_r, -v, -value))
+    }
+
+    /// [`Backend::limit`].
+    pub(super) fn limit(&self) -> Option<Limit> {
+        self.open_limit().map(|(l, ..)| l)
+    }
+
+    /// A plan of the relaxation nearer the last step's open limit than the step's model
+    /// ([`Backend::approach`]): its objective `e` (minimized) at most `limit + (value −
+    /// limit)/2²⁰`, where `value` is the model's, by a plain solver over the facts the
+    /// step's optimizer holds, within the step's budget. An optimizer's model stops short
+    /// of an open infimum by a finite amount (on a user's corridor problem its plan cost
+    /// −19.5025 against the infimum −19.75), and the optimizer itself, with that bound
+    /// added in a scope of its own, returned a model violating it. `None` when the step
+    /// had no open limit or no such plan is found within the budget.
+    pub(super) fn approach(&self, deadline: Option<Instant>) -> Option<Sequence> {
+        let (_, e, limit, value) = self.open_limit()?;
+        let target = &limit + (&value - &limit) / Rat::from_integer((1u32 << 20).into());
         let mut below = Lin::constant(target);
-        below.add_scaled(e, &-Rat::one());
+        below.add_scaled(&e, &-Rat::one());
         let s = Solver::new();
         s.set_params(&Self::params(deadline, Some(self.rlimit)));
-        for f in &self.facts {
+        for f in self.step_facts() {
             s.assert(f);
         }
-        s.assert(self.enc.compare(&below, false));
+        // (a query's own atom: not recorded as the encoder's, which polish fixes)
+        s.assert(
+            self.enc
+                .term(&below)
+                .ge(z3::ast::Real::from_big_rational(&Rat::zero())),
+        );
         if s.check() != SatResult::Sat {
             return None;
         }
-        let m = s.get_model()?;
-        let plan = self.enc.values(&m, &self.ul).ok()?;
-        Some((m, plan))
+        self.enc.values(&s.get_model()?, &self.ul).ok()
+    }
+
+    /// The facts the last step's optimizer holds: all of them, or once the margin
+    /// optimizer left the moving counterexamples out, the others with the effort's.
+    fn step_facts(&self) -> Vec<&Bool> {
+        if self.combined || self.order != Order::Untracked {
+            return self.facts.iter().collect();
+        }
+        let kept = self.margin_facts.iter().filter(|(_, moving)| !moving);
+        kept.map(|(f, _)| f).chain(&self.effort_facts).collect()
     }
 
     /// The least effort inside the last margin model's polyhedral cell (every atom keeps
@@ -401,15 +411,8 @@ impl<'p> Synth<'p> {
         polish.set_params(&Self::params(deadline, Some(self.rlimit)));
         // the facts the margin model satisfies: without the moving counterexamples once
         // the margin optimizer left them out
-        if self.order == Order::Untracked {
-            let kept = self.margin_facts.iter().filter(|(_, moving)| !moving);
-            for f in kept.map(|(f, _)| f).chain(&self.effort_facts) {
-                polish.assert(f);
-            }
-        } else {
-            for f in &self.facts {
-                polish.assert(f);
-            }
+        for f in self.step_facts() {
+            polish.assert(f);
         }
         for a in self.enc.atoms() {
             match m.eval(&a, true).and_then(|v| v.as_bool()) {
@@ -498,15 +501,15 @@ impl<'p> Synth<'p> {
 
 /// The standard part of an optimizer's bound on its objective after a SAT `check`
 /// (`get_lower` of a minimized one, `get_upper` of a maximized one) when it lies beyond
-/// `value`, the model's, on the objective's side: an open infimum `v + c·ε` (`c ≥ 0`) or
+/// `value`, the model's, on the objective's side: an open infimum `v + c·ε` (`c > 0`) or
 /// supremum `v − c·ε` that the model stops short of. Only a candidate bound (DECISIONS
 /// "A step's attained optimum is not a proof"): the loop proves it by a fresh query.
 pub(super) fn beyond(bound: Option<z3::ast::Dynamic>, value: &Rat, minimized: bool) -> Option<Rat> {
     let (v, eps) = crate::rational::infinitesimal(&bound?.to_string())?;
     let toward = if minimized {
-        eps >= Rat::zero() && &v < value
+        eps > Rat::zero() && &v < value
     } else {
-        eps <= Rat::zero() && &v > value
+        eps < Rat::zero() && &v > value
     };
     toward.then_some(v)
 }

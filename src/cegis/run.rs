@@ -433,7 +433,9 @@ impl<'p, B: Backend> Run<'p, B> {
             return Ok(());
         }
         self.polish(margin, it);
-        prove_gap(&self.synth, &mut self.out, bound, margin, self.deadline);
+        if prove_gap(&self.synth, &mut self.out, bound, margin, self.deadline) == Proof::Refuted {
+            self.approach(it);
+        }
         Err(Stop::Gap)
     }
 
@@ -586,15 +588,29 @@ impl<'p, B: Backend> Run<'p, B> {
             self.polish(&proposal.margin, it);
         }
         let (bound, margin) = (&proposal.bound, &proposal.margin);
-        prove_gap(&self.synth, &mut self.out, bound, margin, self.deadline);
+        if prove_gap(&self.synth, &mut self.out, bound, margin, self.deadline) == Proof::Refuted {
+            self.approach(it);
+        }
         Err(Stop::Gap)
     }
 
     /// The least-effort plan at `margin`, kept when its certified cost is lower.
     fn polish(&mut self, margin: &Rat, it: &mut Iteration) {
-        let Some(polished) = self.synth.polish(margin, self.deadline) else {
-            return;
-        };
+        if let Some(polished) = self.synth.polish(margin, self.deadline) {
+            self.keep_if_cheaper(polished, it);
+        }
+    }
+
+    /// After the step's bound was refuted at a stop: a plan nearer the step's open limit
+    /// ([`Backend::approach`]), kept when its certified cost is lower.
+    fn approach(&mut self, it: &mut Iteration) {
+        if let Some(nearer) = self.synth.approach(self.deadline) {
+            self.keep_if_cheaper(nearer, it);
+        }
+    }
+
+    /// `plan`, certified exactly, as the best plan when its cost is lower.
+    fn keep_if_cheaper(&mut self, polished: Sequence, it: &mut Iteration) {
         let opts = check_options(self.kind, self.deadline, self.states);
         let Ok(r2) = self.checker.check(&polished, &opts) else {
             return;

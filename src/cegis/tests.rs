@@ -561,20 +561,14 @@ fn an_open_infimum_is_approached_and_its_limit_proven() {
     let mut s = Synth::new(&p, Kind::Antagonistic, 5_000_000, StateEncoding::Affine);
     let quarter = Rat::new((-1).into(), 4.into());
     s.add_candidate(&vec![vec![quarter.clone(), quarter]; p.horizon]);
-    let Step::Plan { plan, bound, .. } = s.solve(None) else {
+    let Step::Plan { bound, .. } = s.solve(None) else {
         panic!("no plan")
     };
     assert!(!s.mode().lexicographic);
-    let limit = s.limit.clone().expect("an open infimum");
+    let limit = s.limit().expect("an open infimum");
     // the limit: margin 3 at effort 4 (the plan at −1 each step), never attained
     assert_eq!(limit.bound, Rat::new((-74).into(), 25.into()));
     assert!(bound > limit.bound);
-    // the step's plan is within 2⁻²⁰ of the optimizer's model's distance from it (that
-    // model stops short by a finite amount)
-    assert!(
-        &bound - &limit.bound < Rat::new(1.into(), 1_000_000.into()),
-        "{bound}"
-    );
     assert_eq!(s.prove_bound(&bound, None), Some(false));
     assert_eq!(s.prove_bound(&limit.bound, None), Some(true));
     // the loop claims the limit when the step's own bound is refuted, and only then
@@ -585,11 +579,19 @@ fn an_open_infimum_is_approached_and_its_limit_proven() {
     let below = &limit.bound - Rat::one();
     prove_gap(&s, &mut out, &below, &Rat::zero(), None);
     assert_eq!(out.proven_bound, Some(below));
+    // the plan nearer the limit: within 2⁻²⁰ of the optimizer's model's distance from it
+    // (that model stops short by a finite amount)
+    let plan = s.approach(None).expect("a plan nearer the limit");
     // and the plan is one the exact checker certifies at that cost
     let opts = check_options(Kind::Antagonistic, None, StateEncoding::Affine);
     let r = Checker::new(&p).check(&plan, &opts).unwrap();
     assert_eq!(r.verdict, Verdict::Antagonistic);
-    assert_eq!(r.worst_case.unwrap().cost, bound);
+    let cost = r.worst_case.unwrap().cost;
+    assert!(cost < bound, "{cost}");
+    assert!(
+        &cost - &limit.bound < Rat::new(1.into(), 1_000_000.into()),
+        "{cost}"
+    );
 }
 
 /// `uL = plan` in `s`'s encoding.

@@ -285,6 +285,10 @@ impl Builder<'_> {
             .list_subgoals()
             .map(|g| and(g.get_formulas()))
             .collect();
+        // (a projection cut short keeps its quantifier: then nothing is re-derived)
+        if parts.iter().any(quantified) {
+            return Err("the path's projection did not eliminate its quantifier".into());
+        }
         Ok(or(parts).not())
     }
 
@@ -866,6 +870,14 @@ fn check_margin(
             largest.as_ref().map_or("none".into(), format_rational)
         ));
     }
+}
+
+/// Whether `b` holds a quantifier anywhere.
+fn quantified(b: &Bool) -> bool {
+    fn go(d: &z3::ast::Dynamic) -> bool {
+        d.kind() == z3::AstKind::Quantifier || (d.is_app() && d.children().iter().any(go))
+    }
+    go(&z3::ast::Dynamic::from_ast(b))
 }
 
 #[cfg(test)]
