@@ -231,14 +231,6 @@ fn parse_sexp(tokens: &[String], at: &mut usize) -> Option<Sexp> {
     }
 }
 
-fn tokens(text: &str) -> Vec<String> {
-    text.replace('(', " ( ")
-        .replace(')', " ) ")
-        .split_whitespace()
-        .map(str::to_string)
-        .collect()
-}
-
 /// A value as the solvers print one: `2`, `0.5`, `(- 3)`, `(/ 1 2)`, `(- (/ 1 2))`,
 /// `(/ (- 1) 2)`.
 fn value_of(s: &Sexp) -> Option<Rat> {
@@ -258,7 +250,7 @@ fn value_of(s: &Sexp) -> Option<Rat> {
 /// The `(get-value …)` reply `((name value) …)`, for the names asked for (every one,
 /// or none when one is missing or unreadable).
 fn values_of(text: &str, names: &[String]) -> Vec<(String, Rat)> {
-    let toks = tokens(text);
+    let toks = crate::rational::tokens(text);
     let mut at = 0;
     let Some(Sexp::List(pairs)) = parse_sexp(&toks, &mut at) else {
         return Vec::new();

@@ -363,8 +363,8 @@ pub fn numeral(text: &str) -> Option<Rat> {
     (pos == toks.len()).then_some(v)
 }
 
-/// A printed term's tokens: parentheses and the words between them.
-fn tokens(text: &str) -> Vec<String> {
+/// A printed term's tokens (an S-expression's: parentheses and the words between them).
+pub(crate) fn tokens(text: &str) -> Vec<String> {
     text.replace('(', " ( ")
         .replace(')', " ) ")
         .split_whitespace()
