@@ -357,10 +357,11 @@ pub fn int(n: i64) -> Rat {
 /// `(- (/ 1.0 3.0))`, `(/ (- 1.0) 3.0)`), exactly and without size limits.
 /// `None` for anything else (e.g. an algebraic number `(root-obj …)`).
 pub fn numeral(text: &str) -> Option<Rat> {
-    let toks = tokens(text);
-    let mut pos = 0;
-    let v = sexpr(&toks, &mut pos, 0)?;
-    (pos == toks.len()).then_some(v)
+    // the bound reader without its infinitesimal: a numeral has no `epsilon` at all
+    if tokens(text).iter().any(|t| t == "epsilon") {
+        return None;
+    }
+    infinitesimal(text).map(|(v, _)| v)
 }
 
 /// A printed term's tokens (an S-expression's: parentheses and the words between them).
@@ -370,32 +371,6 @@ pub(crate) fn tokens(text: &str) -> Vec<String> {
         .split_whitespace()
         .map(str::to_string)
         .collect()
-}
-
-fn sexpr(toks: &[String], pos: &mut usize, depth: usize) -> Option<Rat> {
-    if depth > 64 {
-        return None;
-    }
-    let tok = toks.get(*pos)?;
-    *pos += 1;
-    if tok != "(" {
-        return decimal(tok);
-    }
-    let op = toks.get(*pos)?.clone();
-    *pos += 1;
-    let mut args = Vec::new();
-    while toks.get(*pos)? != ")" {
-        args.push(sexpr(toks, pos, depth + 1)?);
-    }
-    *pos += 1;
-    match (op.as_str(), args.as_slice()) {
-        ("-", [a]) => Some(-a.clone()),
-        ("-", [a, rest @ ..]) => Some(rest.iter().fold(a.clone(), |acc, b| acc - b)),
-        ("+", _) => Some(args.iter().fold(Rat::zero(), |acc, b| acc + b)),
-        ("*", _) => Some(args.iter().fold(Rat::one(), |acc, b| acc * b)),
-        ("/", [a, b]) if !b.is_zero() => Some(a / b),
-        _ => None,
-    }
 }
 
 /// Reads a Z3 optimizer's bound as printed (`get_lower`, `get_upper`): a real numeral
@@ -410,7 +385,7 @@ pub fn infinitesimal(text: &str) -> Option<(Rat, Rat)> {
     (pos == toks.len()).then_some(v)
 }
 
-/// [`sexpr`] over `a + b·ε` pairs.
+/// One S-expression of `toks` from `pos` as `a + b·ε`.
 fn eps_sexpr(toks: &[String], pos: &mut usize, depth: usize) -> Option<(Rat, Rat)> {
     if depth > 64 {
         return None;
