@@ -610,9 +610,9 @@ impl<'p, B: Backend> Run<'p, B> {
     }
 
     /// `plan`, certified exactly, as the best plan when its cost is lower.
-    fn keep_if_cheaper(&mut self, polished: Sequence, it: &mut Iteration) {
+    fn keep_if_cheaper(&mut self, plan: Sequence, it: &mut Iteration) {
         let opts = check_options(self.kind, self.deadline, self.states);
-        let Ok(r2) = self.checker.check(&polished, &opts) else {
+        let Ok(r2) = self.checker.check(&plan, &opts) else {
             return;
         };
         let c2 = (r2.verdict == wanted(self.kind))

@@ -256,8 +256,8 @@ impl Builder<'_> {
 
     /// "No follower sequence in `U_F` meets `rows`" as a quantifier-free formula over the
     /// plan (Z3's `qe2` tactic, model-based projection in another mode than synthesis'
-    /// `qe_rec`; Z3's `qe` took over 20 s where both take 0.1 s), after checking that the rows imply a successful response
-    /// (`check` decides that UNSAT claim).
+    /// `qe_rec`; Z3's `qe` took over 20 s where both take 0.1 s), after checking that
+    /// the rows imply a successful response (`check` decides that UNSAT claim).
     fn empty_path(
         &mut self,
         rows: &[Row],
