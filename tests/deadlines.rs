@@ -158,6 +158,7 @@ fn clocked(
         last_plan: None,
         proven_bound: None,
         proven_margin: None,
+        proven_facts: 0,
         history: Vec::new(),
         counterexamples: Vec::new(),
         disagreements: Vec::new(),

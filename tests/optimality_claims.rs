@@ -170,6 +170,7 @@ fn outcome(kind: Kind, stop: Stop, best: Option<&CheckResult>, bound: Option<&st
         last_plan: None,
         proven_bound: bound.map(q),
         proven_margin: None,
+        proven_facts: 0,
         history: Vec::new(),
         counterexamples: Vec::new(),
         disagreements: Vec::new(),
@@ -463,4 +464,48 @@ fn the_antagonistic_optimum_is_proven_through_its_paths() {
         "{}",
         stdout(&o)
     );
+}
+
+/// A run that stops before proving a bound of its own (here its iteration limit with no
+/// patience, so no end-game proof) still states the first step's bound, proven over the
+/// relaxation of that step: its proof lists the facts it used (none, though the run
+/// learnt a counterexample after it), and `verify` re-derives it from those. A tighter
+/// bound, true (the optimum's cost is −1) but not implied by those facts, is rejected.
+#[test]
+fn a_run_stopped_early_states_its_first_steps_proven_bound() {
+    let dir = tmp();
+    let out = dir.path().join("cert.json").display().to_string();
+    let file = "problems/small/cooperative_1d.toml";
+    let args = [
+        "synth",
+        file,
+        "--solution",
+        "cooperative",
+        "--max-iters",
+        "1",
+        "--patience",
+        "0",
+        "-q",
+        "-o",
+        &out,
+    ];
+    let o = run(&args);
+    assert_eq!(code(&o), 0, "{}", ctx(&o));
+    let cert = json(&out);
+    assert_eq!(cert["certified"], true, "{cert}");
+    assert_eq!(cert["history"].as_array().map(Vec::len), Some(1));
+    assert_eq!(cert["counterexamples"].as_array().map(Vec::len), Some(1));
+    assert_eq!(cert["cost_bound"], "-149/50", "{cert}");
+    assert_eq!(cert["optimal"], false);
+    let proof = &cert["proofs"][0];
+    assert_eq!(proof["bound"], "-149/50", "{proof}");
+    let facts = proof["facts"].as_array().map_or(0, Vec::len);
+    assert_eq!(facts, 0, "the first step's proof used no fact: {proof}");
+    assert_verifies(&out);
+    // the same certificate claiming the optimum's cost as its bound
+    let text = std::fs::read_to_string(&out).unwrap();
+    let forged = text.replace("\"-149/50\"", "\"-1\"");
+    assert_ne!(forged, text);
+    let forged = write(dir.path(), "forged.json", &forged);
+    assert_rejected(&forged, "cost-at-least");
 }

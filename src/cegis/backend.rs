@@ -93,6 +93,17 @@ pub(crate) trait Backend: Sized {
     fn solve(&mut self, deadline: Option<Instant>) -> Step;
     /// Proves a claim about the relaxation.
     fn prove(&self, claim: Claim<'_>, deadline: Option<Instant>) -> Proof;
+    /// Proves a claim about the relaxation that the loop's `facts` make, in a context of
+    /// its own: the backend's own context, and so its later search, stays as it was
+    /// (default: unsupported).
+    fn prove_isolated(
+        &self,
+        _claim: Claim<'_>,
+        _facts: &[Fact],
+        _deadline: Option<Instant>,
+    ) -> Proof {
+        Proof::Unsupported
+    }
     /// The relaxation's mode now.
     fn mode(&self) -> Mode;
     /// The last step's limit, when the step's optimizer reports one its model does not
@@ -180,6 +191,19 @@ impl Backend for Synth<'_> {
         proof(match claim {
             Claim::CostAtLeast(b) => Synth::prove_bound(self, b, deadline),
             Claim::MarginAtMost(m) => Synth::prove_margin(self, m, deadline),
+        })
+    }
+    fn prove_isolated(&self, claim: Claim<'_>, facts: &[Fact], deadline: Option<Instant>) -> Proof {
+        let (p, kind, rlimit) = (self.p, self.kind, self.rlimit);
+        let states = self.enc.state_encoding();
+        z3::with_z3_config(&z3::Config::new(), move || {
+            crate::interrupt::watching(|| {
+                let mut s = Synth::new(p, kind, rlimit, states);
+                for f in facts {
+                    Backend::add_fact(&mut s, f);
+                }
+                Backend::prove(&s, claim, deadline)
+            })
         })
     }
     fn mode(&self) -> Mode {

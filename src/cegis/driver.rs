@@ -26,7 +26,7 @@ pub(super) fn close<B: Backend>(
         // certified, but the bound is only the engine's claim
         Proof::Unsupported => Some(Stop::Gap),
         Proof::Proven => {
-            out.proven_bound = Some(bound.clone());
+            out.prove_bound(bound, None);
             // optimal only when value and proven bound meet; within the tolerance
             // but apart: a stated gap
             Some(if &bc == bound {
@@ -74,7 +74,49 @@ fn claim_gap<B: Backend>(
     margin: &Rat,
     deadline: Option<Instant>,
 ) -> Proof {
-    let lexicographic = synth.mode().lexicographic;
+    claim(out, synth.mode(), bound, margin, |c| {
+        synth.prove(c, deadline)
+    })
+}
+
+/// The first synthesis step's bound, proven at once by [`Backend::prove_isolated`] within
+/// [`FIRST_PROOF_LIMIT`] (and a twentieth of the time left): the relaxation then holds
+/// the initial candidates alone, and its bound is often quick to prove (the regions'
+/// reach: the margin 1 at horizons 50 and 100 of case 1 in 14–180 ms), where the last
+/// step's may not be proven before the limit. A run that stops without a proof of its
+/// own, at its time limit, still states a proven bound and the gap.
+pub(super) fn prove_first<B: Backend>(
+    synth: &B,
+    out: &mut Outcome,
+    bound: &Rat,
+    margin: &Rat,
+    deadline: Option<Instant>,
+) -> Proof {
+    let now = Instant::now();
+    let share = Deadline(deadline)
+        .left()
+        .map_or(FIRST_PROOF_LIMIT, |left| (left / 20).min(FIRST_PROOF_LIMIT));
+    let until = Some(now + share);
+    let facts = out.facts.clone();
+    claim(out, synth.mode(), bound, margin, |c| {
+        synth.prove_isolated(c, &facts, until)
+    })
+}
+
+/// The budget of [`prove_first`]'s proof.
+pub(super) const FIRST_PROOF_LIMIT: Duration = Duration::from_secs(1);
+
+/// A step's bound claimed when `prove` proves it: the margin (lexicographic steps: with
+/// `bound = −w_r·margin` and effort ≥ 0, `r ≤ margin` suffices) or the cost. `Refuted`
+/// without a query when the best certified plan contradicts it.
+fn claim(
+    out: &mut Outcome,
+    mode: Mode,
+    bound: &Rat,
+    margin: &Rat,
+    prove: impl FnOnce(Claim<'_>) -> Proof,
+) -> Proof {
+    let lexicographic = mode.lexicographic;
     if contradicted(out, bound, lexicographic.then_some(margin)) {
         return Proof::Refuted;
     }
@@ -83,12 +125,9 @@ fn claim_gap<B: Backend>(
     } else {
         Claim::CostAtLeast(bound)
     };
-    let proven = synth.prove(claim, deadline);
+    let proven = prove(claim);
     if proven == Proof::Proven {
-        out.proven_bound = Some(bound.clone());
-        if synth.mode().lexicographic {
-            out.proven_margin = Some(margin.clone());
-        }
+        out.prove_bound(bound, lexicographic.then_some(margin));
     }
     proven
 }

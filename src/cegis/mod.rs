@@ -116,6 +116,9 @@ pub struct Outcome {
     /// the bound was proven through the margin (a margin-first step: `proven_bound` is
     /// `−w_r` times it).
     pub proven_margin: Option<Rat>,
+    /// How many of `facts` (the first ones) the proof of `proven_bound` used: a bound
+    /// proven early holds over the relaxation of its time.
+    pub proven_facts: usize,
     /// Iteration records.
     pub history: Vec<Iteration>,
     /// Every counterexample, with the iteration that found it.
@@ -141,6 +144,18 @@ pub struct Outcome {
 }
 
 impl Outcome {
+    /// Records a proven cost bound (`margin`: proven through the margin) over the
+    /// relaxation of the facts so far, unless a tighter one is proven already: a bound
+    /// proven over fewer facts stays true as facts are added, so the largest is kept.
+    pub(crate) fn prove_bound(&mut self, bound: &Rat, margin: Option<&Rat>) {
+        if self.proven_bound.as_ref().is_some_and(|b| b >= bound) {
+            return;
+        }
+        self.proven_bound = Some(bound.clone());
+        self.proven_margin = margin.cloned();
+        self.proven_facts = self.facts.len();
+    }
+
     /// A kind's outcome before its first iteration.
     pub(crate) fn empty(kind: Kind, engine: EngineName, facts: Vec<Fact>) -> Outcome {
         Outcome {
@@ -151,6 +166,7 @@ impl Outcome {
             last_plan: None,
             proven_bound: None,
             proven_margin: None,
+            proven_facts: 0,
             history: Vec::new(),
             counterexamples: Vec::new(),
             disagreements: Vec::new(),

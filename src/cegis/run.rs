@@ -56,6 +56,8 @@ pub(super) struct Run<'p, B: Backend> {
     kkt: KktLog,
     /// When its clock started (moved on by the time it waited, when resumed).
     start: Instant,
+    /// How long building its backend took (a first proof rebuilds it: [`prove_first`]).
+    built: Duration,
     deadline: Option<Instant>,
     /// An antagonistic path's exact projection was past its size or ran past its
     /// budget: the later paths go straight to their response maps.
@@ -183,6 +185,7 @@ impl<'p, B: Backend> Run<'p, B> {
         mut synth: B,
     ) -> Self {
         let p = cegis.p;
+        let built = start.elapsed();
         let mut candidates = cegis.samples();
         if kind == Kind::Adversarial {
             candidates.insert(0, p.fallback.clone());
@@ -218,6 +221,7 @@ impl<'p, B: Backend> Run<'p, B> {
             last_mode: None,
             kkt: KktLog::default(),
             start,
+            built,
             deadline,
             projection_over_budget: false,
             next: 1,
@@ -403,6 +407,12 @@ impl<'p, B: Backend> Run<'p, B> {
         it.bound = Some(bound.clone());
         it.margin = Some(margin.clone());
         self.out.last_plan = Some(plan.clone());
+        // The first step's bound, while it is quick to prove: a run its time limit
+        // stops still states a proven bound (a rebuild of the backend, so only when
+        // building it was quicker than the proof's budget).
+        if self.out.history.is_empty() && self.built < FIRST_PROOF_LIMIT {
+            prove_first(&self.synth, &mut self.out, &bound, &margin, self.deadline);
+        }
         // The best certified plan so far may already meet this iteration's bound, or
         // (margin first) its margin.
         self.close(cegis, &bound)?;
@@ -834,7 +844,8 @@ impl<'p, B: Backend> Run<'p, B> {
     }
 
     /// The outcome: a run that stalls on its last allowed iteration says so (and proves
-    /// its bound; no iteration is left for an end-game).
+    /// its bound; no iteration is left for an end-game); a run that proved "no plan"
+    /// claims no bound beside it.
     fn finish(mut self, cegis: &Cegis<'p>) -> (Outcome, B) {
         if self.out.stop == Stop::IterationLimit {
             let last = cegis.iter_limit + 1;
@@ -848,6 +859,12 @@ impl<'p, B: Backend> Run<'p, B> {
                 room,
                 self.deadline,
             );
+        }
+        if self.out.stop == Stop::NoPlan {
+            // "no plan" is the run's claim; a bound an earlier step proved says less
+            self.out.proven_bound = None;
+            self.out.proven_margin = None;
+            self.out.proven_facts = 0;
         }
         self.out.candidates = self.candidates;
         self.out.elapsed = self.start.elapsed();

@@ -664,3 +664,54 @@ fn the_projection_is_exact_at_every_plan_tried() {
     let rows = relax::followed_path(&p, &traj).expect("a path");
     assert!(s.add_empty_path(&rows), "not projected: {rows:?}");
 }
+
+/// The first step's bound proven in a context of its own ([`prove_first`]), recorded with
+/// the facts it used; a bound proven later replaces it only when tighter, and a refuted
+/// or unfinished proof claims nothing.
+#[test]
+fn the_first_bound_is_proven_apart_and_kept_until_a_tighter_one() {
+    let p = case1();
+    let mut s = Synth::new(&p, Kind::Cooperative, 5_000_000, StateEncoding::Affine);
+    let Step::Plan { margin, bound, .. } = s.solve(None) else {
+        panic!("no plan")
+    };
+    assert!(s.mode().lexicographic);
+    let mut out = Outcome::empty(Kind::Cooperative, EngineName::Cegis, Vec::new());
+    // no time: unknown, nothing claimed
+    let past = Some(Instant::now());
+    assert_eq!(
+        prove_first(&s, &mut out, &bound, &margin, past),
+        Proof::Unknown
+    );
+    assert_eq!(out.proven_bound, None);
+    // a margin below the optimum 607/1600 is refuted
+    let below = &margin - Rat::new(1.into(), 100.into());
+    let wr = p.cost.robustness_weight.clone();
+    let low_bound = -(&wr * &below);
+    assert_eq!(
+        prove_first(&s, &mut out, &low_bound, &below, None),
+        Proof::Refuted
+    );
+    assert_eq!(out.proven_bound, None);
+    assert_eq!(
+        prove_first(&s, &mut out, &bound, &margin, None),
+        Proof::Proven
+    );
+    assert_eq!(out.proven_bound.as_ref(), Some(&bound));
+    assert_eq!(out.proven_margin.as_ref(), Some(&margin));
+    assert_eq!(out.proven_facts, 0);
+    // a counterexample learnt: a weaker bound proven over more facts leaves the first
+    let c = vec![vec![Rat::zero(); p.follower_inputs.len()]; p.horizon];
+    out.facts.push(Fact::Candidate(c));
+    let weaker = &bound - Rat::one();
+    out.prove_bound(&weaker, None);
+    assert_eq!(out.proven_bound.as_ref(), Some(&bound));
+    assert_eq!(out.proven_margin.as_ref(), Some(&margin));
+    assert_eq!(out.proven_facts, 0);
+    // a tighter one replaces it, with its own facts and claim (the cost, not the margin)
+    let tighter = &bound + Rat::new(1.into(), 100.into());
+    out.prove_bound(&tighter, None);
+    assert_eq!(out.proven_bound.as_ref(), Some(&tighter));
+    assert_eq!(out.proven_margin, None);
+    assert_eq!(out.proven_facts, 1);
+}

@@ -203,9 +203,16 @@ fn proof(p: &Problem, k: &KindRun) -> Option<ProofOut> {
         claim: claim.into(),
         bound,
         margin: query.map(|(m, strict)| margin_text(&m, strict)),
-        facts: k
-            .loop_outcome()
-            .map_or_else(Vec::new, |o| o.facts.iter().map(fact_out).collect()),
+        // a bound's own facts (one proven early holds over the first ones); "no plan"
+        // over them all
+        facts: k.loop_outcome().map_or_else(Vec::new, |o| {
+            let used = if claim == "no-plan" {
+                o.facts.len()
+            } else {
+                o.proven_facts
+            };
+            o.facts[..used].iter().map(fact_out).collect()
+        }),
     })
 }
 
