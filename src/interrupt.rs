@@ -35,7 +35,22 @@ pub const MEMORY_ENV: &str = "STACKSTL_MAX_MEMORY";
 thread_local! {
     /// The deadline of the run being [`watched`] on this thread; `None`: none.
     static DEADLINE: std::cell::Cell<Option<Instant>> = const { std::cell::Cell::new(None) };
+    /// Whether the watcher of this thread's run ends the process at [`HARD_SLACK`] past
+    /// the deadline: not on a [`detached`] worker, whose caller stops waiting first.
+    static HARD_EXIT: std::cell::Cell<bool> = const { std::cell::Cell::new(true) };
 }
+
+/// How long past its deadline the caller of a [`detached`] worker waits for it before it
+/// goes on without it.
+pub const DETACHED_SLACK: Duration = Duration::from_secs(1);
+
+/// The stack of a thread that runs a command or a [`detached`] worker: 256 MiB of address
+/// space, of which only what is touched is ever committed. The parser bounds nesting, and
+/// `&`/`|` chains become n-ary nodes, but recursive passes over formulas (resolution
+/// through nested regions, NNF, the encoders, the drop of a parsed chain) can still go
+/// deep on legal input; a thread's default 2 MiB, or the main thread's 8 MiB, would
+/// overflow (exit 134) where this does not.
+pub const RUN_STACK: usize = 256 << 20;
 
 /// How often the watcher looks at the flag and the deadline.
 pub const POLL: Duration = Duration::from_millis(20);
@@ -168,6 +183,7 @@ pub fn watched<R>(deadline: Option<Instant>, f: impl FnOnce() -> R) -> R {
 /// run that works in a Z3 context of its own (`z3::with_z3_config`) is watched inside it.
 pub fn watching<R>(f: impl FnOnce() -> R) -> R {
     let deadline = DEADLINE.with(std::cell::Cell::get);
+    let hard_exit = HARD_EXIT.with(std::cell::Cell::get);
     let ctx = z3::Context::thread_local();
     let handle = ctx.handle();
     let done = AtomicBool::new(false);
@@ -175,7 +191,7 @@ pub fn watching<R>(f: impl FnOnce() -> R) -> R {
         let watcher = s.spawn(|| {
             while !done.load(Ordering::SeqCst) {
                 check_memory();
-                if deadline.is_some_and(|d| Instant::now() >= d + HARD_SLACK) {
+                if hard_exit && deadline.is_some_and(|d| Instant::now() >= d + HARD_SLACK) {
                     eprintln!(
                         "timeout: still running {} s past the time limit in a phase that cannot be interrupted: exiting (unknown, exit 3; no certificate written)",
                         HARD_SLACK.as_secs()
@@ -199,6 +215,74 @@ pub fn watching<R>(f: impl FnOnce() -> R) -> R {
         let _stop = Stop(&done, watcher.thread().clone());
         f()
     })
+}
+
+/// How waiting for a [`detached`] worker ended.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Waited<R> {
+    /// Its result.
+    Done(R),
+    /// Still running [`DETACHED_SLACK`] past its deadline: left behind.
+    Late,
+    /// It could not start, or ended without a result (a panic).
+    Failed,
+}
+
+/// What a [`detached`] worker sends: a report while it runs, or its result.
+#[derive(Debug)]
+pub enum Sent<P, R> {
+    /// A report (progress, or a snapshot of what it has so far).
+    Report(P),
+    /// Its result.
+    Done(R),
+}
+
+/// Runs `work` on a thread of its own, in a Z3 context of its own, [`watched`] until
+/// `deadline`, and waits for its result: each report it sends (through the sender it is
+/// given) is handed to `heard` as it comes. A worker still running [`DETACHED_SLACK`]
+/// past the deadline (in a phase Z3's interrupt does not reach, such as the quantifier
+/// projection of `qsat`) is left to run until the process ends, and `None` is returned:
+/// the caller goes on with the last report, so that the run ends within its limit and
+/// writes what it has ([`Waited::Late`]). A worker that cannot start, or ends without a
+/// result (a panic), is [`Waited::Failed`].
+pub fn detached<P, R>(
+    deadline: Option<Instant>,
+    work: impl FnOnce(&std::sync::mpsc::Sender<Sent<P, R>>) -> R + Send + 'static,
+    mut heard: impl FnMut(P),
+) -> Waited<R>
+where
+    P: Send + 'static,
+    R: Send + 'static,
+{
+    let (tx, rx) = std::sync::mpsc::channel::<Sent<P, R>>();
+    let spawned = std::thread::Builder::new()
+        .name("stackstl-worker".into())
+        .stack_size(RUN_STACK)
+        .spawn(move || {
+            HARD_EXIT.with(|h| h.set(false));
+            // a new thread: Z3 gives it a context of its own
+            let r = watched(deadline, || work(&tx));
+            let _ = tx.send(Sent::Done(r));
+        });
+    if spawned.is_err() {
+        return Waited::Failed;
+    }
+    let give_up = deadline.map(|d| d + DETACHED_SLACK);
+    loop {
+        let wait = give_up.map_or(Duration::from_secs(3600), |g| {
+            g.saturating_duration_since(Instant::now())
+        });
+        match rx.recv_timeout(wait) {
+            Ok(Sent::Report(p)) => heard(p),
+            Ok(Sent::Done(r)) => return Waited::Done(r),
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                if give_up.is_some_and(|g| Instant::now() >= g) {
+                    return Waited::Late;
+                }
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => return Waited::Failed,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -260,5 +344,57 @@ mod tests {
         let deadline = Some(Instant::now() + Duration::from_secs(60));
         assert_eq!(watched(deadline, || s.check()), z3::SatResult::Unsat);
         assert_eq!(DEADLINE.with(std::cell::Cell::get), None);
+    }
+
+    /// A worker that finishes gives its result, its reports heard in order; one whose
+    /// phase does not see the interrupt (a sleep here, `qsat`'s projection in a run) is
+    /// left behind [`DETACHED_SLACK`] past the deadline, its reports so far heard; one
+    /// that panics has failed. Its Z3 context is its own: the query the first worker
+    /// decides is built there.
+    #[test]
+    fn a_detached_worker_is_waited_for_until_its_deadline_and_a_little_more() {
+        let mut heard = Vec::new();
+        let deadline = Some(Instant::now() + Duration::from_secs(60));
+        let r = detached(
+            deadline,
+            |tx| {
+                for i in 0..3 {
+                    let _ = tx.send(Sent::Report(i));
+                }
+                let s = z3::Solver::new();
+                pigeonhole(&s, 3);
+                s.check()
+            },
+            |i| heard.push(i),
+        );
+        assert_eq!(r, Waited::Done(z3::SatResult::Unsat));
+        assert_eq!(heard, vec![0, 1, 2]);
+
+        let mut heard = Vec::new();
+        let t = Instant::now();
+        let deadline = Some(t + Duration::from_millis(200));
+        let r: Waited<()> = detached(
+            deadline,
+            |tx| {
+                let _ = tx.send(Sent::Report(7));
+                std::thread::sleep(Duration::from_secs(30));
+            },
+            |i| heard.push(i),
+        );
+        let waited = t.elapsed();
+        assert_eq!(r, Waited::Late);
+        assert_eq!(heard, vec![7]);
+        assert!(
+            waited >= Duration::from_millis(200) + DETACHED_SLACK,
+            "{waited:?}"
+        );
+        assert!(waited < Duration::from_secs(5), "{waited:?}");
+
+        let r: Waited<()> = detached(
+            None,
+            |_: &std::sync::mpsc::Sender<Sent<(), ()>>| panic!("the worker fails"),
+            |()| {},
+        );
+        assert_eq!(r, Waited::Failed);
     }
 }

@@ -115,6 +115,22 @@ pub struct QeOutcome {
     pub elapsed: Duration,
 }
 
+impl QeOutcome {
+    /// A kind's outcome before its first query answered: stopped by its time limit.
+    pub(crate) fn empty(kind: Kind) -> QeOutcome {
+        QeOutcome {
+            kind,
+            stop: Stop::Timeout,
+            best: None,
+            lo: None,
+            hi: None,
+            queries: Vec::new(),
+            cross_check: None,
+            elapsed: Duration::ZERO,
+        }
+    }
+}
+
 /// The exists-forall engine.
 pub struct Qe<'p> {
     p: &'p Problem,
@@ -281,13 +297,24 @@ impl<'p> Qe<'p> {
 
     /// [`Qe::run`], with `progress` told of every query as it is answered.
     pub fn run_with(&self, kind: Kind, progress: &mut dyn FnMut(Kind, &Query)) -> QeOutcome {
+        self.run_reporting(kind, &mut |k, q, _| progress(k, q))
+    }
+
+    /// [`Qe::run`], with `report` told of every query as it is answered and of the
+    /// outcome so far (what a caller that stops waiting goes on with).
+    pub fn run_reporting(
+        &self,
+        kind: Kind,
+        report: &mut dyn FnMut(Kind, &Query, &QeOutcome),
+    ) -> QeOutcome {
         let start = Instant::now();
         let mut b = Bisection::new(self, kind, self.timeout.map(|t| start + t));
         loop {
             let before = b.out.queries.len();
             let flow = b.step();
+            b.out.elapsed = start.elapsed();
             for q in &b.out.queries[before..] {
-                progress(kind, q);
+                report(kind, q, &b.out);
             }
             if flow.is_break() {
                 break;

@@ -21,6 +21,7 @@ use crate::cegis::{Cegis, Iteration, Outcome, DEFAULT_PATIENCE};
 use crate::dynamics::Sequence;
 use crate::game::CheckResult;
 pub use crate::game::Kind;
+use crate::interrupt::{Sent, Waited};
 use crate::milp::{MilpError, MilpOptions, Solve};
 use crate::problem::Problem;
 use crate::qe::{Qe, QeOutcome, Query, Strategy};
@@ -434,6 +435,16 @@ impl std::error::Error for SynthError {}
 /// under `auto` the first kind cannot starve the second (what one leaves unused goes on).
 /// The loop engines share it as [`Cegis::run_shared`] does, which also gives back to the
 /// first what the second left; `qe` runs cannot be resumed.
+/// A `qe` kind whose worker was still running when its time was up, or failed
+/// ([`crate::interrupt::detached`]): the outcome it last reported (or none: no query
+/// answered), with the stop `stop`.
+fn abandoned(kind: Kind, last: Option<QeOutcome>, begun: Instant, stop: Stop) -> QeOutcome {
+    let mut out = last.unwrap_or_else(|| QeOutcome::empty(kind));
+    out.stop = stop;
+    out.elapsed = begun.elapsed();
+    out
+}
+
 fn share(limit: Option<Duration>, start: Instant, i: usize, n: usize) -> Option<Duration> {
     limit.map(|l| l.saturating_sub(start.elapsed()) / (n - i).max(1) as u32)
 }
@@ -478,14 +489,40 @@ fn run_watched(
             portfolio,
         } => {
             for (i, k) in kinds.into_iter().enumerate() {
-                let engine = Qe::new(p)
-                    .with_precision(precision.clone())
-                    .with_timeout(share(opts.timeout, start, i, n))
-                    .with_strategy(*strategy)
-                    .with_portfolio(portfolio.clone())
-                    .with_states(opts.loop_options.states);
-                let mut heard = |k: Kind, q: &Query| progress(Progress::Query(k, q));
-                runs.push(KindRun(EngineRun::Qe(engine.run_with(k, &mut heard))));
+                let limit = share(opts.timeout, start, i, n);
+                let begun = Instant::now();
+                let owned = (p.clone(), precision.clone(), *strategy, portfolio.clone());
+                let states = opts.loop_options.states;
+                // Z3's quantifier projection does not check its interrupt: the kind runs on a
+                // worker, and the run goes on without it once its time is up (with the
+                // last outcome it reported), so that it ends within its limit.
+                let work = move |tx: &std::sync::mpsc::Sender<_>| {
+                    let (p, precision, strategy, portfolio) = owned;
+                    let engine = Qe::new(&p)
+                        .with_precision(precision)
+                        .with_timeout(limit)
+                        .with_strategy(strategy)
+                        .with_portfolio(portfolio)
+                        .with_states(states);
+                    engine.run_reporting(k, &mut |_, q, out| {
+                        let _ = tx.send(Sent::Report((q.clone(), out.clone())));
+                    })
+                };
+                let mut last: Option<QeOutcome> = None;
+                let heard = |(q, out): (Query, QeOutcome)| {
+                    progress(Progress::Query(k, &q));
+                    last = Some(out);
+                };
+                let deadline = limit.map(|l| begun + l);
+                let out = match crate::interrupt::detached(deadline, work, heard) {
+                    Waited::Done(out) => out,
+                    Waited::Late => abandoned(k, last.take(), begun, Stop::Timeout),
+                    Waited::Failed => {
+                        let why = "the qe worker ended without an answer".to_string();
+                        abandoned(k, last.take(), begun, Stop::SolverUnknown(why))
+                    }
+                };
+                runs.push(KindRun(EngineRun::Qe(out)));
             }
         }
         Engine::Cegis | Engine::Milp(_) => {

@@ -275,12 +275,15 @@ fn the_memory_limit_stops_a_run() {
 /// The large rows of the long-horizon table (docs/BENCHMARKS.md "Long horizons"), for
 /// `make soak`: horizon 10,000 with `G[0,10000]`, `G[0,3000] F[0,3000] G[0,3000]` over
 /// 9,000 steps and `x >= -10 U[0,2000] x >= 5` over 2,000, by `cegis` and by `qe`, each
-/// under `--timeout 30`, end with exit 3 by the overrun bound at the latest (10 s past
-/// the limit, and the watcher's reaction: qe's 10,000 and 2,000 rows measured 40.3 and
-/// 40.1 s, inside Z3's quantifier projection; the rest 30.6–33.2 s; before: still
-/// running at 100 s with 16 GB), in under 4 GB (at most 3.5 GB measured, `qe` at
-/// 10,000; with affine states 4–7 GB each: the engines encode states as variables at
-/// these horizons).
+/// under `--timeout 30`. `qe` runs each kind on a worker that the run leaves behind a
+/// second past its share (`interrupt::detached`: Z3's quantifier projection does not see
+/// its interrupt), so its rows end within 34 s with a certificate (`unknown`); they took
+/// 38.6 and 40.3 s before, the 10,000 and 2,000 rows, inside that projection. The loop's
+/// rows end with exit 3 by the overrun bound at the latest (10 s past the limit and the
+/// watcher's reaction; measured 30.6–33.2 s). All in under 5 GB (at most 3.9 GB measured,
+/// `qe` at 10,000, its first kind's worker still holding its memory beside the second's;
+/// with affine states 4–7 GB each: the engines encode states as variables at these
+/// horizons).
 #[test]
 #[ignore = "minutes and gigabytes: make soak"]
 fn large_horizons_end_within_the_timeout() {
@@ -294,6 +297,8 @@ fn large_horizons_end_within_the_timeout() {
         (2_000, "x >= -10 U[0,2000] x >= 5", "qe"),
     ] {
         let problem = common::long_1d(dir.path(), &format!("large_{n}.toml"), n, spec);
+        let cert = dir.path().join(format!("large_{n}_{engine}.json"));
+        let _ = std::fs::remove_file(&cert);
         let t = Instant::now();
         let out = Command::new(env!("CARGO_BIN_EXE_stackstl"))
             .args([
@@ -304,16 +309,23 @@ fn large_horizons_end_within_the_timeout() {
                 "--timeout",
                 "30",
                 "-q",
+                "-o",
             ])
+            .arg(&cert)
             .output()
             .expect("the binary runs");
+        let took = t.elapsed();
         assert_eq!(out.status.code(), Some(3), "{spec} ({engine})");
+        let most = if engine == "qe" { 34 } else { 50 };
         assert!(
-            t.elapsed() < Duration::from_secs(50),
-            "{spec} ({engine}): {:?}",
-            t.elapsed()
+            took < Duration::from_secs(most),
+            "{spec} ({engine}): {took:?}"
         );
+        if engine == "qe" {
+            let text = std::fs::read_to_string(&cert).expect("qe writes its certificate");
+            assert!(text.contains("\"verdict\": \"unknown\""), "{spec}: {text}");
+        }
     }
     let rss = children_max_rss_kib();
-    assert!(rss < 4 * 1024 * 1024, "the largest run used {rss} KiB");
+    assert!(rss < 5 * 1024 * 1024, "the largest run used {rss} KiB");
 }

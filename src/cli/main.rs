@@ -86,12 +86,8 @@ fn load_certificate(path: &Path) -> Result<certificate::Certificate, BadInput> {
     Ok(verify::load_certificate(path)?)
 }
 
-/// The stack of the thread that runs the command: 256 MiB of address space, of which
-/// only what is touched is ever committed. The parser bounds nesting, and `&`/`|`
-/// chains become n-ary nodes, but recursive passes over formulas (resolution through
-/// nested regions, NNF, the encoders, the drop of a parsed chain) can still go deep on
-/// legal input; the main thread's 8 MiB would overflow (exit 134) where this does not.
-const STACK: usize = 256 << 20;
+/// The stack of the thread that runs the command ([`stackstl::interrupt::RUN_STACK`]).
+const STACK: usize = stackstl::interrupt::RUN_STACK;
 
 fn main() -> ExitCode {
     ignore_sigxfsz();
