@@ -883,6 +883,109 @@ fn quantified(b: &Bool) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use z3::{SatResult, Solver};
+
+    fn decide(q: &[Bool]) -> SatResult {
+        let s = Solver::new();
+        for f in q {
+            s.assert(f);
+        }
+        s.check()
+    }
+
+    /// `verify`'s own projection of an empty path (`qe2`), point by point: at every plan of
+    /// a grid over U_L, the projected formula ("no follower sequence in U_F meets the
+    /// rows") holds exactly when a satisfiability query of its own, the plan fixed, finds
+    /// no follower sequence meeting them. The paths are those a grid of plays follows.
+    #[test]
+    fn verifys_projection_of_a_path_is_exact_at_every_plan_of_a_grid() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/problems/tiny/antagonistic_paths_1d.toml"
+        );
+        let p = Problem::load(std::path::Path::new(path)).expect("it loads");
+        let q = |n: i64, d: i64| Rat::new(n.into(), d.into());
+        let cube = |vals: &[Rat]| -> Vec<Sequence> {
+            let mut out: Vec<Sequence> = vec![Vec::new()];
+            for _ in 0..p.horizon {
+                out = out
+                    .into_iter()
+                    .flat_map(|s| {
+                        vals.iter().map(move |v| {
+                            let mut s = s.clone();
+                            s.push(vec![v.clone()]);
+                            s
+                        })
+                    })
+                    .collect();
+            }
+            out
+        };
+        let plans = cube(&[q(-2, 1), q(0, 1), q(1, 1), q(2, 1)]);
+        let responses = cube(&[q(-1, 1), q(0, 1), q(1, 1)]);
+        let mut paths: Vec<Vec<Row>> = Vec::new();
+        for plan in &plans {
+            for c in &responses {
+                let traj = dynamics::simulate(&p, plan, c).expect("a play");
+                if let Some(rows) = crate::relax::followed_path(&p, &traj) {
+                    if !paths.contains(&rows) {
+                        paths.push(rows);
+                    }
+                }
+            }
+        }
+        assert!(paths.len() >= 3, "{} paths", paths.len());
+        let (mut b, _) = Builder::for_kind(&p, "antagonistic", "t").expect("a relaxation");
+        let mut check = |query: &[Bool]| -> Checked {
+            (decide(query) == SatResult::Unsat, String::new(), Vec::new())
+        };
+        let probes = cube(&[q(-2, 1), q(-1, 2), q(0, 1), q(3, 4), q(1, 1), q(2, 1)]);
+        let (mut empty, mut met) = (0, 0);
+        for (k, rows) in paths.iter().enumerate() {
+            let projected = b
+                .empty_path(rows, &format!("t{k}"), &mut check)
+                .expect("projected");
+            assert!(!quantified(&projected));
+            let v = b
+                .vars
+                .grid(&format!("q{k}"), p.horizon, p.follower_inputs.len());
+            let meets = b
+                .meets_succeed(&v, rows, &mut check, "the path")
+                .expect("a path implies success");
+            for probe in &probes {
+                let mut fixed: Vec<Bool> = b
+                    .leader
+                    .iter()
+                    .flatten()
+                    .zip(probe.iter().flatten())
+                    .map(|(f, x)| b.vars.term(f).eq(num(x)))
+                    .collect();
+                let holds = decide(&[fixed.clone(), vec![projected.clone()]].concat());
+                fixed.extend(meets.iter().cloned());
+                let someone = decide(&fixed);
+                assert_ne!(holds, SatResult::Unknown);
+                assert_eq!(
+                    holds == SatResult::Sat,
+                    someone == SatResult::Unsat,
+                    "path {k} at the plan {}",
+                    probe
+                        .iter()
+                        .map(|row| format_rational(&row[0]))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+                if holds == SatResult::Sat {
+                    empty += 1;
+                } else {
+                    met += 1;
+                }
+            }
+        }
+        assert!(
+            empty > 0 && met > 0,
+            "{empty} plans empty a path, {met} do not"
+        );
+    }
 
     #[test]
     fn a_play_unrolls_the_dynamics_as_forms() {
