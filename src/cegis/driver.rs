@@ -56,27 +56,14 @@ pub(super) fn prove_gap<B: Backend>(
     margin: &Rat,
     deadline: Option<Instant>,
 ) -> Proof {
-    let own = claim_gap(synth, out, bound, margin, deadline);
+    let prove = |c: Claim<'_>| synth.prove(c, deadline);
+    let own = claim(out, synth.mode(), bound, margin, prove);
     if own == Proof::Refuted {
         if let Some(l) = synth.limit() {
-            claim_gap(synth, out, &l.bound, &l.margin, deadline);
+            claim(out, synth.mode(), &l.bound, &l.margin, prove);
         }
     }
     own
-}
-
-/// [`prove_gap`]'s proof of one bound: `Refuted` without a query when the best certified
-/// plan contradicts it (a plan nearer an open limit than the step's own does).
-fn claim_gap<B: Backend>(
-    synth: &B,
-    out: &mut Outcome,
-    bound: &Rat,
-    margin: &Rat,
-    deadline: Option<Instant>,
-) -> Proof {
-    claim(out, synth.mode(), bound, margin, |c| {
-        synth.prove(c, deadline)
-    })
 }
 
 /// The first synthesis step's bound, proven at once by [`Backend::prove_isolated`] within
@@ -108,13 +95,14 @@ pub(super) const FIRST_PROOF_LIMIT: Duration = Duration::from_secs(1);
 
 /// A step's bound claimed when `prove` proves it: the margin (lexicographic steps: with
 /// `bound = −w_r·margin` and effort ≥ 0, `r ≤ margin` suffices) or the cost. `Refuted`
-/// without a query when the best certified plan contradicts it.
+/// without a query when the best certified plan contradicts it (a plan nearer an open
+/// limit than the step's own does).
 fn claim(
     out: &mut Outcome,
     mode: Mode,
     bound: &Rat,
     margin: &Rat,
-    prove: impl FnOnce(Claim<'_>) -> Proof,
+    prove: impl Fn(Claim<'_>) -> Proof,
 ) -> Proof {
     let lexicographic = mode.lexicographic;
     if contradicted(out, bound, lexicographic.then_some(margin)) {
