@@ -241,9 +241,10 @@ pub enum Sent<P, R> {
 /// `deadline`, and waits for its result: each report it sends (through the sender it is
 /// given) is handed to `heard` as it comes. A worker still running [`DETACHED_SLACK`]
 /// past the deadline (in a phase Z3's interrupt does not reach, such as the quantifier
-/// projection of `qsat`) is left to run until the process ends, and `None` is returned:
-/// the caller goes on with the last report, so that the run ends within its limit and
-/// writes what it has ([`Waited::Late`]). A worker that cannot start, or ends without a
+/// projection of `qsat`) is left to run until the process ends: the caller goes on with
+/// the last report, so that the run ends within its limit and writes what it has
+/// ([`Waited::Late`]). So is one still running a [`DETACHED_SLACK`] after a stop was
+/// [`requested`]. A worker that cannot start, or ends without a
 /// result (a panic), is [`Waited::Failed`].
 pub fn detached<P, R>(
     deadline: Option<Instant>,
@@ -267,10 +268,14 @@ where
     if spawned.is_err() {
         return Waited::Failed;
     }
-    let give_up = deadline.map(|d| d + DETACHED_SLACK);
+    let mut give_up = deadline.map(|d| d + DETACHED_SLACK);
     loop {
-        let wait = give_up.map_or(Duration::from_secs(3600), |g| {
-            g.saturating_duration_since(Instant::now())
+        // a stop requested (SIGINT, the memory limit) is a deadline now
+        if requested() && give_up.is_none_or(|g| g > Instant::now() + DETACHED_SLACK) {
+            give_up = Some(Instant::now() + DETACHED_SLACK);
+        }
+        let wait = give_up.map_or(POLL * 5, |g| {
+            g.saturating_duration_since(Instant::now()).min(POLL * 5)
         });
         match rx.recv_timeout(wait) {
             Ok(Sent::Report(p)) => heard(p),

@@ -435,7 +435,8 @@ impl std::error::Error for SynthError {}
 /// under `auto` the first kind cannot starve the second (what one leaves unused goes on).
 /// The loop engines share it as [`Cegis::run_shared`] does, which also gives back to the
 /// first what the second left; `qe` runs cannot be resumed.
-/// A `qe` kind whose worker was still running when its time was up, or failed
+/// A `qe` kind whose worker was still running when its time was up (or a stop was
+/// requested), or failed
 /// ([`crate::interrupt::detached`]): the outcome it last reported (or none: no query
 /// answered), with the stop `stop`.
 fn abandoned(kind: Kind, last: Option<QeOutcome>, begun: Instant, stop: Stop) -> QeOutcome {
@@ -516,7 +517,14 @@ fn run_watched(
                 let deadline = limit.map(|l| begun + l);
                 let out = match crate::interrupt::detached(deadline, work, heard) {
                     Waited::Done(out) => out,
-                    Waited::Late => abandoned(k, last.take(), begun, Stop::Timeout),
+                    Waited::Late => {
+                        let stop = if crate::interrupt::requested() {
+                            Stop::requested(crate::interrupt::over_memory())
+                        } else {
+                            Stop::Timeout
+                        };
+                        abandoned(k, last.take(), begun, stop)
+                    }
                     Waited::Failed => {
                         let why = "the qe worker ended without an answer".to_string();
                         abandoned(k, last.take(), begun, Stop::SolverUnknown(why))
