@@ -17,7 +17,7 @@
 
 use std::time::{Duration, Instant};
 
-use crate::cegis::{Cegis, Iteration, Outcome, DEFAULT_PATIENCE};
+use crate::cegis::{Cegis, Iteration, Outcome, Snapshot, DEFAULT_PATIENCE};
 use crate::dynamics::Sequence;
 use crate::game::CheckResult;
 pub use crate::game::Kind;
@@ -435,6 +435,66 @@ impl std::error::Error for SynthError {}
 /// under `auto` the first kind cannot starve the second (what one leaves unused goes on).
 /// The loop engines share it as [`Cegis::run_shared`] does, which also gives back to the
 /// first what the second left; `qe` runs cannot be resumed.
+/// What the loop's worker tells the run while it goes.
+enum Heard {
+    /// An iteration, for the progress lines.
+    Iteration(Kind, Box<Iteration>),
+    /// A kind's outcome so far.
+    Snapshot(Box<Snapshot>),
+}
+
+/// The loop engine as `l` sets it (its progress and snapshots are the caller's).
+fn loop_engine<'a>(p: &'a Problem, l: &LoopOptions) -> Cegis<'a> {
+    Cegis::new(p)
+        .with_seed(l.seed)
+        .with_samples(l.samples)
+        .with_iter_limit(l.max_iters)
+        .with_patience(Some(l.patience))
+        .with_incremental(l.incremental)
+        .with_robust_step(l.robust_step)
+        .with_local_search(l.local_search)
+        .with_tracking(l.tracking)
+        .with_eager_kkt(l.eager_kkt)
+        .with_states(l.states)
+        .with_repair(l.repair)
+        .with_warm_start(l.warm_start.clone())
+}
+
+/// Why a run whose worker is left behind stopped: the stop requested, or its time.
+fn stop_now() -> Stop {
+    if crate::interrupt::requested() {
+        Stop::requested(crate::interrupt::over_memory())
+    } else {
+        Stop::Timeout
+    }
+}
+
+/// The loop's kinds when its worker was left behind or failed: each kind's outcome after
+/// its last iteration (a kind that had not stopped stops with `stop`), or, for a kind
+/// not begun, an empty one.
+fn left_behind(kinds: &[Kind], last: Vec<Option<Snapshot>>, stop: Stop) -> Vec<Outcome> {
+    kinds
+        .iter()
+        .zip(last)
+        .map(|(&kind, snap)| match snap {
+            Some(Snapshot {
+                outcome,
+                stopped: true,
+                ..
+            }) => outcome,
+            Some(Snapshot { mut outcome, .. }) => {
+                outcome.stop = stop.clone();
+                outcome
+            }
+            None => {
+                let mut out = Outcome::empty(kind, EngineName::Cegis, Vec::new());
+                out.stop = stop.clone();
+                out
+            }
+        })
+        .collect()
+}
+
 /// A `qe` kind whose worker was still running when its time was up (or a stop was
 /// requested), or failed
 /// ([`crate::interrupt::detached`]): the outcome it last reported (or none: no query
@@ -517,14 +577,7 @@ fn run_watched(
                 let deadline = limit.map(|l| begun + l);
                 let out = match crate::interrupt::detached(deadline, work, heard) {
                     Waited::Done(out) => out,
-                    Waited::Late => {
-                        let stop = if crate::interrupt::requested() {
-                            Stop::requested(crate::interrupt::over_memory())
-                        } else {
-                            Stop::Timeout
-                        };
-                        abandoned(k, last.take(), begun, stop)
-                    }
+                    Waited::Late => abandoned(k, last.take(), begun, stop_now()),
                     Waited::Failed => {
                         let why = "the qe worker ended without an answer".to_string();
                         abandoned(k, last.take(), begun, Stop::SolverUnknown(why))
@@ -533,36 +586,57 @@ fn run_watched(
                 runs.push(KindRun(EngineRun::Qe(out)));
             }
         }
-        Engine::Cegis | Engine::Milp(_) => {
+        Engine::Milp(m) => {
             let l = &opts.loop_options;
-            let mut engine = Cegis::new(p)
-                .with_seed(l.seed)
-                .with_samples(l.samples)
-                .with_iter_limit(l.max_iters)
-                .with_patience(Some(l.patience))
-                .with_incremental(l.incremental)
-                .with_robust_step(l.robust_step)
-                .with_local_search(l.local_search)
-                .with_tracking(l.tracking)
-                .with_eager_kkt(l.eager_kkt)
-                .with_states(l.states)
-                .with_repair(l.repair)
-                .with_warm_start(l.warm_start.clone())
-                .with_progress(move |k, it| progress(Progress::Iteration(k, it)));
+            let mut engine =
+                loop_engine(p, l).with_progress(move |k, it| progress(Progress::Iteration(k, it)));
             samples = engine.samples();
-            runs = match &opts.engine {
-                Engine::Milp(m) => engine
-                    .run_milp_shared(&kinds, m, opts.timeout)
-                    .map_err(SynthError::Milp)?
-                    .into_iter()
-                    .map(|(o, s)| KindRun(EngineRun::Loop(o, s)))
-                    .collect(),
-                _ => engine
-                    .run_shared(&kinds, opts.timeout)
-                    .into_iter()
-                    .map(|o| KindRun(EngineRun::Loop(o, Vec::new())))
-                    .collect(),
+            runs = engine
+                .run_milp_shared(&kinds, m, opts.timeout)
+                .map_err(SynthError::Milp)?
+                .into_iter()
+                .map(|(o, s)| KindRun(EngineRun::Loop(o, s)))
+                .collect();
+        }
+        Engine::Cegis => {
+            let l = opts.loop_options.clone();
+            samples = loop_engine(p, &l).samples();
+            let (owned, kinds, limit) = (p.clone(), kinds.clone(), opts.timeout);
+            // On a worker, as `qe`'s kinds: the run ends within its limit with what the
+            // kinds had (their outcomes after their last iteration), whatever phase the
+            // worker is in (an encoding's construction cannot be interrupted).
+            let work = move |tx: &std::sync::mpsc::Sender<Sent<Heard, Vec<Outcome>>>| {
+                let mut engine = loop_engine(&owned, &l)
+                    .with_progress(|k, it| {
+                        let _ = tx.send(Sent::Report(Heard::Iteration(k, Box::new(it.clone()))));
+                    })
+                    .with_snapshots(|s| {
+                        let _ = tx.send(Sent::Report(Heard::Snapshot(Box::new(s))));
+                    });
+                engine.run_shared(&kinds, limit)
             };
+            let mut last: Vec<Option<Snapshot>> = vec![None; n];
+            let heard = |h: Heard| match h {
+                Heard::Iteration(k, it) => progress(Progress::Iteration(k, &it)),
+                Heard::Snapshot(s) => {
+                    let slot = s.slot;
+                    last[slot] = Some(*s);
+                }
+            };
+            let deadline = opts.timeout.and_then(|t| start.checked_add(t));
+            let kinds_run = opts.solution.kinds_for(p);
+            let outcomes = match crate::interrupt::detached(deadline, work, heard) {
+                Waited::Done(o) => o,
+                Waited::Late => left_behind(&kinds_run, last, stop_now()),
+                Waited::Failed => {
+                    let why = "the synthesis worker ended without an answer".to_string();
+                    left_behind(&kinds_run, last, Stop::SolverUnknown(why))
+                }
+            };
+            runs = outcomes
+                .into_iter()
+                .map(|o| KindRun(EngineRun::Loop(o, Vec::new())))
+                .collect();
         }
     }
     Ok(SynthRun {

@@ -275,15 +275,14 @@ fn the_memory_limit_stops_a_run() {
 /// The large rows of the long-horizon table (docs/BENCHMARKS.md "Long horizons"), for
 /// `make soak`: horizon 10,000 with `G[0,10000]`, `G[0,3000] F[0,3000] G[0,3000]` over
 /// 9,000 steps and `x >= -10 U[0,2000] x >= 5` over 2,000, by `cegis` and by `qe`, each
-/// under `--timeout 30`. `qe` runs each kind on a worker that the run leaves behind a
-/// second past its share (`interrupt::detached`: Z3's quantifier projection does not see
-/// its interrupt), so its rows end within 34 s with a certificate (`unknown`); they took
-/// 38.6 and 40.3 s before, the 10,000 and 2,000 rows, inside that projection. The loop's
-/// rows end with exit 3 by the overrun bound at the latest (10 s past the limit and the
-/// watcher's reaction; measured 30.6–33.2 s). All in under 5 GB (at most 3.9 GB measured,
-/// `qe` at 10,000, its first kind's worker still holding its memory beside the second's;
-/// with affine states 4–7 GB each: the engines encode states as variables at these
-/// horizons).
+/// under `--timeout 30`. The loop and each `qe` kind run on a worker that the run leaves
+/// behind a second past its time (`interrupt::detached`: an encoding's construction and
+/// Z3's quantifier projection do not see the interrupt), so every row ends within 34 s
+/// with a certificate (`unknown`); `qe`'s 10,000 and 2,000 rows took 38.6 and 40.3 s
+/// before, inside that projection, and the loop's 30.6–33.2 s. All in under 5 GB (at
+/// most 3.9 GB measured, `qe` at 10,000, its first kind's worker still holding its memory
+/// beside the second's; with affine states 4–7 GB each: the engines encode states as
+/// variables at these horizons).
 #[test]
 #[ignore = "minutes and gigabytes: make soak"]
 fn large_horizons_end_within_the_timeout() {
@@ -316,15 +315,12 @@ fn large_horizons_end_within_the_timeout() {
             .expect("the binary runs");
         let took = t.elapsed();
         assert_eq!(out.status.code(), Some(3), "{spec} ({engine})");
-        let most = if engine == "qe" { 34 } else { 50 };
         assert!(
-            took < Duration::from_secs(most),
+            took < Duration::from_secs(34),
             "{spec} ({engine}): {took:?}"
         );
-        if engine == "qe" {
-            let text = std::fs::read_to_string(&cert).expect("qe writes its certificate");
-            assert!(text.contains("\"verdict\": \"unknown\""), "{spec}: {text}");
-        }
+        let text = std::fs::read_to_string(&cert).expect("the run writes its certificate");
+        assert!(text.contains("\"verdict\": \"unknown\""), "{spec}: {text}");
     }
     let rss = children_max_rss_kib();
     assert!(rss < 5 * 1024 * 1024, "the largest run used {rss} KiB");

@@ -210,7 +210,23 @@ pub struct Cegis<'p> {
     states: Option<crate::encode::StateEncoding>,
     budgets: Budgets,
     progress: Option<Progress<'p>>,
+    snapshots: Option<Snapshots<'p>>,
     warm_start: Option<Sequence>,
+}
+
+/// A callback told of each kind's outcome so far ([`Cegis::with_snapshots`]).
+type Snapshots<'p> = Box<dyn FnMut(Snapshot) + 'p>;
+
+/// A kind's outcome so far, after one of its iterations or when it stopped (for a caller
+/// that may stop waiting for the run: `synth`'s worker, `interrupt::detached`).
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// The kind's place in the kinds run.
+    pub slot: usize,
+    /// Its outcome so far (its candidates and time included).
+    pub outcome: Outcome,
+    /// Whether it had stopped (else its `stop` is not yet meaningful).
+    pub stopped: bool,
 }
 
 impl std::fmt::Debug for Cegis<'_> {
@@ -240,6 +256,7 @@ impl<'p> Cegis<'p> {
             states: None,
             budgets: Budgets::DEFAULT,
             progress: None,
+            snapshots: None,
             warm_start: None,
         }
     }
@@ -349,6 +366,12 @@ impl<'p> Cegis<'p> {
     /// A callback after each iteration (progress reporting).
     pub fn with_progress(mut self, f: impl FnMut(Kind, &Iteration) + 'p) -> Self {
         self.progress = Some(Box::new(f));
+        self
+    }
+    /// Calls `f` with each kind's outcome so far after each of its iterations and when it
+    /// stops ([`Snapshot`]; default: none).
+    pub fn with_snapshots(mut self, f: impl FnMut(Snapshot) + 'p) -> Self {
+        self.snapshots = Some(Box::new(f));
         self
     }
 

@@ -64,6 +64,8 @@ pub(super) struct Run<'p, B: Backend> {
     projection_over_budget: bool,
     /// The next iteration's index.
     next: usize,
+    /// Its place in the kinds run ([`Snapshot::slot`]).
+    slot: usize,
     /// When it last stopped.
     stopped: Option<Instant>,
 }
@@ -125,6 +127,7 @@ impl<'p> Cegis<'p> {
             let synth = build(self, kind)?;
             built = start.elapsed();
             let mut run = Run::new(self, kind, start, share, synth);
+            run.slot = i;
             self.advance(&mut run);
             runs.push(Ok(run));
         }
@@ -156,6 +159,7 @@ impl<'p> Cegis<'p> {
                 Ok(it) => {
                     self.report(run.kind, &it);
                     run.out.history.push(it);
+                    self.snapshot(run, false);
                 }
                 Err((stop, it)) => {
                     if let Some(it) = it {
@@ -165,12 +169,34 @@ impl<'p> Cegis<'p> {
                         }
                         run.out.history.push(it);
                     }
+                    if stop == Stop::NoPlan {
+                        // "no plan" is the run's claim; a bound an earlier step proved
+                        // says less
+                        run.out.proven_bound = None;
+                        run.out.proven_margin = None;
+                        run.out.proven_facts = 0;
+                    }
                     run.out.stop = stop;
                     break;
                 }
             }
         }
         run.stopped = Some(Instant::now());
+        self.snapshot(run, true);
+    }
+
+    /// Tells the snapshots' callback ([`Cegis::with_snapshots`]) of `run`'s outcome so far.
+    fn snapshot<B: Backend>(&mut self, run: &Run<'p, B>, stopped: bool) {
+        if let Some(f) = &mut self.snapshots {
+            let mut outcome = run.out.clone();
+            outcome.candidates = run.candidates.clone();
+            outcome.elapsed = run.start.elapsed();
+            f(Snapshot {
+                slot: run.slot,
+                outcome,
+                stopped,
+            });
+        }
     }
 }
 
@@ -225,6 +251,7 @@ impl<'p, B: Backend> Run<'p, B> {
             deadline,
             projection_over_budget: false,
             next: 1,
+            slot: 0,
             stopped: None,
         }
     }
@@ -844,8 +871,7 @@ impl<'p, B: Backend> Run<'p, B> {
     }
 
     /// The outcome: a run that stalls on its last allowed iteration says so (and proves
-    /// its bound; no iteration is left for an end-game); a run that proved "no plan"
-    /// claims no bound beside it.
+    /// its bound; no iteration is left for an end-game).
     fn finish(mut self, cegis: &Cegis<'p>) -> (Outcome, B) {
         if self.out.stop == Stop::IterationLimit {
             let last = cegis.iter_limit + 1;
@@ -859,12 +885,6 @@ impl<'p, B: Backend> Run<'p, B> {
                 room,
                 self.deadline,
             );
-        }
-        if self.out.stop == Stop::NoPlan {
-            // "no plan" is the run's claim; a bound an earlier step proved says less
-            self.out.proven_bound = None;
-            self.out.proven_margin = None;
-            self.out.proven_facts = 0;
         }
         self.out.candidates = self.candidates;
         self.out.elapsed = self.start.elapsed();
