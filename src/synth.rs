@@ -702,3 +702,43 @@ pub fn least_violating(
         shift = doubled;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A worker left behind: a kind that had stopped keeps its stop, one caught between
+    /// iterations takes the run's, with what it had (its plan's record, its history), and
+    /// a kind not begun is an empty outcome with the run's stop.
+    #[test]
+    fn the_kinds_of_a_worker_left_behind_keep_what_they_had() {
+        let kinds = [Kind::Cooperative, Kind::Antagonistic];
+        let mut done = Outcome::empty(Kind::Cooperative, EngineName::Cegis, Vec::new());
+        done.stop = Stop::Gap;
+        done.proven_bound = Some(Rat::from_integer((-1).into()));
+        let mut going = Outcome::empty(Kind::Antagonistic, EngineName::Cegis, Vec::new());
+        going.last_plan = Some(vec![vec![Rat::zero()]]);
+        let snap = |slot, outcome, stopped| {
+            Some(Snapshot {
+                slot,
+                outcome,
+                stopped,
+            })
+        };
+        let out = left_behind(
+            &kinds,
+            vec![snap(0, done, true), snap(1, going, false)],
+            Stop::Timeout,
+        );
+        assert_eq!(out[0].stop, Stop::Gap);
+        assert_eq!(out[0].proven_bound, Some(Rat::from_integer((-1).into())));
+        assert_eq!(out[1].stop, Stop::Timeout);
+        assert!(out[1].last_plan.is_some());
+        let out = left_behind(&kinds, vec![None, None], Stop::Interrupted);
+        assert_eq!(out.len(), 2);
+        assert!(out
+            .iter()
+            .all(|o| o.stop == Stop::Interrupted && o.history.is_empty()));
+        assert_eq!(out[1].kind, Kind::Antagonistic);
+    }
+}
