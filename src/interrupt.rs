@@ -10,7 +10,10 @@
 //! a long query ends within [`POLL`] of either; the engine then reads the query's
 //! `unknown` as the interruption's or the deadline's. A second SIGINT ends the process
 //! at once with exit code 130. A run still going [`HARD_SLACK`] past its deadline (in a
-//! phase that cannot be interrupted) ends the process with exit code 3.
+//! phase that cannot be interrupted) ends the process with exit code 3. The CEGIS loop
+//! and `qe`'s kinds run on a [`detached`] worker, which the run leaves behind
+//! [`DETACHED_SLACK`] past its deadline (or after a requested stop), going on with what
+//! the worker last reported.
 //!
 //! The same watcher holds the process to a memory limit ([`memory_limit`]: the
 //! environment variable [`MEMORY_ENV`], by default half the machine's memory): once the
