@@ -277,17 +277,20 @@ where
         if requested() && give_up.is_none_or(|g| g > Instant::now() + DETACHED_SLACK) {
             give_up = Some(Instant::now() + DETACHED_SLACK);
         }
+        if give_up.is_some_and(|g| Instant::now() >= g) {
+            // (its result may be there already)
+            return match rx.try_recv() {
+                Ok(Sent::Done(r)) => Waited::Done(r),
+                _ => Waited::Late,
+            };
+        }
         let wait = give_up.map_or(POLL * 5, |g| {
             g.saturating_duration_since(Instant::now()).min(POLL * 5)
         });
         match rx.recv_timeout(wait) {
             Ok(Sent::Report(p)) => heard(p),
             Ok(Sent::Done(r)) => return Waited::Done(r),
-            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-                if give_up.is_some_and(|g| Instant::now() >= g) {
-                    return Waited::Late;
-                }
-            }
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
             Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => return Waited::Failed,
         }
     }

@@ -557,11 +557,14 @@ fn run_watched(
                 // Z3's quantifier projection does not check its interrupt: the kind runs on a
                 // worker, and the run goes on without it once its time is up (with the
                 // last outcome it reported), so that it ends within its limit.
+                let deadline = limit.map(|l| begun + l);
                 let work = move |tx: &std::sync::mpsc::Sender<_>| {
                     let (p, precision, strategy, portfolio) = owned;
+                    // the time left of the same deadline the worker is watched to
+                    let left = deadline.map(|d| d.saturating_duration_since(Instant::now()));
                     let engine = Qe::new(&p)
                         .with_precision(precision)
-                        .with_timeout(limit)
+                        .with_timeout(left)
                         .with_strategy(strategy)
                         .with_portfolio(portfolio)
                         .with_states(states);
@@ -574,7 +577,6 @@ fn run_watched(
                     progress(Progress::Query(k, &q));
                     last = Some(out);
                 };
-                let deadline = limit.map(|l| begun + l);
                 let out = match crate::interrupt::detached(deadline, work, heard) {
                     Waited::Done(out) => out,
                     Waited::Late => abandoned(k, last.take(), begun, stop_now()),

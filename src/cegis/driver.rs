@@ -71,18 +71,23 @@ pub(super) fn prove_gap<B: Backend>(
 /// the initial candidates alone, and its bound is often quick to prove (the regions'
 /// reach: the margin 1 at horizons 50 and 100 of case 1 in 14–180 ms), where the last
 /// step's may not be proven before the limit. A run that stops without a proof of its
-/// own, at its time limit, still states a proven bound and the gap.
+/// own, at its time limit, still states a proven bound and the gap. The budget covers
+/// the backend's rebuild (which cannot be interrupted): `Unknown` without a try when
+/// building it took `built`, more than half the budget.
 pub(super) fn prove_first<B: Backend>(
     synth: &B,
     out: &mut Outcome,
-    bound: &Rat,
-    margin: &Rat,
+    (bound, margin): (&Rat, &Rat),
     deadline: Option<Instant>,
+    built: Duration,
 ) -> Proof {
     let now = Instant::now();
     let share = Deadline(deadline)
         .left()
         .map_or(FIRST_PROOF_LIMIT, |left| (left / 20).min(FIRST_PROOF_LIMIT));
+    if built * 2 > share {
+        return Proof::Unknown;
+    }
     let until = Some(now + share);
     let facts = out.facts.clone();
     claim(out, synth.mode(), bound, margin, |c| {

@@ -436,9 +436,16 @@ impl<'p, B: Backend> Run<'p, B> {
         self.out.last_plan = Some(plan.clone());
         // The first step's bound, while it is quick to prove: a run its time limit
         // stops still states a proven bound (a rebuild of the backend, so only when
-        // building it was quicker than the proof's budget).
-        if self.out.history.is_empty() && self.built < FIRST_PROOF_LIMIT {
-            prove_first(&self.synth, &mut self.out, &bound, &margin, self.deadline);
+        // building it takes less than half the proof's budget).
+        if self.out.history.is_empty() {
+            let claimed = (&bound, &margin);
+            prove_first(
+                &self.synth,
+                &mut self.out,
+                claimed,
+                self.deadline,
+                self.built,
+            );
         }
         // The best certified plan so far may already meet this iteration's bound, or
         // (margin first) its margin.

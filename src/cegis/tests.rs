@@ -680,21 +680,25 @@ fn the_first_bound_is_proven_apart_and_kept_until_a_tighter_one() {
     // no time: unknown, nothing claimed
     let past = Some(Instant::now());
     assert_eq!(
-        prove_first(&s, &mut out, &bound, &margin, past),
+        prove_first(&s, &mut out, (&bound, &margin), past, Duration::ZERO),
         Proof::Unknown
     );
     assert_eq!(out.proven_bound, None);
+    // a rebuild that takes more than half the budget: not tried
+    let slow = 2 * FIRST_PROOF_LIMIT;
+    let tried = prove_first(&s, &mut out, (&bound, &margin), None, slow);
+    assert_eq!((tried, &out.proven_bound), (Proof::Unknown, &None));
     // a margin below the optimum 607/1600 is refuted
     let below = &margin - Rat::new(1.into(), 100.into());
     let wr = p.cost.robustness_weight.clone();
     let low_bound = -(&wr * &below);
     assert_eq!(
-        prove_first(&s, &mut out, &low_bound, &below, None),
+        prove_first(&s, &mut out, (&low_bound, &below), None, Duration::ZERO),
         Proof::Refuted
     );
     assert_eq!(out.proven_bound, None);
     assert_eq!(
-        prove_first(&s, &mut out, &bound, &margin, None),
+        prove_first(&s, &mut out, (&bound, &margin), None, Duration::ZERO),
         Proof::Proven
     );
     assert_eq!(out.proven_bound.as_ref(), Some(&bound));
