@@ -247,8 +247,8 @@ pub enum Sent<P, R> {
 /// projection of `qsat`) is left to run until the process ends: the caller goes on with
 /// the last report, so that the run ends within its limit and writes what it has
 /// ([`Waited::Late`]). So is one still running a [`DETACHED_SLACK`] after a stop was
-/// [`requested`]. A worker that cannot start, or ends without a
-/// result (a panic), is [`Waited::Failed`].
+/// [`requested`]. A worker that cannot start, or ends without a result (a panic), is
+/// [`Waited::Failed`].
 pub fn detached<P, R>(
     deadline: Option<Instant>,
     work: impl FnOnce(&std::sync::mpsc::Sender<Sent<P, R>>) -> R + Send + 'static,

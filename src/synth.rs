@@ -431,10 +431,6 @@ impl std::fmt::Display for SynthError {
 
 impl std::error::Error for SynthError {}
 
-/// The time limit of the `i`-th of `n` kinds: an equal share of what is left, so that
-/// under `auto` the first kind cannot starve the second (what one leaves unused goes on).
-/// The loop engines share it as [`Cegis::run_shared`] does, which also gives back to the
-/// first what the second left; `qe` runs cannot be resumed.
 /// What the loop's worker tells the run while it goes.
 enum Heard {
     /// An iteration, for the progress lines.
@@ -496,9 +492,8 @@ fn left_behind(kinds: &[Kind], last: Vec<Option<Snapshot>>, stop: Stop) -> Vec<O
 }
 
 /// A `qe` kind whose worker was still running when its time was up (or a stop was
-/// requested), or failed
-/// ([`crate::interrupt::detached`]): the outcome it last reported (or none: no query
-/// answered), with the stop `stop`.
+/// requested), or failed ([`crate::interrupt::detached`]): the outcome it last reported
+/// (or none: no query answered), with the stop `stop`.
 fn abandoned(kind: Kind, last: Option<QeOutcome>, begun: Instant, stop: Stop) -> QeOutcome {
     let mut out = last.unwrap_or_else(|| QeOutcome::empty(kind));
     out.stop = stop;
@@ -506,6 +501,10 @@ fn abandoned(kind: Kind, last: Option<QeOutcome>, begun: Instant, stop: Stop) ->
     out
 }
 
+/// The time limit of the `i`-th of `n` kinds: an equal share of what is left, so that
+/// under `auto` the first kind cannot starve the second (what one leaves unused goes on).
+/// The loop engines share it as [`Cegis::run_shared`] does, which also gives back to the
+/// first what the second left; `qe` runs cannot be resumed.
 fn share(limit: Option<Duration>, start: Instant, i: usize, n: usize) -> Option<Duration> {
     limit.map(|l| l.saturating_sub(start.elapsed()) / (n - i).max(1) as u32)
 }
@@ -603,7 +602,7 @@ fn run_watched(
         Engine::Cegis => {
             let l = opts.loop_options.clone();
             samples = loop_engine(p, &l).samples();
-            let (owned, kinds, limit) = (p.clone(), kinds.clone(), opts.timeout);
+            let (owned, worker_kinds, limit) = (p.clone(), kinds.clone(), opts.timeout);
             // On a worker, as `qe`'s kinds: the run ends within its limit with what the
             // kinds had (their outcomes after their last iteration), whatever phase the
             // worker is in (an encoding's construction cannot be interrupted).
@@ -615,7 +614,7 @@ fn run_watched(
                     .with_snapshots(|s| {
                         let _ = tx.send(Sent::Report(Heard::Snapshot(Box::new(s))));
                     });
-                engine.run_shared(&kinds, limit)
+                engine.run_shared(&worker_kinds, limit)
             };
             let mut last: Vec<Option<Snapshot>> = vec![None; n];
             let heard = |h: Heard| match h {
@@ -626,13 +625,12 @@ fn run_watched(
                 }
             };
             let deadline = opts.timeout.and_then(|t| start.checked_add(t));
-            let kinds_run = opts.solution.kinds_for(p);
             let outcomes = match crate::interrupt::detached(deadline, work, heard) {
                 Waited::Done(o) => o,
-                Waited::Late => left_behind(&kinds_run, last, stop_now()),
+                Waited::Late => left_behind(&kinds, last, stop_now()),
                 Waited::Failed => {
                     let why = "the synthesis worker ended without an answer".to_string();
-                    left_behind(&kinds_run, last, Stop::SolverUnknown(why))
+                    left_behind(&kinds, last, Stop::SolverUnknown(why))
                 }
             };
             runs = outcomes

@@ -156,6 +156,14 @@ impl Outcome {
         self.proven_facts = self.facts.len();
     }
 
+    /// Drops the proven bound: "no plan" is the run's claim, and a bound an earlier step
+    /// proved says less.
+    pub(crate) fn forget_bound(&mut self) {
+        self.proven_bound = None;
+        self.proven_margin = None;
+        self.proven_facts = 0;
+    }
+
     /// A kind's outcome before its first iteration.
     pub(crate) fn empty(kind: Kind, engine: EngineName, facts: Vec<Fact>) -> Outcome {
         Outcome {

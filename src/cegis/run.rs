@@ -170,11 +170,7 @@ impl<'p> Cegis<'p> {
                         run.out.history.push(it);
                     }
                     if stop == Stop::NoPlan {
-                        // "no plan" is the run's claim; a bound an earlier step proved
-                        // says less
-                        run.out.proven_bound = None;
-                        run.out.proven_margin = None;
-                        run.out.proven_facts = 0;
+                        run.out.forget_bound();
                     }
                     run.out.stop = stop;
                     break;
