@@ -265,7 +265,8 @@ impl<'p> Synth<'p> {
                     for (_, at, b) in &mut points {
                         let mut keep = Vec::new();
                         robust::skeleton(p.leader.nnf.core(), at.states(), 0, &mut keep);
-                        b.retain(|(t, mu, _)| keep.iter().any(|(u, m)| u == t && &m == mu));
+                        let keep: std::collections::HashSet<_> = keep.into_iter().collect();
+                        b.retain(|(t, mu, _)| keep.contains(&(*t, (*mu).clone())));
                     }
                     on_skeleton = true;
                 }
@@ -559,13 +560,13 @@ fn expand(
         .clamp(1, LP_WORKERS);
     let one = |i: usize| -> Vec<(usize, Vec<(usize, robust::Lagrange)>)> {
         let mut out = Vec::new();
-        for (j, (_, _, c)) in binding.iter().enumerate().skip(i).step_by(workers) {
+        for (j, (t, mu, c)) in binding.iter().enumerate().skip(i).step_by(workers) {
             if crate::interrupt::requested() || deadline.is_some_and(|d| Instant::now() >= d) {
                 break;
             }
             let found = open
                 .iter()
-                .filter_map(|(k, live)| robust::bound(p, live, c).map(|l| (*k, l)))
+                .filter_map(|(k, live)| robust::bound(p, live, (mu, *t), c).map(|l| (*k, l)))
                 .collect();
             out.push((j, found));
         }

@@ -74,15 +74,21 @@ impl Tightening {
         }
     }
 }
-/// A Lagrangian bound on `cᵀuF` (the follower's part of an atom) over one path's
-/// polytope, with multipliers from the LP dual at the plan the `rows` were made live
-/// at ([`live`](super::live)). `None` when `U_F` is not a finite box ([`supported`]), no row is
-/// live, or the LP has no optimum (the path is empty at this plan: see [`emptiness`]).
-pub fn bound(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>]) -> Option<Lagrange> {
+/// A Lagrangian bound on `cᵀuF` (the follower's part of the atom `μ` at `t`, `c` its
+/// influence) over one path's polytope, with multipliers from the LP dual at the plan the
+/// `rows` were made live at ([`live`](super::live)). `None` when `U_F` is not a finite box
+/// ([`supported`]), no row is live, or the LP has no optimum (the path is empty at this
+/// plan: see [`emptiness`]).
+pub fn bound(
+    p: &Problem,
+    rows: &[Live<'_>],
+    atom: (&Affine, usize),
+    c: &[Vec<Rat>],
+) -> Option<Lagrange> {
     if !supported(&p.follower_set) || rows.is_empty() {
         return None;
     }
-    let lambdas = primal_duals(p, rows, c)?;
+    let lambdas = primal_duals(p, rows, atom)?;
     Some(exact_bound(p, rows, c, &lambdas))
 }
 
@@ -106,36 +112,70 @@ pub fn emptiness(
 /// The row duals of `min cᵀuF s.t. uF ∈ U_F, f_iᵀuF ≥ −n_i` from HiGHS, rounded to
 /// rationals and clamped at 0. Floating point only *chooses* the multipliers: the
 /// bound built from them ([`exact_bound`]) is exact and valid for any `λ ≥ 0`. `None`
-/// when HiGHS does not find the optimum (e.g. the path is empty here). A fresh model
-/// per call: re-solving one model per path from its last basis was 5× faster at
-/// horizon 100, but its (degenerate) duals made the robust step at horizon 50 4× slower
-/// (DECISIONS).
-fn primal_duals(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>]) -> Option<Vec<Rat>> {
+/// when HiGHS does not find the optimum (e.g. the path is empty here).
+///
+/// The LP is written with the follower's part of the state as columns, `d[0] = 0`,
+/// `d[t+1] = A d[t] + B_F uF[t]`, so a row is `μ_i`'s coefficients on `d[t_i]` and the
+/// objective `μ`'s on `d[t]`: `O(N (n² + n m))` nonzeros. Written in the inputs alone
+/// (`f_i`, each row reading every earlier input) it had `O(N²)`, and building and
+/// presolving those dense LPs was the whole first iteration of long horizons (on
+/// `G[0,200] F[0,200] G[0,200]` over 600 steps, 98 s of it; DECISIONS "The robust
+/// step's LPs in the state"). The two LPs have the same optimum and row duals.
+///
+/// A fresh model per call: re-solving one model per path from its last basis was 5×
+/// faster at horizon 100, but its (degenerate) duals made the robust step at horizon 50
+/// 4× slower (DECISIONS).
+fn primal_duals(p: &Problem, rows: &[Live<'_>], atom: (&Affine, usize)) -> Option<Vec<Rat>> {
     let set = &p.follower_set;
-    let m = p.follower_inputs.len();
-    let steps = c
-        .len()
+    let (m, n) = (p.follower_inputs.len(), p.state.len());
+    let steps = atom
+        .1
         .max(rows.iter().map(|(r, _, _)| r.t).max().unwrap_or(0));
     let f = crate::rational::to_f64;
     let mut pb = highs::RowProblem::default();
-    let mut cols = Vec::with_capacity(steps * m);
-    for s in 0..steps {
+    let mut inputs = Vec::with_capacity(steps * m);
+    for _ in 0..steps {
         for j in 0..m {
-            let cost = c.get(s).map_or(0.0, |r| f(&r[j]));
             let lo = set.lower[j].as_ref().map_or(f64::NEG_INFINITY, f);
             let hi = set.upper[j].as_ref().map_or(f64::INFINITY, f);
-            cols.push(pb.add_column(cost, lo..=hi));
+            inputs.push(pb.add_column(0.0, lo..=hi));
         }
     }
-    for (_, nominal, fi) in rows {
-        let coefs: Vec<(highs::Col, f64)> = fi
-            .iter()
-            .enumerate()
-            .flat_map(|(s, r)| r.iter().enumerate().map(move |(j, k)| (s, j, k)))
-            .filter(|(_, _, k)| !k.is_zero())
-            .map(|(s, j, k)| (cols[s * m + j], f(k)))
-            .collect();
-        pb.add_row(-f(nominal)..=f64::INFINITY, &coefs);
+    let mut parts = Vec::with_capacity(steps * n);
+    for t in 1..=steps {
+        for k in 0..n {
+            let cost = if t == atom.1 {
+                f(&atom.0.coefs[k])
+            } else {
+                0.0
+            };
+            parts.push(pb.add_column(cost, f64::NEG_INFINITY..=f64::INFINITY));
+        }
+    }
+    // d[t]'s k-th entry (t ≥ 1; d[0] = 0 has no column)
+    let d = |t: usize, k: usize| parts[(t - 1) * n + k];
+    let on = |mu: &Affine, t: usize| -> Vec<(highs::Col, f64)> {
+        if t == 0 {
+            return Vec::new();
+        }
+        let nonzero = mu.coefs.iter().enumerate().filter(|(_, a)| !a.is_zero());
+        nonzero.map(|(k, a)| (d(t, k), f(a))).collect()
+    };
+    // the path's rows first: their duals are the first `rows.len()`
+    for (row, nominal, _) in rows {
+        pb.add_row(-f(nominal)..=f64::INFINITY, &on(&row.mu, row.t));
+    }
+    for t in 0..steps {
+        for k in 0..n {
+            let mut coefs = vec![(d(t + 1, k), 1.0)];
+            if t > 0 {
+                let a = (0..n).filter(|&l| !p.a[(k, l)].is_zero());
+                coefs.extend(a.map(|l| (d(t, l), -f(&p.a[(k, l)]))));
+            }
+            let b = (0..m).filter(|&j| !p.b_follower[(k, j)].is_zero());
+            coefs.extend(b.map(|j| (inputs[t * m + j], -f(&p.b_follower[(k, j)]))));
+            pb.add_row(0.0..=0.0, &coefs);
+        }
     }
     let mut model = highs::Model::try_new(pb).ok()?;
     model.make_quiet();
@@ -145,8 +185,9 @@ fn primal_duals(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>]) -> Option<Vec<Ra
         return None;
     }
     let sol = solved.get_solution();
+    let duals = sol.dual_rows().get(..rows.len())?;
     Some(
-        sol.dual_rows()
+        duals
             .iter()
             .map(|&y| {
                 // 2⁻³⁰ grid: small numbers for Z3, and λ ≥ 0 by construction

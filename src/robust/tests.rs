@@ -54,6 +54,164 @@ fn the_skeleton_keeps_conjuncts_and_the_best_time_of_an_eventually() {
     assert_eq!(all.len(), 5);
 }
 
+/// The walks as they read before their memos (every node at every enclosing step, each
+/// atom checked against all found so far, each disjunct's robustness from scratch): the
+/// reference the memoized ones must reproduce, order included.
+mod naive {
+    use crate::rational::Rat;
+    use crate::stl::{Affine, Core};
+
+    pub fn occurrences(f: &Core, t: usize, out: &mut Vec<(usize, Affine)>) {
+        match f {
+            Core::True | Core::False => {}
+            Core::Atom { mu, .. } => {
+                if !out.iter().any(|(u, m)| *u == t && m == mu) {
+                    out.push((t, mu.clone()));
+                }
+            }
+            Core::Shared(s) => occurrences(s.core(), t, out),
+            Core::Not(g) => occurrences(g, t, out),
+            Core::And(gs) | Core::Or(gs) => gs.iter().for_each(|g| occurrences(g, t, out)),
+            Core::Eventually(iv, g) | Core::Always(iv, g) => {
+                (t + iv.a..=t + iv.b).for_each(|u| occurrences(g, u, out))
+            }
+            Core::Until(iv, a, g) | Core::Release(iv, a, g) => {
+                (t + iv.a..=t + iv.b).for_each(|u| occurrences(g, u, out));
+                (t..=t + iv.b).for_each(|u| occurrences(a, u, out));
+            }
+        }
+    }
+
+    pub fn skeleton(f: &Core, trace: &[Vec<Rat>], t: usize, out: &mut Vec<(usize, Affine)>) {
+        fn best<'f>(
+            trace: &[Vec<Rat>],
+            options: Vec<(&'f Core, usize)>,
+        ) -> Option<(&'f Core, usize)> {
+            options
+                .into_iter()
+                .map(|(g, u)| (crate::stl::robustness(g, trace, u).ok(), g, u))
+                .reduce(|a, b| if b.0 > a.0 { b } else { a })
+                .map(|(_, g, u)| (g, u))
+        }
+        match f {
+            Core::True | Core::False => {}
+            Core::Shared(s) => skeleton(s.core(), trace, t, out),
+            Core::Atom { .. } | Core::Not(_) | Core::Until(..) | Core::Release(..) => {
+                occurrences(f, t, out)
+            }
+            Core::And(gs) => gs.iter().for_each(|g| skeleton(g, trace, t, out)),
+            Core::Always(iv, g) => (t + iv.a..=t + iv.b).for_each(|u| skeleton(g, trace, u, out)),
+            Core::Or(gs) => {
+                if let Some((g, u)) = best(trace, gs.iter().map(|g| (g, t)).collect()) {
+                    skeleton(g, trace, u, out)
+                }
+            }
+            Core::Eventually(iv, g) => {
+                if let Some((g, u)) =
+                    best(trace, (t + iv.a..=t + iv.b).map(|u| (&**g, u)).collect())
+                {
+                    skeleton(g, trace, u, out)
+                }
+            }
+        }
+    }
+}
+
+/// A formula of depth ≤ `depth` over two atoms of a 2-D state, from a seeded generator.
+fn random_formula(seed: &mut u64, depth: usize) -> Core {
+    let mut next = |k: u64| {
+        *seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (*seed >> 33) % k
+    };
+    let atom = |i: u64, k: u64| Core::Atom {
+        mu: Affine {
+            coefs: if i == 0 {
+                vec![Rat::one(), Rat::zero()]
+            } else {
+                vec![Rat::zero(), -Rat::one()]
+            },
+            constant: rat(k as i64 - 2, 1),
+        },
+        strict: false,
+    };
+    let choice = if depth == 0 { 0 } else { next(8) };
+    let (a, w) = (next(3) as usize, next(4) as usize);
+    let iv = crate::stl::Interval { a, b: a + w };
+    let sub = |seed: &mut u64| Box::new(random_formula(seed, depth - 1));
+    let (i, k) = (next(2), next(5));
+    match choice {
+        0 => atom(i, k),
+        1 => Core::And(vec![*sub(seed), *sub(seed)]),
+        2 => Core::Or(vec![*sub(seed), *sub(seed)]),
+        3 => Core::Eventually(iv, sub(seed)),
+        4 => Core::Always(iv, sub(seed)),
+        5 => Core::Until(iv, sub(seed), sub(seed)),
+        6 => Core::Release(iv, sub(seed), sub(seed)),
+        _ => Core::Not(sub(seed)),
+    }
+}
+
+#[test]
+fn the_memoized_walks_find_what_the_naive_ones_find_in_the_same_order() {
+    let mut seed = 7;
+    let mut nested = 0;
+    for case in 0..300 {
+        let f = random_formula(&mut seed, 1 + case % 4);
+        let len = f.horizon() + 3;
+        let trace: Vec<Vec<Rat>> = (0..len)
+            .map(|t| {
+                vec![
+                    rat(((t * 7 + case) % 5) as i64, 1),
+                    rat(((t * 3) % 4) as i64, 1),
+                ]
+            })
+            .collect();
+        let (mut fast, mut slow) = (Vec::new(), Vec::new());
+        occurrences(&f, 1, &mut fast);
+        naive::occurrences(&f, 1, &mut slow);
+        assert_eq!(fast, slow, "occurrences of case {case}");
+        let (mut fast, mut slow) = (Vec::new(), Vec::new());
+        skeleton(&f, &trace, 1, &mut fast);
+        naive::skeleton(&f, &trace, 1, &mut slow);
+        assert_eq!(fast, slow, "skeleton of case {case}");
+        nested += usize::from(slow.len() > 4);
+    }
+    // the cases include windows in windows, where the memos skip repeated visits
+    assert!(nested > 30, "{nested}");
+}
+
+#[test]
+fn a_window_in_a_window_is_read_once_per_node_and_time() {
+    // G[0,40] F[0,40] G[0,40] x ≥ 0: 121 occurrences; walked naively, 41³ atom visits
+    let atom = Core::Atom {
+        mu: Affine {
+            coefs: vec![Rat::one()],
+            constant: Rat::zero(),
+        },
+        strict: false,
+    };
+    let iv = crate::stl::Interval { a: 0, b: 40 };
+    let f = Core::Always(
+        iv,
+        Box::new(Core::Eventually(
+            iv,
+            Box::new(Core::Always(iv, Box::new(atom))),
+        )),
+    );
+    let mut out = Vec::new();
+    occurrences(&f, 0, &mut out);
+    let times: Vec<usize> = out.iter().map(|(t, _)| *t).collect();
+    assert_eq!(times, (0..=120).collect::<Vec<_>>());
+    let trace: Vec<Vec<Rat>> = (0..=120).map(|t| vec![rat((t % 7) as i64, 1)]).collect();
+    let mut bones = Vec::new();
+    skeleton(&f, &trace, 0, &mut bones);
+    let mut slow = Vec::new();
+    naive::skeleton(&f, &trace, 0, &mut slow);
+    assert_eq!(bones, slow);
+}
+
 fn constant_plan(p: &Problem, v: Rat) -> Sequence {
     vec![vec![v; p.leader_inputs.len()]; p.horizon]
 }
@@ -116,34 +274,67 @@ fn paths_enumerate_the_follower_specs_dnf_with_admissibility() {
 
 #[test]
 fn lagrangian_bounds_are_lower_bounds_and_tight_where_they_were_made() {
-    let p = pursuit(4);
-    let maps = AffineMaps::new(&p);
-    let paths = Paths::new(&p);
-    let mut tested = 0;
-    for v in [rat(1, 2), rat(1, 4), Rat::one(), rat(-1, 2)] {
-        let plan = constant_plan(&p, v);
-        let live = live(&p, &maps, &paths.paths[0], &plan);
-        let mut atoms = Vec::new();
-        occurrences(p.leader.nnf.core(), 0, &mut atoms);
-        for (t, mu) in &atoms {
-            let c = influence(&maps, mu, *t);
-            let Some(exact) = exact_min(&p, &live, &c) else {
-                continue;
+    // the pursuit (a double integrator, one follower input) and the paper's multi-agent
+    // problem (six states, four follower inputs), against an exact LP of their own
+    // written in the inputs alone (the bound's LP is written in the state)
+    // the follower keeping only its follow-distance tasks, so that the zero plan has
+    // best responses
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/paper/multi_agent.toml"
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    let (head, tail) = text.split_once("[follower]").unwrap();
+    let rest = tail.split_once("fallback").unwrap().1;
+    let text = format!("{head}[follower]\nspec = \"G[0,25] D2 & G[0,25] D3\"\nfallback{rest}");
+    let multi = Problem::from_toml("multi_agent.toml", &text).unwrap();
+    let cases = [
+        (
+            pursuit(4),
+            vec![rat(1, 2), rat(1, 4), Rat::one(), rat(-1, 2)],
+            usize::MAX,
+        ),
+        (multi, vec![Rat::zero(), rat(1, 4)], 12),
+    ];
+    for (p, values, most) in cases {
+        let maps = AffineMaps::new(&p);
+        let paths = Paths::new(&p);
+        let m = p.follower_inputs.len();
+        let mut tested = 0;
+        for v in values {
+            let plan = constant_plan(&p, v);
+            // the leader's atoms, and the follower's (on the multi-agent problem the
+            // followers do not move the leader's atoms)
+            let mut atoms = Vec::new();
+            occurrences(p.leader.nnf.core(), 0, &mut atoms);
+            occurrences(p.follower.nnf.core(), 0, &mut atoms);
+            let moved = |(t, mu): &&(usize, Affine)| {
+                let (lo, hi) = box_range(&p.follower_set, &influence(&maps, mu, *t));
+                lo != hi
             };
-            let Some(l) = bound(&p, &live, &c) else {
-                continue;
-            };
-            let at = l.at(&maps, &plan, 1);
-            assert!(
-                at <= exact,
-                "a Lagrangian bound above the minimum: {at} > {exact}"
-            );
-            // strong duality at the plan, up to the multipliers' 2⁻³⁰ rounding
-            assert!(&exact - &at < rat(1, 1_000_000), "{exact} vs {at}");
-            tested += 1;
+            let atoms = atoms.iter().filter(moved).take(most);
+            let rows = paths.paths.iter().take(3);
+            for (rows, (t, mu)) in rows.flat_map(|r| atoms.clone().map(move |a| (r, a))) {
+                let live = live(&p, &maps, rows, &plan);
+                let c = influence(&maps, mu, *t);
+                let Some(exact) = exact_min(&p, &live, &c) else {
+                    continue;
+                };
+                let Some(l) = bound(&p, &live, (mu, *t), &c) else {
+                    continue;
+                };
+                let at = l.at(&maps, &plan, m);
+                assert!(
+                    at <= exact,
+                    "a Lagrangian bound above the minimum: {at} > {exact}"
+                );
+                // strong duality at the plan, up to the multipliers' 2⁻³⁰ rounding
+                assert!(&exact - &at < rat(1, 1_000_000), "{exact} vs {at}");
+                tested += 1;
+            }
         }
+        assert!(tested > 0, "{}", p.name);
     }
-    assert!(tested > 0);
 }
 
 #[test]

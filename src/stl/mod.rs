@@ -26,4 +26,4 @@ pub use self::parser::{
     Parsed,
 };
 pub use self::printer::print;
-pub use self::semantics::{robustness, satisfied, Ext, TraceTooShort};
+pub use self::semantics::{robustness, robustness_signal, satisfied, Ext, TraceTooShort};

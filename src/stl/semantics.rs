@@ -89,6 +89,11 @@ pub fn robustness(f: &Core, trace: &[Vec<Rat>], t: usize) -> Result<Ext, TraceTo
     Ok(rob_signal(f, trace).swap_remove(t))
 }
 
+/// `ρ(f, x, t)` at every `t` the trace is long enough for (`t + horizon < len`), exactly.
+pub fn robustness_signal(f: &Core, trace: &[Vec<Rat>]) -> Vec<Ext> {
+    rob_signal(f, trace)
+}
+
 /// Number of times `t` at which `f` can be evaluated on a trace of length `len`.
 fn valid(f: &Core, len: usize) -> usize {
     len.saturating_sub(f.horizon())
