@@ -235,17 +235,20 @@ fn exact_bound(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>], lambdas: &[Rat]) 
 /// `max_{λ≥0, Σλ_i=1} min_{U_F}(−Σλ_i f_i)ᵀuF − Σλ_i n_i`, exactly by Z3 over the
 /// box's separable inner minimum (positive: no input in `U_F` meets every row); the
 /// constant is recomputed exactly from the multipliers read back.
+///
+/// `Σλ_i f_i` is written through costates, `p[t] = Aᵀ p[t+1] + Σ_{t_i = t} λ_i μ_i`
+/// (`p` past the last row's step zero), whose step-`s` part is `B_Fᵀ p[s+1]`: `O(N n)`
+/// variables and `O(N (n² + nm))` terms, where summing the rows' influences had
+/// `O(N²)` (the rows over the inputs alone; 16 s of a 1,500-step first iteration). Each
+/// costate is tied to its expression by two inequalities, which the optimizer's
+/// preprocessing does not substitute back (it solves equalities).
 fn farkas(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
-    let c: &[Vec<Rat>] = &[];
-    let normalize = true;
     if rows.is_empty() {
         return None;
     }
     let set = &p.follower_set;
-    let m = p.follower_inputs.len();
-    let steps = c
-        .len()
-        .max(rows.iter().map(|(r, _, _)| r.t).max().unwrap_or(0));
+    let (m, n) = (p.follower_inputs.len(), p.state.len());
+    let steps = rows.iter().map(|(r, _, _)| r.t).max().unwrap_or(0);
     let q = |r: &Rat| Real::from_big_rational(r);
     let zero = q(&Rat::zero());
     let lambdas: Vec<Real> = (0..rows.len())
@@ -257,20 +260,55 @@ fn farkas(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
         opt.assert(lambdas[i].ge(&zero));
         objective.push(Real::mul(&[q(&-nominal.clone()), lambdas[i].clone()]));
     }
-    if normalize {
-        opt.assert(Real::add(&lambdas).eq(q(&Rat::one())));
+    opt.assert(Real::add(&lambdas).eq(q(&Rat::one())));
+    let mut at: Vec<Vec<usize>> = vec![Vec::new(); steps + 1];
+    for (i, (row, _, _)) in rows.iter().enumerate() {
+        at[row.t].push(i);
     }
-    for s in 0..steps {
-        for j in 0..m {
-            let mut parts = vec![q(&c.get(s).map_or_else(Rat::zero, |r| r[j].clone()))];
-            for (i, (_, _, f)) in rows.iter().enumerate() {
-                if let Some(k) = f.get(s).map(|r| &r[j]) {
-                    if !k.is_zero() {
-                        parts.push(Real::mul(&[q(&-k.clone()), lambdas[i].clone()]));
+    // costates p[t], t = steps down to 1 (p[steps + 1] = 0)
+    let mut next: Option<Vec<Real>> = None;
+    let mut parts_at: Vec<Option<Vec<Real>>> = vec![None; steps + 1];
+    for t in (1..=steps).rev() {
+        let here: Vec<Real> = (0..n)
+            .map(|k| {
+                let mut parts = Vec::new();
+                if let Some(nx) = &next {
+                    for (l, x) in nx.iter().enumerate() {
+                        let a = &p.a[(l, k)];
+                        if !a.is_zero() {
+                            parts.push(Real::mul(&[q(a), x.clone()]));
+                        }
                     }
                 }
-            }
-            if parts.len() == 1 && c.get(s).is_none_or(|r| r[j].is_zero()) {
+                for &i in &at[t] {
+                    let c = &rows[i].0.mu.coefs[k];
+                    if !c.is_zero() {
+                        parts.push(Real::mul(&[q(c), lambdas[i].clone()]));
+                    }
+                }
+                let v = Real::new_const(format!("lagrange_p{t}_{k}"));
+                let e = if parts.is_empty() {
+                    zero.clone()
+                } else {
+                    Real::add(&parts)
+                };
+                opt.assert(v.le(&e));
+                opt.assert(v.ge(&e));
+                v
+            })
+            .collect();
+        parts_at[t] = Some(here.clone());
+        next = Some(here);
+    }
+    for s in 0..steps {
+        let Some(ps) = &parts_at[s + 1] else { continue };
+        for j in 0..m {
+            // the step-s coefficient of −Σλ_i f_i: −(B_Fᵀ p[s+1])_j
+            let parts: Vec<Real> = (0..n)
+                .filter(|&k| !p.b_follower[(k, j)].is_zero())
+                .map(|k| Real::mul(&[q(&-p.b_follower[(k, j)].clone()), ps[k].clone()]))
+                .collect();
+            if parts.is_empty() {
                 continue;
             }
             let coef = Real::add(&parts);
@@ -292,9 +330,7 @@ fn farkas(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
     numeral(&opt.get_upper(0)?.to_string())?;
     let model = opt.get_model()?;
     let mut multipliers = Vec::new();
-    let mut combined: Vec<Vec<Rat>> = (0..steps)
-        .map(|s| c.get(s).cloned().unwrap_or_else(|| vec![Rat::zero(); m]))
-        .collect();
+    let mut combined: Vec<Vec<Rat>> = vec![vec![Rat::zero(); m]; steps];
     for (i, (row, _, f)) in rows.iter().enumerate() {
         let l = numeral(&model.eval(&lambdas[i], true)?.to_string())?;
         if l < Rat::zero() {
@@ -310,7 +346,7 @@ fn farkas(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
         }
         multipliers.push(((*row).clone(), l));
     }
-    if normalize && multipliers.is_empty() {
+    if multipliers.is_empty() {
         return None;
     }
     Some(Lagrange {

@@ -338,6 +338,68 @@ fn lagrangian_bounds_are_lower_bounds_and_tight_where_they_were_made() {
 }
 
 #[test]
+fn a_path_is_certified_empty_exactly_when_no_input_follows_it() {
+    // random 2-D dynamics (A not symmetric, so the certificate's costates must run
+    // through Aᵀ) and random rows at random times, against the exact LP of its own
+    let mut seed: u64 = 11;
+    let mut next = |k: i64| {
+        seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((seed >> 33) % (2 * k as u64 + 1)) as i64 - k
+    };
+    let (mut empty, mut open) = (0, 0);
+    for _ in 0..40 {
+        let text = format!(
+            "name = \"r\"\nhorizon = 4\n[system]\nstate = [\"x\", \"y\"]\n\
+             leader_inputs = [\"a\"]\nfollower_inputs = [\"d\", \"e\"]\n\
+             A = [[1, {}], [{}, 1]]\nB_leader = [[1], [0]]\nB_follower = [[1, {}], [0, 1]]\n\
+             initial = [0, 0]\n[bounds]\nleader = {{ a = [-1, 1] }}\n\
+             follower = {{ d = [-1, 1], e = [0, 2] }}\n[leader]\nspec = \"x >= 0\"\n\
+             [follower]\nspec = \"y >= -10\"\n",
+            next(2),
+            next(1),
+            next(1)
+        );
+        let p = Problem::from_toml("r.toml", &text).unwrap();
+        let maps = AffineMaps::new(&p);
+        let rows: Vec<Row> = (0..3)
+            .map(|_| Row {
+                mu: Affine {
+                    coefs: vec![rat(next(2), 1), rat(next(2), 1)],
+                    constant: rat(next(3), 1),
+                },
+                t: 1 + (next(1) + 1) as usize,
+            })
+            .collect();
+        let live: Vec<Live<'_>> = rows
+            .iter()
+            .map(|r| {
+                let f = std::sync::Arc::new(influence(&maps, &r.mu, r.t));
+                // the zero plan's play from 0 is 0: the row's nominal value is its constant
+                (r, r.mu.constant.clone(), f)
+            })
+            .collect();
+        let plan = vec![vec![Rat::zero()]; p.horizon];
+        let exact = exact_min(&p, &live, &[]);
+        match emptiness(&p, &maps, &live, &plan) {
+            Some(_) => {
+                assert!(exact.is_none(), "{text}");
+                empty += 1;
+            }
+            None => {
+                assert!(
+                    exact.is_some(),
+                    "an empty path without a certificate: {text}"
+                );
+                open += 1;
+            }
+        }
+    }
+    assert!(empty > 5 && open > 5, "{empty} {open}");
+}
+
+#[test]
 fn emptiness_certificates_only_for_empty_paths() {
     // the paper's case 1 with the leader standing still: B1 is out of the follower's
     // reach on every path (empty); the pursuit family: the follower can always copy
@@ -367,7 +429,11 @@ fn emptiness_certificates_only_for_empty_paths() {
                     );
                     empty += 1;
                 }
-                None => nonempty += 1,
+                None => {
+                    // Farkas: an empty path has a certificate
+                    assert!(exact.is_some(), "an empty path without a certificate");
+                    nonempty += 1
+                }
             }
         }
     }
