@@ -85,10 +85,24 @@ pub fn bound(
     atom: (&Affine, usize),
     c: &[Vec<Rat>],
 ) -> Option<Lagrange> {
+    bound_in(Form::of(p), p, rows, atom, c)
+}
+
+/// [`bound`] with its LP in the given form.
+pub(super) fn bound_in(
+    form: Form,
+    p: &Problem,
+    rows: &[Live<'_>],
+    atom: (&Affine, usize),
+    c: &[Vec<Rat>],
+) -> Option<Lagrange> {
     if !supported(&p.follower_set) || rows.is_empty() {
         return None;
     }
-    let lambdas = primal_duals(p, rows, atom)?;
+    let lambdas = match form {
+        Form::State => primal_duals_in_state(p, rows, atom)?,
+        Form::Inputs => primal_duals_in_inputs(p, rows, c)?,
+    };
     Some(exact_bound(p, rows, c, &lambdas))
 }
 
@@ -101,13 +115,57 @@ pub fn emptiness(
     rows: &[Live<'_>],
     plan: &Sequence,
 ) -> Option<Lagrange> {
+    emptiness_in(Form::of(p), p, maps, rows, plan)
+}
+
+/// [`emptiness`] with its LP in the given form.
+pub(super) fn emptiness_in(
+    form: Form,
+    p: &Problem,
+    maps: &AffineMaps,
+    rows: &[Live<'_>],
+    plan: &Sequence,
+) -> Option<Lagrange> {
     if !supported(&p.follower_set) {
         return None;
     }
-    let l = farkas(p, rows)?;
+    let l = match form {
+        Form::State => farkas_in_state(p, rows)?,
+        Form::Inputs => farkas_in_inputs(p, rows)?,
+    };
     let m = p.follower_inputs.len();
     (l.at(maps, plan, m) > Rat::zero()).then_some(l)
 }
+
+/// How the robust step's LPs are written. Both are exact forms of the same LPs (the
+/// state columns are determined by the inputs): the same optima, the same optimal duals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Form {
+    /// In the follower's inputs alone: a row at step `t` reads all `t·m` earlier inputs
+    /// (its influence `f_i`), `O(N²)` nonzeros per LP.
+    Inputs,
+    /// With the follower's part of the state as columns (costates in the Farkas LP):
+    /// `O(N (n² + nm))`.
+    State,
+}
+
+impl Form {
+    /// The state form from horizon [`STATE_FORM_FROM`] on.
+    pub(super) fn of(p: &Problem) -> Form {
+        if p.horizon >= STATE_FORM_FROM {
+            Form::State
+        } else {
+            Form::Inputs
+        }
+    }
+}
+
+/// The horizon from which the robust step's LPs are written in the follower's part of the
+/// state ([`Form::State`]). Below it the dense forms are as fast, and their multipliers
+/// are the ones the paper's horizon-25 cases were measured with (case 1's end-game proof
+/// after their robust step: 24–33 s in six runs, 50–62 s in four of five runs after the
+/// state forms'; DECISIONS "The robust step's LPs in the state").
+pub const STATE_FORM_FROM: usize = 50;
 
 /// The row duals of `min cᵀuF s.t. uF ∈ U_F, f_iᵀuF ≥ −n_i` from HiGHS, rounded to
 /// rationals and clamped at 0. Floating point only *chooses* the multipliers: the
@@ -125,7 +183,11 @@ pub fn emptiness(
 /// A fresh model per call: re-solving one model per path from its last basis was 5×
 /// faster at horizon 100, but its (degenerate) duals made the robust step at horizon 50
 /// 4× slower (DECISIONS).
-fn primal_duals(p: &Problem, rows: &[Live<'_>], atom: (&Affine, usize)) -> Option<Vec<Rat>> {
+fn primal_duals_in_state(
+    p: &Problem,
+    rows: &[Live<'_>],
+    atom: (&Affine, usize),
+) -> Option<Vec<Rat>> {
     let set = &p.follower_set;
     let (m, n) = (p.follower_inputs.len(), p.state.len());
     let steps = atom
@@ -205,6 +267,62 @@ fn primal_duals(p: &Problem, rows: &[Live<'_>], atom: (&Affine, usize)) -> Optio
     )
 }
 
+/// [`primal_duals_in_state`] with the LP written in the follower's inputs alone
+/// ([`Form::Inputs`]).
+fn primal_duals_in_inputs(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>]) -> Option<Vec<Rat>> {
+    let set = &p.follower_set;
+    let m = p.follower_inputs.len();
+    let steps = c
+        .len()
+        .max(rows.iter().map(|(r, _, _)| r.t).max().unwrap_or(0));
+    let f = crate::rational::to_f64;
+    let mut pb = highs::RowProblem::default();
+    let mut cols = Vec::with_capacity(steps * m);
+    for s in 0..steps {
+        for j in 0..m {
+            let cost = c.get(s).map_or(0.0, |r| f(&r[j]));
+            let lo = set.lower[j].as_ref().map_or(f64::NEG_INFINITY, f);
+            let hi = set.upper[j].as_ref().map_or(f64::INFINITY, f);
+            cols.push(pb.add_column(cost, lo..=hi));
+        }
+    }
+    for (_, nominal, fi) in rows {
+        let coefs: Vec<(highs::Col, f64)> = fi
+            .iter()
+            .enumerate()
+            .flat_map(|(s, r)| r.iter().enumerate().map(move |(j, k)| (s, j, k)))
+            .filter(|(_, _, k)| !k.is_zero())
+            .map(|(s, j, k)| (cols[s * m + j], f(k)))
+            .collect();
+        pb.add_row(-f(nominal)..=f64::INFINITY, &coefs);
+    }
+    let mut model = highs::Model::try_new(pb).ok()?;
+    model.make_quiet();
+    model.try_set_option("threads", 1).ok()?;
+    let solved = model.try_solve().ok()?;
+    if solved.status() != highs::HighsModelStatus::Optimal {
+        return None;
+    }
+    let sol = solved.get_solution();
+    Some(
+        sol.dual_rows()
+            .iter()
+            .map(|&y| {
+                // 2⁻³⁰ grid: small numbers for Z3, and λ ≥ 0 by construction
+                let scaled = (y.max(0.0) * 1_073_741_824.0).round();
+                if scaled.is_finite() {
+                    Rat::new(
+                        num_bigint::BigInt::from(scaled as i64),
+                        num_bigint::BigInt::from(1_073_741_824i64),
+                    )
+                } else {
+                    Rat::zero()
+                }
+            })
+            .collect(),
+    )
+}
+
 /// The exact Lagrangian bound for given multipliers `λ ≥ 0`.
 fn exact_bound(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>], lambdas: &[Rat]) -> Lagrange {
     let m = p.follower_inputs.len();
@@ -242,7 +360,7 @@ fn exact_bound(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>], lambdas: &[Rat]) 
 /// `O(N²)` (the rows over the inputs alone; 16 s of a 1,500-step first iteration). Each
 /// costate is tied to its expression by two inequalities, which the optimizer's
 /// preprocessing does not substitute back (it solves equalities).
-fn farkas(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
+fn farkas_in_state(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
     if rows.is_empty() {
         return None;
     }
@@ -347,6 +465,92 @@ fn farkas(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
         multipliers.push(((*row).clone(), l));
     }
     if multipliers.is_empty() {
+        return None;
+    }
+    Some(Lagrange {
+        constant: box_min(set, &combined),
+        multipliers,
+    })
+}
+
+/// [`farkas_in_state`] summing the rows' influences `f_i` over the inputs
+/// ([`Form::Inputs`]).
+fn farkas_in_inputs(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
+    let c: &[Vec<Rat>] = &[];
+    let normalize = true;
+    if rows.is_empty() {
+        return None;
+    }
+    let set = &p.follower_set;
+    let m = p.follower_inputs.len();
+    let steps = c
+        .len()
+        .max(rows.iter().map(|(r, _, _)| r.t).max().unwrap_or(0));
+    let q = |r: &Rat| Real::from_big_rational(r);
+    let zero = q(&Rat::zero());
+    let lambdas: Vec<Real> = (0..rows.len())
+        .map(|i| Real::new_const(format!("lagrange_l{i}")))
+        .collect();
+    let opt = crate::z3opt::optimizer();
+    let mut objective: Vec<Real> = Vec::new();
+    for (i, (_, nominal, _)) in rows.iter().enumerate() {
+        opt.assert(lambdas[i].ge(&zero));
+        objective.push(Real::mul(&[q(&-nominal.clone()), lambdas[i].clone()]));
+    }
+    if normalize {
+        opt.assert(Real::add(&lambdas).eq(q(&Rat::one())));
+    }
+    for s in 0..steps {
+        for j in 0..m {
+            let mut parts = vec![q(&c.get(s).map_or_else(Rat::zero, |r| r[j].clone()))];
+            for (i, (_, _, f)) in rows.iter().enumerate() {
+                if let Some(k) = f.get(s).map(|r| &r[j]) {
+                    if !k.is_zero() {
+                        parts.push(Real::mul(&[q(&-k.clone()), lambdas[i].clone()]));
+                    }
+                }
+            }
+            if parts.len() == 1 && c.get(s).is_none_or(|r| r[j].is_zero()) {
+                continue;
+            }
+            let coef = Real::add(&parts);
+            let w = Real::new_const(format!("lagrange_w{s}_{j}"));
+            for end in [&set.lower[j], &set.upper[j]].into_iter().flatten() {
+                opt.assert(w.le(Real::mul(&[coef.clone(), q(end)])));
+            }
+            objective.push(w);
+        }
+    }
+    opt.maximize(&Real::add(&objective));
+    let mut prm = z3::Params::new();
+    prm.set_u32("timeout", 10_000);
+    opt.set_params(&prm);
+    if opt.check(&[]) != SatResult::Sat {
+        return None;
+    }
+    // a finite optimum only (unbounded: no input follows the rows here)
+    numeral(&opt.get_upper(0)?.to_string())?;
+    let model = opt.get_model()?;
+    let mut multipliers = Vec::new();
+    let mut combined: Vec<Vec<Rat>> = (0..steps)
+        .map(|s| c.get(s).cloned().unwrap_or_else(|| vec![Rat::zero(); m]))
+        .collect();
+    for (i, (row, _, f)) in rows.iter().enumerate() {
+        let l = numeral(&model.eval(&lambdas[i], true)?.to_string())?;
+        if l < Rat::zero() {
+            return None;
+        }
+        if l.is_zero() {
+            continue;
+        }
+        for (s, r) in f.iter().enumerate() {
+            for (j, k) in r.iter().enumerate() {
+                combined[s][j] -= &l * k;
+            }
+        }
+        multipliers.push(((*row).clone(), l));
+    }
+    if normalize && multipliers.is_empty() {
         return None;
     }
     Some(Lagrange {

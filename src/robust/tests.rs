@@ -5,6 +5,7 @@ use num_traits::{One, Zero};
 use z3::ast::Real;
 use z3::SatResult;
 
+use super::lagrange::{bound_in, emptiness_in, Form};
 use super::*;
 use crate::dynamics::{AffineMaps, Sequence};
 use crate::game::{CheckOptions, Checker};
@@ -320,17 +321,20 @@ fn lagrangian_bounds_are_lower_bounds_and_tight_where_they_were_made() {
                 let Some(exact) = exact_min(&p, &live, &c) else {
                     continue;
                 };
-                let Some(l) = bound(&p, &live, (mu, *t), &c) else {
-                    continue;
-                };
-                let at = l.at(&maps, &plan, m);
-                assert!(
-                    at <= exact,
-                    "a Lagrangian bound above the minimum: {at} > {exact}"
-                );
-                // strong duality at the plan, up to the multipliers' 2⁻³⁰ rounding
-                assert!(&exact - &at < rat(1, 1_000_000), "{exact} vs {at}");
-                tested += 1;
+                // both forms of the LP (the problem's horizon chooses one of them)
+                for form in [Form::Inputs, Form::State] {
+                    let Some(l) = bound_in(form, &p, &live, (mu, *t), &c) else {
+                        continue;
+                    };
+                    let at = l.at(&maps, &plan, m);
+                    assert!(
+                        at <= exact,
+                        "a Lagrangian bound above the minimum: {at} > {exact}"
+                    );
+                    // strong duality at the plan, up to the multipliers' 2⁻³⁰ rounding
+                    assert!(&exact - &at < rat(1, 1_000_000), "{exact} vs {at}");
+                    tested += 1;
+                }
             }
         }
         assert!(tested > 0, "{}", p.name);
@@ -382,17 +386,17 @@ fn a_path_is_certified_empty_exactly_when_no_input_follows_it() {
             .collect();
         let plan = vec![vec![Rat::zero()]; p.horizon];
         let exact = exact_min(&p, &live, &[]);
-        match emptiness(&p, &maps, &live, &plan) {
-            Some(_) => {
-                assert!(exact.is_none(), "{text}");
-                empty += 1;
-            }
-            None => {
-                assert!(
-                    exact.is_some(),
-                    "an empty path without a certificate: {text}"
-                );
-                open += 1;
+        for form in [Form::Inputs, Form::State] {
+            match emptiness_in(form, &p, &maps, &live, &plan) {
+                Some(_) => {
+                    assert!(exact.is_none(), "{text}");
+                    empty += 1;
+                }
+                None => {
+                    let why = "an empty path without a certificate";
+                    assert!(exact.is_some(), "{why}: {text}");
+                    open += 1;
+                }
             }
         }
     }
