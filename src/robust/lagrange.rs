@@ -225,7 +225,7 @@ fn primal_duals_in_state(
     };
     // the path's rows first: their duals are the first `rows.len()`
     for (row, nominal, _) in rows {
-        pb.add_row(-f(nominal)..=f64::INFINITY, &on(&row.mu, row.t));
+        pb.add_row(-f(nominal)..=f64::INFINITY, on(&row.mu, row.t));
     }
     for t in 0..steps {
         for k in 0..n {
