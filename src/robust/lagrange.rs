@@ -161,10 +161,11 @@ impl Form {
 }
 
 /// The horizon from which the robust step's LPs are written in the follower's part of the
-/// state ([`Form::State`]). Below it the dense forms are as fast, and their multipliers
-/// are the ones the paper's horizon-25 cases were measured with (case 1's end-game proof
-/// after their robust step: 24–33 s in six runs, 50–62 s in four of five runs after the
-/// state forms'; DECISIONS "The robust step's LPs in the state").
+/// state ([`Form::State`]). Below it the LPs are small in either form, and the input
+/// forms' multipliers are the ones the paper's horizon-25 cases were measured with
+/// (case 1's end-game proof after their robust step: 24–33 s in six runs, 50–62 s in
+/// four of five runs after the state forms'; DECISIONS "The state forms from horizon 50
+/// on").
 pub const STATE_FORM_FROM: usize = 50;
 
 /// The row duals of `min cᵀuF s.t. uF ∈ U_F, f_iᵀuF ≥ −n_i` from HiGHS, rounded to
@@ -176,9 +177,10 @@ pub const STATE_FORM_FROM: usize = 50;
 /// `d[t+1] = A d[t] + B_F uF[t]`, so a row is `μ_i`'s coefficients on `d[t_i]` and the
 /// objective `μ`'s on `d[t]`: `O(N (n² + n m))` nonzeros. Written in the inputs alone
 /// (`f_i`, each row reading every earlier input) it had `O(N²)`, and building and
-/// presolving those dense LPs was the whole first iteration of long horizons (on
-/// `G[0,200] F[0,200] G[0,200]` over 600 steps, 98 s of it; DECISIONS "The robust
-/// step's LPs in the state"). The two LPs have the same optimum and row duals.
+/// presolving those dense LPs was nearly all of a long horizon's first iteration (on
+/// `G[0,200] F[0,200] G[0,200]` over 600 steps, about 90 % of 98 s; DECISIONS "The
+/// robust step's LPs in the state"). The two LPs have the same optimum and the same set
+/// of optimal row duals.
 ///
 /// A fresh model per call: re-solving one model per path from its last basis was 5×
 /// faster at horizon 100, but its (degenerate) duals made the robust step at horizon 50
