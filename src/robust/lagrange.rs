@@ -197,14 +197,7 @@ fn primal_duals_in_state(
         .max(rows.iter().map(|(r, _, _)| r.t).max().unwrap_or(0));
     let f = crate::rational::to_f64;
     let mut pb = highs::RowProblem::default();
-    let mut inputs = Vec::with_capacity(steps * m);
-    for _ in 0..steps {
-        for j in 0..m {
-            let lo = set.lower[j].as_ref().map_or(f64::NEG_INFINITY, f);
-            let hi = set.upper[j].as_ref().map_or(f64::INFINITY, f);
-            inputs.push(pb.add_column(0.0, lo..=hi));
-        }
-    }
+    let inputs = input_columns(&mut pb, set, steps, m, |_, _| 0.0);
     let mut parts = Vec::with_capacity(steps * n);
     for t in 1..=steps {
         for k in 0..n {
@@ -241,53 +234,20 @@ fn primal_duals_in_state(
             pb.add_row(0.0..=0.0, &coefs);
         }
     }
-    let mut model = highs::Model::try_new(pb).ok()?;
-    model.make_quiet();
-    model.try_set_option("threads", 1).ok()?;
-    let solved = model.try_solve().ok()?;
-    if solved.status() != highs::HighsModelStatus::Optimal {
-        return None;
-    }
-    let sol = solved.get_solution();
-    let duals = sol.dual_rows().get(..rows.len())?;
-    Some(
-        duals
-            .iter()
-            .map(|&y| {
-                // 2⁻³⁰ grid: small numbers for Z3, and λ ≥ 0 by construction
-                let scaled = (y.max(0.0) * 1_073_741_824.0).round();
-                if scaled.is_finite() {
-                    Rat::new(
-                        num_bigint::BigInt::from(scaled as i64),
-                        num_bigint::BigInt::from(1_073_741_824i64),
-                    )
-                } else {
-                    Rat::zero()
-                }
-            })
-            .collect(),
-    )
+    row_duals(pb, rows.len())
 }
 
 /// [`primal_duals_in_state`] with the LP written in the follower's inputs alone
 /// ([`Form::Inputs`]).
 fn primal_duals_in_inputs(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>]) -> Option<Vec<Rat>> {
-    let set = &p.follower_set;
     let m = p.follower_inputs.len();
     let steps = c
         .len()
         .max(rows.iter().map(|(r, _, _)| r.t).max().unwrap_or(0));
     let f = crate::rational::to_f64;
     let mut pb = highs::RowProblem::default();
-    let mut cols = Vec::with_capacity(steps * m);
-    for s in 0..steps {
-        for j in 0..m {
-            let cost = c.get(s).map_or(0.0, |r| f(&r[j]));
-            let lo = set.lower[j].as_ref().map_or(f64::NEG_INFINITY, f);
-            let hi = set.upper[j].as_ref().map_or(f64::INFINITY, f);
-            cols.push(pb.add_column(cost, lo..=hi));
-        }
-    }
+    let cost = |s: usize, j: usize| c.get(s).map_or(0.0, |r| f(&r[j]));
+    let cols = input_columns(&mut pb, &p.follower_set, steps, m, cost);
     for (_, nominal, fi) in rows {
         let coefs: Vec<(highs::Col, f64)> = fi
             .iter()
@@ -298,6 +258,34 @@ fn primal_duals_in_inputs(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>]) -> Opt
             .collect();
         pb.add_row(-f(nominal)..=f64::INFINITY, &coefs);
     }
+    row_duals(pb, rows.len())
+}
+
+/// A column per follower input and step `s < steps`, bounded by `U_F`'s box, with cost
+/// `cost(s, j)`; in the order `s * m + j`.
+fn input_columns(
+    pb: &mut highs::RowProblem,
+    set: &crate::problem::LinearSet,
+    steps: usize,
+    m: usize,
+    cost: impl Fn(usize, usize) -> f64,
+) -> Vec<highs::Col> {
+    let f = crate::rational::to_f64;
+    let mut cols = Vec::with_capacity(steps * m);
+    for s in 0..steps {
+        for j in 0..m {
+            let lo = set.lower[j].as_ref().map_or(f64::NEG_INFINITY, f);
+            let hi = set.upper[j].as_ref().map_or(f64::INFINITY, f);
+            cols.push(pb.add_column(cost(s, j), lo..=hi));
+        }
+    }
+    cols
+}
+
+/// HiGHS's optimum of `pb` and the duals of its first `rows` rows, on the 2⁻³⁰ grid
+/// (small numbers for Z3) and clamped at 0 (`λ ≥ 0` by construction). `None` when HiGHS
+/// finds no optimum.
+fn row_duals(pb: highs::RowProblem, rows: usize) -> Option<Vec<Rat>> {
     let mut model = highs::Model::try_new(pb).ok()?;
     model.make_quiet();
     model.try_set_option("threads", 1).ok()?;
@@ -306,23 +294,19 @@ fn primal_duals_in_inputs(p: &Problem, rows: &[Live<'_>], c: &[Vec<Rat>]) -> Opt
         return None;
     }
     let sol = solved.get_solution();
-    Some(
-        sol.dual_rows()
-            .iter()
-            .map(|&y| {
-                // 2⁻³⁰ grid: small numbers for Z3, and λ ≥ 0 by construction
-                let scaled = (y.max(0.0) * 1_073_741_824.0).round();
-                if scaled.is_finite() {
-                    Rat::new(
-                        num_bigint::BigInt::from(scaled as i64),
-                        num_bigint::BigInt::from(1_073_741_824i64),
-                    )
-                } else {
-                    Rat::zero()
-                }
-            })
-            .collect(),
-    )
+    let duals = sol.dual_rows().get(..rows)?;
+    let grid = |y: f64| {
+        let scaled = (y.max(0.0) * 1_073_741_824.0).round();
+        if scaled.is_finite() {
+            Rat::new(
+                num_bigint::BigInt::from(scaled as i64),
+                num_bigint::BigInt::from(1_073_741_824i64),
+            )
+        } else {
+            Rat::zero()
+        }
+    };
+    Some(duals.iter().map(|&y| grid(y)).collect())
 }
 
 /// The exact Lagrangian bound for given multipliers `λ ≥ 0`.
@@ -449,45 +433,18 @@ fn farkas_in_state(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
     // a finite optimum only (unbounded: no input follows the rows here)
     numeral(&opt.get_upper(0)?.to_string())?;
     let model = opt.get_model()?;
-    let mut multipliers = Vec::new();
-    let mut combined: Vec<Vec<Rat>> = vec![vec![Rat::zero(); m]; steps];
-    for (i, (row, _, f)) in rows.iter().enumerate() {
-        let l = numeral(&model.eval(&lambdas[i], true)?.to_string())?;
-        if l < Rat::zero() {
-            return None;
-        }
-        if l.is_zero() {
-            continue;
-        }
-        for (s, r) in f.iter().enumerate() {
-            for (j, k) in r.iter().enumerate() {
-                combined[s][j] -= &l * k;
-            }
-        }
-        multipliers.push(((*row).clone(), l));
-    }
-    if multipliers.is_empty() {
-        return None;
-    }
-    Some(Lagrange {
-        constant: box_min(set, &combined),
-        multipliers,
-    })
+    read_back(p, rows, &model, &lambdas)
 }
 
 /// [`farkas_in_state`] summing the rows' influences `f_i` over the inputs
 /// ([`Form::Inputs`]).
 fn farkas_in_inputs(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
-    let c: &[Vec<Rat>] = &[];
-    let normalize = true;
     if rows.is_empty() {
         return None;
     }
     let set = &p.follower_set;
     let m = p.follower_inputs.len();
-    let steps = c
-        .len()
-        .max(rows.iter().map(|(r, _, _)| r.t).max().unwrap_or(0));
+    let steps = rows.iter().map(|(r, _, _)| r.t).max().unwrap_or(0);
     let q = |r: &Rat| Real::from_big_rational(r);
     let zero = q(&Rat::zero());
     let lambdas: Vec<Real> = (0..rows.len())
@@ -499,12 +456,10 @@ fn farkas_in_inputs(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
         opt.assert(lambdas[i].ge(&zero));
         objective.push(Real::mul(&[q(&-nominal.clone()), lambdas[i].clone()]));
     }
-    if normalize {
-        opt.assert(Real::add(&lambdas).eq(q(&Rat::one())));
-    }
+    opt.assert(Real::add(&lambdas).eq(q(&Rat::one())));
     for s in 0..steps {
         for j in 0..m {
-            let mut parts = vec![q(&c.get(s).map_or_else(Rat::zero, |r| r[j].clone()))];
+            let mut parts = vec![zero.clone()];
             for (i, (_, _, f)) in rows.iter().enumerate() {
                 if let Some(k) = f.get(s).map(|r| &r[j]) {
                     if !k.is_zero() {
@@ -512,7 +467,7 @@ fn farkas_in_inputs(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
                     }
                 }
             }
-            if parts.len() == 1 && c.get(s).is_none_or(|r| r[j].is_zero()) {
+            if parts.len() == 1 {
                 continue;
             }
             let coef = Real::add(&parts);
@@ -533,30 +488,25 @@ fn farkas_in_inputs(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
     // a finite optimum only (unbounded: no input follows the rows here)
     numeral(&opt.get_upper(0)?.to_string())?;
     let model = opt.get_model()?;
-    let mut multipliers = Vec::new();
-    let mut combined: Vec<Vec<Rat>> = (0..steps)
-        .map(|s| c.get(s).cloned().unwrap_or_else(|| vec![Rat::zero(); m]))
-        .collect();
-    for (i, (row, _, f)) in rows.iter().enumerate() {
-        let l = numeral(&model.eval(&lambdas[i], true)?.to_string())?;
+    read_back(p, rows, &model, &lambdas)
+}
+
+/// A Farkas certificate from the optimum's multipliers, its constant recomputed exactly
+/// from them ([`exact_bound`]). `None` when a multiplier is negative or all are zero.
+fn read_back(
+    p: &Problem,
+    rows: &[Live<'_>],
+    model: &z3::Model,
+    lambdas: &[Real],
+) -> Option<Lagrange> {
+    let mut ls = Vec::with_capacity(lambdas.len());
+    for l in lambdas {
+        let l = numeral(&model.eval(l, true)?.to_string())?;
         if l < Rat::zero() {
             return None;
         }
-        if l.is_zero() {
-            continue;
-        }
-        for (s, r) in f.iter().enumerate() {
-            for (j, k) in r.iter().enumerate() {
-                combined[s][j] -= &l * k;
-            }
-        }
-        multipliers.push(((*row).clone(), l));
+        ls.push(l);
     }
-    if normalize && multipliers.is_empty() {
-        return None;
-    }
-    Some(Lagrange {
-        constant: box_min(set, &combined),
-        multipliers,
-    })
+    let l = exact_bound(p, rows, &[], &ls);
+    (!l.multipliers.is_empty()).then_some(l)
 }
