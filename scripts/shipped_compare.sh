@@ -4,6 +4,7 @@
 # prints a line per problem where the verdict, the certified cost or the claims differ,
 # and a closing count.
 # Usage: scripts/shipped_compare.sh BEFORE_BIN AFTER_BIN [T=60] [OUT=/tmp/stackstl-shipped]
+# (ENGINE=milp or ENGINE=qe: that engine's `synth` instead of the default's)
 set -uo pipefail
 BEFORE=$1; AFTER=$2; T=${3:-60}; OUT=${4:-/tmp/stackstl-shipped}
 mkdir -p "$OUT"
@@ -15,7 +16,7 @@ for f in "$here"/problems/small/*.toml "$here"/problems/tiny/*.toml "$here"/prob
   name=$(basename "$f" .toml)
   for b in before after; do
     bin=$BEFORE; [ $b = after ] && bin=$AFTER
-    "$bin" synth "$f" --timeout "$T" --json -q > "$OUT/$name-$b.json" 2>/dev/null
+    "$bin" synth "$f" --timeout "$T" ${ENGINE:+--engine "$ENGINE"} --json -q > "$OUT/$name-$b.json" 2>/dev/null
   done
   n=$((n + 1))
   line=$(python3 - "$OUT/$name-before.json" "$OUT/$name-after.json" "$name" <<'PY'

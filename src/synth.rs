@@ -468,7 +468,12 @@ fn stop_now() -> Stop {
 /// The loop's kinds when its worker was left behind or failed: each kind's outcome after
 /// its last iteration (a kind that had not stopped stops with `stop`), or, for a kind
 /// not begun, an empty one.
-fn left_behind(kinds: &[Kind], last: Vec<Option<Snapshot>>, stop: Stop) -> Vec<Outcome> {
+fn left_behind(
+    engine: EngineName,
+    kinds: &[Kind],
+    last: Vec<Option<Snapshot>>,
+    stop: Stop,
+) -> Vec<Outcome> {
     kinds
         .iter()
         .zip(last)
@@ -483,7 +488,7 @@ fn left_behind(kinds: &[Kind], last: Vec<Option<Snapshot>>, stop: Stop) -> Vec<O
                 outcome
             }
             None => {
-                let mut out = Outcome::empty(kind, EngineName::Cegis, Vec::new());
+                let mut out = Outcome::empty(kind, engine, Vec::new());
                 out.stop = stop.clone();
                 out
             }
@@ -587,26 +592,24 @@ fn run_watched(
                 runs.push(KindRun(EngineRun::Qe(out)));
             }
         }
-        Engine::Milp(m) => {
-            let l = &opts.loop_options;
-            let mut engine =
-                loop_engine(p, l).with_progress(move |k, it| progress(Progress::Iteration(k, it)));
-            samples = engine.samples();
-            runs = engine
-                .run_milp_shared(&kinds, m, opts.timeout)
-                .map_err(SynthError::Milp)?
-                .into_iter()
-                .map(|(o, s)| KindRun(EngineRun::Loop(o, s)))
-                .collect();
-        }
-        Engine::Cegis => {
+        Engine::Milp(_) | Engine::Cegis => {
+            let milp = match &opts.engine {
+                Engine::Milp(m) => Some(m.clone()),
+                _ => None,
+            };
+            let name = match milp {
+                Some(_) => EngineName::Milp,
+                None => EngineName::Cegis,
+            };
             let l = opts.loop_options.clone();
             samples = loop_engine(p, &l).samples();
             let (owned, worker_kinds, limit) = (p.clone(), kinds.clone(), opts.timeout);
             // On a worker, as `qe`'s kinds: the run ends within its limit with what the
             // kinds had (their outcomes after their last iteration), whatever phase the
-            // worker is in (an encoding's construction cannot be interrupted).
-            let work = move |tx: &std::sync::mpsc::Sender<Sent<Heard, Vec<Outcome>>>| {
+            // worker is in (an encoding's construction cannot be interrupted, nor can
+            // the MILP's model be built or handed to HiGHS).
+            type Ran = Result<Vec<(Outcome, Vec<Solve>)>, MilpError>;
+            let work = move |tx: &std::sync::mpsc::Sender<Sent<Heard, Ran>>| -> Ran {
                 let mut engine = loop_engine(&owned, &l)
                     .with_progress(|k, it| {
                         let _ = tx.send(Sent::Report(Heard::Iteration(k, Box::new(it.clone()))));
@@ -614,7 +617,14 @@ fn run_watched(
                     .with_snapshots(|s| {
                         let _ = tx.send(Sent::Report(Heard::Snapshot(Box::new(s))));
                     });
-                engine.run_shared(&worker_kinds, limit)
+                match &milp {
+                    Some(m) => engine.run_milp_shared(&worker_kinds, m, limit),
+                    None => Ok(engine
+                        .run_shared(&worker_kinds, limit)
+                        .into_iter()
+                        .map(|o| (o, Vec::new()))
+                        .collect()),
+                }
             };
             let mut last: Vec<Option<Snapshot>> = vec![None; n];
             let heard = |h: Heard| match h {
@@ -625,17 +635,19 @@ fn run_watched(
                 }
             };
             let deadline = opts.timeout.and_then(|t| start.checked_add(t));
+            // a kind left behind keeps its outcome; the MILP's solve log stays with it
+            let unsolved = |o: Vec<Outcome>| o.into_iter().map(|o| (o, Vec::new())).collect();
             let outcomes = match crate::interrupt::detached(deadline, work, heard) {
-                Waited::Done(o) => o,
-                Waited::Late => left_behind(&kinds, last, stop_now()),
+                Waited::Done(ran) => ran.map_err(SynthError::Milp)?,
+                Waited::Late => unsolved(left_behind(name, &kinds, last, stop_now())),
                 Waited::Failed => {
                     let why = "the synthesis worker ended without an answer".to_string();
-                    left_behind(&kinds, last, Stop::SolverUnknown(why))
+                    unsolved(left_behind(name, &kinds, last, Stop::SolverUnknown(why)))
                 }
             };
             runs = outcomes
                 .into_iter()
-                .map(|o| KindRun(EngineRun::Loop(o, Vec::new())))
+                .map(|(o, s)| KindRun(EngineRun::Loop(o, s)))
                 .collect();
         }
     }
@@ -726,6 +738,7 @@ mod tests {
             })
         };
         let out = left_behind(
+            EngineName::Cegis,
             &kinds,
             vec![snap(0, done, true), snap(1, going, false)],
             Stop::Timeout,
@@ -734,8 +747,14 @@ mod tests {
         assert_eq!(out[0].proven_bound, Some(Rat::from_integer((-1).into())));
         assert_eq!(out[1].stop, Stop::Timeout);
         assert!(out[1].last_plan.is_some());
-        let out = left_behind(&kinds, vec![None, None], Stop::Interrupted);
+        let out = left_behind(
+            EngineName::Milp,
+            &kinds,
+            vec![None, None],
+            Stop::Interrupted,
+        );
         assert_eq!(out.len(), 2);
+        assert!(out.iter().all(|o| o.engine == EngineName::Milp));
         assert!(out
             .iter()
             .all(|o| o.stop == Stop::Interrupted && o.history.is_empty()));

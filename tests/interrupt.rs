@@ -239,6 +239,50 @@ fn the_timeout_holds_through_a_long_build() {
     assert!(t.elapsed() < Duration::from_secs(20), "{:?}", t.elapsed());
 }
 
+/// The MILP variant's loop runs on a worker as the exact loop's does: building its model
+/// of 1,500 steps of nested windows (`G[0,500] F[0,500] G[0,500]`, hundreds of thousands
+/// of rows) and handing it to HiGHS see no interrupt, and that took 8.9 s under
+/// `--timeout 3` (13.1 s at 3,000 steps, no certificate). Now the run ends a second past
+/// its limit (`interrupt::DETACHED_SLACK`) with its certificate.
+#[test]
+fn the_milp_variant_ends_within_its_timeout_through_a_long_build() {
+    let dir = tmp();
+    let problem = common::long_1d(
+        dir.path(),
+        "nested.toml",
+        1500,
+        "G[0,500] F[0,500] G[0,500] x >= -10",
+    );
+    let cert = dir.path().join("nested.json");
+    let t = Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_stackstl"))
+        .args([
+            "synth",
+            &problem,
+            "--engine",
+            "milp",
+            "--timeout",
+            "2",
+            "-q",
+            "-o",
+        ])
+        .arg(&cert)
+        .output()
+        .expect("the binary runs");
+    let took = t.elapsed();
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // 2 s, the second the run waits for its worker, and the machine's noise
+    assert!(took < Duration::from_secs(6), "{took:?}");
+    let text = std::fs::read_to_string(&cert).expect("the run writes its certificate");
+    assert!(text.contains("\"verdict\": \"unknown\""), "{text}");
+    assert!(text.contains("\"engine\": \"milp\""), "{text}");
+}
+
 #[test]
 fn the_memory_limit_stops_a_run() {
     let dir = tmp();
@@ -274,15 +318,17 @@ fn the_memory_limit_stops_a_run() {
 
 /// The large rows of the long-horizon table (docs/BENCHMARKS.md "Long horizons"), for
 /// `make soak`: horizon 10,000 with `G[0,10000]`, `G[0,3000] F[0,3000] G[0,3000]` over
-/// 9,000 steps and `x >= -10 U[0,2000] x >= 5` over 2,000, by `cegis` and by `qe`, each
-/// under `--timeout 30`. The loop and each `qe` kind run on a worker that the run leaves
+/// 9,000 steps and `x >= -10 U[0,2000] x >= 5` over 2,000, by `cegis`, `qe` and `milp`,
+/// each under `--timeout 30`. The loop and each `qe` kind run on a worker that the run leaves
 /// behind a second past its time (`interrupt::detached`: an encoding's construction and
 /// Z3's quantifier projection do not see the interrupt), so every row ends within 34 s
 /// with a certificate (`unknown`); `qe`'s 10,000 and 2,000 rows took 38.6 and 40.3 s
 /// before, inside that projection, and the loop's 30.6–33.2 s. All in under 5 GB (at
 /// most 3.9 GB measured, `qe` at 10,000, its first kind's worker still holding its memory
 /// beside the second's; with affine states 4–7 GB each: the engines encode states as
-/// variables at these horizons).
+/// variables at these horizons). The MILP variant's rows ended at 40.4 s without a
+/// certificate (the overrun bound, in the model's construction), 35.3 s at 2,000, before
+/// its loop ran on a worker too; 31.3–31.4 s and at most 3.8 GB after.
 #[test]
 #[ignore = "minutes and gigabytes: make soak"]
 fn large_horizons_end_within_the_timeout() {
@@ -294,6 +340,9 @@ fn large_horizons_end_within_the_timeout() {
         (10_000, "G[0,10000] x >= -10", "qe"),
         (9_000, "G[0,3000] F[0,3000] G[0,3000] x >= -10", "qe"),
         (2_000, "x >= -10 U[0,2000] x >= 5", "qe"),
+        (10_000, "G[0,10000] x >= -10", "milp"),
+        (9_000, "G[0,3000] F[0,3000] G[0,3000] x >= -10", "milp"),
+        (2_000, "x >= -10 U[0,2000] x >= 5", "milp"),
     ] {
         let problem = common::long_1d(dir.path(), &format!("large_{n}.toml"), n, spec);
         let cert = dir.path().join(format!("large_{n}_{engine}.json"));
