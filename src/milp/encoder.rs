@@ -31,7 +31,20 @@ pub(super) struct Encoder<'p> {
     /// The shared nodes required so far (play, node, time, shift): their rows once.
     required: std::collections::HashSet<(usize, usize, usize, usize)>,
     rmemo: HashMap<(usize, usize, usize), Rob>,
+    /// The long windows met so far (play, node, shift, one-way): from the second time on,
+    /// by blocks ([`Encoder::window`]).
+    windows_met: std::collections::HashSet<(usize, usize, usize, bool)>,
+    /// A long window's block suffixes and prefixes (play, window node, time, shift,
+    /// one-way, prefix).
+    wmemo: HashMap<(usize, usize, usize, usize, bool, bool), Ind>,
+    /// The same for robustness windows (play, window node, time, prefix).
+    rwmemo: HashMap<(usize, usize, usize, bool), Rob>,
 }
+
+/// From this width on, a window `F[a,b]`/`G[a,b]` met at a second time is encoded by
+/// blocks ([`Encoder::window`]): `O(1)` rows per time instead of `O(b − a)`. No shipped
+/// problem has a window this wide (37 at most).
+pub(super) const SHARE_FROM: usize = 256;
 
 impl<'p> Encoder<'p> {
     pub(super) fn new(p: &'p Problem) -> Encoder<'p> {
@@ -42,6 +55,165 @@ impl<'p> Encoder<'p> {
             pmemo: HashMap::new(),
             required: std::collections::HashSet::new(),
             rmemo: HashMap::new(),
+            windows_met: std::collections::HashSet::new(),
+            wmemo: HashMap::new(),
+            rwmemo: HashMap::new(),
+        }
+    }
+
+    /// Whether the window `f` (of width `len`) at another time is encoded by blocks: wide,
+    /// and met before on this play and shift.
+    fn shares(
+        &mut self,
+        play: usize,
+        f: &Core,
+        len: usize,
+        shift: Option<&Lin>,
+        pos: bool,
+    ) -> bool {
+        len >= SHARE_FROM
+            && !self.windows_met.insert((
+                play,
+                f as *const Core as usize,
+                shift.map_or(0, |s| s as *const Lin as usize),
+                pos,
+            ))
+    }
+
+    /// `⋀` (`conj`) or `⋁` of `g` over `[s, s + len − 1]` by blocks of `len` aligned at
+    /// `base` (van Herk, Gil and Werman): the window is the suffix of its first block from
+    /// `s` joined with the prefix of the next block up to its end, each suffix and prefix
+    /// one pairwise junction on the one before, shared by every window that meets it. So
+    /// a node's windows at every time cost `O(1)` rows each. Exact: a chain of two-way
+    /// junctions is the junction (the one-way ones, `pos`, imply it).
+    #[allow(clippy::too_many_arguments)]
+    fn window(
+        &mut self,
+        m: &mut Model,
+        play: usize,
+        states: &[Vec<Lin>],
+        (f, g, s, base, len): (&Core, &Core, usize, usize, usize),
+        conj: bool,
+        shift: Option<&Lin>,
+        pos: bool,
+    ) -> Ind {
+        // by the window's node: another window over the same `g` has its own blocks
+        let node = f as *const Core as usize;
+        let sk = shift.map_or(0, |s| s as *const Lin as usize);
+        let key = |u: usize, prefix: bool| (play, node, u, sk, pos, prefix);
+        let start = base + (s - base) / len * len;
+        if !self.wmemo.contains_key(&key(s, false)) {
+            let end = start + len - 1;
+            let mut acc = self.child(m, play, states, g, end, shift, pos);
+            self.wmemo.insert(key(end, false), acc);
+            for u in (start..end).rev() {
+                let gu = self.child(m, play, states, g, u, shift, pos);
+                acc = Self::join(m, gu, acc, conj, pos);
+                self.wmemo.insert(key(u, false), acc);
+            }
+        }
+        let suffix = self.wmemo[&key(s, false)];
+        if s == start {
+            return suffix;
+        }
+        let (next, last) = (start + len, s + len - 1);
+        let mut acc = match self.wmemo.get(&key(next, true)) {
+            Some(i) => *i,
+            None => {
+                let i = self.child(m, play, states, g, next, shift, pos);
+                self.wmemo.insert(key(next, true), i);
+                i
+            }
+        };
+        for u in next + 1..=last {
+            acc = match self.wmemo.get(&key(u, true)) {
+                Some(i) => *i,
+                None => {
+                    let gu = self.child(m, play, states, g, u, shift, pos);
+                    let i = Self::join(m, acc, gu, conj, pos);
+                    self.wmemo.insert(key(u, true), i);
+                    i
+                }
+            };
+        }
+        Self::join(m, suffix, acc, conj, pos)
+    }
+
+    /// [`Encoder::window`] for robustness: `min` (`G`) or `max` (`F`) of `ρ(g)` over the
+    /// window, each suffix and prefix one pairwise extremum on the one before (exact: the
+    /// extremum's binaries pick the part it equals).
+    fn rwindow(
+        &mut self,
+        m: &mut Model,
+        play: usize,
+        states: &[Vec<Lin>],
+        (f, g, s, base, len): (&Core, &Core, usize, usize, usize),
+        min: bool,
+    ) -> Rob {
+        let node = f as *const Core as usize;
+        let key = |u: usize, prefix: bool| (play, node, u, prefix);
+        let start = base + (s - base) / len * len;
+        if !self.rwmemo.contains_key(&key(s, false)) {
+            let end = start + len - 1;
+            let mut acc = self.robustness(m, play, states, g, end);
+            self.rwmemo.insert(key(end, false), acc.clone());
+            for u in (start..end).rev() {
+                let gu = self.robustness(m, play, states, g, u);
+                acc = Self::extremum(m, vec![gu, acc], min);
+                self.rwmemo.insert(key(u, false), acc.clone());
+            }
+        }
+        let suffix = self.rwmemo[&key(s, false)].clone();
+        if s == start {
+            return suffix;
+        }
+        let (next, last) = (start + len, s + len - 1);
+        let mut acc = match self.rwmemo.get(&key(next, true)) {
+            Some(r) => r.clone(),
+            None => {
+                let r = self.robustness(m, play, states, g, next);
+                self.rwmemo.insert(key(next, true), r.clone());
+                r
+            }
+        };
+        for u in next + 1..=last {
+            acc = match self.rwmemo.get(&key(u, true)) {
+                Some(r) => r.clone(),
+                None => {
+                    let gu = self.robustness(m, play, states, g, u);
+                    let r = Self::extremum(m, vec![acc, gu], min);
+                    self.rwmemo.insert(key(u, true), r.clone());
+                    r
+                }
+            };
+        }
+        Self::extremum(m, vec![suffix, acc], min)
+    }
+
+    /// `g` at `u`: two-way ([`Encoder::formula`]) or one-way ([`Encoder::positive`]).
+    #[allow(clippy::too_many_arguments)]
+    fn child(
+        &mut self,
+        m: &mut Model,
+        play: usize,
+        states: &[Vec<Lin>],
+        g: &Core,
+        u: usize,
+        shift: Option<&Lin>,
+        pos: bool,
+    ) -> Ind {
+        if pos {
+            self.positive(m, play, states, g, u, shift)
+        } else {
+            self.formula(m, play, states, g, u, shift)
+        }
+    }
+
+    fn join(m: &mut Model, a: Ind, b: Ind, conj: bool, pos: bool) -> Ind {
+        if pos {
+            m.junction_pos(vec![a, b], conj)
+        } else {
+            m.junction(vec![a, b], conj)
         }
     }
 
@@ -161,6 +333,12 @@ impl<'p> Encoder<'p> {
                     .map(|g| self.robustness(m, play, states, g, t))
                     .collect();
                 Self::extremum(m, parts, matches!(f, Core::And(_)))
+            }
+            Core::Eventually(iv, g) | Core::Always(iv, g)
+                if self.shares(play, f, iv.b - iv.a + 1, None, false) =>
+            {
+                let w = (f, g.as_ref(), t + iv.a, iv.a, iv.b - iv.a + 1);
+                self.rwindow(m, play, states, w, matches!(f, Core::Always(..)))
             }
             Core::Eventually(iv, g) | Core::Always(iv, g) => {
                 let parts = (t + iv.a..=t + iv.b)
@@ -326,6 +504,13 @@ impl<'p> Encoder<'p> {
                     .map(|g| self.formula(m, play, states, g, t, shift))
                     .collect();
                 m.junction(parts, matches!(f, Core::And(_)))
+            }
+            Core::Eventually(iv, g) | Core::Always(iv, g)
+                if self.shares(play, f, iv.b - iv.a + 1, shift, false) =>
+            {
+                let w = (f, g.as_ref(), t + iv.a, iv.a, iv.b - iv.a + 1);
+                let conj = matches!(f, Core::Always(..));
+                self.window(m, play, states, w, conj, shift, false)
             }
             Core::Eventually(iv, g) | Core::Always(iv, g) => {
                 let parts = (t + iv.a..=t + iv.b)
@@ -515,6 +700,13 @@ impl Encoder<'_> {
                     .map(|g| self.positive(m, play, states, g, t, shift))
                     .collect();
                 m.junction_pos(parts, matches!(f, Core::And(_)))
+            }
+            Core::Eventually(iv, g) | Core::Always(iv, g)
+                if self.shares(play, f, iv.b - iv.a + 1, shift, true) =>
+            {
+                let w = (f, g.as_ref(), t + iv.a, iv.a, iv.b - iv.a + 1);
+                let conj = matches!(f, Core::Always(..));
+                self.window(m, play, states, w, conj, shift, true)
             }
             Core::Eventually(iv, g) | Core::Always(iv, g) => {
                 let parts = (t + iv.a..=t + iv.b)

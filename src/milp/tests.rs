@@ -140,3 +140,93 @@ fn the_watched_deadline_cuts_a_highs_solve_in_flight() {
         s.status
     );
 }
+
+/// Long windows met at many times are encoded by blocks (`encoder::SHARE_FROM`,
+/// `Encoder::window`): at every time of a random trace, the two-way and the one-way
+/// indicators of nested wide windows (with a conjunction of windows over one shared
+/// child) are the trace's truth values, and the robustness expression's value in the
+/// solved model is the trace's exact robustness. The windows' widths and offsets make
+/// blocks start at odd times, and each window is met at its first time unshared.
+#[test]
+fn windows_by_blocks_are_the_windows() {
+    use crate::problem::Problem;
+    use crate::stl::{robustness, satisfied, Ext};
+    let n = 900;
+    let spec = "G[3,303] F[0,260] (x >= 4) | F[7,300] G[2,270] (x <= 2 | x >= 4)";
+    let text = format!(
+        "name = \"windows\"\nhorizon = {n}\n[system]\nstate = [\"x\"]\nleader_inputs = [\"u\"]\n\
+         follower_inputs = [\"v\"]\nA = [[1]]\nB_leader = [[1]]\nB_follower = [[1]]\n\
+         initial = [0]\n[bounds]\nstate = {{ x = [-100, 100] }}\nleader = {{ u = [-1, 1] }}\n\
+         follower = {{ v = [-1, 1] }}\n[leader]\nspec = \"{spec}\"\n[follower]\n\
+         spec = \"G[1,1] x >= -100\"\n"
+    );
+    let p = Problem::from_toml("windows.toml", &text).expect("it loads");
+    let f = p.leader.nnf.core();
+    assert!(f.horizon() <= 600);
+    let mut seed = 11u64;
+    let mut seen = [0usize; 2];
+    for _trial in 0..3 {
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as usize
+        };
+        // segments of 150–450 steps at levels 0, 3 or 5 with a little noise, so that the
+        // windows' answers change along the trace
+        let mut trace: Vec<Vec<Rat>> = Vec::new();
+        while trace.len() <= n {
+            let (len, level) = (150 + next() % 300, [0, 3, 5][next() % 3]);
+            for _ in 0..len {
+                let noise = (next() % 5) as i64 - 2;
+                trace.push(vec![crate::rational::rat(level * 8 + noise, 8)]);
+            }
+        }
+        trace.truncate(n + 1);
+        let states: Vec<Vec<Lin>> = trace
+            .iter()
+            .map(|x| vec![Lin::constant(x[0].clone())])
+            .collect();
+        let opts = MilpOptions::default();
+        let mut m = Model::new(&opts);
+        let mut enc = encoder::Encoder::new(&p);
+        let times = 0..=n - 600;
+        let mut robs = Vec::new();
+        for t in times.clone() {
+            let truth = satisfied(f, &trace, t).unwrap();
+            seen[truth as usize] += 1;
+            assert_eq!(
+                enc.formula(&mut m, 0, &states, f, t, None),
+                Ind::Const(truth),
+                "t = {t}"
+            );
+            assert_eq!(
+                enc.positive(&mut m, 0, &states, f, t, None),
+                Ind::Const(truth),
+                "t = {t}"
+            );
+            robs.push(enc.robustness(&mut m, 0, &states, f, t));
+        }
+        let s = m.solve(&Lin::default(), None, "windows").unwrap();
+        assert_eq!(s.status, MilpStatus::Optimal);
+        for (t, r) in times.zip(robs) {
+            let Ext::Fin(exact) = robustness(f, &trace, t).unwrap() else {
+                panic!("finite robustness expected")
+            };
+            let encoder::Rob::Lin(e, _, _) = r else {
+                panic!("a finite expression expected")
+            };
+            let value = crate::rational::to_f64(&e.constant)
+                + e.terms
+                    .iter()
+                    .map(|(c, k)| s.values[*c] * crate::rational::to_f64(k))
+                    .sum::<f64>();
+            assert!(
+                (value - crate::rational::to_f64(&exact)).abs() < 1e-6,
+                "t = {t}: {value} against {}",
+                crate::rational::to_f64(&exact)
+            );
+        }
+    }
+    assert!(seen[0] > 50 && seen[1] > 50, "{seen:?}");
+}
