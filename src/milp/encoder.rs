@@ -80,12 +80,9 @@ impl<'p> Encoder<'p> {
             ))
     }
 
-    /// `⋀` (`conj`) or `⋁` of `g` over `[s, s + len − 1]` by blocks of `len` aligned at
-    /// `base` (van Herk, Gil and Werman): the window is the suffix of its first block from
-    /// `s` joined with the prefix of the next block up to its end, each suffix and prefix
-    /// one pairwise junction on the one before, shared by every window that meets it. So
-    /// a node's windows at every time cost `O(1)` rows each. Exact: a chain of two-way
-    /// junctions is the junction (the one-way ones, `pos`, imply it).
+    /// `⋀` (`conj`) or `⋁` of `g` over `[s, s + len − 1]` ([`by_blocks`]), two-way
+    /// ([`Encoder::formula`]) or one-way (`pos`, [`Encoder::positive`]). Exact: a chain of
+    /// two-way junctions is the junction (of one-way ones, it implies it).
     #[allow(clippy::too_many_arguments)]
     fn window(
         &mut self,
@@ -97,51 +94,23 @@ impl<'p> Encoder<'p> {
         shift: Option<&Lin>,
         pos: bool,
     ) -> Ind {
-        // by the window's node: another window over the same `g` has its own blocks
-        let node = f as *const Core as usize;
-        let sk = shift.map_or(0, |s| s as *const Lin as usize);
-        let key = |u: usize, prefix: bool| (play, node, u, sk, pos, prefix);
-        let start = base + (s - base) / len * len;
-        if !self.wmemo.contains_key(&key(s, false)) {
-            let end = start + len - 1;
-            let mut acc = self.child(m, play, states, g, end, shift, pos);
-            self.wmemo.insert(key(end, false), acc);
-            for u in (start..end).rev() {
-                let gu = self.child(m, play, states, g, u, shift, pos);
-                acc = Self::join(m, gu, acc, conj, pos);
-                self.wmemo.insert(key(u, false), acc);
-            }
-        }
-        let suffix = self.wmemo[&key(s, false)];
-        if s == start {
-            return suffix;
-        }
-        let (next, last) = (start + len, s + len - 1);
-        let mut acc = match self.wmemo.get(&key(next, true)) {
-            Some(i) => *i,
-            None => {
-                let i = self.child(m, play, states, g, next, shift, pos);
-                self.wmemo.insert(key(next, true), i);
-                i
-            }
+        let mut w = Indicators {
+            enc: self,
+            m,
+            play,
+            states,
+            // by the window's node: another window over the same `g` has its own blocks
+            node: f as *const Core as usize,
+            g,
+            shift,
+            conj,
+            pos,
         };
-        for u in next + 1..=last {
-            acc = match self.wmemo.get(&key(u, true)) {
-                Some(i) => *i,
-                None => {
-                    let gu = self.child(m, play, states, g, u, shift, pos);
-                    let i = Self::join(m, acc, gu, conj, pos);
-                    self.wmemo.insert(key(u, true), i);
-                    i
-                }
-            };
-        }
-        Self::join(m, suffix, acc, conj, pos)
+        by_blocks(&mut w, s, base, len)
     }
 
-    /// [`Encoder::window`] for robustness: `min` (`G`) or `max` (`F`) of `ρ(g)` over the
-    /// window, each suffix and prefix one pairwise extremum on the one before (exact: the
-    /// extremum's binaries pick the part it equals).
+    /// `min` (`G`) or `max` (`F`) of `ρ(g)` over `[s, s + len − 1]` ([`by_blocks`]).
+    /// Exact: the pairwise extremum's binaries pick the part it equals.
     fn rwindow(
         &mut self,
         m: &mut Model,
@@ -150,71 +119,16 @@ impl<'p> Encoder<'p> {
         (f, g, s, base, len): (&Core, &Core, usize, usize, usize),
         min: bool,
     ) -> Rob {
-        let node = f as *const Core as usize;
-        let key = |u: usize, prefix: bool| (play, node, u, prefix);
-        let start = base + (s - base) / len * len;
-        if !self.rwmemo.contains_key(&key(s, false)) {
-            let end = start + len - 1;
-            let mut acc = self.robustness(m, play, states, g, end);
-            self.rwmemo.insert(key(end, false), acc.clone());
-            for u in (start..end).rev() {
-                let gu = self.robustness(m, play, states, g, u);
-                acc = Self::extremum(m, vec![gu, acc], min);
-                self.rwmemo.insert(key(u, false), acc.clone());
-            }
-        }
-        let suffix = self.rwmemo[&key(s, false)].clone();
-        if s == start {
-            return suffix;
-        }
-        let (next, last) = (start + len, s + len - 1);
-        let mut acc = match self.rwmemo.get(&key(next, true)) {
-            Some(r) => r.clone(),
-            None => {
-                let r = self.robustness(m, play, states, g, next);
-                self.rwmemo.insert(key(next, true), r.clone());
-                r
-            }
+        let mut w = Robustness {
+            enc: self,
+            m,
+            play,
+            states,
+            node: f as *const Core as usize,
+            g,
+            min,
         };
-        for u in next + 1..=last {
-            acc = match self.rwmemo.get(&key(u, true)) {
-                Some(r) => r.clone(),
-                None => {
-                    let gu = self.robustness(m, play, states, g, u);
-                    let r = Self::extremum(m, vec![acc, gu], min);
-                    self.rwmemo.insert(key(u, true), r.clone());
-                    r
-                }
-            };
-        }
-        Self::extremum(m, vec![suffix, acc], min)
-    }
-
-    /// `g` at `u`: two-way ([`Encoder::formula`]) or one-way ([`Encoder::positive`]).
-    #[allow(clippy::too_many_arguments)]
-    fn child(
-        &mut self,
-        m: &mut Model,
-        play: usize,
-        states: &[Vec<Lin>],
-        g: &Core,
-        u: usize,
-        shift: Option<&Lin>,
-        pos: bool,
-    ) -> Ind {
-        if pos {
-            self.positive(m, play, states, g, u, shift)
-        } else {
-            self.formula(m, play, states, g, u, shift)
-        }
-    }
-
-    fn join(m: &mut Model, a: Ind, b: Ind, conj: bool, pos: bool) -> Ind {
-        if pos {
-            m.junction_pos(vec![a, b], conj)
-        } else {
-            m.junction(vec![a, b], conj)
-        }
+        by_blocks(&mut w, s, base, len)
     }
 
     /// `ρ = min(parts)` (`max` when `!min`), with a binary per part picking the one it
@@ -729,6 +643,145 @@ impl Encoder<'_> {
         };
         self.pmemo.insert(key, i);
         i
+    }
+}
+
+/// A window's parts and how two join, for [`by_blocks`]: its indicators or its
+/// robustness, with the suffixes and prefixes built so far.
+trait Blocks {
+    type Part: Clone;
+    /// The suffix (`prefix = false`) or prefix from or up to `u`, when built.
+    fn built(&self, u: usize, prefix: bool) -> Option<Self::Part>;
+    fn keep(&mut self, u: usize, prefix: bool, part: Self::Part);
+    /// The window's operand at `u`.
+    fn at(&mut self, u: usize) -> Self::Part;
+    fn join(&mut self, a: Self::Part, b: Self::Part) -> Self::Part;
+}
+
+/// The window `[s, s + len − 1]` by blocks of `len` steps aligned at `base` (van Herk,
+/// Gil and Werman): the suffix of its block from `s` joined with the prefix of the next
+/// block up to the window's end, each suffix and prefix one pairwise join on the one
+/// before, shared by every window that meets it. So a node's windows at every time cost
+/// `O(1)` joins each, where each would hold `len` parts.
+fn by_blocks<B: Blocks>(b: &mut B, s: usize, base: usize, len: usize) -> B::Part {
+    let start = base + (s - base) / len * len;
+    let suffix = match b.built(s, false) {
+        Some(x) => x,
+        None => {
+            let end = start + len - 1;
+            let mut acc = b.at(end);
+            b.keep(end, false, acc.clone());
+            for u in (start..end).rev() {
+                let x = b.at(u);
+                acc = b.join(x, acc);
+                b.keep(u, false, acc.clone());
+            }
+            // (the block's suffixes are built down to its start, `s` among them)
+            b.built(s, false).unwrap_or(acc)
+        }
+    };
+    if s == start {
+        return suffix;
+    }
+    let (next, last) = (start + len, s + len - 1);
+    let mut acc = match b.built(next, true) {
+        Some(x) => x,
+        None => {
+            let x = b.at(next);
+            b.keep(next, true, x.clone());
+            x
+        }
+    };
+    for u in next + 1..=last {
+        acc = match b.built(u, true) {
+            Some(x) => x,
+            None => {
+                let x = b.at(u);
+                let joined = b.join(acc, x);
+                b.keep(u, true, joined.clone());
+                joined
+            }
+        };
+    }
+    b.join(suffix, acc)
+}
+
+/// [`Blocks`] of a window's indicators ([`Encoder::window`]).
+struct Indicators<'e, 'p, 'a> {
+    enc: &'e mut Encoder<'p>,
+    m: &'a mut Model,
+    play: usize,
+    states: &'a [Vec<Lin>],
+    node: usize,
+    g: &'a Core,
+    shift: Option<&'a Lin>,
+    conj: bool,
+    pos: bool,
+}
+
+impl Indicators<'_, '_, '_> {
+    fn key(&self, u: usize, prefix: bool) -> (usize, usize, usize, usize, bool, bool) {
+        let sk = self.shift.map_or(0, |s| s as *const Lin as usize);
+        (self.play, self.node, u, sk, self.pos, prefix)
+    }
+}
+
+impl Blocks for Indicators<'_, '_, '_> {
+    type Part = Ind;
+    fn built(&self, u: usize, prefix: bool) -> Option<Ind> {
+        self.enc.wmemo.get(&self.key(u, prefix)).copied()
+    }
+    fn keep(&mut self, u: usize, prefix: bool, part: Ind) {
+        let k = self.key(u, prefix);
+        self.enc.wmemo.insert(k, part);
+    }
+    fn at(&mut self, u: usize) -> Ind {
+        let (play, states, g, shift) = (self.play, self.states, self.g, self.shift);
+        if self.pos {
+            self.enc.positive(self.m, play, states, g, u, shift)
+        } else {
+            self.enc.formula(self.m, play, states, g, u, shift)
+        }
+    }
+    fn join(&mut self, a: Ind, b: Ind) -> Ind {
+        if self.pos {
+            self.m.junction_pos(vec![a, b], self.conj)
+        } else {
+            self.m.junction(vec![a, b], self.conj)
+        }
+    }
+}
+
+/// [`Blocks`] of a window's robustness ([`Encoder::rwindow`]).
+struct Robustness<'e, 'p, 'a> {
+    enc: &'e mut Encoder<'p>,
+    m: &'a mut Model,
+    play: usize,
+    states: &'a [Vec<Lin>],
+    node: usize,
+    g: &'a Core,
+    min: bool,
+}
+
+impl Blocks for Robustness<'_, '_, '_> {
+    type Part = Rob;
+    fn built(&self, u: usize, prefix: bool) -> Option<Rob> {
+        self.enc
+            .rwmemo
+            .get(&(self.play, self.node, u, prefix))
+            .cloned()
+    }
+    fn keep(&mut self, u: usize, prefix: bool, part: Rob) {
+        self.enc
+            .rwmemo
+            .insert((self.play, self.node, u, prefix), part);
+    }
+    fn at(&mut self, u: usize) -> Rob {
+        self.enc
+            .robustness(self.m, self.play, self.states, self.g, u)
+    }
+    fn join(&mut self, a: Rob, b: Rob) -> Rob {
+        Encoder::extremum(self.m, vec![a, b], self.min)
     }
 }
 
