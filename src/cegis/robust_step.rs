@@ -265,8 +265,10 @@ impl<'p> Synth<'p> {
                     for (_, at, b) in &mut points {
                         let mut keep = Vec::new();
                         robust::skeleton(p.leader.nnf.core(), at.states(), 0, &mut keep);
-                        let keep: std::collections::HashSet<_> = keep.into_iter().collect();
-                        b.retain(|(t, mu, _)| keep.contains(&(*t, (*mu).clone())));
+                        // (looked up by reference: no atom cloned per lookup)
+                        let keep: std::collections::HashSet<(usize, &crate::stl::Affine)> =
+                            keep.iter().map(|(t, mu)| (*t, mu)).collect();
+                        b.retain(|(t, mu, _)| keep.contains(&(*t, *mu)));
                     }
                     on_skeleton = true;
                 }
