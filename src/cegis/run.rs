@@ -81,7 +81,7 @@ impl<'p> Cegis<'p> {
         synth: B,
     ) -> (Outcome, B) {
         let deadline = self.timeout.map(|t| start + t);
-        let mut run = Run::new(self, kind, start, deadline, synth);
+        let mut run = Run::new(self, (kind, 0), start, deadline, synth);
         self.advance(&mut run);
         run.finish(self)
     }
@@ -126,8 +126,7 @@ impl<'p> Cegis<'p> {
             }
             let synth = build(self, kind)?;
             built = start.elapsed();
-            let mut run = Run::new(self, kind, start, share, synth);
-            run.slot = i;
+            let mut run = Run::new(self, (kind, i), start, share, synth);
             self.advance(&mut run);
             runs.push(Ok(run));
         }
@@ -198,10 +197,10 @@ impl<'p> Cegis<'p> {
 
 impl<'p, B: Backend> Run<'p, B> {
     /// A run of `kind` over `synth`, its samples added (and, for the adversarial kind,
-    /// the fallback first).
+    /// the fallback first); `slot` is its place among the run's kinds (its snapshots').
     fn new(
         cegis: &Cegis<'p>,
-        kind: Kind,
+        (kind, slot): (Kind, usize),
         start: Instant,
         deadline: Option<Instant>,
         mut synth: B,
@@ -247,7 +246,7 @@ impl<'p, B: Backend> Run<'p, B> {
             deadline,
             projection_over_budget: false,
             next: 1,
-            slot: 0,
+            slot,
             stopped: None,
         }
     }
