@@ -606,8 +606,8 @@ fn run_watched(
             let (owned, worker_kinds, limit) = (p.clone(), kinds.clone(), opts.timeout);
             // On a worker, as `qe`'s kinds: the run ends within its limit with what the
             // kinds had (their outcomes after their last iteration), whatever phase the
-            // worker is in (an encoding's construction cannot be interrupted, nor can
-            // the MILP's model be built or handed to HiGHS).
+            // worker is in (neither building an encoding nor building the MILP's model
+            // and handing it to HiGHS can be interrupted).
             type Ran = Result<Vec<(Outcome, Vec<Solve>)>, MilpError>;
             let work = move |tx: &std::sync::mpsc::Sender<Sent<Heard, Ran>>| -> Ran {
                 let mut engine = loop_engine(&owned, &l)
@@ -635,7 +635,8 @@ fn run_watched(
                 }
             };
             let deadline = opts.timeout.and_then(|t| start.checked_add(t));
-            // a kind left behind keeps its outcome; the MILP's solve log stays with it
+            // a kind left behind keeps its outcome; its MILP solve log stays on the
+            // worker (written empty)
             let unsolved = |o: Vec<Outcome>| o.into_iter().map(|o| (o, Vec::new())).collect();
             let outcomes = match crate::interrupt::detached(deadline, work, heard) {
                 Waited::Done(ran) => ran.map_err(SynthError::Milp)?,
