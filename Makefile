@@ -19,6 +19,9 @@ YICES_VERSION := 2.6.5.post24
 SOLVERS_STAMP = $(DEPS)/solvers/.stamp-cvc5-$(CVC5_VERSION)-yices-$(YICES_VERSION)
 DEPS := .deps
 CARGO ?= cargo
+# Every cargo below reads /dev/null: a probe of rustc's that reads standard input must
+# not see whatever the caller's stdin holds (a CI runner's pipe), and cargo keeps a
+# failed probe in its target directory's .rustc_info.json and replays it on later runs.
 # One profile for clippy and tests (release), so the C/C++ solvers are built once.
 PROFILE := --release
 BIN = $${CARGO_TARGET_DIR:-target}/release/stackstl
@@ -69,7 +72,7 @@ $(DEPS)/z3/.stamp-system:
 	touch $@
 
 build: deps
-	$(CARGO) build $(PROFILE)
+	$(CARGO) build $(PROFILE) < /dev/null
 
 # The release binary and the Z3 library it links (its NEEDED soname, from .deps/z3/lib
 # or, with Z3=system, the file that .deps/z3/lib/libz3.so points to) into PREFIX; the
@@ -102,22 +105,22 @@ demo: build
 	$(BIN) verify $${CARGO_TARGET_DIR:-target}/demo-certificate.json
 
 fmt:
-	$(CARGO) fmt --all -- --check
+	$(CARGO) fmt --all -- --check < /dev/null
 
 clippy: deps
-	$(CARGO) clippy $(PROFILE) --all-targets -- -D warnings
+	$(CARGO) clippy $(PROFILE) --all-targets -- -D warnings < /dev/null
 
 test: deps fmt clippy
-	$(CARGO) test $(PROFILE)
+	$(CARGO) test $(PROFILE) < /dev/null
 
 # Long runs of the property tests (make test runs the default 256 cases; the
 # differential and metamorphic tests default to 128 and 24 cases): docs/RELIABILITY.md.
 soak: deps
-	PROPTEST_CASES=20000 $(CARGO) test $(PROFILE) --test stl_properties
-	PROPTEST_CASES=2000 $(CARGO) test $(PROFILE) --test differential -- --nocapture
-	PROPTEST_CASES=200 $(CARGO) test $(PROFILE) --test metamorphic -- --nocapture
-	$(CARGO) test $(PROFILE) --test interrupt -- --ignored
-	$(CARGO) test $(PROFILE) --test stlpy -- --ignored
+	PROPTEST_CASES=20000 $(CARGO) test $(PROFILE) --test stl_properties < /dev/null
+	PROPTEST_CASES=2000 $(CARGO) test $(PROFILE) --test differential -- --nocapture < /dev/null
+	PROPTEST_CASES=200 $(CARGO) test $(PROFILE) --test metamorphic -- --nocapture < /dev/null
+	$(CARGO) test $(PROFILE) --test interrupt -- --ignored < /dev/null
+	$(CARGO) test $(PROFILE) --test stlpy -- --ignored < /dev/null
 
 # A few seconds of each fuzz target from its seed corpus (docs/RELIABILITY.md). Needs
 # `cargo install cargo-fuzz` and a first build of fuzz/ (minutes); not part of `make test`
