@@ -113,3 +113,69 @@ fn model_values_beyond_i64_are_exact() {
     let got = numeral(&s.get_model().unwrap().eval(&x, true).unwrap().to_string()).unwrap();
     assert_eq!(got, k / int(21));
 }
+
+/// Wide windows met again are built by blocks (`formula::SHARE_FROM`, here lowered to 3):
+/// over free states, with and without a margin, at two times, the blocked formula is the
+/// flat one (Z3 proves their difference unsat), and a smaller term (its distinct
+/// sub-terms' arguments, counted once each).
+#[test]
+fn windows_by_blocks_are_the_flat_windows() {
+    let n = 70;
+    let spec = "G[2,32] F[0,29] (x >= 4) | F[5,35] G[1,28] (x <= 2 | x >= 4)";
+    let text = format!(
+        "name = \"windows\"\nhorizon = {n}\n[system]\nstate = [\"x\"]\nleader_inputs = [\"u\"]\n\
+         follower_inputs = [\"v\"]\nA = [[1]]\nB_leader = [[1]]\nB_follower = [[1]]\n\
+         initial = [0]\n[bounds]\nstate = {{ x = [-100, 100] }}\nleader = {{ u = [-1, 1] }}\n\
+         follower = {{ v = [-1, 1] }}\n[leader]\nspec = \"{spec}\"\n[follower]\n\
+         spec = \"G[1,1] x >= -100\"\n"
+    );
+    let p = crate::problem::Problem::from_toml("windows.toml", &text).expect("it loads");
+    let build = |share_from: usize| {
+        let mut enc = Encoder::new(&p).with_windows_shared_from(share_from);
+        let states: Vec<Vec<Lin>> = (0..=n)
+            .map(|t| vec![Lin::var(enc.fresh(format!("x_{t}")))])
+            .collect();
+        let r = Lin::var(enc.fresh("r".into()));
+        let play = Play {
+            leader: Vec::new(),
+            follower: Vec::new(),
+            states,
+            facts: Vec::new(),
+            state_vars: Vec::new(),
+        };
+        let f = &p.leader.nnf;
+        [0, 3]
+            .into_iter()
+            .flat_map(|t| {
+                [
+                    enc.formula(&play, f, t, &Margin::None),
+                    enc.formula(&play, f, t, &Margin::Shift(r.clone(), false)),
+                ]
+            })
+            .collect::<Vec<_>>()
+    };
+    let (flat, blocked) = (build(usize::MAX), build(3));
+    for (a, b) in flat.iter().zip(&blocked) {
+        let s = Solver::new();
+        s.assert(a.xor(b));
+        assert_eq!(s.check(), SatResult::Unsat, "the blocked formula differs");
+        let (la, lb) = (dag_size(a), dag_size(b));
+        assert!(lb * 2 < la, "blocked {lb} arguments against flat {la}");
+    }
+}
+
+/// The arguments of `f`'s distinct sub-terms, summed: the size of its DAG.
+fn dag_size(f: &z3::ast::Bool) -> usize {
+    use z3::ast::{Ast, Dynamic};
+    let mut seen = std::collections::HashSet::new();
+    let mut todo = vec![Dynamic::from_ast(f)];
+    let mut size = 0;
+    while let Some(t) = todo.pop() {
+        if seen.insert(t.clone()) {
+            let kids = t.children();
+            size += kids.len();
+            todo.extend(kids);
+        }
+    }
+    size
+}

@@ -10,6 +10,7 @@ use crate::dynamics::{AffineMaps, Sequence};
 use crate::encode::Lin;
 use crate::problem::{LinearSet, Problem};
 use crate::rational::Rat;
+use crate::stl::blocks::{by_blocks, Blocks};
 use crate::stl::Core;
 
 /// A robustness value: infinite, or a linear expression with its exact range.
@@ -644,66 +645,6 @@ impl Encoder<'_> {
         self.pmemo.insert(key, i);
         i
     }
-}
-
-/// A window's parts and how two join, for [`by_blocks`]: its indicators or its
-/// robustness, with the suffixes and prefixes built so far.
-trait Blocks {
-    type Part: Clone;
-    /// The suffix (`prefix = false`) or prefix from or up to `u`, when built.
-    fn built(&self, u: usize, prefix: bool) -> Option<Self::Part>;
-    fn keep(&mut self, u: usize, prefix: bool, part: Self::Part);
-    /// The window's operand at `u`.
-    fn at(&mut self, u: usize) -> Self::Part;
-    fn join(&mut self, a: Self::Part, b: Self::Part) -> Self::Part;
-}
-
-/// The window `[s, s + len − 1]` by blocks of `len` steps aligned at `base` (van Herk,
-/// Gil and Werman): the suffix of its block from `s` joined with the prefix of the next
-/// block up to the window's end, each suffix and prefix one pairwise join on the one
-/// before, shared by every window that meets it. So a node's windows at every time cost
-/// `O(1)` joins each, where each would hold `len` parts.
-fn by_blocks<B: Blocks>(b: &mut B, s: usize, base: usize, len: usize) -> B::Part {
-    let start = base + (s - base) / len * len;
-    let suffix = match b.built(s, false) {
-        Some(x) => x,
-        None => {
-            let end = start + len - 1;
-            let mut acc = b.at(end);
-            b.keep(end, false, acc.clone());
-            for u in (start..end).rev() {
-                let x = b.at(u);
-                acc = b.join(x, acc);
-                b.keep(u, false, acc.clone());
-            }
-            // (the block's suffixes are built down to its start, `s` among them)
-            b.built(s, false).unwrap_or(acc)
-        }
-    };
-    if s == start {
-        return suffix;
-    }
-    let (next, last) = (start + len, s + len - 1);
-    let mut acc = match b.built(next, true) {
-        Some(x) => x,
-        None => {
-            let x = b.at(next);
-            b.keep(next, true, x.clone());
-            x
-        }
-    };
-    for u in next + 1..=last {
-        acc = match b.built(u, true) {
-            Some(x) => x,
-            None => {
-                let x = b.at(u);
-                let joined = b.join(acc, x);
-                b.keep(u, true, joined.clone());
-                joined
-            }
-        };
-    }
-    b.join(suffix, acc)
 }
 
 /// [`Blocks`] of a window's indicators ([`Encoder::window`]).

@@ -8,6 +8,7 @@
 //! `¬(μ ≥ 0) ≡ −μ > 0`).
 
 mod ast;
+pub mod blocks;
 mod core;
 pub mod explain;
 mod grouped;
