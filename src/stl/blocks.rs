@@ -113,9 +113,10 @@ mod tests {
                     "window at {s} of {len}"
                 );
             }
-            // each time: its suffix, its prefix and one join
+            // each time: its suffix, its prefix and one join, with the chains of the
+            // first and last blocks (flat windows would take `len − 1` joins each)
             assert!(
-                b.joins <= 3 * times.len(),
+                b.joins <= 3 * times.len() + 4 * len,
                 "{} joins for {} windows",
                 b.joins,
                 times.len()
