@@ -33,9 +33,6 @@ pub struct Encoder<'p> {
     /// Each of the dynamics' equalities `e = 0` built so far ([`StateEncoding::Variables`])
     /// with its `e`, for [`Encoder::equation`].
     equations: std::cell::RefCell<AstMap<Bool, Lin>>,
-    /// The width from which a window met again is built by blocks
-    /// ([`super::formula::SHARE_FROM`] unless told).
-    pub(super) share_from: usize,
 }
 
 impl std::fmt::Debug for Encoder<'_> {
@@ -58,15 +55,7 @@ impl<'p> Encoder<'p> {
             linear: std::cell::RefCell::new(AstMap::default()),
             reach: std::cell::RefCell::new(HashMap::new()),
             equations: std::cell::RefCell::new(AstMap::default()),
-            share_from: super::formula::SHARE_FROM,
         }
-    }
-
-    /// Builds windows of width `w` and more by blocks where met again (default
-    /// [`super::formula::SHARE_FROM`]; `usize::MAX`: never).
-    pub fn with_windows_shared_from(mut self, w: usize) -> Self {
-        self.share_from = w;
-        self
     }
 
     /// Chooses how states are encoded (default [`StateEncoding::Affine`]).

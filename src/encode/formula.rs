@@ -8,36 +8,25 @@ use z3::ast::Bool;
 
 use super::{Encoder, Lin, Margin, Play};
 use crate::rational::Rat;
-use crate::stl::blocks::{by_blocks, Blocks};
 use crate::stl::{Core, Nnf};
-
-/// From this width on, a window `F[a,b]`/`G[a,b]` met at a second time in one formula is
-/// built by blocks ([`by_blocks`]): its term shares the suffix and prefix chains of its
-/// neighbours', so the nested windows of `G[0,w] F[0,w] G[0,w]` over `3w` steps are
-/// `O(w)` terms, not `O(w²)`. The same Boolean function as the window's flat `⋀`/`⋁`.
-/// Below it (and for a window met once) the flat junction, as before; no shipped problem
-/// has a window this wide (37 at most).
-pub const SHARE_FROM: usize = 1_000;
-
-/// One formula's terms so far: each sub-formula at a time, the wide windows met, and
-/// their blocks' suffixes and prefixes (window node, time, prefix).
-#[derive(Default)]
-struct Memo {
-    terms: HashMap<(usize, usize), Bool>,
-    met: std::collections::HashSet<usize>,
-    blocks: HashMap<(usize, usize, bool), Bool>,
-}
 
 impl Encoder<'_> {
     /// `(x, t) ⊨ f` (with atoms shifted by `margin`) as a Z3 formula.
     pub fn formula(&self, play: &Play, f: &Nnf, t: usize, margin: &Margin) -> Bool {
-        let mut memo = Memo::default();
+        let mut memo = HashMap::new();
         self.go(play, f.core(), t, margin, &mut memo)
     }
 
-    fn go(&self, play: &Play, f: &Core, t: usize, margin: &Margin, memo: &mut Memo) -> Bool {
+    fn go(
+        &self,
+        play: &Play,
+        f: &Core,
+        t: usize,
+        margin: &Margin,
+        memo: &mut HashMap<(usize, usize), Bool>,
+    ) -> Bool {
         let key = (f as *const Core as usize, t);
-        if let Some(b) = memo.terms.get(&key) {
+        if let Some(b) = memo.get(&key) {
             return b.clone();
         }
         let all = conjunction;
@@ -115,20 +104,6 @@ impl Encoder<'_> {
                 .iter()
                 .map(|g| self.go(play, g, t, margin, memo))
                 .collect()),
-            Core::Eventually(iv, g) | Core::Always(iv, g)
-                if iv.b - iv.a + 1 >= self.share_from && !memo.met.insert(key.0) =>
-            {
-                let mut w = Window {
-                    enc: self,
-                    play,
-                    g,
-                    margin,
-                    memo,
-                    node: key.0,
-                    conj: matches!(f, Core::Always(..)),
-                };
-                by_blocks(&mut w, t + iv.a, iv.a, iv.b - iv.a + 1)
-            }
             Core::Eventually(iv, g) => any((t + iv.a..=t + iv.b)
                 .map(|u| self.go(play, g, u, margin, memo))
                 .collect()),
@@ -154,40 +129,8 @@ impl Encoder<'_> {
                 all(conds)
             }
         };
-        memo.terms.insert(key, b.clone());
+        memo.insert(key, b.clone());
         b
-    }
-}
-
-/// [`Blocks`] of a wide window's terms: its operand at a time, and `∧` (`G`) or `∨` (`F`)
-/// of two parts.
-struct Window<'a, 'p> {
-    enc: &'a Encoder<'p>,
-    play: &'a Play,
-    g: &'a Core,
-    margin: &'a Margin,
-    memo: &'a mut Memo,
-    node: usize,
-    conj: bool,
-}
-
-impl Blocks for Window<'_, '_> {
-    type Part = Bool;
-    fn built(&self, u: usize, prefix: bool) -> Option<Bool> {
-        self.memo.blocks.get(&(self.node, u, prefix)).cloned()
-    }
-    fn keep(&mut self, u: usize, prefix: bool, part: Bool) {
-        self.memo.blocks.insert((self.node, u, prefix), part);
-    }
-    fn at(&mut self, u: usize) -> Bool {
-        self.enc.go(self.play, self.g, u, self.margin, self.memo)
-    }
-    fn join(&mut self, a: Bool, b: Bool) -> Bool {
-        if self.conj {
-            Bool::and(&[a, b])
-        } else {
-            Bool::or(&[a, b])
-        }
     }
 }
 

@@ -1,10 +1,12 @@
 //! Windows by blocks (van Herk; Gil and Werman): every window `[s, s + len − 1]` of one
-//! operand, at every `s`, from `O(1)` joins each. The encoders use it for wide temporal
-//! windows met at many times (nested `F`/`G`), where the windows' parts one by one would
-//! cost `O(len)` each: the MILP's indicators and robustness, and Z3's terms.
+//! operand, at every `s`, from `O(1)` joins each. The MILP encoding uses it for wide
+//! temporal windows met at many times (nested `F`/`G`), where the windows' parts one by
+//! one would cost `O(len)` rows each: its indicators and its robustness. (Z3's terms
+//! built this way were measured and not kept: docs/DECISIONS.md "Wide windows by blocks
+//! in the MILP encoding, not in Z3's".)
 
 /// A window's parts and how two join, for [`by_blocks`] (an encoder's indicators or
-/// robustness, Z3 terms), with the suffixes and prefixes built so far.
+/// robustness), with the suffixes and prefixes built so far.
 pub trait Blocks {
     /// One part: a time's operand, or a join of parts.
     type Part: Clone;
