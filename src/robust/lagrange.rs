@@ -168,6 +168,26 @@ impl Form {
 /// on").
 pub const STATE_FORM_FROM: usize = 50;
 
+/// The horizon from which the Farkas LPs skip Z3's preprocessing (its `incremental`
+/// mode). The preprocessing's `solve_eqs` substitutes each costate's definition into
+/// the next, rebuilding the `O(N²)` terms the state form avoids: at 1,500 steps the
+/// largest allocation live at the run's peak, 0.7 GB of 2.4 GB (docs/DECISIONS.md "The
+/// Farkas LPs without Z3's preprocessing"). Below it the LPs are small, and their
+/// multipliers are the ones the shipped problems were measured with.
+pub const PLAIN_FARKAS_FROM: usize = 1_000;
+
+/// The Farkas LPs' parameters: a 10 s limit and, from [`PLAIN_FARKAS_FROM`] on, no
+/// preprocessing. One call sets both: each `set_params` of Z3's optimizer reads its
+/// `incremental` flag afresh, default off, from the parameters it is given.
+pub(super) fn farkas_params(p: &Problem) -> z3::Params {
+    let mut prm = z3::Params::new();
+    prm.set_u32("timeout", 10_000);
+    if p.horizon >= PLAIN_FARKAS_FROM {
+        prm.set_bool("incremental", true);
+    }
+    prm
+}
+
 /// The row duals of `min cᵀuF s.t. uF ∈ U_F, f_iᵀuF ≥ −n_i` from HiGHS, rounded to
 /// rationals and clamped at 0. Floating point only *chooses* the multipliers: the
 /// bound built from them ([`exact_bound`]) is exact and valid for any `λ ≥ 0`. `None`
@@ -424,9 +444,7 @@ fn farkas_in_state(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
         }
     }
     opt.maximize(&Real::add(&objective));
-    let mut prm = z3::Params::new();
-    prm.set_u32("timeout", 10_000);
-    opt.set_params(&prm);
+    opt.set_params(&farkas_params(p));
     if opt.check(&[]) != SatResult::Sat {
         return None;
     }
@@ -479,9 +497,7 @@ fn farkas_in_inputs(p: &Problem, rows: &[Live<'_>]) -> Option<Lagrange> {
         }
     }
     opt.maximize(&Real::add(&objective));
-    let mut prm = z3::Params::new();
-    prm.set_u32("timeout", 10_000);
-    opt.set_params(&prm);
+    opt.set_params(&farkas_params(p));
     if opt.check(&[]) != SatResult::Sat {
         return None;
     }

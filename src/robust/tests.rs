@@ -5,7 +5,7 @@ use num_traits::{One, Zero};
 use z3::ast::Real;
 use z3::SatResult;
 
-use super::lagrange::{bound_in, emptiness_in, Form};
+use super::lagrange::{bound_in, emptiness_in, farkas_params, Form, PLAIN_FARKAS_FROM};
 use super::*;
 use crate::dynamics::{AffineMaps, Sequence};
 use crate::game::{CheckOptions, Checker};
@@ -476,4 +476,65 @@ fn tracking_keeps_the_tight_rows_tight_as_the_plan_moves() {
         let v = row.mu.eval(&maps.state(row.t, &moved, &uf));
         assert!(v.is_zero(), "row at t={} left tight: {v}", row.t);
     }
+}
+
+/// From `PLAIN_FARKAS_FROM` steps on, the Farkas LPs run without Z3's preprocessing, and
+/// their certificates are still exactly the empty paths: an integrator over 1,000 steps
+/// (`x[t+1] = x[t] + d[t]`, `d ∈ [−1, 1]`) with the rows `x[600] ≥ c₁` and `x[900] ≤ −c₂`,
+/// which some input follows exactly when `c₁ ≤ 600` and `c₁ + c₂ ≤ 300`.
+#[test]
+fn long_paths_are_certified_empty_exactly_when_no_input_follows_them() {
+    let text = |n: usize| {
+        format!(
+            "name = \"i\"\nhorizon = {n}\n[system]\nstate = [\"x\"]\nleader_inputs = [\"a\"]\n\
+             follower_inputs = [\"d\"]\nA = [[1]]\nB_leader = [[0]]\nB_follower = [[1]]\n\
+             initial = [0]\n[bounds]\nleader = {{ a = [-1, 1] }}\n\
+             follower = {{ d = [-1, 1] }}\n[leader]\nspec = \"x >= -2000\"\n\
+             [follower]\nspec = \"x >= -2000\"\n"
+        )
+    };
+    let short = Problem::from_toml("i.toml", &text(PLAIN_FARKAS_FROM - 1)).unwrap();
+    assert!(!farkas_params(&short).to_string().contains("incremental"));
+    let p = Problem::from_toml("i.toml", &text(PLAIN_FARKAS_FROM)).unwrap();
+    assert!(farkas_params(&p).to_string().contains("incremental"));
+    let maps = AffineMaps::new(&p);
+    let plan = vec![vec![Rat::zero()]; p.horizon];
+    let mut seen = [0usize; 2];
+    for (c1, c2) in [
+        (200, 100),
+        (200, 101),
+        (0, 0),
+        (601, -1000),
+        (600, -300),
+        (-50, 351),
+    ] {
+        let rows = [
+            Row {
+                mu: Affine {
+                    coefs: vec![Rat::one()],
+                    constant: rat(-c1, 1),
+                },
+                t: 600,
+            },
+            Row {
+                mu: Affine {
+                    coefs: vec![-Rat::one()],
+                    constant: rat(-c2, 1),
+                },
+                t: 900,
+            },
+        ];
+        let live: Vec<Live<'_>> = rows
+            .iter()
+            .map(|r| {
+                let f = std::sync::Arc::new(influence(&maps, &r.mu, r.t));
+                (r, r.mu.constant.clone(), f)
+            })
+            .collect();
+        let followed = c1 <= 600 && c1 + c2 <= 300;
+        let certified = emptiness_in(Form::State, &p, &maps, &live, &plan).is_some();
+        assert_eq!(certified, !followed, "c1 = {c1}, c2 = {c2}");
+        seen[certified as usize] += 1;
+    }
+    assert_eq!(seen, [3, 3]);
 }
