@@ -213,6 +213,17 @@ fn a_window_in_a_window_is_read_once_per_node_and_time() {
     assert_eq!(bones, slow);
 }
 
+/// The rows live on a play that stays at 0 (the zero plan from 0): each row's nominal
+/// value is its constant.
+fn at_zero_play<'r>(maps: &AffineMaps, rows: &'r [Row]) -> Vec<Live<'r>> {
+    rows.iter()
+        .map(|r| {
+            let f = std::sync::Arc::new(influence(maps, &r.mu, r.t));
+            (r, r.mu.constant.clone(), f)
+        })
+        .collect()
+}
+
 fn constant_plan(p: &Problem, v: Rat) -> Sequence {
     vec![vec![v; p.leader_inputs.len()]; p.horizon]
 }
@@ -376,14 +387,7 @@ fn a_path_is_certified_empty_exactly_when_no_input_follows_it() {
                 t: 1 + (next(1) + 1) as usize,
             })
             .collect();
-        let live: Vec<Live<'_>> = rows
-            .iter()
-            .map(|r| {
-                let f = std::sync::Arc::new(influence(&maps, &r.mu, r.t));
-                // the zero plan's play from 0 is 0: the row's nominal value is its constant
-                (r, r.mu.constant.clone(), f)
-            })
-            .collect();
+        let live = at_zero_play(&maps, &rows);
         let plan = vec![vec![Rat::zero()]; p.horizon];
         let exact = exact_min(&p, &live, &[]);
         for form in [Form::Inputs, Form::State] {
@@ -524,13 +528,7 @@ fn long_paths_are_certified_empty_exactly_when_no_input_follows_them() {
                 t: 900,
             },
         ];
-        let live: Vec<Live<'_>> = rows
-            .iter()
-            .map(|r| {
-                let f = std::sync::Arc::new(influence(&maps, &r.mu, r.t));
-                (r, r.mu.constant.clone(), f)
-            })
-            .collect();
+        let live = at_zero_play(&maps, &rows);
         let followed = c1 <= 600 && c1 + c2 <= 300;
         let certified = emptiness_in(Form::State, &p, &maps, &live, &plan).is_some();
         assert_eq!(certified, !followed, "c1 = {c1}, c2 = {c2}");
