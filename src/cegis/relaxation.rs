@@ -186,17 +186,6 @@ impl<'p> Synth<'p> {
         self.facts.push(f.clone());
     }
 
-    /// [`Synth::params`] for one of the synthesis step's optimizers: with state variables
-    /// (long horizons), also without Z3's preprocessing, whose `solve_eqs` would
-    /// substitute the dynamics' equalities back into `O(t)`-term states.
-    pub(super) fn opt_params(&self, deadline: Option<Instant>, rlimit: Option<u32>) -> Params {
-        let mut prm = Self::params(deadline, rlimit);
-        if self.enc.state_encoding() == crate::encode::StateEncoding::Variables {
-            prm.set_bool("incremental", true);
-        }
-        prm
-    }
-
     pub(super) fn params(deadline: Option<Instant>, rlimit: Option<u32>) -> Params {
         let mut prm = Params::new();
         if let Some(ms) = Deadline(deadline).z3_ms() {
@@ -231,8 +220,7 @@ impl<'p> Synth<'p> {
     ) -> Result<Option<(z3::Model, Rat)>, Step> {
         let res = loop {
             let budget = (self.order == Order::Construction).then_some(self.budgets.margin);
-            let prm = self.opt_params(deadline, budget);
-            self.margin_opt.set_params(&prm);
+            self.margin_opt.set_params(&Self::params(deadline, budget));
             let before = rlimit_count(&self.margin_opt);
             let res = self.margin_opt.check(&[]);
             if res != SatResult::Unknown || self.order == Order::Untracked || expired(deadline) {
@@ -293,7 +281,7 @@ impl<'p> Synth<'p> {
         self.last_margin = None;
         if self.combined {
             self.opt
-                .set_params(&self.opt_params(deadline, Some(self.rlimit)));
+                .set_params(&Self::params(deadline, Some(self.rlimit)));
             let res = self.opt.check(&[]);
             match res {
                 SatResult::Unsat => return self.infeasible(deadline),
@@ -420,7 +408,7 @@ impl<'p> Synth<'p> {
     pub(super) fn polish(&self, margin: &Rat, deadline: Option<Instant>) -> Option<Sequence> {
         let m = self.last_margin_model.as_ref()?;
         let polish = crate::z3opt::optimizer();
-        polish.set_params(&self.opt_params(deadline, Some(self.rlimit)));
+        polish.set_params(&Self::params(deadline, Some(self.rlimit)));
         // the facts the margin model satisfies: without the moving counterexamples once
         // the margin optimizer left them out
         for f in self.step_facts() {

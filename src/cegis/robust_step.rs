@@ -392,7 +392,7 @@ impl<'p> Synth<'p> {
         let facts = self.robust_facts(tight, false, "lw");
         let f = conjunction(facts.clone());
         let o = crate::z3opt::optimizer();
-        o.set_params(&self.opt_params(deadline, Some(rlimit)));
+        o.set_params(&Self::params(deadline, Some(rlimit)));
         for x in &facts {
             o.assert(x);
         }
@@ -470,14 +470,14 @@ impl<'p> Synth<'p> {
             None => {
                 // The margin alone (the combined objective tends to exhaust its budget,
                 // as in the relaxation).
-                o.set_params(&self.opt_params(deadline, budget));
+                o.set_params(&Self::params(deadline, budget));
                 for f in &facts {
                     o.assert(f);
                 }
                 o.maximize(&self.enc.term(&Lin::var(self.r)));
             }
             Some(r) => {
-                o.set_params(&self.opt_params(deadline, Some(self.rlimit)));
+                o.set_params(&Self::params(deadline, Some(self.rlimit)));
                 for f in facts.iter().chain(&self.effort_facts) {
                     o.assert(f);
                 }

@@ -719,24 +719,3 @@ fn the_first_bound_is_proven_apart_and_kept_until_a_tighter_one() {
     assert_eq!(out.proven_margin, None);
     assert_eq!(out.proven_facts, 1);
 }
-
-/// With state variables the synthesis step's optimizers run without Z3's preprocessing
-/// (`Synth::opt_params`), and the step's optimum is the same: case 1's first margin,
-/// 607/1600, in either encoding.
-#[test]
-fn state_variables_skip_the_optimizers_preprocessing_with_the_same_optimum() {
-    let p = case1();
-    let mut affine = Synth::new(&p, Kind::Cooperative, 5_000_000, StateEncoding::Affine);
-    let mut vars = Synth::new(&p, Kind::Cooperative, 5_000_000, StateEncoding::Variables);
-    assert!(!affine
-        .opt_params(None, None)
-        .to_string()
-        .contains("incremental"));
-    assert!(vars
-        .opt_params(None, None)
-        .to_string()
-        .contains("incremental"));
-    let optimum = Rat::new(607.into(), 1600.into());
-    assert_eq!(margin(affine.solve(None)), optimum);
-    assert_eq!(margin(vars.solve(None)), optimum);
-}
