@@ -161,6 +161,7 @@ fn one_run(
     if let Some(n) = o.max_iters {
         cmd.args(["--max-iters", &n.to_string()]);
     }
+    cmd.args(limit_args());
     let t0 = Instant::now();
     let out = cmd
         .output()
@@ -181,6 +182,7 @@ fn one_run(
         .arg(cert)
         .arg("--problem")
         .arg(problem)
+        .args(limit_args())
         .output()
         .map_err(|e| format!("error: cannot run verify: {e}"))?;
     let accepted = String::from_utf8_lossy(&v.stdout).contains("ACCEPTED");
@@ -190,6 +192,23 @@ fn one_run(
         cert: cert_json,
         accepted,
     })
+}
+
+/// The limits this process was given by option, for each run it starts: `--max-memory`
+/// when that option set it (a limit from the environment reaches the runs as it is),
+/// `--max-input` when it is not the default.
+fn limit_args() -> Vec<String> {
+    let mut args = Vec::new();
+    if crate::interrupt::memory_limit_set_by() == Some("--max-memory") {
+        args.extend([
+            "--max-memory".into(),
+            crate::interrupt::memory_limit().to_string(),
+        ]);
+    }
+    if crate::io::input_limit() != crate::io::DEFAULT_INPUT_LIMIT {
+        args.extend(["--max-input".into(), crate::io::input_limit().to_string()]);
+    }
+    args
 }
 
 fn rat_of(v: &serde_json::Value) -> Option<Rat> {

@@ -88,9 +88,32 @@ pub fn over_memory() -> bool {
     OVER_MEMORY.load(Ordering::Relaxed)
 }
 
-/// Sets [`memory_limit`] (process-wide).
+/// What set [`memory_limit`], as the note that names it says it (`--max-memory`,
+/// [`MEMORY_ENV`]); `None`: the default.
+static MEMORY_SOURCE: std::sync::Mutex<Option<&'static str>> = std::sync::Mutex::new(None);
+
+/// Sets [`memory_limit`] (process-wide), as [`MEMORY_ENV`] does.
 pub fn set_memory_limit(bytes: u64) {
+    set_memory_limit_by(bytes, MEMORY_ENV);
+}
+
+/// Sets [`memory_limit`] (process-wide), naming where the limit came from (an option or
+/// a variable) for the note printed when a run goes past it.
+pub fn set_memory_limit_by(bytes: u64, source: &'static str) {
     MEMORY_LIMIT.store(bytes, Ordering::Relaxed);
+    if let Ok(mut s) = MEMORY_SOURCE.lock() {
+        *s = Some(source);
+    }
+}
+
+/// What set [`memory_limit`] (`--max-memory`, [`MEMORY_ENV`]); `None`: the default.
+pub fn memory_limit_set_by() -> Option<&'static str> {
+    MEMORY_SOURCE.lock().ok().and_then(|s| *s)
+}
+
+/// Where [`memory_limit`] came from: what set it, or the default's description.
+pub fn memory_limit_source() -> &'static str {
+    memory_limit_set_by().unwrap_or("the default, half the machine's memory")
 }
 
 /// The resident memory above which a watched run is stopped: as set, else half the
@@ -131,9 +154,10 @@ fn check_memory() {
     };
     if !OVER_MEMORY.swap(true, Ordering::SeqCst) {
         eprintln!(
-            "memory: the process holds {} MiB, over its limit of {} MiB ({MEMORY_ENV}): stopping",
+            "memory: the process holds {} MiB, over its limit of {} ({}): stopping",
             rss >> 20,
-            limit >> 20
+            size_text(limit),
+            memory_limit_source()
         );
     } else if rss > limit.saturating_add(limit / 4) {
         eprintln!(
@@ -141,6 +165,15 @@ fn check_memory() {
             rss >> 20
         );
         std::process::exit(3);
+    }
+}
+
+/// A size as the note gives it: whole MiB, or KiB below one MiB.
+fn size_text(bytes: u64) -> String {
+    if bytes >= 1 << 20 {
+        format!("{} MiB", bytes >> 20)
+    } else {
+        format!("{} KiB", bytes >> 10)
     }
 }
 
@@ -321,6 +354,14 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn sizes_are_named_in_mib_or_below_one_mib_in_kib() {
+        assert_eq!(size_text(300 << 20), "300 MiB");
+        assert_eq!(size_text((1 << 20) + 5), "1 MiB");
+        assert_eq!(size_text(1 << 10), "1 KiB");
+        assert_eq!(size_text(1000), "0 KiB");
     }
 
     #[test]

@@ -164,7 +164,7 @@ pub fn read_input(path: &Path) -> Result<String, InputError> {
         kind: InputErrorKind::TooLarge(limit),
         at: Location::file_only(&name),
         help: Some(format!(
-            "set the environment variable {INPUT_LIMIT_ENV} to raise the limit (e.g. {INPUT_LIMIT_ENV}=512M)"
+            "raise the limit with --max-input (e.g. --max-input 512M) or the environment variable {INPUT_LIMIT_ENV}"
         )),
     }
     };

@@ -127,3 +127,40 @@ fn bench_bad_arguments_are_exit_2() {
         assert!(stderr(&o).contains("error"), "{}", stderr(&o));
     }
 }
+
+/// A limit given to `bench` by option reaches every run it starts: far below what a
+/// process holds, `--max-memory` stops case 1's run at once (`unknown`, no iteration),
+/// where without it the run certifies its first plan.
+#[test]
+fn the_options_limits_reach_the_runs() {
+    let args = |limit: Option<&'static str>| {
+        let mut a: Vec<&'static str> = vec![];
+        if let Some(l) = limit {
+            a.extend(["--max-memory", l]);
+        }
+        a.extend([
+            "bench",
+            "problems/paper/double_integrator.toml",
+            "--engines",
+            "cegis",
+            "--solution",
+            "antagonistic",
+            "--runs",
+            "1",
+            "--max-iters",
+            "1",
+            "--json",
+        ]);
+        a
+    };
+    let row = |o: &std::process::Output| {
+        assert_eq!(code(o), 0, "{}", stderr(o));
+        let rows: serde_json::Value = serde_json::from_str(&stdout(o)).unwrap();
+        rows[0].clone()
+    };
+    let stopped = row(&run(&args(Some("1K"))));
+    assert_eq!(stopped["verdict"], "unknown", "{stopped}");
+    assert_eq!(stopped["iterations"], 0, "{stopped}");
+    let free = row(&run(&args(None)));
+    assert_eq!(free["verdict"], "antagonistic", "{free}");
+}

@@ -650,3 +650,40 @@ fn the_input_limit_is_set_by_the_environment() {
     assert_eq!(code(&o), 2, "{}", ctx(&o));
     assert!(stderr(&o).contains("STACKSTL_MAX_INPUT"), "{}", ctx(&o));
 }
+
+/// `--max-input` sets the same limit, before or after the command's name, and wins over
+/// the environment; a size it cannot read is bad input that names the option.
+#[test]
+fn the_input_limit_is_set_by_the_option_over_the_environment() {
+    let dir = tmp();
+    let trace = write(dir.path(), "t.csv", TRACE);
+    let with = |limit: &str, env: &str| {
+        let args = [
+            "robustness",
+            PROBLEM,
+            "--trace",
+            &trace,
+            "--max-input",
+            limit,
+        ];
+        run_env(&args, "STACKSTL_MAX_INPUT", env)
+    };
+    let t = Instant::now();
+    let o = run(&[
+        "--max-input",
+        "1K",
+        "robustness",
+        PROBLEM,
+        "--trace",
+        &trace,
+    ]);
+    assert_too_large(&o, t.elapsed(), "1 KiB");
+    assert!(stderr(&o).contains("--max-input"), "{}", ctx(&o));
+    let o = with("1M", "1K");
+    assert_eq!(code(&o), 0, "{}", ctx(&o));
+    let o = with("1K", "1M");
+    assert_eq!(code(&o), 2, "{}", ctx(&o));
+    let o = with("lots", "1M");
+    assert_eq!(code(&o), 2, "{}", ctx(&o));
+    assert!(stderr(&o).contains("--max-input: "), "{}", ctx(&o));
+}

@@ -316,6 +316,44 @@ fn the_memory_limit_stops_a_run() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("STACKSTL_MAX_MEMORY"));
 }
 
+/// `--max-memory` sets the same limit and wins over the environment: far below what the
+/// process holds, a run of case 1 is stopped at once (exit 3) by a note that names the
+/// option; a size it cannot read is bad input.
+#[test]
+fn the_memory_limit_is_set_by_the_option_over_the_environment() {
+    let problem = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/paper/double_integrator.toml"
+    );
+    let t = Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_stackstl"))
+        .args([
+            "synth",
+            problem,
+            "--timeout",
+            "60",
+            "-q",
+            "--max-memory",
+            "1K",
+        ])
+        .env("STACKSTL_MAX_MEMORY", "lots")
+        .output()
+        .expect("the binary runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(
+        stderr.contains("over its limit of 1 KiB (--max-memory)"),
+        "{stderr}"
+    );
+    assert!(t.elapsed() < Duration::from_secs(20), "{:?}", t.elapsed());
+    let o = Command::new(env!("CARGO_BIN_EXE_stackstl"))
+        .args(["--max-memory", "lots", "synth", problem, "-q"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--max-memory"));
+}
+
 /// The large rows of the long-horizon table (docs/BENCHMARKS.md "Long horizons"), for
 /// `make soak`: horizon 10,000 with `G[0,10000]`, `G[0,3000] F[0,3000] G[0,3000]` over
 /// 9,000 steps and `x >= -10 U[0,2000] x >= 5` over 2,000, by `cegis`, `qe` and `milp`,

@@ -8,12 +8,12 @@ use stackstl::synth::LoopOptions;
 /// The `--help` text on exit codes and limits shared by every command (docs/DESIGN.md §5).
 pub(crate) const LIMITS_HELP: &str = "\
 Input files (problems, plans, traces, certificates) are read up to 64 MiB each; set
-STACKSTL_MAX_INPUT (bytes, or with K, M, G: e.g. STACKSTL_MAX_INPUT=512M) to change it.
+--max-input SIZE or STACKSTL_MAX_INPUT (bytes, or with K, M, G: e.g. 512M) to change it.
 Output files are checked before the run and written atomically (a temporary file
 renamed into place); one that cannot be written leaves the previous file unchanged,
 its content is printed on stdout instead, and the exit code is 2.
 A run is stopped when the process holds more memory than half the machine's (set
-STACKSTL_MAX_MEMORY, e.g. STACKSTL_MAX_MEMORY=8G): it ends as at a timeout (stop
+--max-memory SIZE or STACKSTL_MAX_MEMORY, e.g. 8G): it ends as at a timeout (stop
 memory-limit), or at once with exit 3 if a phase that cannot be interrupted grows a
 quarter past the limit.";
 
@@ -106,6 +106,15 @@ pub(crate) struct Cli {
     /// wall-clock backstop). CEGIS's combined-objective step keeps its own budget.
     #[arg(long, global = true)]
     pub(crate) rlimit: Option<u32>,
+    /// Stop a run once the process holds more than SIZE of memory (bytes, or with K, M,
+    /// G: e.g. 8G); it ends as at a timeout (stop `memory-limit`, exit 3). Overrides
+    /// STACKSTL_MAX_MEMORY. Default: half the machine's memory.
+    #[arg(long, global = true, value_name = "SIZE")]
+    pub(crate) max_memory: Option<String>,
+    /// Read input files up to SIZE each (bytes, or with K, M, G: e.g. 512M). Overrides
+    /// STACKSTL_MAX_INPUT. Default: 64M.
+    #[arg(long, global = true, value_name = "SIZE")]
+    pub(crate) max_input: Option<String>,
     #[command(subcommand)]
     pub(crate) command: Command,
 }

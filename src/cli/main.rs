@@ -12,7 +12,7 @@
 //!   quietly ([`output::say`], [`output::note`]); see [`output::say`] for the exit code;
 //! * the run happens on a thread with a large stack ([`STACK`]), a backstop for the
 //!   recursive passes over formulas;
-//! * input files are read with a size limit ([`io::read_input`], `STACKSTL_MAX_INPUT`).
+//! * input files are read with a size limit ([`io::read_input`], `--max-input`).
 #![allow(clippy::result_large_err)]
 
 mod args;
@@ -112,7 +112,7 @@ fn main() -> ExitCode {
     let result = std::thread::Builder::new()
         .name("stackstl".into())
         .stack_size(STACK)
-        .spawn(move || input_limit().and_then(|()| run(cli)))
+        .spawn(move || limits(&cli).and_then(|()| run(cli)))
         .map_err(|e| BadInput(format!("error: cannot start the worker thread: {e}")))
         .and_then(|h| match h.join() {
             Ok(r) => r,
@@ -127,21 +127,30 @@ fn main() -> ExitCode {
     }
 }
 
-/// Sets the input size limit from `STACKSTL_MAX_INPUT` (default 64 MiB) and the memory
-/// limit from `STACKSTL_MAX_MEMORY` (default half the machine's memory).
-fn input_limit() -> Result<(), BadInput> {
-    for (var, set) in [
-        (io::INPUT_LIMIT_ENV, io::set_input_limit as fn(u64)),
-        (
-            stackstl::interrupt::MEMORY_ENV,
-            stackstl::interrupt::set_memory_limit,
-        ),
-    ] {
-        match std::env::var(var) {
-            Err(std::env::VarError::NotPresent) => {}
-            Err(e) => return Err(BadInput(format!("error: {var}: {e}"))),
-            Ok(v) => set(io::parse_size(&v).map_err(|e| BadInput(format!("error: {var}: {e}")))?),
-        }
+/// Sets the input size limit (default 64 MiB) and the memory limit (default half the
+/// machine's memory): from `--max-input` and `--max-memory`, else from
+/// `STACKSTL_MAX_INPUT` and `STACKSTL_MAX_MEMORY`. A size that does not parse is bad
+/// input, named by where it came from.
+fn limits(cli: &Cli) -> Result<(), BadInput> {
+    use stackstl::interrupt::{set_memory_limit_by, MEMORY_ENV};
+    let size = |flag: &Option<String>, flag_name: &'static str, var: &'static str| {
+        let (text, from) = match flag {
+            Some(v) => (v.clone(), flag_name),
+            None => match std::env::var(var) {
+                Err(std::env::VarError::NotPresent) => return Ok(None),
+                Err(e) => return Err(BadInput(format!("error: {var}: {e}"))),
+                Ok(v) => (v, var),
+            },
+        };
+        io::parse_size(&text)
+            .map(|bytes| Some((bytes, from)))
+            .map_err(|e| BadInput(format!("error: {from}: {e}")))
+    };
+    if let Some((bytes, _)) = size(&cli.max_input, "--max-input", io::INPUT_LIMIT_ENV)? {
+        io::set_input_limit(bytes);
+    }
+    if let Some((bytes, from)) = size(&cli.max_memory, "--max-memory", MEMORY_ENV)? {
+        set_memory_limit_by(bytes, from);
     }
     Ok(())
 }
