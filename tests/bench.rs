@@ -158,9 +158,21 @@ fn the_options_limits_reach_the_runs() {
         let rows: serde_json::Value = serde_json::from_str(&stdout(o)).unwrap();
         rows[0].clone()
     };
-    let stopped = row(&run(&args(Some("1K"))));
-    assert_eq!(stopped["verdict"], "unknown", "{stopped}");
-    assert_eq!(stopped["iterations"], 0, "{stopped}");
+    // stopped as at a timeout (a row of no iteration), or ended at once in a phase that
+    // cannot be interrupted (no certificate: bench names the run's note)
+    let o = run(&args(Some("1K")));
+    if code(&o) == 0 {
+        let stopped = row(&o);
+        assert_eq!(stopped["verdict"], "unknown", "{stopped}");
+        assert_eq!(stopped["iterations"], 0, "{stopped}");
+    } else {
+        assert_eq!(code(&o), 2, "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("over its limit of 1 KiB (--max-memory)"),
+            "{}",
+            stderr(&o)
+        );
+    }
     let free = row(&run(&args(None)));
     assert_eq!(free["verdict"], "antagonistic", "{free}");
 }
