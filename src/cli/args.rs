@@ -12,10 +12,10 @@ Input files (problems, plans, traces, certificates) are read up to 64 MiB each; 
 Output files are checked before the run and written atomically (a temporary file
 renamed into place); one that cannot be written leaves the previous file unchanged,
 its content is printed on stdout instead, and the exit code is 2.
-A run is stopped when the process holds more memory than half the machine's (set
---max-memory SIZE or STACKSTL_MAX_MEMORY, e.g. 8G): it ends as at a timeout (stop
-memory-limit), or at once with exit 3 if a phase that cannot be interrupted grows a
-quarter past the limit.";
+A run of synth, check, mpc or sweep is stopped when the process holds more memory
+than half the machine's (set --max-memory SIZE or STACKSTL_MAX_MEMORY, e.g. 8G): it
+ends as at a timeout (stop memory-limit), or at once with exit 3 if a phase that
+cannot be interrupted grows a quarter past the limit.";
 
 pub(crate) const TOP_HELP: &str = "\
 Exit codes: 0 certified / check passed, 1 proven no plan / plan refuted,
@@ -106,9 +106,10 @@ pub(crate) struct Cli {
     /// wall-clock backstop). CEGIS's combined-objective step keeps its own budget.
     #[arg(long, global = true)]
     pub(crate) rlimit: Option<u32>,
-    /// Stop a run once the process holds more than SIZE of memory (bytes, or with K, M,
-    /// G: e.g. 8G); it ends as at a timeout (stop `memory-limit`, exit 3). Overrides
-    /// STACKSTL_MAX_MEMORY. Default: half the machine's memory.
+    /// Stop a run of synth, check, mpc or sweep (and bench's runs) once the process holds
+    /// more than SIZE of memory (bytes, or with K, M, G: e.g. 8G); it ends as at a
+    /// timeout (stop `memory-limit`, exit 3). Overrides STACKSTL_MAX_MEMORY. Default:
+    /// half the machine's memory.
     #[arg(long, global = true, value_name = "SIZE")]
     pub(crate) max_memory: Option<String>,
     /// Read input files up to SIZE each (bytes, or with K, M, G: e.g. 512M). Overrides
