@@ -92,11 +92,6 @@ pub fn over_memory() -> bool {
 /// [`MEMORY_ENV`]); `None`: the default.
 static MEMORY_SOURCE: std::sync::Mutex<Option<&'static str>> = std::sync::Mutex::new(None);
 
-/// Sets [`memory_limit`] (process-wide), as [`MEMORY_ENV`] does.
-pub fn set_memory_limit(bytes: u64) {
-    set_memory_limit_by(bytes, MEMORY_ENV);
-}
-
 /// Sets [`memory_limit`] (process-wide), naming where the limit came from (an option or
 /// a variable) for the note printed when a run goes past it.
 pub fn set_memory_limit_by(bytes: u64, source: &'static str) {
@@ -117,12 +112,13 @@ pub fn memory_limit_source() -> &'static str {
 }
 
 /// The resident memory above which a watched run is stopped: as set, else half the
-/// machine's memory (`MemTotal`; no limit where it cannot be read).
+/// machine's memory (`MemTotal`, rounded down to a whole MiB so that the note names it
+/// in MiB; no limit where it cannot be read).
 pub fn memory_limit() -> u64 {
     match MEMORY_LIMIT.load(Ordering::Relaxed) {
         0 => {
             let total = kib_field("/proc/meminfo", "MemTotal:").map_or(u64::MAX, |k| k << 10);
-            let limit = total / 2;
+            let limit = (total / 2) & !((1 << 20) - 1);
             MEMORY_LIMIT.store(limit, Ordering::Relaxed);
             limit
         }
@@ -156,7 +152,7 @@ fn check_memory() {
         eprintln!(
             "memory: the process holds {} MiB, over its limit of {} ({}): stopping",
             rss >> 20,
-            size_text(limit),
+            show_size(limit),
             memory_limit_source()
         );
     } else if rss > limit.saturating_add(limit / 4) {
@@ -168,13 +164,16 @@ fn check_memory() {
     }
 }
 
-/// A size as the note gives it: whole MiB, or KiB below one MiB.
-fn size_text(bytes: u64) -> String {
-    if bytes >= 1 << 20 {
-        format!("{} MiB", bytes >> 20)
-    } else {
-        format!("{} KiB", bytes >> 10)
+/// A size for the limits' messages (the memory limit's here, the input limit's in
+/// [`crate::io`]), exact: `64 MiB`, `1 KiB`, `1536 bytes` (the largest binary unit
+/// that divides it).
+pub fn show_size(b: u64) -> String {
+    for (shift, unit) in [(30, "GiB"), (20, "MiB"), (10, "KiB")] {
+        if b >= 1 << shift && b.is_multiple_of(1 << shift) {
+            return format!("{} {unit}", b >> shift);
+        }
     }
+    format!("{b} bytes")
 }
 
 /// Requests a stop (what the handler does; for embedding and tests).
@@ -334,6 +333,15 @@ mod tests {
     use super::*;
     use z3::ast::Bool;
 
+    #[test]
+    fn sizes_are_shown_exactly_in_the_largest_unit_that_divides_them() {
+        assert_eq!(show_size(64 << 20), "64 MiB");
+        assert_eq!(show_size(1536), "1536 bytes");
+        assert_eq!(show_size(1 << 10), "1 KiB");
+        assert_eq!(show_size(8 << 30), "8 GiB");
+        assert_eq!(show_size(1536 << 20), "1536 MiB");
+    }
+
     /// The pigeonhole principle for `n + 1` pigeons in `n` holes, as clauses: UNSAT, and
     /// exponentially hard for Z3's search (`n = 11`: minutes).
     fn pigeonhole(s: &z3::Solver, n: usize) {
@@ -354,14 +362,6 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn sizes_are_named_in_mib_or_below_one_mib_in_kib() {
-        assert_eq!(size_text(300 << 20), "300 MiB");
-        assert_eq!(size_text((1 << 20) + 5), "1 MiB");
-        assert_eq!(size_text(1 << 10), "1 KiB");
-        assert_eq!(size_text(1000), "0 KiB");
     }
 
     #[test]

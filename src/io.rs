@@ -29,6 +29,7 @@ use thiserror::Error;
 
 use crate::diag::{render, Location, Span};
 use crate::dynamics::{Sequence, Trajectory};
+use crate::interrupt::show_size;
 use crate::problem::Problem;
 use crate::rational::{parse_rational, Rat};
 
@@ -137,16 +138,6 @@ pub fn parse_size(text: &str) -> Result<u64, String> {
         Some(b) => Ok(b),
         None => Err(format!("the size `{text}` is too large")),
     }
-}
-
-/// A size for messages: `64 MiB`, `1536 bytes`.
-fn show_size(b: u64) -> String {
-    for (shift, unit) in [(30, "GiB"), (20, "MiB"), (10, "KiB")] {
-        if b >= 1 << shift && b.is_multiple_of(1 << shift) {
-            return format!("{} {unit}", b >> shift);
-        }
-    }
-    format!("{b} bytes")
 }
 
 /// Reads an input file as UTF-8 text, refusing one larger than [`input_limit`] without
@@ -856,8 +847,6 @@ mod tests {
         assert!(parse_size("lots").is_err());
         assert!(parse_size("5T").is_err());
         assert!(parse_size("99999999999999999999G").is_err());
-        assert_eq!(show_size(64 << 20), "64 MiB");
-        assert_eq!(show_size(1536), "1536 bytes");
     }
 
     #[test]
